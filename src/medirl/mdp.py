@@ -86,13 +86,17 @@ def soft_value_iteration(
     value = reward
     log_policy_reversed = []
     for _ in range(horizon):
-        # R(s) is common to every action of s, so it cancels in Q_t - V_t; the
-        # policy is normalised over the continuation values alone, which keeps
-        # the subtraction between numbers of smaller magnitude.
+        # R(s) is common to every action of s, so it cancels in Q_t - V_t: the
+        # policy is the softmax of the continuation values alone. Shifting by
+        # the row maximum before exponentiating makes the shifted values exact
+        # (nearby floats subtract exactly), so the policy stays normalised to
+        # float precision even when values are of order 1e4 or more.
         continuation = (gamma * value[..., successor]).masked_fill(unavailable, float("-inf"))
-        log_normaliser = torch.logsumexp(continuation, dim=-1, keepdim=True)
-        log_policy_reversed.append(continuation - log_normaliser)
-        value = reward + log_normaliser.squeeze(-1)
+        row_max = continuation.amax(dim=-1, keepdim=True).detach()
+        shifted = continuation - row_max
+        log_normaliser = shifted.exp().sum(dim=-1, keepdim=True).log()
+        log_policy_reversed.append(shifted - log_normaliser)
+        value = reward + (row_max + log_normaliser).squeeze(-1)
     log_policy_reversed.reverse()
     return torch.stack(log_policy_reversed, dim=-3)
 
