@@ -47,6 +47,183 @@ def validate_transitions(next_state: torch.Tensor) -> None:
         raise ValueError(f"states without any available action: {dead_ends[:10].tolist()}")
 
 
+class _Transitions:
+    """Index tables derived once per call from a validated ``next_state``.
+
+    Internally every recursion works in *action-major* layout ``(N, A, S)``: the
+    reductions over actions then run over contiguous length-S rows, which is
+    about ten times faster on CPU than reducing the short trailing ``A`` axis of
+    the public ``(..., S, A)`` layout; each step writes its result back
+    transposed.
+
+    Two movements of per-state quantities along the transitions are needed:
+
+    * *pull* ``x[next_state[s, a]]`` (values of successors), one gather;
+    * *push* ``y(s') = sum_{s, a : next_state[s, a] = s'} f(s, a)`` (flow into
+      successors). A scatter-add does this for any table, but when every action
+      maps distinct states to distinct successors (true for lattice moves,
+      which are shifts) each ``(s', a)`` has at most one predecessor and the
+      push becomes a gather over the predecessor table plus a sum over ``A``,
+      which is several times faster than ``index_add`` and has no write
+      conflicts.
+
+    Building the tables costs a few operations on ``S * A`` integers, which is
+    negligible next to one ``(N, A, S)`` step, so they are not cached.
+    """
+
+    def __init__(self, next_state: torch.Tensor) -> None:
+        validate_transitions(next_state)
+        n_states, n_actions = next_state.shape
+        self.n_states, self.n_actions = n_states, n_actions
+        device = next_state.device
+        action_major = next_state.t().long()  # (A, S)
+        available = action_major >= 0
+        # Index S addresses the padding entry appended to each row by pull().
+        self.successor = torch.where(available, action_major, n_states).reshape(-1)
+        action_offset = torch.arange(n_actions, device=device).unsqueeze(-1) * n_states
+        target_key = (action_offset + action_major)[available]  # flat (a, s') of each move
+        source_key = (action_offset + torch.arange(n_states, device=device))[available]  # flat (a, s)
+        counts = torch.bincount(target_key, minlength=n_actions * n_states)
+        self.predecessor: torch.Tensor | None = None
+        if target_key.numel() == 0 or int(counts.max()) <= 1:
+            # Index A*S addresses the zero padding entry of a push buffer.
+            predecessor = torch.full((n_actions * n_states,), n_actions * n_states, device=device)
+            predecessor[target_key] = source_key
+            self.predecessor = predecessor
+
+    def pull(self, values: torch.Tensor, fill: float) -> torch.Tensor:
+        """``(N, S) -> (N, A, S)``: ``values[n, next_state[s, a]]``, ``fill`` where unavailable."""
+        padded = torch.cat([values, values.new_full((values.shape[0], 1), fill)], dim=-1)
+        return padded.index_select(-1, self.successor).view(-1, self.n_actions, self.n_states)
+
+    def push_buffer(self, n_rows: int, like: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """A ``(N, A*S + 1)`` buffer with a zero last column, and its ``(N, A, S)`` flow view."""
+        buffer = like.new_empty(n_rows, self.n_actions * self.n_states + 1)
+        buffer[:, -1] = 0.0
+        return buffer, buffer[:, :-1].view(n_rows, self.n_actions, self.n_states)
+
+    def push(self, buffer: torch.Tensor) -> torch.Tensor:
+        """``(N, A*S + 1) -> (N, S)``: sum the flow view of ``buffer`` into successor states."""
+        if self.predecessor is not None:
+            gathered = buffer.index_select(-1, self.predecessor)
+            return gathered.view(-1, self.n_actions, self.n_states).sum(dim=-2)
+        totals = buffer.new_zeros(buffer.shape[0], self.n_states + 1)
+        # Unavailable moves land in the padding column S, which is dropped.
+        totals.index_add_(-1, self.successor, buffer[:, :-1])
+        return totals[:, :-1]
+
+
+class _SoftValueIteration(torch.autograd.Function):
+    """Soft value iteration on ``(N, S)`` rewards with a hand-written backward pass.
+
+    Autograd through the recursion would keep half a dozen ``(N, H, S, A)``
+    intermediates alive; the analytic backward needs only the log-policy it
+    returns. With ``c_t(s, a) = gamma * V_{t+1}(next_state[s, a])``,
+    ``log pi_t = c_t - logsumexp_a c_t`` and ``V_t = R + logsumexp_a c_t``, the
+    adjoints, swept from t = 0 (where ``dL/dV_0 = 0``) to t = H, are::
+
+        dL/dc_t(s, a)    = G_t(s, a) + pi_t(a | s) * (dL/dV_t(s) - sum_a' G_t(s, a'))
+        dL/dV_{t+1}(s')  = gamma * sum_{s, a : next_state[s, a] = s'} dL/dc_t(s, a)
+        dL/dR(s)         = sum_{t=0..H} dL/dV_t(s)
+
+    where ``G_t`` is the incoming gradient of ``log pi_t``. Gradients arriving at
+    unavailable entries are dropped, as a mask would drop them.
+    """
+
+    @staticmethod
+    def forward(ctx, reward, transitions, horizon, gamma):
+        n_rows, n_states = reward.shape
+        log_policy = reward.new_empty(n_rows, horizon, n_states, transitions.n_actions)
+        value = reward
+        for t in reversed(range(horizon)):
+            continuation = transitions.pull(value if gamma == 1.0 else gamma * value, float("-inf"))
+            # R(s) is common to every action of s, so it cancels in Q_t - V_t: the
+            # policy is the softmax of the continuation values alone. Shifting by
+            # the row maximum before exponentiating makes the shifted values exact
+            # (nearby floats subtract exactly), so the policy stays normalised to
+            # float precision even when values are of order 1e4 or more.
+            row_max = continuation.amax(dim=-2, keepdim=True)
+            continuation.sub_(row_max)
+            log_normaliser = continuation.exp().sum(dim=-2, keepdim=True).log_()
+            continuation.sub_(log_normaliser)
+            log_policy[:, t].copy_(continuation.transpose(-1, -2))
+            value = reward + (row_max + log_normaliser).squeeze(-2)
+        ctx.save_for_backward(log_policy)
+        ctx.transitions, ctx.gamma = transitions, gamma
+        return log_policy
+
+    @staticmethod
+    @torch.autograd.function.once_differentiable
+    def backward(ctx, grad_log_policy):
+        (log_policy,) = ctx.saved_tensors
+        transitions, gamma = ctx.transitions, ctx.gamma
+        n_rows, horizon, n_states, _ = log_policy.shape
+        grad_value = log_policy.new_zeros(n_rows, n_states)  # dL/dV_0 = 0
+        grad_reward = log_policy.new_zeros(n_rows, n_states)
+        buffer, grad_continuation = transitions.push_buffer(n_rows, log_policy)
+        policy = log_policy.new_empty(n_rows, transitions.n_actions, n_states)
+        for t in range(horizon):
+            grad_reward += grad_value
+            grad_continuation.copy_(grad_log_policy[:, t].transpose(-1, -2))
+            torch.exp(log_policy[:, t].transpose(-1, -2), out=policy)
+            coefficient = grad_continuation.sum(dim=-2, keepdim=True).sub_(grad_value.unsqueeze(-2))
+            grad_continuation.sub_(policy.mul_(coefficient))
+            grad_value = transitions.push(buffer)
+            if gamma != 1.0:
+                grad_value.mul_(gamma)
+        grad_reward += grad_value  # V_H = R
+        return grad_reward, None, None, None
+
+
+class _StateDistributionPerStep(torch.autograd.Function):
+    """Forward pass on ``(N, H, S, A)`` log-policies and ``(N, S)`` starts, hand-written backward.
+
+    With ``D_{t+1}(s') = sum_{s, a -> s'} D_t(s) pi_t(a | s)`` and incoming
+    gradients ``g_t = dL/dD_t`` (direct part), swept from t = H down to 0::
+
+        dL/dlog pi_t(a | s) = pi_t(a | s) * D_t(s) * dL/dD_{t+1}(next_state[s, a])
+        dL/dD_t(s)          = g_t(s) + sum_a pi_t(a | s) * dL/dD_{t+1}(next_state[s, a])
+
+    Only the ``(N, H + 1, S)`` result is kept for the backward pass; the policy
+    is recomputed from the log-policy one step at a time.
+    """
+
+    @staticmethod
+    def forward(ctx, log_policy, start, transitions):
+        n_rows, horizon, n_states, _ = log_policy.shape
+        steps = log_policy.new_empty(n_rows, horizon + 1, n_states)
+        steps[:, 0] = start
+        buffer, flow = transitions.push_buffer(n_rows, log_policy)
+        distribution = start
+        for t in range(horizon):
+            # exp(-inf) = 0 removes unavailable actions from the flow.
+            torch.exp(log_policy[:, t].transpose(-1, -2), out=flow)
+            flow.mul_(distribution.unsqueeze(-2))
+            distribution = transitions.push(buffer)
+            steps[:, t + 1] = distribution
+        ctx.save_for_backward(log_policy, steps)
+        ctx.transitions = transitions
+        return steps
+
+    @staticmethod
+    @torch.autograd.function.once_differentiable
+    def backward(ctx, grad_steps):
+        log_policy, steps = ctx.saved_tensors
+        transitions = ctx.transitions
+        n_rows, horizon, n_states, _ = log_policy.shape
+        need_log_policy = ctx.needs_input_grad[0]
+        grad_log_policy = torch.zeros_like(log_policy) if need_log_policy else None
+        policy = log_policy.new_empty(n_rows, transitions.n_actions, n_states)
+        grad_distribution = grad_steps[:, horizon]
+        for t in reversed(range(horizon)):
+            torch.exp(log_policy[:, t].transpose(-1, -2), out=policy)
+            weighted = transitions.pull(grad_distribution, 0.0).mul_(policy)  # pi_t * dL/dD_{t+1}(s')
+            if need_log_policy:
+                grad_log_policy[:, t].copy_((weighted * steps[:, t].unsqueeze(-2)).transpose(-1, -2))
+            grad_distribution = grad_steps[:, t] + weighted.sum(dim=-2)
+        return grad_log_policy, grad_distribution, None
+
+
 def soft_value_iteration(
     reward: torch.Tensor, next_state: torch.Tensor, horizon: int, gamma: float
 ) -> torch.Tensor:
@@ -61,6 +238,7 @@ def soft_value_iteration(
 
     With ``gamma = 1`` this is exactly the MaxEnt distribution over action
     sequences from a start state, ``P(a_0..a_{H-1}) ∝ exp(sum_{t=0..H} R(s_t))``.
+    Differentiable with respect to ``reward`` (first-order gradients only).
 
     Args:
         reward: ``(..., S)`` reward per state.
@@ -75,30 +253,16 @@ def soft_value_iteration(
         raise ValueError(f"horizon must be >= 1, got {horizon}")
     if not 0.0 < gamma <= 1.0:
         raise ValueError(f"gamma must lie in (0, 1], got {gamma}")
-    if reward.shape[-1] != next_state.shape[0]:
+    transitions = _Transitions(next_state)
+    if reward.dim() < 1 or reward.shape[-1] != transitions.n_states:
         raise ValueError(
-            f"reward has {reward.shape[-1]} states but next_state has {next_state.shape[0]}"
+            f"reward has {reward.shape[-1] if reward.dim() else 0} states "
+            f"but next_state has {transitions.n_states}"
         )
-    unavailable = next_state < 0
-    # Unavailable entries gather state 0 and are then masked; gathering avoids a
-    # Python loop over states and keeps the whole update one tensor expression.
-    successor = next_state.clamp(min=0)
-    value = reward
-    log_policy_reversed = []
-    for _ in range(horizon):
-        # R(s) is common to every action of s, so it cancels in Q_t - V_t: the
-        # policy is the softmax of the continuation values alone. Shifting by
-        # the row maximum before exponentiating makes the shifted values exact
-        # (nearby floats subtract exactly), so the policy stays normalised to
-        # float precision even when values are of order 1e4 or more.
-        continuation = (gamma * value[..., successor]).masked_fill(unavailable, float("-inf"))
-        row_max = continuation.amax(dim=-1, keepdim=True).detach()
-        shifted = continuation - row_max
-        log_normaliser = shifted.exp().sum(dim=-1, keepdim=True).log()
-        log_policy_reversed.append(shifted - log_normaliser)
-        value = reward + (row_max + log_normaliser).squeeze(-1)
-    log_policy_reversed.reverse()
-    return torch.stack(log_policy_reversed, dim=-3)
+    batch_shape = reward.shape[:-1]
+    flat = reward.reshape(-1, transitions.n_states)
+    log_policy = _SoftValueIteration.apply(flat, transitions, int(horizon), float(gamma))
+    return log_policy.view(*batch_shape, horizon, transitions.n_states, transitions.n_actions)
 
 
 def state_distribution_per_step(
@@ -108,6 +272,7 @@ def state_distribution_per_step(
 
     ``D_0 = start`` and ``D_{t+1}(s') = sum_{s, a : next_state[s, a] = s'} D_t(s) pi_t(a | s)``
     (Ziebart 2008, Alg. 1, forward pass, kept per time step rather than summed).
+    Differentiable with respect to ``log_policy`` and ``start`` (first order).
 
     Args:
         log_policy: ``(..., H, S, A)`` from :func:`soft_value_iteration`.
@@ -117,21 +282,26 @@ def state_distribution_per_step(
     Returns:
         ``(..., H + 1, S)``; every row sums to the mass of ``start``.
     """
-    n_states, n_actions = next_state.shape
+    transitions = _Transitions(next_state)
+    n_states, n_actions = transitions.n_states, transitions.n_actions
+    if log_policy.dim() < 3 or tuple(log_policy.shape[-2:]) != (n_states, n_actions):
+        raise ValueError(
+            f"log_policy must have shape (..., H, {n_states}, {n_actions}) to match next_state, "
+            f"got {tuple(log_policy.shape)}"
+        )
+    if start.dim() < 1 or start.shape[-1] != n_states:
+        raise ValueError(f"start must have shape (..., {n_states}), got {tuple(start.shape)}")
     horizon = log_policy.shape[-3]
-    policy = log_policy.exp()  # exp(-inf) = 0 removes unavailable actions
-    batch_shape = torch.broadcast_shapes(policy.shape[:-3], start.shape[:-1])
-    distribution = start.expand(*batch_shape, n_states)
-    # Unavailable actions carry zero probability, so sending them to state 0
-    # adds nothing there.
-    target = next_state.clamp(min=0).reshape(-1)
-    steps = [distribution]
-    for t in range(horizon):
-        flow = distribution.unsqueeze(-1) * policy[..., t, :, :]
-        flow = flow.expand(*batch_shape, n_states, n_actions).reshape(*batch_shape, n_states * n_actions)
-        distribution = torch.zeros_like(distribution).index_add(-1, target, flow)
-        steps.append(distribution)
-    return torch.stack(steps, dim=-2)
+    batch_shape = torch.broadcast_shapes(log_policy.shape[:-3], start.shape[:-1])
+    dtype = torch.promote_types(log_policy.dtype, start.dtype)
+    # expand + reshape is a view whenever the policy already has the full batch
+    # shape (the usual case); it copies only when ``start`` adds batch axes.
+    flat_policy = log_policy.to(dtype).expand(*batch_shape, horizon, n_states, n_actions)
+    flat_start = start.to(dtype).expand(*batch_shape, n_states).reshape(-1, n_states)
+    steps = _StateDistributionPerStep.apply(
+        flat_policy.reshape(-1, horizon, n_states, n_actions), flat_start, transitions
+    )
+    return steps.view(*batch_shape, horizon + 1, n_states)
 
 
 def state_visitation(

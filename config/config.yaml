@@ -1,0 +1,59 @@
+# medirl default study: `snakemake --cores 2` runs it and writes results/report.html.
+#
+# Fan-out: dataset split x ablation variant x seed x data subset.  The dataset
+# definitions (files, checksums, columns, splits) are in config/datasets.yaml,
+# loaded first; this file, then any `--configfile` overlay (config/quick.yaml,
+# config/full.yaml), are deep-merged on top.  Every key is checked against
+# workflow/schemas/config.schema.yaml: a typo is an error naming the key.
+
+# Where the published data files are fetched to, and a local copy to take them
+# from instead of downloading (null: env MEDIRL_DATA_MIRROR, else the public
+# URLs in config/datasets.yaml).  Checksums are verified either way.
+data_dir: data
+data_mirror: null
+
+# Torch device for training and forecasting: auto (cuda when available), cpu, cuda, cuda:N.
+device: auto
+
+# Splits of each dataset that the study runs (an empty list leaves a dataset out).
+splits:
+  thor_magni: [scenario5]                      # has the height z: all six variants run
+  eth_ucy: [eth, hotel, univ, zara1, zara2]    # no z: variants that need z are "not applicable"
+
+# Named data subsets, drawn reproducibly from the run seed (null count = every window).
+subsets:
+  seed_scale: {train: 100, val: 40, test: 40}    # the replication's 100 training / 40 test windows
+  # TODO(lead): size of the larger subset, chosen from the measured per-job costs
+  # so that the whole default study stays within about 30 min on 2 cores.
+  medium: {train: 1000, val: 200, test: 400}
+
+seeds: [0, 1, 2]
+
+# The base ("original") variant: the paper's network and objective.  Flat keys,
+# each routed by medirl.variant.resolve_variant to the config that owns it
+# (docs/DESIGN.md, "Variant settings"); keys not given take the code defaults.
+base:
+  state_dims: [x, y, z]        # the state includes the pedestrian's height z
+  hidden_sizes: [4096, 2048]   # two hidden layers, as in Fahad et al. 2018
+  activation: relu
+  loss: maxent                 # MaxEnt deep IRL: gradient mu_D - E[mu]
+  learning_rate: 0.001         # Adam, as in the paper
+  batch_size: 32
+  # TODO(lead): epochs/patience from the measured per-job costs (paper: 50 epochs with early stopping).
+  epochs: 10
+  patience: 3
+  n_samples: 20                # sampled forecasts for best-of-20
+  gamma: 0.9                   # discount of soft value iteration (no_discount sets 1.0)
+
+# Ablations: name -> overrides of base.  Exactly these variants run.  Adding an
+# entry adds only its jobs; the finished ones stay valid.
+ablations:
+  original: {}
+  no_hidden_layer: {hidden_sizes: [4096]}      # (1) remove the 2048 layer, keep 4096
+  no_state_dim: {state_dims: [x, y]}           # (2) drop the height z (3-D -> 2-D state)
+  no_discount: {gamma: 1.0}                    # (3) no discounting in soft value iteration
+  leaky_relu: {activation: leaky_relu}         # (4) Leaky ReLU instead of ReLU
+  mse_loss: {loss: mse}                        # (5) mean-squared error instead of MaxEnt
+
+# Statistics of results/tables/summary.csv (medirl.stats.StatsConfig; defaults when empty).
+stats: {}

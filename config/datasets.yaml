@@ -1,0 +1,147 @@
+# Dataset entries (embedded by the workflow config under `datasets:`).
+# Schema of one entry: workflow/schemas/dataset.schema.yaml; code: medirl.data.config.
+# A new delimited-text dataset is one more entry here (files + checksums, columns,
+# unit, time step, splits): no code change.
+datasets:
+  eth_ucy:
+    description: >-
+      ETH (Pellegrini et al., ICCV 2009) and UCY (Lerner et al., Eurographics 2007)
+      in the Social-GAN leave-one-scene-out split (Gupta et al., CVPR 2018), as shipped
+      by Trajectron++ (MIT) at commit 1031c7bd.
+    root: eth_ucy_sgan_split
+    files:
+      - path: LICENSE_Trajectron-plus-plus_MIT.txt
+        url: https://raw.githubusercontent.com/StanfordASL/Trajectron-plus-plus/1031c7bd1a444273af378c1ec1dcca907ba59830/LICENSE
+        sha256: 4fae59f3f316205676490385a76470d7420f8162304306a32d1e668a2f1c3680
+      - path: all_data/biwi_eth.txt
+        url: https://raw.githubusercontent.com/StanfordASL/Trajectron-plus-plus/1031c7bd1a444273af378c1ec1dcca907ba59830/experiments/pedestrians/raw/raw/all_data/biwi_eth.txt
+        sha256: cf8d3fd342a15f409ebc2a1fc76b91a0f06390bd21f1e11410f3859331ab082b
+      - path: train/biwi_eth_train.txt
+        url: https://raw.githubusercontent.com/StanfordASL/Trajectron-plus-plus/1031c7bd1a444273af378c1ec1dcca907ba59830/experiments/pedestrians/raw/raw/train/biwi_eth_train.txt
+        sha256: 7905d1337f8466c3ebcd80e8264158209370e939774a371d215491256128407e
+      - path: val/biwi_eth_val.txt
+        url: https://raw.githubusercontent.com/StanfordASL/Trajectron-plus-plus/1031c7bd1a444273af378c1ec1dcca907ba59830/experiments/pedestrians/raw/raw/val/biwi_eth_val.txt
+        sha256: ed19f8ee52e024788658d70060c1452b991aa506b78ea649c74f79e075ad20b9
+      - path: all_data/biwi_hotel.txt
+        url: https://raw.githubusercontent.com/StanfordASL/Trajectron-plus-plus/1031c7bd1a444273af378c1ec1dcca907ba59830/experiments/pedestrians/raw/raw/all_data/biwi_hotel.txt
+        sha256: 9caa771bb9153d6b809dd0916b6f86761b641e6bbb15e766c1de3133fbbb7fcf
+      - path: train/biwi_hotel_train.txt
+        url: https://raw.githubusercontent.com/StanfordASL/Trajectron-plus-plus/1031c7bd1a444273af378c1ec1dcca907ba59830/experiments/pedestrians/raw/raw/train/biwi_hotel_train.txt
+        sha256: f3f485043273e3d972efd73770df0021ec7d3d5135f60d2e2ca5809f68d6f104
+      - path: val/biwi_hotel_val.txt
+        url: https://raw.githubusercontent.com/StanfordASL/Trajectron-plus-plus/1031c7bd1a444273af378c1ec1dcca907ba59830/experiments/pedestrians/raw/raw/val/biwi_hotel_val.txt
+        sha256: 5c6026c5c6feb81295187e2e063d86197344428811ac2ae98a45bdfb5dfa79ed
+      - path: all_data/crowds_zara01.txt
+        url: https://raw.githubusercontent.com/StanfordASL/Trajectron-plus-plus/1031c7bd1a444273af378c1ec1dcca907ba59830/experiments/pedestrians/raw/raw/all_data/crowds_zara01.txt
+        sha256: 1147a1962a09abfb86f28c6cddcac862e095a0cf129b3016385b69eacdd09d85
+      - path: train/crowds_zara01_train.txt
+        url: https://raw.githubusercontent.com/StanfordASL/Trajectron-plus-plus/1031c7bd1a444273af378c1ec1dcca907ba59830/experiments/pedestrians/raw/raw/train/crowds_zara01_train.txt
+        sha256: 5b2ff1a334f4b3e8595e0ee898874b1795561db7bde97e90cbc4a1382c8c3d56
+      - path: val/crowds_zara01_val.txt
+        url: https://raw.githubusercontent.com/StanfordASL/Trajectron-plus-plus/1031c7bd1a444273af378c1ec1dcca907ba59830/experiments/pedestrians/raw/raw/val/crowds_zara01_val.txt
+        sha256: d5212e4e3289aa44365e5ce34a476ef2a4208c89bd6a29204ece097c7f33c157
+      - path: all_data/crowds_zara02.txt
+        url: https://raw.githubusercontent.com/StanfordASL/Trajectron-plus-plus/1031c7bd1a444273af378c1ec1dcca907ba59830/experiments/pedestrians/raw/raw/all_data/crowds_zara02.txt
+        sha256: 8a649d0f8c9ae75c87c4d23a85f892786b0aa30266e996c7be03e69dafff22ff
+      - path: train/crowds_zara02_train.txt
+        url: https://raw.githubusercontent.com/StanfordASL/Trajectron-plus-plus/1031c7bd1a444273af378c1ec1dcca907ba59830/experiments/pedestrians/raw/raw/train/crowds_zara02_train.txt
+        sha256: 9fd606341135d7d211c3af259c9eb2c25e4c7035efc43d3007ceeef6f954b247
+      - path: val/crowds_zara02_val.txt
+        url: https://raw.githubusercontent.com/StanfordASL/Trajectron-plus-plus/1031c7bd1a444273af378c1ec1dcca907ba59830/experiments/pedestrians/raw/raw/val/crowds_zara02_val.txt
+        sha256: 361949e5655814680e1185bdd23344932f7b6ccc0d7120c34b523495d0fc69f8
+      - path: all_data/crowds_zara03.txt
+        url: https://raw.githubusercontent.com/StanfordASL/Trajectron-plus-plus/1031c7bd1a444273af378c1ec1dcca907ba59830/experiments/pedestrians/raw/raw/all_data/crowds_zara03.txt
+        sha256: 16b3e899932c4baacd07f45013d5b921f90bc5a29eb2b0fe42f4d7c904ac3108
+      - path: train/crowds_zara03_train.txt
+        url: https://raw.githubusercontent.com/StanfordASL/Trajectron-plus-plus/1031c7bd1a444273af378c1ec1dcca907ba59830/experiments/pedestrians/raw/raw/train/crowds_zara03_train.txt
+        sha256: d38a0a6cd1e24adadbb3b15cac97b747e5c6ace2c59d457d805f38a4d91d5a03
+      - path: val/crowds_zara03_val.txt
+        url: https://raw.githubusercontent.com/StanfordASL/Trajectron-plus-plus/1031c7bd1a444273af378c1ec1dcca907ba59830/experiments/pedestrians/raw/raw/val/crowds_zara03_val.txt
+        sha256: 60d464e21fd3851fab146ec3b35d0db4155b3c057f4b46050336eac59314f0f5
+      - path: all_data/students001.txt
+        url: https://raw.githubusercontent.com/StanfordASL/Trajectron-plus-plus/1031c7bd1a444273af378c1ec1dcca907ba59830/experiments/pedestrians/raw/raw/all_data/students001.txt
+        sha256: a6d87f278d94136fe39b8be91555487a29ac77259ae403b9dba2d5c18caf7b5b
+      - path: train/students001_train.txt
+        url: https://raw.githubusercontent.com/StanfordASL/Trajectron-plus-plus/1031c7bd1a444273af378c1ec1dcca907ba59830/experiments/pedestrians/raw/raw/train/students001_train.txt
+        sha256: f41a0a63301e1c15104205c4a1540db477ddc3330ee2801a976d7b9fc238a63e
+      - path: val/students001_val.txt
+        url: https://raw.githubusercontent.com/StanfordASL/Trajectron-plus-plus/1031c7bd1a444273af378c1ec1dcca907ba59830/experiments/pedestrians/raw/raw/val/students001_val.txt
+        sha256: dc8f3147820e80642903041b017292eb03ea5df81ffd2974b47a725d8ffeb394
+      - path: all_data/students003.txt
+        url: https://raw.githubusercontent.com/StanfordASL/Trajectron-plus-plus/1031c7bd1a444273af378c1ec1dcca907ba59830/experiments/pedestrians/raw/raw/all_data/students003.txt
+        sha256: e25798b660634330aa89f8bb259425de720e84d0873902726c1d1f4ccff21d6c
+      - path: train/students003_train.txt
+        url: https://raw.githubusercontent.com/StanfordASL/Trajectron-plus-plus/1031c7bd1a444273af378c1ec1dcca907ba59830/experiments/pedestrians/raw/raw/train/students003_train.txt
+        sha256: 85fe6324e9a0b94acb21617eb0331f543fe5ebf0caee1e253794bca554f35daf
+      - path: val/students003_val.txt
+        url: https://raw.githubusercontent.com/StanfordASL/Trajectron-plus-plus/1031c7bd1a444273af378c1ec1dcca907ba59830/experiments/pedestrians/raw/raw/val/students003_val.txt
+        sha256: b7aa6dcedba0e9036272dc363e2a25e6bb80d7485d75dcb3fff918ce01b10e24
+      - path: all_data/uni_examples.txt
+        url: https://raw.githubusercontent.com/StanfordASL/Trajectron-plus-plus/1031c7bd1a444273af378c1ec1dcca907ba59830/experiments/pedestrians/raw/raw/all_data/uni_examples.txt
+        sha256: 61f432c0ab3070ed0ef150fbeabcd7baf839cab5495a46e6105bd747f0a092a7
+      - path: train/uni_examples_train.txt
+        url: https://raw.githubusercontent.com/StanfordASL/Trajectron-plus-plus/1031c7bd1a444273af378c1ec1dcca907ba59830/experiments/pedestrians/raw/raw/train/uni_examples_train.txt
+        sha256: 06866bea5c2f589094473371e9fb6b653c7af95e5f748434bc1024544c5e1c7a
+      - path: val/uni_examples_val.txt
+        url: https://raw.githubusercontent.com/StanfordASL/Trajectron-plus-plus/1031c7bd1a444273af378c1ec1dcca907ba59830/experiments/pedestrians/raw/raw/val/uni_examples_val.txt
+        sha256: 436dfa865ffab37957e928e227a1b6cc836ab0e6b7652abbf5d06cdf5638dee4
+    scenes: [biwi_eth, biwi_hotel, crowds_zara01, crowds_zara02, crowds_zara03, students001, students003, uni_examples]
+    parts:
+      all: all_data/{scene}.txt
+      train: train/{scene}_train.txt
+      val: val/{scene}_val.txt
+    format:
+      delimiter: "\t"
+      header: false
+      columns: {frame: 0, id: 1, x: 2, y: 3}
+      frame_dt: 0.04        # frame numbers advance by 10 per 0.4 s sample
+      unit: m
+      native_dt: 0.4
+      target_dt: 0.4
+      max_speed: 10.0
+    windowing: sliding      # Social-GAN rule: 20 consecutive frames of each file's frame list
+    min_peds: 1             # a sequence counts when more than one pedestrian is present in all 20
+    neighbours: same_time
+    splits:
+      eth: {kind: leave_out, test_scenes: [biwi_eth]}
+      hotel: {kind: leave_out, test_scenes: [biwi_hotel]}
+      univ: {kind: leave_out, test_scenes: [students001, students003]}
+      zara1: {kind: leave_out, test_scenes: [crowds_zara01]}
+      zara2: {kind: leave_out, test_scenes: [crowds_zara02]}
+  thor_magni:
+    description: >-
+      THÖR-MAGNI Scenario 5 (Schreiter et al., IJRR 2024, doi:10.1177/02783649241274794),
+      LHMP challenge extras (MIT) at commit 366aea8e; 502 tracklets of 20 samples at 0.4 s,
+      z = motion-capture helmet height.
+    root: thor_magni
+    files:
+      - path: Scenario_5.csv
+        url: https://raw.githubusercontent.com/tmralmeida/lhmp-thor-magni-challenge-extras/366aea8ebc012d26c7d3b35cf5f5345c520022a0/data/Scenario_5.csv
+        sha256: 670e86afe65cbef0379cdc09df0175b9d8886effcd785c8532274fe5d463922f
+      - path: goals_positions.csv
+        url: https://raw.githubusercontent.com/tmralmeida/lhmp-thor-magni-challenge-extras/366aea8ebc012d26c7d3b35cf5f5345c520022a0/data/goals_positions.csv
+        sha256: 4d9ad52b2cd6989697e53a584a45e6a6b9b0b1add14f417a0a7ea0508b5aac73
+      - path: maps_offsets.json
+        url: https://raw.githubusercontent.com/tmralmeida/lhmp-thor-magni-challenge-extras/366aea8ebc012d26c7d3b35cf5f5345c520022a0/data/maps/offsets.json
+        sha256: 92f00efc0d70ccb021446c6621d15aa942ada1230c51cbef02693102ef4715d7
+      - path: README_lhmp-thor-magni-challenge-extras.md
+        url: https://raw.githubusercontent.com/tmralmeida/lhmp-thor-magni-challenge-extras/366aea8ebc012d26c7d3b35cf5f5345c520022a0/README.md
+        sha256: f476b6d588e84eb895ff560c18f6bf099a1672b98fb31092f6a5c04b72ef9ab8
+      - path: LICENSE_repo_MIT.txt
+        url: https://raw.githubusercontent.com/tmralmeida/lhmp-thor-magni-challenge-extras/366aea8ebc012d26c7d3b35cf5f5345c520022a0/LICENSE
+        sha256: b744390b861a3d8849050f757338367d0104a021acdcd65bc8a3a583dc2085bf
+    scenes: [Scenario_5]
+    parts:
+      all: "{scene}.csv"
+    format:
+      delimiter: ","
+      header: true
+      columns: {time: Time, id: tracklet_id, x: x, y: y, z: z, agent: ag_id}
+      unit: m
+      native_dt: 0.4
+      target_dt: 0.4
+      max_speed: 10.0
+    windowing: tracklet     # one window per tracklet: first 8 observed, last 12 future
+    neighbours: thor_recordings   # other helmets of the same recording at the same Time
+    splits:
+      scenario5: {kind: random, part: all, test_fraction: 0.3, val_fraction: 0.1, seed: 20240}

@@ -1,0 +1,31 @@
+# Quick study: every ablation of config/config.yaml at the smallest real sizes.
+# Used by the end-to-end test (tests/test_workflow.py); a few minutes on 2 cores:
+#   snakemake --cores 2 --configfile config/quick.yaml
+# Deep-merged over config/config.yaml: lists replace, mappings merge, and an
+# inherited subset set to null is removed.
+
+splits:
+  thor_magni: [scenario5]
+  eth_ucy: [zara1]
+
+subsets:
+  seed_scale: null
+  medium: null
+  tiny: {train: 24, val: 8, test: 12}
+
+seeds: [0]
+
+# Same variants as the default study (inherited), with narrow layers so that
+# each training job takes seconds.
+base:
+  hidden_sizes: [64, 32]
+  epochs: 2
+  patience: 1
+  batch_size: 8
+
+ablations:
+  no_hidden_layer: {hidden_sizes: [64]}   # the ablation's point at quick width: one layer
+
+stats:
+  n_boot: 200
+  n_perm: 200

@@ -1,0 +1,105 @@
+"""``python -m medirl <subcommand>``: the command-line entry point.
+
+Subcommands are registered in ``build_parser`` (argparse sub-parsers), each with a
+``func(args) -> int``; other modules add theirs there.
+
+``baseline``: score a baseline on the full test set of a split::
+
+    python -m medirl baseline --dataset eth_ucy --split eth --method cv \\
+        --data-mirror ../shared/data --json
+
+It fetches (mirror or public URL, checksum-verified) into ``--data-dir``, loads
+the split (cached under ``--cache-dir``), and prints the summary; with ``--json``
+the last line is one JSON object with ``n_windows, ade, fde, nl_ade, nl_fraction``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Sequence
+
+import yaml
+
+from .baselines import BASELINES
+from .data import DataFetchError, fetch_dataset, load_datasets, load_split, resolve_mirror
+from .metrics import per_window_errors, summarise
+
+DEFAULT_CONFIGS = ("config/config.yaml", "config/datasets.yaml")
+
+
+def _read_config(path: str | None) -> tuple[dict, str]:
+    """The config mapping holding ``datasets:`` (explicit path, else the first default that has one)."""
+    candidates = [path] if path else [p for p in DEFAULT_CONFIGS if Path(p).is_file()]
+    for p in candidates:
+        try:
+            with open(p, encoding="utf-8") as fh:
+                cfg = yaml.safe_load(fh) or {}
+        except OSError as exc:
+            raise SystemExit(f"error: cannot read config {p}: {exc}") from exc
+        if isinstance(cfg, dict) and "datasets" in cfg:
+            return cfg, p
+        if path:
+            raise SystemExit(f"error: {p} has no 'datasets:' mapping")
+    raise SystemExit(f"error: no config with a 'datasets:' mapping found (tried {', '.join(DEFAULT_CONFIGS)}); "
+                     "pass --config")
+
+
+def cmd_baseline(args: argparse.Namespace) -> int:
+    cfg, cfg_path = _read_config(args.config)
+    datasets = load_datasets(cfg["datasets"])
+    if args.dataset not in datasets:
+        raise SystemExit(f"error: dataset {args.dataset!r} not in {cfg_path} (have {sorted(datasets)})")
+    ds = datasets[args.dataset]
+    if args.split not in ds.splits:
+        raise SystemExit(f"error: split {args.split!r} not defined for {args.dataset} (have {sorted(ds.splits)})")
+    log = (lambda m: print(m, file=sys.stderr)) if args.json else print
+    mirror = resolve_mirror(args.data_mirror if args.data_mirror is not None else cfg.get("data_mirror"))
+    fetch_dataset(ds, args.data_dir, mirror=mirror, log=log)
+    split = load_split(ds, args.split, args.data_dir, cache_dir=None if args.no_cache else args.cache_dir, log=log)
+    test = split.test
+    pred = BASELINES[args.method](test.obs, horizon=test.fut.shape[1])
+    summary = summarise(per_window_errors(pred, test.fut, window_id=test.window_id))
+    result = {"dataset": args.dataset, "split": args.split, "method": args.method,
+              **{k: summary[k] for k in ("n_windows", "ade", "fde", "nl_ade", "nl_fraction")}}
+    result = {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in result.items()}
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(f"{args.dataset}/{args.split} {args.method}: {result['n_windows']} test windows, "
+              f"ADE {result['ade']:.3f} m, FDE {result['fde']:.3f} m, "
+              f"NL-ADE {result['nl_ade'] if result['nl_ade'] is None else format(result['nl_ade'], '.3f')} m "
+              f"({100 * result['nl_fraction']:.1f} % non-linear)")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="python -m medirl", description=__doc__.split("\n\n")[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("baseline", help="score a baseline (cv, linear) on a split's full test set")
+    p.add_argument("--dataset", required=True, help="dataset entry name, e.g. eth_ucy, thor_magni")
+    p.add_argument("--split", required=True, help="split name, e.g. eth, hotel, univ, zara1, zara2, scenario5")
+    p.add_argument("--method", choices=sorted(BASELINES), default="cv", help="baseline forecaster")
+    p.add_argument("--config", default=None,
+                   help=f"YAML with a 'datasets:' mapping (default: first of {', '.join(DEFAULT_CONFIGS)})")
+    p.add_argument("--data-dir", default="data", help="where dataset files are kept (default: data)")
+    p.add_argument("--data-mirror", default=None,
+                   help="local mirror folder to copy from (default: config data_mirror, else $MEDIRL_DATA_MIRROR)")
+    p.add_argument("--cache-dir", default="resources/windows", help="window cache folder")
+    p.add_argument("--no-cache", action="store_true", help="do not read or write the window cache")
+    p.add_argument("--json", action="store_true", help="print the result as one JSON object on the last line")
+    p.set_defaults(func=cmd_baseline)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (DataFetchError, ValueError) as exc:  # bad data or config: the message says what to fix
+        print(f"error: {exc}", file=sys.stderr)
+        return 2

@@ -1,0 +1,369 @@
+"""Agent-centric lattice MDP and per-state feature channels (``docs/DESIGN.md``, "Lattice").
+
+Lattice and timing model
+------------------------
+Each window gets its own ground-plane lattice, fixed to the pedestrian:
+
+* origin at the last observed position ``p_7``;
+* +x along the observed heading = the last observed displacement ``d_7 = p_7 - p_6``
+  (the most recent earlier displacement longer than ``STILL_DISPLACEMENT`` when the
+  pedestrian stood still, +x of the world when there is none), +y to its left;
+* cell size ``c = max(|d_7|, min_cell_size)`` metres, i.e. the observed speed times
+  ``dt``: one forward move per 0.4 s sample is then exactly constant velocity;
+* actions: stay plus the 8 king moves (:data:`ACTIONS`), deterministic, masked
+  (``next_state = -1``) where the successor would leave the lattice;
+* horizon ``H = 12``: the state after ``t`` moves is the position at future sample
+  ``t`` (time-indexed), so "stay" expresses slowing down or stopping and the side
+  moves express turning;
+* cells ``x in [-cells_back, cells_forward]``, ``y in [-cells_side, cells_side]``.
+
+World coordinates of cell ``(i, j)``: ``origin + c * R @ (i, j)`` with
+``R = [[cos h, -sin h], [sin h, cos h]]`` for heading angle ``h``.
+
+Feature channels (all from the observed past only; ``fut`` is never read here)
+-----------------------------------------------------------------------------
+``coords``  ``coords_x = i / cells_forward``, ``coords_y = j / cells_side`` (agent frame,
+            cell units) and, when ``"z" in state_dims``, ``coords_z`` = the pedestrian's
+            last observed height in metres (the "state dimension" of the z ablation).
+``sam``     Social Affinity Map: every neighbour is extrapolated with its own constant
+            velocity to the time the pedestrian would reach the state (``t_s`` = the
+            least number of king moves from the origin, at least 1) and counted in a
+            polar histogram around the state — ``sam_sectors`` sectors (sector 0 centred
+            on the pedestrian's heading, counter-clockwise) × rings between the
+            ``sam_ring_edges`` (metres; first ring from 0). Channels ``sam_r{ring}_s{sector}``.
+``motion``  ``motion_speed`` observed speed (m/s); ``motion_speed_change`` (m/s²,
+            mean speed of the last two steps minus the first two, over the time between);
+            ``motion_turn`` signed turn rate (rad/step, between the mean displacement
+            of steps 1–3 and of steps 5–7); ``motion_align`` per state, cosine between
+            the state's direction from the origin and the heading (0 at the origin);
+            ``motion_turn_dist`` per state, distance in cells from the state to the
+            constant-speed constant-turn-rate extrapolation at step ``t_s``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+import torch
+
+from medirl.variant import check, parse_config
+
+if TYPE_CHECKING:
+    from medirl.data.windows import Windows
+
+__all__ = [
+    "HORIZON",
+    "ACTIONS",
+    "STILL_DISPLACEMENT",
+    "LatticeConfig",
+    "FeatureConfig",
+    "Lattice",
+    "Geometry",
+    "build_lattice",
+    "window_geometry",
+    "channel_names",
+    "compute_features",
+    "expert_states",
+]
+
+HORIZON = 12
+"""Lattice moves per forecast = future samples per window (one move per 0.4 s sample)."""
+
+ACTIONS = np.array([(0, 0), (1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)], dtype=np.int64)
+"""Action index -> cell step (dx, dy): 0 = stay, 1 = forward, then counter-clockwise."""
+
+STILL_DISPLACEMENT = 0.01
+"""Metres per step below which a displacement gives no heading (standing still: 2.5 cm/s)."""
+
+CHANNEL_GROUPS = ("coords", "sam", "motion")
+STATE_DIMS = ("x", "y", "z")
+
+
+@dataclass(frozen=True)
+class LatticeConfig:
+    """Extent and cell size of the agent-centric lattice."""
+
+    cells_forward: int = 12
+    """Cells ahead of the pedestrian (12 = reachable by 12 forward moves = constant velocity)."""
+    cells_back: int = 2
+    """Cells behind the pedestrian (turning back)."""
+    cells_side: int = 6
+    """Cells to each side of the heading line."""
+    min_cell_size: float = 0.1
+    """Smallest cell edge in metres (cell = observed speed × dt, clamped to this)."""
+
+    def __post_init__(self) -> None:
+        check(self.cells_forward >= 1, "cells_forward", f"must be >= 1, got {self.cells_forward}")
+        check(self.cells_back >= 0, "cells_back", f"must be >= 0, got {self.cells_back}")
+        check(self.cells_side >= 0, "cells_side", f"must be >= 0, got {self.cells_side}")
+        check(self.min_cell_size > 0, "min_cell_size", f"must be > 0 metres, got {self.min_cell_size}")
+
+    @classmethod
+    def from_dict(cls, d: dict, where: str = "lattice") -> "LatticeConfig":
+        return parse_config(cls, d, where)
+
+
+@dataclass(frozen=True)
+class FeatureConfig:
+    """Which per-state feature channels the reward network sees."""
+
+    state_dims: tuple[str, ...] = ("x", "y", "z")
+    """State coordinates in the ``coords`` channel: ``[x, y, z]`` or ``[x, y]`` (z = height)."""
+    channels: tuple[str, ...] = ("coords", "sam", "motion")
+    """Channel groups, any of ``coords``, ``sam``, ``motion``."""
+    sam_sectors: int = 8
+    """Angular sectors of the Social Affinity Map."""
+    sam_ring_edges: tuple[float, ...] = (0.5, 1.0, 2.0)
+    """Outer radii (m) of the SAM rings; the first ring starts at 0."""
+
+    def __post_init__(self) -> None:
+        check(len(self.state_dims) == len(set(self.state_dims)), "state_dims", f"duplicates in {list(self.state_dims)}")
+        check(set(self.state_dims) <= set(STATE_DIMS), "state_dims", f"allowed {list(STATE_DIMS)}, got {list(self.state_dims)}")
+        check({"x", "y"} <= set(self.state_dims), "state_dims", f"must contain x and y, got {list(self.state_dims)}")
+        check(len(self.channels) > 0, "channels", "must name at least one channel group")
+        check(len(self.channels) == len(set(self.channels)), "channels", f"duplicates in {list(self.channels)}")
+        check(set(self.channels) <= set(CHANNEL_GROUPS), "channels", f"allowed {list(CHANNEL_GROUPS)}, got {list(self.channels)}")
+        check(self.sam_sectors >= 1, "sam_sectors", f"must be >= 1, got {self.sam_sectors}")
+        edges = self.sam_ring_edges
+        check(len(edges) >= 1 and all(e > 0 for e in edges) and all(a < b for a, b in zip(edges, edges[1:])),
+              "sam_ring_edges", f"must be positive and increasing, got {list(edges)}")
+
+    @classmethod
+    def from_dict(cls, d: dict, where: str = "features") -> "FeatureConfig":
+        return parse_config(cls, d, where)
+
+
+@dataclass(frozen=True)
+class Lattice:
+    """The lattice MDP shared by every window (only its placement in the world differs)."""
+
+    config: LatticeConfig
+    """The extent it was built from."""
+    coords: np.ndarray
+    """int64 (S, 2) cell coordinates (i forward, j left) of each state."""
+    next_state: torch.Tensor
+    """long (S, A) successor of each state under each of :data:`ACTIONS`; -1 = leaves the lattice."""
+    start_index: int
+    """State index of cell (0, 0), where every window starts."""
+    steps_to_reach: np.ndarray
+    """int64 (S,) least number of king moves from the start, clipped to [1, HORIZON] (the SAM time t_s)."""
+
+    @property
+    def n_states(self) -> int:
+        return len(self.coords)
+
+    def index_of(self, cells: np.ndarray) -> np.ndarray:
+        """State index of integer cells ``(..., 2)``; -1 outside the lattice."""
+        cfg = self.config
+        i, j = cells[..., 0], cells[..., 1]
+        inside = (i >= -cfg.cells_back) & (i <= cfg.cells_forward) & (j >= -cfg.cells_side) & (j <= cfg.cells_side)
+        index = (i + cfg.cells_back) * (2 * cfg.cells_side + 1) + (j + cfg.cells_side)
+        return np.where(inside, index, -1)
+
+
+def build_lattice(cfg: LatticeConfig) -> Lattice:
+    """Enumerate the cells row-major in (i, j) and tabulate the masked king-move transitions."""
+    ii, jj = np.meshgrid(np.arange(-cfg.cells_back, cfg.cells_forward + 1),
+                         np.arange(-cfg.cells_side, cfg.cells_side + 1), indexing="ij")
+    coords = np.stack([ii.ravel(), jj.ravel()], axis=1).astype(np.int64)
+    partial = Lattice(config=cfg, coords=coords, next_state=torch.empty(0), start_index=-1,
+                      steps_to_reach=np.empty(0, dtype=np.int64))
+    successors = partial.index_of(coords[:, None, :] + ACTIONS[None, :, :])
+    start = int(partial.index_of(np.zeros(2, dtype=np.int64)))
+    steps = np.clip(np.abs(coords).max(axis=1), 1, HORIZON)
+    return Lattice(config=cfg, coords=coords, next_state=torch.from_numpy(successors), start_index=start,
+                   steps_to_reach=steps)
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """Where each window's lattice lies in the world."""
+
+    origin: np.ndarray
+    """float64 (N, 2) last observed position (world metres)."""
+    rotation: np.ndarray
+    """float64 (N, 2, 2) agent frame -> world rotation; column 0 = heading, column 1 = its left normal."""
+    cell_size: np.ndarray
+    """float64 (N,) cell edge in metres."""
+
+    def to_world(self, cell_xy: np.ndarray) -> np.ndarray:
+        """Cell coordinates ``(N, ..., 2)`` (may be fractional) -> world metres ``(N, ..., 2)``."""
+        n = len(self.origin)
+        flat = cell_xy.reshape(n, -1, 2) * self.cell_size[:, None, None]
+        world = np.einsum("nij,nkj->nki", self.rotation, flat) + self.origin[:, None, :]
+        return world.reshape(cell_xy.shape)
+
+    def to_cells(self, world_xy: np.ndarray) -> np.ndarray:
+        """World metres ``(N, ..., 2)`` -> fractional cell coordinates ``(N, ..., 2)`` (inverse of :meth:`to_world`)."""
+        n = len(self.origin)
+        flat = world_xy.reshape(n, -1, 2) - self.origin[:, None, :]
+        local = np.einsum("nji,nkj->nki", self.rotation, flat) / self.cell_size[:, None, None]
+        return local.reshape(world_xy.shape)
+
+
+def _headings(displacements: np.ndarray) -> np.ndarray:
+    """Unit heading per window from ``(N, 7, 2)`` displacements: the latest one of at
+    least :data:`STILL_DISPLACEMENT` metres, +x of the world if none is."""
+    length = np.linalg.norm(displacements, axis=-1)
+    moving = length >= STILL_DISPLACEMENT
+    # Index of the last moving step (argmax over the reversed mask finds the first True).
+    last = displacements.shape[1] - 1 - np.argmax(moving[:, ::-1], axis=1)
+    rows = np.arange(len(displacements))
+    chosen = displacements[rows, last]
+    heading = chosen / np.maximum(length[rows, last], 1e-12)[:, None]
+    heading[~moving.any(axis=1)] = (1.0, 0.0)
+    return heading
+
+
+def window_geometry(windows: "Windows", cfg: LatticeConfig) -> Geometry:
+    """Origin, heading rotation and speed-scaled cell size of each window (module docstring)."""
+    obs = windows.obs[:, :, :2]
+    displacements = np.diff(obs, axis=1)
+    heading = _headings(displacements)
+    rotation = np.stack([heading, np.stack([-heading[:, 1], heading[:, 0]], axis=1)], axis=2)
+    cell = np.maximum(np.linalg.norm(displacements[:, -1], axis=-1), cfg.min_cell_size)
+    return Geometry(origin=obs[:, -1].copy(), rotation=rotation, cell_size=cell)
+
+
+def channel_names(cfg: FeatureConfig) -> list[str]:
+    """Names of the channels :func:`compute_features` returns, in order."""
+    names: list[str] = []
+    for group in cfg.channels:
+        if group == "coords":
+            names += [f"coords_{d}" for d in cfg.state_dims]
+        elif group == "sam":
+            names += [f"sam_r{r}_s{s}" for r in range(len(cfg.sam_ring_edges)) for s in range(cfg.sam_sectors)]
+        else:
+            names += ["motion_speed", "motion_speed_change", "motion_turn", "motion_align", "motion_turn_dist"]
+    return names
+
+
+def _turn_rate(displacements: np.ndarray) -> np.ndarray:
+    """Signed turn rate (rad/step) between the mean displacement of steps 1–3 and of 5–7;
+    0 where either mean is shorter than :data:`STILL_DISPLACEMENT` (no reliable direction)."""
+    early = displacements[:, 0:3].mean(axis=1)
+    late = displacements[:, 4:7].mean(axis=1)
+    angle = np.arctan2(early[:, 0] * late[:, 1] - early[:, 1] * late[:, 0], (early * late).sum(axis=1))
+    valid = (np.linalg.norm(early, axis=1) >= STILL_DISPLACEMENT) & (np.linalg.norm(late, axis=1) >= STILL_DISPLACEMENT)
+    # The two means are 4 steps apart (centres at steps 2 and 6).
+    return np.where(valid, angle / 4.0, 0.0)
+
+
+def _sam(windows: "Windows", lattice: Lattice, geometry: Geometry, cfg: FeatureConfig) -> np.ndarray:
+    """Social Affinity Map counts ``(N, S, rings * sectors)`` (module docstring)."""
+    n, s = len(windows), lattice.n_states
+    n_rings, n_sectors = len(cfg.sam_ring_edges), cfg.sam_sectors
+    n_bins = n_rings * n_sectors
+    nb = windows.neighbours[..., :2]  # (N, M, 8, 2)
+    if nb.shape[1] == 0:
+        return np.zeros((n, s, n_bins))
+    last, prev = nb[:, :, -1], nb[:, :, -2]
+    # A neighbour seen only at the last time gets zero velocity rather than being dropped.
+    velocity = np.where(np.isnan(prev), 0.0, last - prev)
+    # Neighbours in the agent frame (metres) at the SAM times of the states: (N, M, S, 2).
+    t = lattice.steps_to_reach.astype(np.float64)
+    world = last[:, :, None, :] + t[None, None, :, None] * velocity[:, :, None, :]
+    local = np.einsum("nji,nmsj->nmsi", geometry.rotation, world - geometry.origin[:, None, None, :])
+    state_pos = lattice.coords[None, :, :] * geometry.cell_size[:, None, None]  # (N, S, 2) metres
+    rel = local - state_pos[:, None, :, :]
+    dist = np.hypot(rel[..., 0], rel[..., 1])
+    valid = ~np.isnan(dist)
+    angle = np.where(valid, np.arctan2(rel[..., 1], rel[..., 0]), 0.0)  # absent neighbours: any finite value
+    sector = np.floor((angle + np.pi / n_sectors) / (2 * np.pi / n_sectors)).astype(np.int64) % n_sectors
+    ring = np.searchsorted(np.asarray(cfg.sam_ring_edges), dist, side="left")  # d <= edge_k -> ring k
+    valid &= ring < n_rings
+    flat = (np.arange(n)[:, None, None] * s + np.arange(s)[None, None, :]) * n_bins + ring * n_sectors + sector
+    counts = np.bincount(flat[valid], minlength=n * s * n_bins)
+    return counts.reshape(n, s, n_bins).astype(np.float64)
+
+
+def _motion(windows: "Windows", lattice: Lattice, geometry: Geometry) -> np.ndarray:
+    """Motion cue channels ``(N, S, 5)`` (module docstring)."""
+    n, s = len(windows), lattice.n_states
+    displacements = np.diff(windows.obs[:, :, :2], axis=1)  # (N, 7, 2)
+    step_len = np.linalg.norm(displacements, axis=-1)
+    speed = step_len[:, -1] / windows.dt
+    # Mean speed of steps 6-7 minus steps 1-2; their centres are 5 steps apart.
+    speed_change = (step_len[:, -2:].mean(axis=1) - step_len[:, :2].mean(axis=1)) / windows.dt / (5 * windows.dt)
+    turn = _turn_rate(displacements)
+    coords = lattice.coords.astype(np.float64)
+    radius = np.linalg.norm(coords, axis=1)
+    align = np.divide(coords[:, 0], radius, out=np.zeros(s), where=radius > 0)
+    # Constant speed (one cell per step) and constant turn rate: point k = sum_{j=1..k} (cos jw, sin jw).
+    k = np.arange(1, HORIZON + 1)
+    steps = np.stack([np.cos(k[None, :] * turn[:, None]), np.sin(k[None, :] * turn[:, None])], axis=-1)
+    path = np.cumsum(steps, axis=1)  # (N, H, 2), path[:, k-1] = position after k moves
+    target = path[:, lattice.steps_to_reach - 1]  # (N, S, 2)
+    turn_dist = np.linalg.norm(coords[None] - target, axis=-1)
+    per_window = np.stack([speed, speed_change, turn], axis=1)[:, None, :].repeat(s, axis=1)
+    return np.concatenate([per_window, np.broadcast_to(align, (n, s))[..., None], turn_dist[..., None]], axis=-1)
+
+
+def compute_features(windows: "Windows", lattice: Lattice, cfg: FeatureConfig,
+                     chunk_size: int = 512) -> tuple[np.ndarray, list[str]]:
+    """Per-state features ``float32 (N, S, C)`` and their channel names (module docstring).
+
+    Reads ``windows.obs`` and ``windows.neighbours`` only — never ``windows.fut`` —
+    so no future information can leak into the reward. Computed in chunks of
+    ``chunk_size`` windows to bound the ``(windows × neighbours × states)`` temporaries.
+
+    Raises:
+        ValueError: when ``coords`` with ``z`` is requested on windows without height.
+    """
+    wants_z = "coords" in cfg.channels and "z" in cfg.state_dims
+    if wants_z and not windows.has_z:
+        raise ValueError("features.state_dims contains 'z' but these windows have no height (has_z is false); "
+                         "use state_dims [x, y] for this dataset")
+    names = channel_names(cfg)
+    geometry = window_geometry(windows, lattice.config)
+    out = np.empty((len(windows), lattice.n_states, len(names)), dtype=np.float32)
+    coords = lattice.coords / np.array([lattice.config.cells_forward, max(lattice.config.cells_side, 1)])
+    for lo in range(0, len(windows), chunk_size):
+        part = windows.take(np.arange(lo, min(lo + chunk_size, len(windows))))
+        geo = Geometry(geometry.origin[lo:lo + len(part)], geometry.rotation[lo:lo + len(part)],
+                       geometry.cell_size[lo:lo + len(part)])
+        blocks = []
+        for group in cfg.channels:
+            if group == "coords":
+                xy = np.broadcast_to(coords, (len(part), lattice.n_states, 2))
+                blocks.append(xy)
+                if wants_z:
+                    height = part.obs[:, -1, 2]
+                    blocks.append(np.broadcast_to(height[:, None, None], (len(part), lattice.n_states, 1)))
+            elif group == "sam":
+                blocks.append(_sam(part, lattice, geo, cfg))
+            else:
+                blocks.append(_motion(part, lattice, geo))
+        out[lo:lo + len(part)] = np.concatenate(blocks, axis=-1)
+    if not np.isfinite(out).all():
+        raise ValueError("compute_features: non-finite feature values (NaN in the observed positions?)")
+    return out, names
+
+
+def expert_states(windows: "Windows", lattice: Lattice, geometry: Geometry) -> tuple[np.ndarray, np.ndarray]:
+    """Project the demonstrated future onto a feasible lattice path (greedy).
+
+    Starting at the origin cell, each step ``t = 1..H`` takes the available action whose
+    successor is nearest (Euclidean, in cell units of the agent frame) to the true
+    position at future sample ``t``; ties go to the lower action index (stay first).
+
+    Returns:
+        ``states`` int64 (N, H+1) (``states[:, 0]`` = start) and ``actions`` int64 (N, H).
+    """
+    target = geometry.to_cells(windows.fut[:, :, :2])  # (N, H, 2)
+    next_state = lattice.next_state.numpy()
+    n = len(windows)
+    state = np.full(n, lattice.start_index, dtype=np.int64)
+    states, actions = [state], []
+    for t in range(HORIZON):
+        succ = next_state[state]  # (N, A)
+        succ_xy = lattice.coords[np.maximum(succ, 0)].astype(np.float64)
+        dist = np.linalg.norm(succ_xy - target[:, t, None, :], axis=-1)
+        dist[succ < 0] = np.inf
+        action = np.argmin(dist, axis=1)
+        state = succ[np.arange(n), action]
+        states.append(state)
+        actions.append(action)
+    return np.stack(states, axis=1), np.stack(actions, axis=1)

@@ -1,0 +1,91 @@
+"""Plain per-state Python-loop reference of the MaxEnt recursions in :mod:`medirl.mdp`.
+
+This is the oracle: a literal transcription of the equations, one state and one
+action at a time, in Python floats (double precision). The test suite compares
+the vectorised implementation against it, and ``python -m medirl.bench`` times
+it as the "straightforward implementation" baseline. It is deliberately not
+vectorised; do not use it for real work.
+
+Conventions are those of :mod:`medirl.mdp` (``next_state[s][a] = -1`` marks an
+unavailable action)::
+
+    V_H(s)    = R(s)
+    Q_t(s, a) = R(s) + gamma * V_{t+1}(next_state[s][a])
+    V_t(s)    = log sum_a exp Q_t(s, a)             (available actions only)
+    log pi_t(a | s) = Q_t(s, a) - V_t(s)            t = 0 .. H-1
+    D_0 = start,  D_{t+1}(s') = sum_{s, a : next_state[s][a] = s'} D_t(s) pi_t(a | s)
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+__all__ = [
+    "soft_value_iteration_loops",
+    "state_distribution_per_step_loops",
+    "state_visitation_loops",
+]
+
+
+def _logsumexp(values: list[float]) -> float:
+    """``log sum_i exp(v_i)`` shifted by the maximum so large magnitudes do not overflow."""
+    top = max(values)
+    return top + math.log(sum(math.exp(v - top) for v in values))
+
+
+def soft_value_iteration_loops(
+    reward: Sequence[float], next_state: Sequence[Sequence[int]], horizon: int, gamma: float
+) -> list[list[list[float]]]:
+    """Soft value iteration for one reward vector; returns ``log_policy[t][s][a]``.
+
+    Unavailable actions get ``-inf``. Every state must have an available action.
+    """
+    n_states = len(reward)
+    value = [float(r) for r in reward]  # V_H = R
+    log_policy_reversed = []
+    for _ in range(horizon):
+        log_policy_t = []
+        new_value = []
+        for s in range(n_states):
+            q = [
+                reward[s] + gamma * value[s_next] if s_next >= 0 else -math.inf
+                for s_next in next_state[s]
+            ]
+            v = _logsumexp([q_a for q_a in q if q_a != -math.inf])
+            new_value.append(v)
+            log_policy_t.append([q_a - v if q_a != -math.inf else -math.inf for q_a in q])
+        log_policy_reversed.append(log_policy_t)
+        value = new_value
+    log_policy_reversed.reverse()
+    return log_policy_reversed
+
+
+def state_distribution_per_step_loops(
+    log_policy: Sequence[Sequence[Sequence[float]]],
+    next_state: Sequence[Sequence[int]],
+    start: Sequence[float],
+) -> list[list[float]]:
+    """Forward pass for one start distribution; returns ``D[t][s]`` for t = 0..H."""
+    n_states = len(start)
+    distribution = [float(p) for p in start]
+    steps = [distribution]
+    for log_policy_t in log_policy:
+        new_distribution = [0.0] * n_states
+        for s in range(n_states):
+            for a, s_next in enumerate(next_state[s]):
+                if s_next >= 0:
+                    new_distribution[s_next] += distribution[s] * math.exp(log_policy_t[s][a])
+        distribution = new_distribution
+        steps.append(distribution)
+    return steps
+
+
+def state_visitation_loops(
+    log_policy: Sequence[Sequence[Sequence[float]]],
+    next_state: Sequence[Sequence[int]],
+    start: Sequence[float],
+) -> list[float]:
+    """Expected visits ``sum_{t=0..H} D_t(s)`` for one start distribution."""
+    steps = state_distribution_per_step_loops(log_policy, next_state, start)
+    return [sum(step[s] for step in steps) for s in range(len(start))]

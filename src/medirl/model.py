@@ -1,0 +1,146 @@
+"""Reward networks ``R = g(phi, theta)`` (Wulfmeier et al. 2015, Sec. 3; Fahad et al. 2018).
+
+Two architectures, chosen by ``ModelConfig.architecture``:
+
+``dense`` (the paper's, default)
+    input = the window's state features -> hidden ``hidden_sizes`` (4096 -> 2048) ->
+    one reward per state (S outputs), activation after every hidden layer.
+    The input is the per-state feature map pooled onto a coarser grid: the lattice is
+    cut into blocks of ``dense_pool`` × ``dense_pool`` cells and each channel is
+    averaged per block, then flattened (blocks × channels). ``dense_pool = 1`` feeds
+    the full S × C map. Why pool: with S ≈ 200 states and C ≈ 32 channels the full
+    map has ~6 000 inputs, and a 6 000 × 4096 first layer alone is 25 M weights, which
+    makes the paper-width network too slow to train on a laptop CPU; blocks of 3 × 3
+    cells keep ~800 inputs while every hidden and output layer keeps the paper's width.
+``cellwise`` (Wulfmeier's fully convolutional net with 1 × 1 kernels)
+    the same MLP ``C -> hidden_sizes -> 1`` applied to every state's feature vector.
+    Cheap only at small widths (e.g. ``[64, 32]``): its cost scales with S × width².
+
+Both normalise the input with per-channel mean and standard deviation of the training
+features, held as buffers (``feature_mean``, ``feature_std``) so they travel in the
+state dict and load with ``torch.load(weights_only=True)``. Pooling with weights that
+sum to one commutes with that affine normalisation, so the network pools first
+(:meth:`RewardNet.reduce`, cheaper) and normalises the pooled values
+(:meth:`RewardNet.normalise`); training stores the reduced inputs once.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from torch import nn
+
+from medirl.variant import check, parse_config
+
+__all__ = ["ModelConfig", "RewardNet", "build_reward_net", "pooling_matrix"]
+
+ARCHITECTURES = ("dense", "cellwise")
+ACTIVATIONS = {"relu": nn.ReLU, "leaky_relu": nn.LeakyReLU}
+
+
+@dataclass(frozen=True)
+class ModelConfig:
+    """Reward network architecture."""
+
+    architecture: str = "dense"
+    """``dense`` (paper: features -> hidden -> S rewards) or ``cellwise`` (per-state MLP)."""
+    hidden_sizes: tuple[int, ...] = (4096, 2048)
+    """Hidden layer widths, input side first; empty = linear reward."""
+    activation: str = "relu"
+    """``relu`` or ``leaky_relu`` (negative slope 0.01) after every hidden layer."""
+    dense_pool: int = 3
+    """Dense input only: block edge in cells over which per-state features are averaged."""
+
+    def __post_init__(self) -> None:
+        check(self.architecture in ARCHITECTURES, "architecture", f"allowed {list(ARCHITECTURES)}, got {self.architecture!r}")
+        check(all(h >= 1 for h in self.hidden_sizes), "hidden_sizes", f"widths must be >= 1, got {list(self.hidden_sizes)}")
+        check(self.activation in ACTIVATIONS, "activation", f"allowed {list(ACTIVATIONS)}, got {self.activation!r}")
+        check(self.dense_pool >= 1, "dense_pool", f"must be >= 1, got {self.dense_pool}")
+
+    @classmethod
+    def from_dict(cls, d: dict, where: str = "model") -> "ModelConfig":
+        return parse_config(cls, d, where)
+
+
+def pooling_matrix(state_coords: np.ndarray, block: int) -> torch.Tensor:
+    """``(B, S)`` float32 matrix averaging the states of each ``block`` × ``block`` cell block.
+
+    Blocks tile the lattice from its lowest (i, j) corner; rows sum to one.
+    """
+    shifted = state_coords - state_coords.min(axis=0)
+    block_xy = shifted // block
+    n_cols = int(block_xy[:, 1].max()) + 1
+    block_id = block_xy[:, 0] * n_cols + block_xy[:, 1]
+    _, block_index = np.unique(block_id, return_inverse=True)
+    member = np.zeros((block_index.max() + 1, len(state_coords)), dtype=np.float32)
+    member[block_index, np.arange(len(state_coords))] = 1.0
+    return torch.from_numpy(member / member.sum(axis=1, keepdims=True))
+
+
+def _mlp(n_in: int, hidden: tuple[int, ...], n_out: int, activation: type[nn.Module]) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    for width in hidden:
+        layers += [nn.Linear(n_in, width), activation()]
+        n_in = width
+    layers.append(nn.Linear(n_in, n_out))
+    return nn.Sequential(*layers)
+
+
+class RewardNet(nn.Module):
+    """Per-window reward over the lattice states from per-state features (module docstring)."""
+
+    def __init__(self, cfg: ModelConfig, n_channels: int, state_coords: np.ndarray) -> None:
+        super().__init__()
+        self.architecture = cfg.architecture
+        self.n_states = len(state_coords)
+        self.n_channels = n_channels
+        self.register_buffer("feature_mean", torch.zeros(n_channels))
+        self.register_buffer("feature_std", torch.ones(n_channels))
+        activation = ACTIVATIONS[cfg.activation]
+        if cfg.architecture == "dense":
+            self.register_buffer("pool", pooling_matrix(state_coords, cfg.dense_pool))
+            self.body = _mlp(self.pool.shape[0] * n_channels, cfg.hidden_sizes, self.n_states, activation)
+        else:
+            self.register_buffer("pool", None)
+            self.body = _mlp(n_channels, cfg.hidden_sizes, 1, activation)
+
+    def set_normalisation(self, mean: torch.Tensor, std: torch.Tensor) -> None:
+        """Store training-set channel statistics; a constant channel (std 0) is only centred."""
+        self.feature_mean.copy_(mean)
+        self.feature_std.copy_(torch.where(std > 1e-8, std, torch.ones_like(std)))
+
+    def reduce(self, features: torch.Tensor) -> torch.Tensor:
+        """Raw features ``(N, S, C)`` -> raw network input: dense ``(N, B, C)`` block means, cellwise unchanged."""
+        if features.shape[1:] != (self.n_states, self.n_channels):
+            raise ValueError(f"features have shape {tuple(features.shape[1:])} per window, "
+                             f"the network expects ({self.n_states}, {self.n_channels})")
+        if self.pool is None:
+            return features
+        return torch.einsum("bs,nsc->nbc", self.pool, features)
+
+    def normalise(self, reduced: torch.Tensor) -> torch.Tensor:
+        """Per-channel standardisation of :meth:`reduce`'s output (last axis = channels)."""
+        return (reduced - self.feature_mean) / self.feature_std
+
+    def reward_from_encoded(self, encoded: torch.Tensor) -> torch.Tensor:
+        """``normalise(reduce(features))`` -> reward ``(N, S)``."""
+        if self.pool is None:
+            return self.body(encoded).squeeze(-1)
+        return self.body(encoded.flatten(1))
+
+    def forward(self, features: torch.Tensor) -> torch.Tensor:
+        """Features ``(N, S, C)`` -> reward ``(N, S)``."""
+        return self.reward_from_encoded(self.normalise(self.reduce(features)))
+
+
+def build_reward_net(model_cfg: ModelConfig, n_channels: int, state_coords: np.ndarray) -> RewardNet:
+    """The reward network for ``n_channels`` features over the states at ``state_coords`` (S, 2).
+
+    Parameters are initialised from torch's global generator: seed it first
+    (``torch.manual_seed``) for a reproducible initialisation.
+    """
+    if n_channels < 1:
+        raise ValueError(f"n_channels must be >= 1, got {n_channels}")
+    return RewardNet(model_cfg, n_channels, np.asarray(state_coords))

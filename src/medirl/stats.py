@@ -1,0 +1,505 @@
+"""Statistics of the ablation study: per-window error files -> tables.
+
+The unit of evidence is the per-window error (``results/eval/.../seed{seed}.csv``,
+columns fixed in docs/DESIGN.md). Two tables are derived from them:
+
+* :func:`aggregate_metrics` -> ``metrics.csv``: one row per
+  (dataset, split, subset, method, seed), the window means of every metric.
+* :func:`summary_table` -> ``summary.csv``: one row per
+  (dataset, split, subset, method, metric) with the mean over seeds and windows, its
+  95 % CI from a hierarchical bootstrap (seeds, then windows within a seed), and for
+  every reference method (``original`` and the constant-velocity anchor ``cv`` by
+  default) the paired difference ``method - reference`` with its bootstrap CI, the
+  Wilcoxon signed-rank p, a sign-flip permutation p, the Holm-adjusted p across the
+  methods compared with that reference, Cohen's d_z and the matched-pairs
+  rank-biserial correlation.
+
+Sign convention everywhere: a difference is ``method - reference`` in metres, so a
+negative difference means the method has the *lower* error.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from scipy import stats as sps
+
+#: Columns of a per-window error file, in order (docs/DESIGN.md).
+EVAL_COLUMNS = ("window_id", "ade", "fde", "nonlinear", "ade_best20", "fde_best20", "accuracy")
+#: Wildcards parsed from an eval path ``{dataset}/{split}/{subset}/{method}/seed{seed}.csv``.
+KEYS = ("dataset", "split", "subset", "method", "seed")
+#: A block shares windows: every method of a block is scored on the same windows per seed.
+BLOCK = ("dataset", "split", "subset")
+#: Metrics that get bootstrap CIs and paired comparisons in ``summary.csv``.
+SUMMARY_METRICS = ("ade", "fde", "ade_best20", "fde_best20")
+#: Columns of ``metrics.csv`` after the keys (the contract of ``medirl.metrics.summarise``).
+METRIC_COLUMNS = ("n_windows", "ade", "fde", "nl_ade", "nl_fraction", "ade_best20", "fde_best20", "accuracy")
+
+# Rows of one bootstrap chunk times windows: bounds the (rows, windows) count matrix to
+# about 32 MB of float64 whatever the number of windows (univ has 24 334 per seed).
+_CHUNK_CELLS = 1 << 22
+
+
+@dataclass(frozen=True)
+class StatsConfig:
+    """Settings of the statistics (config key ``stats``)."""
+
+    n_boot: int = 2000
+    """Hierarchical bootstrap replicates per block (percentile CIs)."""
+    n_perm: int = 2000
+    """Sign-flip permutations per block for the permutation p-value check."""
+    ci_level: float = 0.95
+    """Coverage of every confidence interval."""
+    rng_seed: int = 20240613
+    """Seed of the bootstrap/permutation generator; each block derives its own stream from it."""
+    references: tuple[str, ...] = ("original", "cv")
+    """Methods every other method is compared with (paired); missing ones are skipped."""
+
+    def __post_init__(self) -> None:
+        if self.n_boot < 100:
+            raise ValueError(f"n_boot must be >= 100 for a percentile CI, got {self.n_boot}")
+        if self.n_perm < 0:
+            raise ValueError(f"n_perm must be >= 0, got {self.n_perm}")
+        if not 0.5 < self.ci_level < 1.0:
+            raise ValueError(f"ci_level must lie in (0.5, 1), got {self.ci_level}")
+
+    @classmethod
+    def from_dict(cls, d: Mapping | None, where: str = "stats") -> "StatsConfig":
+        """Build from a config mapping; unknown keys or bad values raise ValueError naming ``where.key``."""
+        d = dict(d or {})
+        fields = {f.name: f for f in dataclasses.fields(cls)}
+        unknown = sorted(set(d) - set(fields))
+        if unknown:
+            raise ValueError(f"{where}: unknown key(s) {unknown}; allowed: {sorted(fields)}")
+        kwargs = {}
+        for key, value in d.items():
+            try:
+                if key == "references":
+                    if isinstance(value, str) or not all(isinstance(v, str) for v in value):
+                        raise TypeError("expected a list of method names")
+                    kwargs[key] = tuple(value)
+                elif key == "ci_level":
+                    kwargs[key] = float(value)
+                else:
+                    if isinstance(value, bool) or int(value) != value:
+                        raise TypeError("expected an integer")
+                    kwargs[key] = int(value)
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"{where}.{key}: bad value {value!r} ({exc})") from None
+        try:
+            return cls(**kwargs)
+        except ValueError as exc:
+            raise ValueError(f"{where}: {exc}") from None
+
+
+# --------------------------------------------------------------------------- loading
+
+
+def parse_eval_path(path: str | os.PathLike) -> dict:
+    """Wildcards of ``.../{dataset}/{split}/{subset}/{method}/seed{seed}.csv`` (root-agnostic)."""
+    p = Path(path)
+    parts = p.parts
+    if len(parts) < 5 or p.suffix != ".csv" or not p.stem.startswith("seed") or not p.stem[4:].isdigit():
+        raise ValueError(f"{path}: not an eval file path '.../{{dataset}}/{{split}}/{{subset}}/{{method}}/seed{{N}}.csv'")
+    dataset, split, subset, method = parts[-5:-1]
+    return {"dataset": dataset, "split": split, "subset": subset, "method": method, "seed": int(p.stem[4:])}
+
+
+def read_eval_file(path: str | os.PathLike) -> pd.DataFrame:
+    """Read and validate one per-window error file; errors name the file and CSV line.
+
+    Rules: exactly the DESIGN.md columns; unique ``window_id``; ``ade``/``fde`` finite and
+    >= 0; ``nonlinear`` 0/1; ``ade_best20``/``fde_best20``/``accuracy`` either blank on
+    every row (baselines) or finite on every row, so means never silently skip windows.
+    """
+    try:
+        df = pd.read_csv(path, dtype={"window_id": str})
+    except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
+        raise ValueError(f"{path}: cannot read per-window errors ({exc})") from None
+    if tuple(df.columns) != EVAL_COLUMNS:
+        raise ValueError(f"{path}: columns {list(df.columns)} != expected {list(EVAL_COLUMNS)}")
+    if df.empty:
+        raise ValueError(f"{path}: no windows")
+
+    def line(mask: np.ndarray) -> int:  # header is line 1
+        return int(np.flatnonzero(mask)[0]) + 2
+
+    dup = df["window_id"].duplicated().to_numpy()
+    if dup.any():
+        raise ValueError(f"{path}, line {line(dup)}: duplicate window_id {df['window_id'].iloc[line(dup) - 2]!r}")
+    for col in ("ade", "fde"):
+        v = pd.to_numeric(df[col], errors="coerce").to_numpy(float)
+        bad = ~np.isfinite(v) | (v < 0)
+        if bad.any():
+            raise ValueError(f"{path}, line {line(bad)}: {col} must be a finite distance >= 0")
+        df[col] = v
+    nl = pd.to_numeric(df["nonlinear"].replace({"True": 1, "False": 0, True: 1, False: 0}), errors="coerce")
+    bad = ~nl.isin([0, 1]).to_numpy()
+    if bad.any():
+        raise ValueError(f"{path}, line {line(bad)}: nonlinear must be 0/1")
+    df["nonlinear"] = nl.astype(bool)
+    for col in ("ade_best20", "fde_best20", "accuracy"):
+        v = pd.to_numeric(df[col], errors="coerce").to_numpy(float)
+        finite = np.isfinite(v)
+        if finite.any() and not finite.all():
+            raise ValueError(f"{path}, line {line(~finite)}: {col} is blank here but set on other rows")
+        df[col] = v
+    return df
+
+
+def load_per_window(paths: Iterable[str | os.PathLike]) -> pd.DataFrame:
+    """Concatenate per-window error files into one long frame: KEYS + EVAL_COLUMNS."""
+    frames = []
+    for path in paths:
+        df = read_eval_file(path)
+        for key, value in parse_eval_path(path).items():
+            df[key] = value
+        frames.append(df)
+    if not frames:
+        raise ValueError("no per-window error files given")
+    out = pd.concat(frames, ignore_index=True)
+    dup = out.duplicated(list(KEYS) + ["window_id"])
+    if dup.any():
+        row = out.loc[dup.idxmax(), list(KEYS)].to_dict()
+        raise ValueError(f"the same (dataset, split, subset, method, seed) was given twice: {row}")
+    return out[list(KEYS) + list(EVAL_COLUMNS)]
+
+
+# ----------------------------------------------------------------------- aggregation
+
+
+def summarise_windows(df: pd.DataFrame) -> dict:
+    """Window means of one (dataset, split, subset, method, seed), the metrics.csv columns.
+
+    ``nl_ade`` is the mean ADE over the windows flagged non-linear (Social-GAN rule) and
+    ``nl_fraction`` the flagged share, reported together because 53-91 % of test futures
+    are flagged and NL-ADE is then close to ADE. NaN where undefined (no flagged window;
+    best-of-20 and accuracy for baselines).
+    """
+    nl = df["nonlinear"].to_numpy(bool)
+    ade = df["ade"].to_numpy(float)
+    return {
+        "n_windows": int(len(df)),
+        "ade": float(ade.mean()),
+        "fde": float(df["fde"].mean()),
+        "nl_ade": float(ade[nl].mean()) if nl.any() else math.nan,
+        "nl_fraction": float(nl.mean()),
+        "ade_best20": float(df["ade_best20"].mean()),
+        "fde_best20": float(df["fde_best20"].mean()),
+        "accuracy": float(df["accuracy"].mean()),
+    }
+
+
+def aggregate_metrics(per_window: pd.DataFrame, out_csv: str | os.PathLike | None = None) -> pd.DataFrame:
+    """``metrics.csv``: one row per (dataset, split, subset, method, seed), sorted by the keys."""
+    rows = [
+        {**dict(zip(KEYS, key)), **summarise_windows(group)}
+        for key, group in per_window.groupby(list(KEYS), sort=True)
+    ]
+    table = pd.DataFrame(rows, columns=list(KEYS) + list(METRIC_COLUMNS))
+    if out_csv is not None:
+        _write_csv(table, out_csv)
+    return table
+
+
+# ------------------------------------------------------------------ core statistics
+
+
+def hierarchical_bootstrap(groups: Sequence[np.ndarray], n_boot: int, rng: np.random.Generator) -> np.ndarray:
+    """Two-level bootstrap of the mean of seed means; returns replicates of shape (n_boot, K).
+
+    ``groups[s]`` is the (n_s, K) matrix of seed s (rows = windows, columns = quantities
+    that share those windows). One replicate draws S seeds with replacement, then, for
+    every drawn seed independently, n_s windows with replacement, and averages the S
+    resampled window means -- the estimator of :func:`seed_mean` applied to the
+    resample. All K columns use the same draws, so the replicate of a difference of two
+    columns is the paired bootstrap of that difference.
+
+    Vectorised: each (replicate, slot) row of a seed becomes a row of window counts
+    (``bincount`` of the draws) and its means are one matrix product with the seed's
+    values, in chunks that bound memory.
+    """
+    S = len(groups)
+    if S == 0:
+        raise ValueError("hierarchical_bootstrap needs at least one seed")
+    K = groups[0].shape[1]
+    seed_draw = rng.integers(0, S, size=(n_boot, S))
+    total = np.zeros((n_boot, K))
+    for s, values in enumerate(groups):
+        values = np.asarray(values, dtype=float)
+        n = values.shape[0]
+        if values.ndim != 2 or values.shape[1] != K or n == 0:
+            raise ValueError(f"seed {s}: values must be a non-empty (n, {K}) matrix, got {values.shape}")
+        replicate = np.nonzero(seed_draw == s)[0]  # one entry per (replicate, slot) drawing seed s
+        step = max(1, _CHUNK_CELLS // n)
+        for start in range(0, replicate.size, step):
+            rows = replicate[start : start + step]
+            m = rows.size
+            draws = rng.integers(0, n, size=(m, n)) + (np.arange(m) * n)[:, None]
+            counts = np.bincount(draws.ravel(), minlength=m * n).reshape(m, n).astype(float)
+            # add.at: the same replicate can draw seed s in several slots.
+            np.add.at(total, rows, counts @ values / n)
+    return total / S
+
+
+def seed_mean(groups: Sequence[np.ndarray]) -> np.ndarray:
+    """Mean over seeds of the per-seed window mean (each seed weighted equally), shape (K,)."""
+    return np.mean([np.asarray(g, dtype=float).mean(axis=0) for g in groups], axis=0)
+
+
+def percentile_ci(replicates: np.ndarray, level: float = 0.95) -> tuple[np.ndarray, np.ndarray]:
+    """Percentile bootstrap interval per column: the (1-level)/2 and (1+level)/2 quantiles."""
+    alpha = (1.0 - level) / 2.0
+    lo, hi = np.quantile(replicates, [alpha, 1.0 - alpha], axis=0)
+    return lo, hi
+
+
+def wilcoxon_p(d: np.ndarray) -> float:
+    """Two-sided Wilcoxon signed-rank p of paired differences (zeros dropped, Wilcoxon 1945).
+
+    All-zero differences carry no evidence of a shift: p = 1.
+    """
+    d = np.asarray(d, dtype=float)
+    if not np.any(d != 0):
+        return 1.0
+    return float(sps.wilcoxon(d, zero_method="wilcox", alternative="two-sided").pvalue)
+
+
+def sign_flip_p(D: np.ndarray, n_perm: int, rng: np.random.Generator) -> np.ndarray:
+    """Two-sided sign-flip permutation p of the mean paired difference, per column of D (n, K).
+
+    Under H0 (differences symmetric about 0) every sign pattern is equally likely;
+    p = (1 + #{|mean(sign * d)| >= |mean(d)|}) / (n_perm + 1) (Phipson & Smyth 2010),
+    so p is never 0. One sign matrix serves every column (chunked matrix products).
+    """
+    D = np.asarray(D, dtype=float)
+    n, K = D.shape
+    if n_perm == 0:
+        return np.full(K, np.nan)
+    observed = np.abs(D.mean(axis=0))
+    # A relative tolerance so that flips reproducing |mean| up to rounding count as ties.
+    threshold = observed * (1 - 1e-12)
+    exceed = np.zeros(K)
+    step = max(1, _CHUNK_CELLS // n)
+    for start in range(0, n_perm, step):
+        m = min(step, n_perm - start)
+        signs = rng.integers(0, 2, size=(m, n)).astype(float) * 2.0 - 1.0
+        exceed += (np.abs(signs @ D / n) >= threshold).sum(axis=0)
+    return (1.0 + exceed) / (n_perm + 1.0)
+
+
+def cohens_dz(d: np.ndarray) -> float:
+    """Cohen's d_z = mean(d) / sd(d) (sample sd, ddof=1) of paired differences; NaN if sd = 0."""
+    d = np.asarray(d, dtype=float)
+    if d.size < 2:
+        return math.nan
+    sd = d.std(ddof=1)
+    return float(d.mean() / sd) if sd > 0 else math.nan
+
+
+def rank_biserial(d: np.ndarray) -> float:
+    """Matched-pairs rank-biserial correlation r = (R+ - R-) / (R+ + R-) (Kerby 2014).
+
+    R+ / R- are the sums of the ranks of |d| over the positive / negative non-zero
+    differences; r in [-1, 1], positive when the method's errors are mostly larger.
+    """
+    d = np.asarray(d, dtype=float)
+    d = d[d != 0]
+    if d.size == 0:
+        return 0.0
+    ranks = sps.rankdata(np.abs(d))
+    r_plus, r_minus = ranks[d > 0].sum(), ranks[d < 0].sum()
+    return float((r_plus - r_minus) / (r_plus + r_minus))
+
+
+def holm(pvalues: Sequence[float]) -> np.ndarray:
+    """Holm (1979) step-down adjusted p-values; NaN entries stay NaN and do not count in m.
+
+    Sorted ascending p_(1..m): adj_(i) = max_{j<=i} min(1, (m - j + 1) p_(j)).
+    """
+    p = np.asarray(pvalues, dtype=float)
+    out = np.full(p.shape, np.nan)
+    ok = np.flatnonzero(np.isfinite(p))
+    if ok.size == 0:
+        return out
+    order = ok[np.argsort(p[ok], kind="stable")]
+    m = order.size
+    scaled = np.minimum(1.0, (m - np.arange(m)) * p[order])
+    out[order] = np.maximum.accumulate(scaled)
+    return out
+
+
+def direction(lo: float, hi: float) -> str:
+    """Reading of a CI of ``method - reference``: 'lower' / 'higher' error, or 'inconclusive'."""
+    if not (np.isfinite(lo) and np.isfinite(hi)):
+        return "n/a"
+    if hi < 0:
+        return "lower"
+    if lo > 0:
+        return "higher"
+    return "inconclusive"
+
+
+def min_exact_p_over_seeds(n_seeds: int) -> float:
+    """Smallest two-sided p of an exact paired test (sign / signed-rank) over n seed pairs: 2 / 2**n."""
+    return min(1.0, 2.0 / 2.0**n_seeds)
+
+
+def seed_count_note(n_seeds: int, ci_level: float = 0.95) -> str:
+    """A plain-language statement of what ``n_seeds`` seeds can and cannot show."""
+    pmin = min_exact_p_over_seeds(n_seeds)
+    reach = (
+        f"can never reach p < 0.05 (its smallest two-sided p is 2/2^{n_seeds} = {pmin:.4g})"
+        if pmin >= 0.05
+        else f"can reach at best p = 2/2^{n_seeds} = {pmin:.4g} (two-sided)"
+    )
+    return (
+        f"This study trained {n_seeds} seed(s) per variant. An exact paired test over the "
+        f"{n_seeds} per-seed means {reach}, so the tests pair individual test windows "
+        "(same seed, same window) instead. Those window-level p-values treat windows as "
+        "independent and ignore how much a result changes when the network is retrained "
+        "with another seed, so they overstate the evidence. The primary evidence is "
+        f"therefore the {ci_level:.0%} confidence interval of the paired difference from the "
+        "hierarchical bootstrap, which resamples seeds and then windows within a seed; with "
+        f"only {n_seeds} seeds its seed level draws from {n_seeds} values, so even that "
+        "interval is rough, and a difference whose interval includes 0 is reported as "
+        "inconclusive, not as 'no effect'."
+    )
+
+
+# ------------------------------------------------------------------- summary table
+
+
+def _block_matrices(block: pd.DataFrame, where: str) -> tuple[list[int], list[str], dict[str, list[np.ndarray]]]:
+    """Per seed, the (windows, methods) matrix of each metric, windows aligned by window_id.
+
+    Pairing is by (seed, window_id): every method must have been scored on exactly the
+    reference windows of that seed, otherwise a comparison would mix windows (the
+    protocol pitfall that moves constant velocity on ETH by half a metre).
+    """
+    methods = sorted(block["method"].unique())
+    seeds = sorted(int(s) for s in block["seed"].unique())
+    per_metric: dict[str, list[np.ndarray]] = {m: [] for m in SUMMARY_METRICS}
+    for seed in seeds:
+        at_seed = block[block["seed"] == seed]
+        windows = None
+        for method in methods:
+            ids = at_seed.loc[at_seed["method"] == method, "window_id"]
+            if ids.empty:
+                raise ValueError(f"{where}: method {method!r} has no results for seed {seed}")
+            if windows is None:
+                windows, first = set(ids), method
+            elif set(ids) != windows:
+                raise ValueError(
+                    f"{where}, seed {seed}: methods {first!r} and {method!r} were scored on different "
+                    "windows; paired comparisons need identical windows"
+                )
+        for metric in SUMMARY_METRICS:
+            wide = at_seed.pivot(index="window_id", columns="method", values=metric)[methods].sort_index()
+            per_metric[metric].append(wide.to_numpy(float))
+    return seeds, methods, per_metric
+
+
+def summary_table(
+    per_window: pd.DataFrame,
+    cfg: StatsConfig | None = None,
+    out_csv: str | os.PathLike | None = None,
+) -> pd.DataFrame:
+    """``summary.csv``: mean, CI and paired comparisons per (dataset, split, subset, method, metric).
+
+    Columns: the BLOCK keys, ``method, metric, n_seeds, n_windows`` (windows summed over
+    seeds), ``mean, ci_lo, ci_hi`` (mean of seed means and its hierarchical-bootstrap
+    percentile CI), then for every reference ``r`` in ``cfg.references`` that the block
+    has: ``vs_r_diff, vs_r_diff_lo, vs_r_diff_hi`` (mean of ``method - r`` over seeds and
+    windows with its paired hierarchical-bootstrap CI), ``vs_r_p_wilcoxon`` (signed-rank
+    test on the pooled window differences), ``vs_r_p_perm`` (sign-flip permutation p of
+    the mean difference), ``vs_r_p_holm`` (Holm over all methods compared with r within
+    the block and metric), ``vs_r_dz``, ``vs_r_rank_biserial``, ``vs_r_n_pairs`` and
+    ``vs_r_direction`` (lower/higher/inconclusive from the CI). Rows of r itself and
+    metrics a method does not have (best-of-20 of baselines) hold NaN.
+    """
+    cfg = cfg or StatsConfig()
+    rows = []
+    for block_idx, (key, block) in enumerate(per_window.groupby(list(BLOCK), sort=True)):
+        where = "/".join(str(k) for k in key)
+        seeds, methods, per_metric = _block_matrices(block, where)
+        # A stream per block (derived from the block's position) keeps results
+        # independent of how many other blocks there are before it in the data.
+        rng = np.random.default_rng([cfg.rng_seed, block_idx])
+        # Bootstrap every (metric, method) column with the same draws, so paired
+        # differences are column differences of the replicates.
+        stacked = [np.concatenate([per_metric[m][i] for m in SUMMARY_METRICS], axis=1) for i in range(len(seeds))]
+        present = np.all([np.isfinite(g).all(axis=0) for g in stacked], axis=0)
+        safe = [np.where(present, g, 0.0) for g in stacked]
+        reps = hierarchical_bootstrap(safe, cfg.n_boot, rng)
+        point = seed_mean(safe)
+        lo, hi = percentile_ci(reps, cfg.ci_level)
+        pooled = np.concatenate(safe, axis=0)  # (total windows, columns), seeds stacked
+        n_windows = pooled.shape[0]
+        col = {(metric, meth): i * len(methods) + j for i, metric in enumerate(SUMMARY_METRICS) for j, meth in enumerate(methods)}
+
+        block_rows = {}
+        for (metric, meth), c in col.items():
+            row = dict(zip(BLOCK, key), method=meth, metric=metric, n_seeds=len(seeds), n_windows=n_windows)
+            ok = bool(present[c])
+            row.update(mean=point[c] if ok else math.nan, ci_lo=lo[c] if ok else math.nan, ci_hi=hi[c] if ok else math.nan)
+            block_rows[(metric, meth)] = row
+
+        for ref in cfg.references:
+            if ref not in methods:
+                continue
+            pairs = [(metric, meth) for metric in SUMMARY_METRICS for meth in methods
+                     if meth != ref and present[col[(metric, meth)]] and present[col[(metric, ref)]]]
+            diffs = np.stack([pooled[:, col[p]] - pooled[:, col[(p[0], ref)]] for p in pairs], axis=1) if pairs else np.zeros((n_windows, 0))
+            p_perm = sign_flip_p(diffs, cfg.n_perm, rng) if pairs else []
+            for k, (metric, meth) in enumerate(pairs):
+                c, r = col[(metric, meth)], col[(metric, ref)]
+                d_lo, d_hi = percentile_ci(reps[:, c] - reps[:, r], cfg.ci_level)
+                d = diffs[:, k]
+                block_rows[(metric, meth)].update({
+                    f"vs_{ref}_diff": point[c] - point[r],
+                    f"vs_{ref}_diff_lo": float(d_lo),
+                    f"vs_{ref}_diff_hi": float(d_hi),
+                    f"vs_{ref}_p_wilcoxon": wilcoxon_p(d),
+                    f"vs_{ref}_p_perm": float(p_perm[k]),
+                    f"vs_{ref}_dz": cohens_dz(d),
+                    f"vs_{ref}_rank_biserial": rank_biserial(d),
+                    f"vs_{ref}_n_pairs": int(d.size),
+                    f"vs_{ref}_direction": direction(float(d_lo), float(d_hi)),
+                })
+            # Holm family: every method compared with this reference, per metric.
+            for metric in SUMMARY_METRICS:
+                fam = [block_rows[(metric, meth)] for meth in methods if (metric, meth) in pairs]
+                for row, adj in zip(fam, holm([row[f"vs_{ref}_p_wilcoxon"] for row in fam])):
+                    row[f"vs_{ref}_p_holm"] = float(adj)
+        rows.extend(block_rows.values())
+
+    columns = list(BLOCK) + ["method", "metric", "n_seeds", "n_windows", "mean", "ci_lo", "ci_hi"]
+    for ref in cfg.references:
+        columns += [f"vs_{ref}_{s}" for s in ("diff", "diff_lo", "diff_hi", "p_wilcoxon", "p_perm", "p_holm",
+                                               "dz", "rank_biserial", "n_pairs", "direction")]
+    table = pd.DataFrame(rows).reindex(columns=columns)
+    for ref in cfg.references:  # counts stay integers although reference rows are blank
+        table[f"vs_{ref}_n_pairs"] = table[f"vs_{ref}_n_pairs"].astype("Int64")
+    order = {m: i for i, m in enumerate(SUMMARY_METRICS)}
+    table = table.sort_values(list(BLOCK) + ["metric", "method"], key=lambda s: s.map(order) if s.name == "metric" else s)
+    table = table.reset_index(drop=True)
+    if out_csv is not None:
+        _write_csv(table, out_csv)
+    return table
+
+
+def _write_csv(table: pd.DataFrame, path: str | os.PathLike) -> None:
+    """Atomic CSV write (tmp + rename) so an interrupted job never leaves a half table."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    table.to_csv(tmp, index=False, float_format="%.6g")
+    os.replace(tmp, path)

@@ -1,0 +1,288 @@
+"""Training the reward network with the MaxEnt (or mse) objective.
+
+Objectives (``TrainConfig.loss``), per window, with ``log pi_t`` from
+:func:`medirl.mdp.soft_value_iteration` on the network's reward and the
+demonstration projected onto the lattice (:func:`medirl.features.expert_states`):
+
+``maxent``
+    expert-path negative log-likelihood ``L = -sum_{t=0..H-1} log pi_t(a_t | s_t)``,
+    averaged over the windows of a batch. At ``gamma = 1`` the policy is the MaxEnt
+    path distribution ``P(path) ∝ exp(sum_t R(s_t))`` and ``dL/dR = E[mu] - mu_D``
+    (expected minus demonstrated state visitation; Wulfmeier et al. 2015, Eq. 8 with
+    the sign of a loss), which autograd back-propagates into the network. At
+    ``gamma < 1`` it is the exact likelihood of the demonstrated actions under the
+    discounted soft policy.
+``mse``
+    mean squared error between the expected state visitation ``E[mu]``
+    (:func:`medirl.mdp.state_visitation`, visits summed over t = 0..H) and the
+    demonstrated visitation ``mu_D`` (visits of the projected path), averaged over
+    states and windows — the "visitation" reading of the replication's MSE ablation.
+
+Optimisation: Adam (learning rate, weight decay) over shuffled mini-batches, one
+validation pass per epoch, early stopping after ``patience`` epochs without a lower
+validation loss, best weights restored. Determinism: the initialisation is drawn
+from ``torch.manual_seed(seed)`` inside a forked RNG (the caller's global state is
+untouched) on the CPU, shuffling from its own ``torch.Generator``; on CPU the same
+seed and thread count give bit-identical losses.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+import os
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Callable
+
+import numpy as np
+import torch
+
+from medirl.features import HORIZON, build_lattice, compute_features, expert_states, window_geometry
+from medirl.mdp import soft_value_iteration, state_visitation
+from medirl.model import RewardNet, build_reward_net
+from medirl.variant import check, parse_config
+
+if TYPE_CHECKING:
+    from medirl.data.windows import Windows
+    from medirl.variant import Variant
+
+__all__ = ["TrainConfig", "TrainResult", "train_variant", "save_checkpoint", "load_checkpoint",
+           "prepare_inputs", "batch_loss"]
+
+LOSSES = ("maxent", "mse")
+FEATURE_CHUNK = 2048
+"""Windows per feature chunk (bounds the (windows × states × channels) temporaries)."""
+EVAL_CHUNK = 1024
+"""Windows per forward pass when computing the validation loss."""
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Objective and optimiser."""
+
+    loss: str = "maxent"
+    """``maxent`` (expert-path NLL; gradient E[mu] - mu_D) or ``mse`` (visitation squared error)."""
+    gamma: float = 0.9
+    """Discount of soft value iteration, in (0, 1]; the ``no_discount`` ablation sets 1."""
+    learning_rate: float = 0.001
+    """Adam step size (paper: 0.001)."""
+    weight_decay: float = 0.0
+    """Adam L2 weight decay (the prior log P(theta) of the MaxEnt objective)."""
+    batch_size: int = 32
+    """Windows per mini-batch (paper appendix: 32)."""
+    epochs: int = 50
+    """Most epochs (paper appendix: 50, with early stopping)."""
+    patience: int = 5
+    """Stop after this many epochs without a lower validation loss."""
+
+    def __post_init__(self) -> None:
+        check(self.loss in LOSSES, "loss", f"allowed {list(LOSSES)}, got {self.loss!r}")
+        check(0.0 < self.gamma <= 1.0, "gamma", f"must lie in (0, 1], got {self.gamma}")
+        check(self.learning_rate > 0, "learning_rate", f"must be > 0, got {self.learning_rate}")
+        check(self.weight_decay >= 0, "weight_decay", f"must be >= 0, got {self.weight_decay}")
+        check(self.batch_size >= 1, "batch_size", f"must be >= 1, got {self.batch_size}")
+        check(self.epochs >= 1, "epochs", f"must be >= 1, got {self.epochs}")
+        check(self.patience >= 1, "patience", f"must be >= 1, got {self.patience}")
+
+    @classmethod
+    def from_dict(cls, d: dict, where: str = "train") -> "TrainConfig":
+        return parse_config(cls, d, where)
+
+
+@dataclass
+class TrainResult:
+    """What :func:`train_variant` returns."""
+
+    state_dict: dict[str, torch.Tensor]
+    """Best weights (and normalisation buffers), on the CPU."""
+    metadata: dict
+    """JSON-able: variant, channel_names, n_states, seed, epochs_run, best_epoch, train_seconds, ..."""
+    history: list[dict]
+    """One row per epoch: ``epoch`` (1-based), ``train_loss``, ``val_loss``."""
+
+
+def prepare_inputs(net: RewardNet, windows: "Windows", variant: "Variant") -> tuple[torch.Tensor, list[str]]:
+    """Raw (un-normalised) network inputs ``net.reduce(features)`` for all windows, on the CPU.
+
+    Features are computed chunk by chunk so the full ``(N, S, C)`` map of a large
+    split never has to be held at once when the dense network pools it.
+    """
+    lattice = build_lattice(variant.lattice)
+    parts, names = [], []
+    for lo in range(0, len(windows), FEATURE_CHUNK):
+        part = windows.take(np.arange(lo, min(lo + FEATURE_CHUNK, len(windows))))
+        features, names = compute_features(part, lattice, variant.features)
+        with torch.no_grad():
+            parts.append(net.reduce(torch.from_numpy(features).to(net.feature_mean.device)).cpu())
+    return torch.cat(parts), names
+
+
+def _channel_stats(reduced: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Per-channel mean and std (float64 accumulation) over every window and state/block."""
+    flat = reduced.reshape(-1, reduced.shape[-1]).double()
+    return flat.mean(dim=0).float(), flat.std(dim=0, correction=0).float()
+
+
+def _expert(windows: "Windows", variant: "Variant") -> tuple[torch.Tensor, torch.Tensor]:
+    lattice = build_lattice(variant.lattice)
+    states, actions = expert_states(windows, lattice, window_geometry(windows, variant.lattice))
+    return torch.from_numpy(states), torch.from_numpy(actions)
+
+
+def batch_loss(net: RewardNet, encoded: torch.Tensor, states: torch.Tensor, actions: torch.Tensor,
+               next_state: torch.Tensor, start_index: int, cfg: TrainConfig) -> torch.Tensor:
+    """Mean objective over a batch (module docstring); ``states`` (B, H+1), ``actions`` (B, H)."""
+    reward = net.reward_from_encoded(encoded)
+    log_policy = soft_value_iteration(reward, next_state, HORIZON, cfg.gamma)  # (B, H, S, A)
+    batch = torch.arange(len(states), device=states.device)[:, None]
+    if cfg.loss == "maxent":
+        steps = torch.arange(HORIZON, device=states.device)[None, :]
+        return -log_policy[batch, steps, states[:, :HORIZON], actions].sum(dim=1).mean()
+    start = torch.zeros(reward.shape[-1], device=reward.device, dtype=reward.dtype)
+    start[start_index] = 1.0
+    expected = state_visitation(log_policy, next_state, start)
+    demonstrated = torch.zeros_like(expected).scatter_add_(1, states, torch.ones_like(states, dtype=expected.dtype))
+    return ((expected - demonstrated) ** 2).mean()
+
+
+def _evaluate(net: RewardNet, encoded: torch.Tensor, states: torch.Tensor, actions: torch.Tensor,
+              next_state: torch.Tensor, start_index: int, cfg: TrainConfig) -> float:
+    """Window-weighted mean loss over a whole set, without gradients."""
+    total = 0.0
+    with torch.no_grad():
+        for lo in range(0, len(encoded), EVAL_CHUNK):
+            sl = slice(lo, lo + EVAL_CHUNK)
+            loss = batch_loss(net, encoded[sl], states[sl], actions[sl], next_state, start_index, cfg)
+            total += float(loss) * len(encoded[sl])
+    return total / len(encoded)
+
+
+def train_variant(train: "Windows", val: "Windows", variant: "Variant", seed: int, device: torch.device,
+                  progress: Callable[[str], None] = print) -> TrainResult:
+    """Train ``variant``'s reward network on ``train``, early-stopping on ``val``.
+
+    Returns the best-validation weights (training loss decides when ``val`` is empty),
+    the metadata for ``model.json`` and the per-epoch history.
+    """
+    if len(train) == 0:
+        raise ValueError("train_variant: the training set is empty")
+    if variant.requires_z and not train.has_z:
+        raise ValueError("train_variant: the variant needs the height z (state_dims has z) but the data has none")
+    cfg = variant.train
+    started = time.perf_counter()
+    lattice = build_lattice(variant.lattice)
+    n_channels = len(compute_features(train.take([0]), lattice, variant.features)[1])
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(seed)
+        net = build_reward_net(variant.model, n_channels, lattice.coords)
+    net.to(device)
+    x_train, names = prepare_inputs(net, train, variant)
+    net.set_normalisation(*(t.to(device) for t in _channel_stats(x_train)))
+    x_train = net.normalise(x_train.to(device))
+    s_train, a_train = (t.to(device) for t in _expert(train, variant))
+    has_val = len(val) > 0
+    if has_val:
+        x_val = net.normalise(prepare_inputs(net, val, variant)[0].to(device))
+        s_val, a_val = (t.to(device) for t in _expert(val, variant))
+    next_state = lattice.next_state.to(device)
+    # The fused kernel is ~4x faster than the per-tensor loop on a 12 M-parameter net
+    # (the paper-width layers) and is elementwise, hence just as deterministic.
+    optimiser = torch.optim.Adam(net.parameters(), lr=cfg.learning_rate, weight_decay=cfg.weight_decay, fused=True)
+    generator = torch.Generator().manual_seed(seed)
+    history: list[dict] = []
+    best = (math.inf, 0, copy.deepcopy(net.state_dict()))
+    for epoch in range(1, cfg.epochs + 1):
+        epoch_start = time.perf_counter()
+        net.train()
+        order = torch.randperm(len(x_train), generator=generator).to(device)
+        total = 0.0
+        for lo in range(0, len(order), cfg.batch_size):
+            idx = order[lo:lo + cfg.batch_size]
+            loss = batch_loss(net, x_train[idx], s_train[idx], a_train[idx], next_state, lattice.start_index, cfg)
+            optimiser.zero_grad(set_to_none=True)
+            loss.backward()
+            optimiser.step()
+            total += float(loss.detach()) * len(idx)
+        train_loss = total / len(order)
+        net.eval()
+        val_loss = (_evaluate(net, x_val, s_val, a_val, next_state, lattice.start_index, cfg)
+                    if has_val else math.nan)
+        history.append({"epoch": epoch, "train_loss": train_loss, "val_loss": val_loss})
+        monitored = val_loss if has_val else train_loss
+        if not math.isfinite(monitored):
+            raise FloatingPointError(f"train_variant: non-finite loss at epoch {epoch} ({monitored})")
+        if monitored < best[0]:
+            best = (monitored, epoch, copy.deepcopy(net.state_dict()))
+        progress(f"epoch {epoch}/{cfg.epochs} train_loss {train_loss:.4f} val_loss {val_loss:.4f} "
+                 f"best_epoch {best[1]} ({time.perf_counter() - epoch_start:.1f} s)")
+        if epoch - best[1] >= cfg.patience:
+            progress(f"early stop: no lower {'validation' if has_val else 'training'} loss for {cfg.patience} epochs")
+            break
+    state_dict = {k: v.detach().cpu().clone() for k, v in best[2].items()}
+    metadata = {
+        "variant": variant.to_dict(),
+        "channel_names": names,
+        "n_channels": n_channels,
+        "n_states": lattice.n_states,
+        "seed": seed,
+        "epochs_run": len(history),
+        "best_epoch": best[1],
+        "best_loss": best[0],
+        "monitored": "val_loss" if has_val else "train_loss",
+        "n_train": len(train),
+        "n_val": len(val),
+        "train_seconds": time.perf_counter() - started,
+        "torch_version": torch.__version__,
+        "device": str(device),
+    }
+    return TrainResult(state_dict=state_dict, metadata=metadata, history=history)
+
+
+def _atomic_write(path: Path, write: Callable[[str], None]) -> None:
+    """``write(tmp_path)`` then rename over ``path``: readers see the old file or the new one."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def save_checkpoint(result: TrainResult, pt_path: str | Path, json_path: str | Path) -> None:
+    """Write the state dict (``torch.save``) and the metadata (JSON), each atomically."""
+    _atomic_write(Path(pt_path), lambda tmp: torch.save(result.state_dict, tmp))
+
+    def write_json(tmp: str) -> None:
+        with open(tmp, "w") as fh:
+            json.dump(result.metadata, fh, indent=2, sort_keys=True)
+
+    _atomic_write(Path(json_path), write_json)
+
+
+def load_checkpoint(pt_path: str | Path, json_path: str | Path, device: torch.device
+                    ) -> tuple[RewardNet, "Variant", dict]:
+    """Rebuild the network from the JSON metadata and load the weights with ``weights_only=True``."""
+    from medirl.variant import Variant  # at call time: medirl.variant imports this module's TrainConfig
+
+    with open(json_path) as fh:
+        metadata = json.load(fh)
+    for key in ("variant", "channel_names", "n_states"):
+        if key not in metadata:
+            raise ValueError(f"{json_path}: checkpoint metadata lacks {key!r}")
+    variant = Variant.from_dict(metadata["variant"], where=f"{json_path}:variant")
+    lattice = build_lattice(variant.lattice)
+    if lattice.n_states != metadata["n_states"]:
+        raise ValueError(f"{json_path}: n_states {metadata['n_states']} does not match the lattice "
+                         f"of its variant ({lattice.n_states})")
+    net = build_reward_net(variant.model, len(metadata["channel_names"]), lattice.coords)
+    state_dict = torch.load(pt_path, map_location="cpu", weights_only=True)
+    net.load_state_dict(state_dict)
+    return net.to(device).eval(), variant, metadata

@@ -1,0 +1,192 @@
+"""Model variants: the flat ``base`` + ``ablations`` settings routed to concept configs.
+
+The study config gives one flat mapping of base settings and, per ablation, a flat
+mapping of overrides (``docs/DESIGN.md``, "Variant settings"). :func:`resolve_variant`
+merges them and routes every key to the concept config that owns a field of that
+name:
+
+=====================  ==========================================================
+concept config         keys
+=====================  ==========================================================
+``LatticeConfig``      cells_forward, cells_back, cells_side, min_cell_size
+``FeatureConfig``      state_dims, channels, sam_sectors, sam_ring_edges
+``ModelConfig``        architecture, hidden_sizes, activation, dense_pool
+``TrainConfig``        loss, gamma, learning_rate, weight_decay, batch_size, epochs, patience
+``PredictConfig``      n_samples
+=====================  ==========================================================
+
+A key no concept owns is an error naming ``where`` and the key, so a typo in an
+ablation can never silently run the base model.
+
+This module also holds :func:`parse_config`, the one ``from_dict`` implementation
+every concept config uses (type coercion from YAML/JSON values, unknown-key and
+range checks with the key path in the message). The concept modules import it;
+this module imports them only inside functions, which keeps the import graph
+acyclic (``train`` needs :class:`Variant`, :class:`Variant` needs ``TrainConfig``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import typing
+from dataclasses import dataclass
+from typing import Any, Mapping, TypeVar
+
+__all__ = ["ConfigError", "check", "parse_config", "Variant", "resolve_variant"]
+
+T = TypeVar("T")
+
+
+class ConfigError(ValueError):
+    """A bad value for one field; ``key`` names the field (no key path yet)."""
+
+    def __init__(self, key: str, message: str) -> None:
+        super().__init__(f"{key}: {message}")
+        self.key = key
+        self.message = message
+
+
+def _coerce(value: Any, annotation: Any, key: str) -> Any:
+    """Convert a YAML/JSON value to the field's annotated type (lists become tuples).
+
+    Booleans are rejected where a number is expected: YAML reads ``yes`` as True and
+    ``True == 1`` would otherwise pass as an integer.
+    """
+    origin = typing.get_origin(annotation)
+    if origin is tuple:
+        (item_type, _ellipsis) = typing.get_args(annotation)
+        if isinstance(value, (str, bytes)) or not isinstance(value, (list, tuple)):
+            raise ConfigError(key, f"expected a list, got {value!r}")
+        return tuple(_coerce(v, item_type, f"{key}[{i}]") for i, v in enumerate(value))
+    if annotation is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(key, f"expected an integer, got {value!r}")
+        return value
+    if annotation is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise ConfigError(key, f"expected a finite number, got {value!r}")
+        return float(value)
+    if annotation is str:
+        if not isinstance(value, str):
+            raise ConfigError(key, f"expected a string, got {value!r}")
+        return value
+    raise TypeError(f"unsupported config field type {annotation!r} for {key}")  # programming error
+
+
+def parse_config(cls: type[T], d: Mapping[str, Any] | None, where: str) -> T:
+    """Build the frozen config dataclass ``cls`` from mapping ``d``.
+
+    Unknown keys, values of the wrong type and values the class's ``validate()``
+    rejects all raise ``ValueError`` of the form ``"{where}.{key}: ..."``.
+    Missing keys take the field defaults.
+    """
+    if d is None:
+        d = {}
+    if not isinstance(d, Mapping):
+        raise ValueError(f"{where}: expected a mapping, got {type(d).__name__}")
+    hints = typing.get_type_hints(cls)
+    names = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(d) - names)
+    if unknown:
+        raise ValueError(f"{where}: unknown key(s) {unknown}; allowed: {sorted(names)}")
+    try:
+        kwargs = {k: _coerce(v, hints[k], k) for k, v in d.items()}
+        return cls(**kwargs)
+    except ConfigError as err:
+        raise ValueError(f"{where}.{err.key}: {err.message}") from None
+
+
+def check(condition: bool, key: str, message: str) -> None:
+    """Raise :class:`ConfigError` for ``key`` unless ``condition`` holds (used by ``validate``)."""
+    if not condition:
+        raise ConfigError(key, message)
+
+
+def _concepts() -> dict[str, type]:
+    """Concept name -> config class, in routing order (imported here to avoid an import cycle)."""
+    from medirl.features import FeatureConfig, LatticeConfig
+    from medirl.model import ModelConfig
+    from medirl.predict import PredictConfig
+    from medirl.train import TrainConfig
+
+    return {
+        "lattice": LatticeConfig,
+        "features": FeatureConfig,
+        "model": ModelConfig,
+        "train": TrainConfig,
+        "predict": PredictConfig,
+    }
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One fully resolved model variant: every setting a training/forecast job needs."""
+
+    lattice: Any
+    """``medirl.features.LatticeConfig``: lattice extent and cell size."""
+    features: Any
+    """``medirl.features.FeatureConfig``: feature channels."""
+    model: Any
+    """``medirl.model.ModelConfig``: reward network."""
+    train: Any
+    """``medirl.train.TrainConfig``: objective and optimiser."""
+    predict: Any
+    """``medirl.predict.PredictConfig``: forecasting."""
+
+    @property
+    def requires_z(self) -> bool:
+        """True when the state includes the height z (``"z" in state_dims``) and
+        the ``coords`` channel that carries it is selected: such a variant is
+        "not applicable" on data without z."""
+        return "z" in self.features.state_dims and "coords" in self.features.channels
+
+    def to_dict(self) -> dict[str, dict[str, Any]]:
+        """JSON-able nested mapping ``{concept: {field: value}}`` (tuples become lists)."""
+
+        def plain(v: Any) -> Any:
+            return list(v) if isinstance(v, tuple) else v
+
+        return {
+            concept: {f.name: plain(getattr(getattr(self, concept), f.name)) for f in dataclasses.fields(getattr(self, concept))}
+            for concept in _concepts()
+        }
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any], where: str = "variant") -> "Variant":
+        """Inverse of :meth:`to_dict`; every concept section is validated."""
+        if not isinstance(d, Mapping):
+            raise ValueError(f"{where}: expected a mapping, got {type(d).__name__}")
+        concepts = _concepts()
+        unknown = sorted(set(d) - set(concepts))
+        if unknown:
+            raise ValueError(f"{where}: unknown section(s) {unknown}; allowed: {sorted(concepts)}")
+        return cls(**{name: parse_config(c, d.get(name), f"{where}.{name}") for name, c in concepts.items()})
+
+
+def resolve_variant(base: Mapping[str, Any], overrides: Mapping[str, Any] | None, where: str) -> Variant:
+    """Merge flat ``overrides`` over flat ``base`` and route each key to its concept config.
+
+    Args:
+        base: flat base settings (``config.yaml: base``).
+        overrides: flat overrides of one ablation (may be empty/None for the base variant).
+        where: key path used in error messages, e.g. ``"ablations.no_hidden_layer"``.
+
+    Raises:
+        ValueError: naming ``where`` and the key for unknown keys or bad values.
+    """
+    for name, mapping in (("base", base), (where, overrides)):
+        if mapping is not None and not isinstance(mapping, Mapping):
+            raise ValueError(f"{name}: expected a mapping, got {type(mapping).__name__}")
+    merged = {**(base or {}), **(overrides or {})}
+    concepts = _concepts()
+    owner = {f.name: concept for concept, c in concepts.items() for f in dataclasses.fields(c)}
+    routed: dict[str, dict[str, Any]] = {concept: {} for concept in concepts}
+    for key, value in merged.items():
+        if key not in owner:
+            source = where if overrides and key in overrides else "base"
+            raise ValueError(f"{source}.{key}: unknown variant setting; known: {sorted(owner)}")
+        routed[owner[key]][key] = value
+    # Errors name the flat key under ``where`` (the user wrote flat keys, not sections).
+    return Variant(**{concept: parse_config(c, routed[concept], where) for concept, c in concepts.items()})
+

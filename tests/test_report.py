@@ -1,0 +1,205 @@
+"""The HTML report rendered from a small synthetic results tree."""
+
+from __future__ import annotations
+
+import base64
+import json
+import re
+from html.parser import HTMLParser
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from medirl import report, stats
+
+VARIANTS = ("original", "no_hidden_layer", "no_state_dim", "mse")
+PANELS = (("eth_ucy", "eth"), ("eth_ucy", "hotel"), ("thor_magni", "scenario5"))
+SUBSETS = ("seed_scale", "full")
+SEEDS = (0, 1)
+# Per-method mean shift of the ADE (m) relative to the original variant.
+SHIFT = {"original": 0.0, "no_hidden_layer": 0.15, "no_state_dim": -0.15, "mse": 0.0, "cv": 0.05, "linear": 0.3}
+
+
+def make_study(root: Path, n_windows: int = 30) -> dict:
+    """Write eval CSVs, losses.csv + model.json for a tiny study; return render_report kwargs.
+
+    no_state_dim is not applicable on eth_ucy (no z), as in the real study.
+    """
+    rng = np.random.default_rng(7)
+    eval_files, loss_files = [], []
+    for dataset, split in PANELS:
+        for subset in SUBSETS:
+            for seed in SEEDS:
+                ids = [f"{split}:{seed}:{i}" for i in range(n_windows)]
+                base = rng.gamma(4.0, 0.1, n_windows) + 0.2
+                nonlinear = rng.random(n_windows) < 0.6
+                for method, shift in SHIFT.items():
+                    if method == "no_state_dim" and dataset == "eth_ucy":
+                        continue
+                    ade = np.abs(base + shift + rng.normal(0, 0.02, n_windows))
+                    model = method not in report.BASELINES
+                    df = pd.DataFrame({
+                        "window_id": ids, "ade": ade, "fde": 2.1 * ade, "nonlinear": nonlinear.astype(int),
+                        "ade_best20": 0.7 * ade if model else np.nan, "fde_best20": 1.3 * ade if model else np.nan,
+                        "accuracy": rng.random(n_windows) if model else np.nan,
+                    })
+                    path = root / "eval" / dataset / split / subset / method / f"seed{seed}.csv"
+                    path.parent.mkdir(parents=True, exist_ok=True)
+                    df.to_csv(path, index=False)
+                    eval_files.append(path)
+                    if not model:
+                        continue
+                    run = root / "train" / dataset / split / subset / method / f"seed{seed}"
+                    run.mkdir(parents=True, exist_ok=True)
+                    epochs = np.arange(1, 6 + seed)  # seeds stop at different epochs (early stopping)
+                    loss = (10.0 if method == "mse" else 50.0) * np.exp(-0.3 * epochs) + rng.random(epochs.size)
+                    pd.DataFrame({"epoch": epochs, "train_loss": loss, "val_loss": loss * 1.1}).to_csv(
+                        run / "losses.csv", index=False)
+                    (run / "model.json").write_text(json.dumps({"seed": seed, "train_seconds": 12.5 + seed}))
+                    loss_files.append(run / "losses.csv")
+    tables = root / "tables"
+    per_window = stats.load_per_window(eval_files)
+    stats.aggregate_metrics(per_window, tables / "metrics.csv")
+    stats.summary_table(per_window, stats.StatsConfig(n_boot=200, n_perm=200), tables / "summary.csv")
+    config = {
+        "seeds": list(SEEDS),
+        "subsets": {"seed_scale": {"train": 100, "val": 30, "test": 40}, "full": {"train": None, "val": None, "test": None}},
+        "ablations": {"original": {}, "no_hidden_layer": {"hidden_sizes": [4096]},
+                      "no_state_dim": {"state_dims": ["x", "y"]}, "mse": {"loss": "mse"}},
+        "stats": {"n_boot": 200, "n_perm": 200},
+    }
+    checksums = root / "eth_ucy.sha256"
+    checksums.write_text("ab" * 32 + "  eth_ucy_sgan_split/all_data/biwi_eth.txt\n")
+    bench = root / "benchmarks" / "train.tsv"
+    bench.parent.mkdir()
+    bench.write_text("s\th:m:s\tmax_rss\n3.5\t0:00:03\t120.0\n")
+    provenance = report.collect_provenance(config, repo_dir=root, checksum_files=[checksums], benchmark_files=[bench])
+    return dict(metrics_csv=tables / "metrics.csv", summary_csv=tables / "summary.csv", eval_files=eval_files,
+                loss_files=loss_files, config=config, out_html=root / "report.html", assets_dir=root / "assets",
+                not_applicable=[{"dataset": "eth_ucy", "variant": "no_state_dim", "reason": "no z column"}],
+                provenance=provenance)
+
+
+class _Tags(HTMLParser):
+    """Collects every tag with its attributes."""
+
+    def __init__(self):
+        super().__init__()
+        self.tags: list[tuple[str, dict]] = []
+
+    def handle_starttag(self, tag, attrs):
+        self.tags.append((tag, dict(attrs)))
+
+
+@pytest.fixture(scope="module")
+def rendered(tmp_path_factory):
+    root = tmp_path_factory.mktemp("study")
+    kwargs = make_study(root)
+    return kwargs, report.render_report(**kwargs)
+
+
+def test_report_has_every_section(rendered):
+    kwargs, out = rendered
+    html = out.html.read_text(encoding="utf-8")
+    for heading in ("Results per variant", "Training curves of all variants", "Ranking",
+                    "Results reproducing original paper", "Statistics", "ETH/UCY benchmark",
+                    "Which hypotheses held", "Not applicable variants", "Metric definitions", "Provenance",
+                    "References"):
+        assert f">{heading}</h2>" in html, heading
+    for v in VARIANTS:
+        assert f'id="variant-{v}"' in html
+        assert f"Epoch Training Loss: {report.label(v)}" in html or f"Epoch Training Loss of {report.label(v)}" in html
+    # Published numbers appear labelled, never as this run's rows.
+    assert "reported by others: Social-LSTM" in html and "0.72 / 1.54" in html
+    assert "96.6" in html and "1.12" in html
+    assert "The ranking from lowest displacement to highest displacement is as follows:" in html
+    # Provenance pieces.
+    assert "biwi_eth.txt" in html and "ab" * 32 in html and "numpy" in html
+    assert "hidden_sizes" in html  # config YAML
+
+
+def test_report_is_self_contained(rendered):
+    _, out = rendered
+    html = out.html.read_text(encoding="utf-8")
+    parser = _Tags()
+    parser.feed(html)
+    imgs = [a for t, a in parser.tags if t == "img"]
+    # 2 per variant + all curves + differences to original and to cv.
+    assert len(imgs) == 2 * len(VARIANTS) + 1 + 2
+    for a in imgs:
+        assert a["src"].startswith("data:image/png;base64,")
+        png = base64.b64decode(a["src"].split(",", 1)[1])
+        assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 2000
+    for tag, attrs in parser.tags:
+        assert tag not in ("script", "link", "iframe"), tag
+        for key in ("src", "href"):
+            value = attrs.get(key)
+            if value is not None:
+                assert value.startswith(("data:", "#")), (tag, key, value[:60])
+    assert not re.search(r"url\(\s*['\"]?http", html)
+
+
+def test_numbers_come_from_the_tables(rendered):
+    kwargs, out = rendered
+    html = out.html.read_text(encoding="utf-8")
+    summary = pd.read_csv(kwargs["summary_csv"])
+    row = summary[(summary.dataset == "thor_magni") & (summary.subset == "full") & (summary.metric == "ade")
+                  & (summary.method == "no_state_dim")].iloc[0]
+    assert f"{row['mean']:.3f} [{row['ci_lo']:.3f}, {row['ci_hi']:.3f}]" in html
+    ranking = pd.read_csv(out.tables["ranking"])
+    thor = ranking[(ranking.dataset == "thor_magni") & (ranking.kind == "variant")]
+    # The constructed shifts order the variants: no_state_dim lowest, no_hidden_layer highest.
+    assert thor["method"].iloc[0] == "no_state_dim" and thor["method"].iloc[-1] == "no_hidden_layer"
+    sentence = report.ranking_sentence(ranking, "thor_magni", "scenario5")
+    assert sentence in html
+
+
+def test_hypotheses_and_not_applicable(rendered):
+    _, out = rendered
+    hyp = pd.read_csv(out.tables["hypotheses"])
+    get = lambda v, d, s: hyp[(hyp.variant == v) & (hyp.dataset == d) & (hyp.split == s)]["verdict"].iloc[0]  # noqa: E731
+    assert get("no_state_dim", "thor_magni", "scenario5") == "held"       # constructed -0.15 m
+    assert get("no_hidden_layer", "eth_ucy", "eth") == "held"             # constructed +0.15 m
+    assert get("no_state_dim", "eth_ucy", "hotel") == "not applicable"
+    assert get("leaky_relu", "eth_ucy", "eth") == "not run"
+    html = out.html.read_text(encoding="utf-8")
+    assert "not applicable: no z column" in html
+
+
+def test_artifacts_written(rendered):
+    _, out = rendered
+    expected = {f"{k}_{v}" for v in VARIANTS for k in ("loss", "ade")} | {"loss_all", "diff_vs_original", "diff_vs_cv"}
+    assert set(out.figures) == expected
+    for p in out.figures.values():
+        assert p.read_bytes()[:4] == b"\x89PNG"
+    assert set(out.tables) == {"ranking", "hypotheses", "benchmark", "reproduction", "run_times"}
+    times = pd.read_csv(out.tables["run_times"])
+    assert np.allclose(times["train_seconds"], 13.0)  # seeds 0 and 1: 12.5, 13.5
+
+
+def test_benchmark_mean_needs_all_five_splits(rendered):
+    _, out = rendered
+    bench = pd.read_csv(out.tables["benchmark"])
+    cv = bench[(bench.method == "cv") & (bench.forecast == "deterministic")].iloc[0]
+    assert np.isfinite(cv["eth_ade"]) and np.isnan(cv["univ_ade"]) and np.isnan(cv["mean_ade"])
+
+
+def test_report_config_errors():
+    assert report.ReportConfig.from_dict({"headline_subset": "full"}).headline_subset == "full"
+    with pytest.raises(ValueError, match="report: unknown key"):
+        report.ReportConfig.from_dict({"headlin_subset": "full"})
+    with pytest.raises(ValueError, match=r"report.dpi"):
+        report.ReportConfig.from_dict({"dpi": "high"})
+    with pytest.raises(ValueError, match="dpi must lie"):
+        report.ReportConfig.from_dict({"dpi": 5})
+
+
+def test_missing_train_seconds_is_named(tmp_path):
+    run = tmp_path / "train" / "eth_ucy" / "eth" / "full" / "original" / "seed0"
+    run.mkdir(parents=True)
+    pd.DataFrame({"epoch": [1], "train_loss": [1.0], "val_loss": [1.0]}).to_csv(run / "losses.csv", index=False)
+    (run / "model.json").write_text("{}")
+    with pytest.raises(ValueError, match="model.json: needs a numeric 'train_seconds'"):
+        report.load_histories([run / "losses.csv"])

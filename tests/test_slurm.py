@@ -1,0 +1,246 @@
+"""The quick study through a real single-node SLURM cluster gives the local run's numbers.
+
+A session fixture starts munged, slurmctld and slurmd by hand (no systemd in CI)
+with a config written to a temp folder (tests/slurm/slurm_cluster.py), and stops
+them by process id when the session ends, whether the tests passed or not. The
+study then runs twice from clean copies of the workflow: once through
+``snakemake-executor-plugin-slurm`` with ``workflow/profiles/slurm`` and once
+locally with ``--cores 2``; every per-window error table and
+``results/tables/metrics.csv`` must agree to 1e-9 (same seeds, same threads per
+job). Skipped, with the reason, where the SLURM binaries or the plugin are not
+installed (``bash .ci/slurm_setup.sh`` installs them; ``.ci/run`` calls it).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+sys.path.insert(0, str(Path(__file__).with_name("slurm")))
+from slurm_cluster import LocalSlurmCluster, missing_binaries  # noqa: E402
+
+pytestmark = pytest.mark.slurm
+
+REPO = Path(__file__).resolve().parents[1]
+PROFILE = REPO / "workflow" / "profiles" / "slurm"
+QUICK = "config/quick.yaml"
+
+#: What a run of the workflow needs from the repository (the medirl package
+#: itself comes from the installed, editable venv).
+WORKFLOW_ENTRIES = ("Snakefile", "config", "workflow", "envs", "report")
+
+#: Settings of the test cluster that a real cluster's profile would not have:
+#: no accounting (so no account, and job status from squeue, which MinJobAge=300
+#: in tests/slurm/slurm.conf.in makes reliable), a 1 s first status check (the
+#: plugin's default 40 s would dominate jobs that take seconds), and logs kept
+#: so the test can show which rules ran as SLURM jobs.
+TEST_CLUSTER_ARGS = (
+    "--slurm-no-account",
+    "--slurm-status-command",
+    "squeue",
+    "--slurm-init-seconds-before-status-checks",
+    "1",
+    "--slurm-keep-successful-logs",
+    "--latency-wait",
+    "5",
+)
+
+#: Rules whose jobs must have gone through SLURM (fetch_data and report are
+#: localrules: they run on the submit host by design).
+SUBMITTED_RULES = ("prepare_windows", "baseline", "train", "evaluate", "aggregate")
+
+#: Wall-clock limit of one study run; far above the measured time (docs/slurm.md).
+RUN_TIMEOUT_S = 600
+
+
+@pytest.fixture(scope="session")
+def slurm_cluster():
+    """A running single-node cluster for the whole session; daemons stopped by pid at the end."""
+    missing = missing_binaries()
+    if missing:
+        pytest.skip(f"SLURM not installed (missing {', '.join(missing)}); run `bash .ci/slurm_setup.sh`")
+    if importlib.util.find_spec("snakemake_executor_plugin_slurm") is None:
+        pytest.skip("snakemake-executor-plugin-slurm not installed; run `bash .ci/slurm_setup.sh`")
+    # Not pytest's tmp_path: munged needs every folder above its socket to be
+    # searchable by all, and pytest's base folder is private (0700).
+    root = Path(tempfile.mkdtemp(prefix="medirl-slurm-"))
+    try:
+        cluster = LocalSlurmCluster.start(root, timeout=60)  # stops what it started if it fails
+        try:
+            yield cluster
+        finally:
+            cluster.stop()
+    finally:
+        shutil.rmtree(root, ignore_errors=True)
+
+
+def _study_env() -> dict[str, str]:
+    """This process's environment with the data mirror as an absolute path (runs use other cwds)."""
+    env = dict(os.environ)
+    mirror = env.get("MEDIRL_DATA_MIRROR") or str(REPO.parent / "shared" / "data")
+    env["MEDIRL_DATA_MIRROR"] = os.path.abspath(mirror)
+    # Jobs find `python`/`snakemake` of this venv first, on the node as locally.
+    env["PATH"] = str(Path(sys.executable).parent) + os.pathsep + env.get("PATH", "")
+    return env
+
+
+def _copy_workflow(dest: Path) -> Path:
+    """A clean copy of the workflow (no results, caches or logs) to run in, so runs never collide."""
+    dest.mkdir(parents=True)
+    ignore = shutil.ignore_patterns("__pycache__", ".snakemake", "results", "resources", "logs", "benchmarks")
+    for name in WORKFLOW_ENTRIES:
+        src = REPO / name
+        if src.is_dir():
+            shutil.copytree(src, dest / name, ignore=ignore)
+        elif src.exists():
+            shutil.copy2(src, dest / name)
+    return dest
+
+
+def _snakemake(workdir: Path, args: list[str], env: dict[str, str], log: Path) -> subprocess.Popen:
+    with open(log, "w") as out:
+        return subprocess.Popen(
+            [sys.executable, "-m", "snakemake", "--configfile", QUICK, "--nocolor", *args],
+            cwd=workdir,
+            env=env,
+            stdin=subprocess.DEVNULL,
+            stdout=out,
+            stderr=subprocess.STDOUT,
+        )
+
+
+def _finish(proc: subprocess.Popen, log: Path, what: str, extra: str = "") -> None:
+    """Wait for a study run; on failure or timeout, fail with the end of its log."""
+    try:
+        rc = proc.wait(timeout=RUN_TIMEOUT_S)
+    except subprocess.TimeoutExpired:
+        proc.terminate()  # snakemake cancels its SLURM jobs on SIGTERM
+        try:
+            proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+        rc = None
+    if rc != 0:
+        tail = "\n".join(log.read_text(errors="replace").splitlines()[-60:])
+        status = "timed out" if rc is None else f"exited with {rc}"
+        pytest.fail(f"{what} {status}; end of {log}:\n{tail}\n{extra}")
+
+
+def _eval_tables(workdir: Path) -> dict[str, pd.DataFrame]:
+    root = workdir / "results" / "eval"
+    return {str(p.relative_to(root)): pd.read_csv(p) for p in sorted(root.rglob("*.csv"))}
+
+
+def _assert_same_table(a: pd.DataFrame, b: pd.DataFrame, keys: list[str], what: str) -> None:
+    a = a.sort_values(keys).reset_index(drop=True)
+    b = b.sort_values(keys).reset_index(drop=True)
+    try:
+        pd.testing.assert_frame_equal(a, b, check_exact=False, rtol=0, atol=1e-9)
+    except AssertionError as err:
+        raise AssertionError(f"{what}: SLURM run differs from local run\n{err}") from None
+
+
+def test_cluster_runs_a_batch_job_with_a_step(slurm_cluster, tmp_path):
+    """sbatch a hello-world whose srun step reports the allocation it got."""
+    out = tmp_path / "hello.out"
+    res = slurm_cluster.run(
+        "sbatch",
+        "--wait",
+        "--cpus-per-task=1",
+        "--mem=100",
+        f"--output={out}",
+        "--wrap",
+        'echo "job $SLURM_JOB_ID on $(hostname -s)"; srun --ntasks=1 sh -c \'echo "step cpus=$SLURM_CPUS_PER_TASK"\'',
+        timeout=60,
+        check=False,
+    )
+    assert res.returncode == 0, f"{res.stdout}{res.stderr}\n{slurm_cluster.log_tail()}"
+    text = out.read_text()
+    assert f"on {slurm_cluster.node}" in text, text
+    assert "step cpus=1" in text, text
+    state = slurm_cluster.run("squeue", "--states=all", "--noheader", "--format=%T", check=False).stdout.split()
+    assert "COMPLETED" in state, state
+
+
+@pytest.mark.skipif(
+    not (REPO / "Snakefile").exists() or not (REPO / QUICK).exists(),
+    reason="the workflow (Snakefile, config/quick.yaml) is not in this tree",
+)
+def test_quick_study_on_slurm_equals_local_run(slurm_cluster, tmp_path):
+    """The same quick study, through SLURM and locally, gives identical numbers.
+
+    Both runs start together: the SLURM run spends most of its wall time in
+    scheduling and status polls, so the local run fills the idle cores instead of
+    adding its own duration to the test.
+    """
+    env = _study_env()
+    slurm_dir = _copy_workflow(tmp_path / "slurm")
+    local_dir = _copy_workflow(tmp_path / "local")
+    slurm_log, local_log = tmp_path / "slurm.log", tmp_path / "local.log"
+
+    t0 = time.monotonic()
+    slurm_proc = _snakemake(
+        slurm_dir, ["--profile", str(PROFILE), *TEST_CLUSTER_ARGS], slurm_cluster.env(env), slurm_log
+    )
+    try:
+        local_proc = _snakemake(local_dir, ["--cores", "2"], env, local_log)
+        _finish(local_proc, local_log, "local run")
+        t_local = time.monotonic() - t0
+        _finish(slurm_proc, slurm_log, "SLURM run", extra=slurm_cluster.log_tail())
+        t_slurm = time.monotonic() - t0
+    finally:
+        if slurm_proc.poll() is None:
+            slurm_proc.kill()
+            slurm_proc.wait()
+    print(f"quick study: local {t_local:.0f} s, SLURM {t_slurm:.0f} s (started together)")
+
+    # Every rule that should be submitted really ran as a SLURM job.
+    slurm_logs = slurm_dir / ".snakemake" / "slurm_logs"
+    for rule in SUBMITTED_RULES:
+        logs = list((slurm_logs / f"rule_{rule}").rglob("*.log"))
+        assert logs, f"no SLURM job log for rule {rule} under {slurm_logs}"
+    completed = slurm_cluster.run("squeue", "--states=all", "--noheader", "--format=%T", check=False).stdout.split()
+    assert completed and set(completed) == {"COMPLETED"}, f"SLURM job states: {sorted(set(completed))}"
+
+    local_tables, slurm_tables = _eval_tables(local_dir), _eval_tables(slurm_dir)
+    assert local_tables, "local run wrote no per-window error tables"
+    assert sorted(slurm_tables) == sorted(local_tables)
+    for name, table in local_tables.items():
+        _assert_same_table(slurm_tables[name], table, ["window_id"], f"results/eval/{name}")
+
+    metrics = [pd.read_csv(d / "results" / "tables" / "metrics.csv") for d in (slurm_dir, local_dir)]
+    assert len(metrics[1]) > 0
+    _assert_same_table(*metrics, ["dataset", "split", "subset", "method", "seed"], "results/tables/metrics.csv")
+
+
+def test_a_second_cluster_starts_beside_the_first_and_stop_kills_it(slurm_cluster):
+    """Free ports and a private munge socket let two clusters run at once (two pytest
+    sessions on one machine); stop() after a failure leaves none of its daemons."""
+    from slurm_cluster import _pid_runs
+
+    root = Path(tempfile.mkdtemp(prefix="medirl-slurm-"))
+    try:
+        second = LocalSlurmCluster.start(root, timeout=60)
+        pids = dict(second.pids)
+        assert set(pids) == {"munged", "slurmctld", "slurmd"}
+        assert all(_pid_runs(pid, daemon) for daemon, pid in pids.items())
+        with pytest.raises(RuntimeError, match="simulated"):
+            try:
+                raise RuntimeError("simulated test failure")
+            finally:
+                second.stop()
+        assert not any(_pid_runs(pid, daemon) for daemon, pid in pids.items())
+    finally:
+        shutil.rmtree(root, ignore_errors=True)
+    # The session's cluster is untouched.
+    assert slurm_cluster.run("sinfo", "--noheader", "--format=%T").stdout.strip() == "idle"

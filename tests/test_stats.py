@@ -1,0 +1,167 @@
+"""Statistics on hand-computed cases."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import stats as sps
+
+from medirl import stats
+
+
+def test_holm_known_values():
+    # sorted 0.005, 0.01, 0.03, 0.04 -> x4 = 0.02, x3 = 0.03, x2 = 0.06, x1 = 0.04 -> running max 0.06
+    adj = stats.holm([0.01, 0.04, 0.03, 0.005])
+    assert np.allclose(adj, [0.03, 0.06, 0.06, 0.02])
+    assert np.allclose(stats.holm([0.5, 0.9]), [1.0, 1.0])  # capped at 1
+    out = stats.holm([0.02, np.nan, 0.01])  # NaN neither adjusted nor counted in m
+    assert np.isnan(out[1]) and np.allclose(out[[0, 2]], [0.02, 0.02])
+
+
+def test_effect_sizes_hand_computed():
+    d = np.array([1.0, 2.0, 3.0, -1.0])
+    assert stats.cohens_dz(d) == pytest.approx(1.25 / np.std(d, ddof=1))
+    # |d| ranks: 1 -> 1.5, 2 -> 3, 3 -> 4, -1 -> 1.5; R+ = 8.5, R- = 1.5 -> r = 7 / 10
+    assert stats.rank_biserial(d) == pytest.approx(0.7)
+    assert stats.rank_biserial(-d) == pytest.approx(-0.7)
+    assert stats.rank_biserial(np.zeros(3)) == 0.0
+    assert np.isnan(stats.cohens_dz(np.ones(5)))
+
+
+def test_paired_tests_sign_and_agreement():
+    rng = np.random.default_rng(1)
+    d = rng.normal(0.5, 1.0, 200)
+    p = stats.wilcoxon_p(d)
+    assert p < 1e-3 and p == pytest.approx(sps.wilcoxon(d).pvalue)
+    assert stats.wilcoxon_p(-d) == pytest.approx(p)  # two-sided: symmetric in the sign
+    assert stats.wilcoxon_p(np.zeros(10)) == 1.0
+    perm = stats.sign_flip_p(np.stack([d, rng.normal(0, 1, 200)], axis=1), 999, np.random.default_rng(0))
+    assert perm[0] == pytest.approx(1 / 1000)  # no flip beats a ~7-sigma mean
+    assert perm[1] > 0.01
+    # Exact enumeration for n = 3: flips of (1, 2, 3); |mean| >= 2 only for all-same signs -> p = 2/8.
+    small = stats.sign_flip_p(np.array([[1.0], [2.0], [3.0]]), 20000, np.random.default_rng(0))
+    assert small[0] == pytest.approx(0.25, abs=0.015)
+
+
+def test_hierarchical_bootstrap_covers_and_is_deterministic():
+    rng = np.random.default_rng(3)
+    groups = [rng.normal(mu, 1.0, (400, 2)) for mu in (1.0, 1.2, 0.9)]
+    reps = stats.hierarchical_bootstrap(groups, 1000, np.random.default_rng(42))
+    again = stats.hierarchical_bootstrap(groups, 1000, np.random.default_rng(42))
+    assert np.array_equal(reps, again)
+    point = stats.seed_mean(groups)
+    lo, hi = stats.percentile_ci(reps)
+    assert np.all(lo < point) and np.all(point < hi)
+    # Seed-to-seed spread dominates: the CI is wider than a windows-only CI of the pooled data.
+    pooled = np.concatenate(groups)
+    assert (hi - lo)[0] > 2 * 1.96 * pooled[:, 0].std() / np.sqrt(len(pooled)) * 2
+
+
+def test_hierarchical_bootstrap_single_seed_matches_plain_bootstrap_spread():
+    x = np.random.default_rng(5).exponential(1.0, (2000, 1))
+    reps = stats.hierarchical_bootstrap([x], 2000, np.random.default_rng(0))
+    assert reps.std() == pytest.approx(x.std() / np.sqrt(len(x)), rel=0.1)
+    # A constant column has a degenerate bootstrap distribution.
+    assert np.allclose(stats.hierarchical_bootstrap([np.full((10, 1), 2.5)], 100, np.random.default_rng(0)), 2.5)
+
+
+def test_seed_count_note():
+    assert stats.min_exact_p_over_seeds(3) == 0.25
+    assert stats.min_exact_p_over_seeds(5) == 0.0625
+    assert "can never reach p < 0.05" in stats.seed_count_note(5) and "0.0625" in stats.seed_count_note(5)
+    assert "can reach at best p = 2/2^6 = 0.03125" in stats.seed_count_note(6)
+
+
+def test_direction():
+    assert stats.direction(-0.2, -0.1) == "lower"
+    assert stats.direction(0.1, 0.2) == "higher"
+    assert stats.direction(-0.1, 0.2) == "inconclusive"
+    assert stats.direction(np.nan, 0.2) == "n/a"
+
+
+def _frame(methods: dict[str, np.ndarray], seeds=(0, 1, 2), baselines=("cv",)) -> pd.DataFrame:
+    rows = []
+    for seed in seeds:
+        for m, ade in methods.items():
+            n = ade.shape[1]
+            model = m not in baselines
+            rows.append(pd.DataFrame({
+                "dataset": "d", "split": "s", "subset": "full", "method": m, "seed": seed,
+                "window_id": [f"w{i}" for i in range(n)], "ade": ade[seed], "fde": 2 * ade[seed],
+                "nonlinear": np.arange(n) % 2 == 0, "ade_best20": ade[seed] / 2 if model else np.nan,
+                "fde_best20": ade[seed] if model else np.nan, "accuracy": 0.5 if model else np.nan}))
+    return pd.concat(rows, ignore_index=True)
+
+
+def test_summary_table_paired_differences():
+    rng = np.random.default_rng(0)
+    base = rng.gamma(2.0, 0.3, (3, 300))
+    pw = _frame({"original": base, "worse": base + 0.1 + rng.normal(0, 0.01, base.shape),
+                 "same": base + rng.normal(0, 0.05, base.shape), "cv": base - 0.05})
+    cfg = stats.StatsConfig(n_boot=500, n_perm=500)
+    s = stats.summary_table(pw, cfg)
+    ade = s[s.metric == "ade"].set_index("method")
+    assert ade.loc["worse", "vs_original_diff"] == pytest.approx(0.1, abs=0.005)
+    assert ade.loc["worse", "vs_original_direction"] == "higher"
+    assert ade.loc["cv", "vs_original_direction"] == "lower"
+    assert ade.loc["cv", "vs_original_diff"] == pytest.approx(-0.05)
+    assert ade.loc["same", "vs_original_direction"] == "inconclusive"
+    assert ade.loc["worse", "vs_original_dz"] > 5 and ade.loc["worse", "vs_original_rank_biserial"] == 1.0
+    assert ade.loc["worse", "vs_original_n_pairs"] == 900 and ade.loc["worse", "n_seeds"] == 3
+    assert np.isnan(ade.loc["original", "vs_original_diff"])
+    # Holm over the three methods compared with original.
+    fam = ade.loc[["worse", "same", "cv"]]
+    assert np.allclose(fam["vs_original_p_holm"], stats.holm(fam["vs_original_p_wilcoxon"]))
+    # Versus the cv anchor, the same machinery.
+    assert ade.loc["original", "vs_cv_diff"] == pytest.approx(0.05)
+    # Baselines have no best-of-20: NaN rows, and no comparison on that metric.
+    b20 = s[s.metric == "ade_best20"].set_index("method")
+    assert np.isnan(b20.loc["cv", "mean"]) and np.isnan(b20.loc["worse", "vs_cv_diff"])
+    assert b20.loc["worse", "mean"] == pytest.approx(ade.loc["worse", "mean"] / 2)
+    # Deterministic given the config seed.
+    pd.testing.assert_frame_equal(s, stats.summary_table(pw, cfg))
+    assert ade.loc["original", "ci_lo"] < ade.loc["original", "mean"] < ade.loc["original", "ci_hi"]
+
+
+def test_summary_refuses_unpaired_windows():
+    base = np.ones((3, 5))
+    pw = _frame({"original": base, "cv": base})
+    pw.loc[(pw.method == "cv") & (pw.seed == 1) & (pw.window_id == "w0"), "window_id"] = "other"
+    with pytest.raises(ValueError, match=r"d/s/full, seed 1: .*different windows"):
+        stats.summary_table(pw, stats.StatsConfig(n_boot=100, n_perm=0))
+
+
+def test_aggregate_metrics_and_file_checks(tmp_path):
+    path = tmp_path / "eval" / "eth_ucy" / "eth" / "full" / "original" / "seed3.csv"
+    path.parent.mkdir(parents=True)
+    pd.DataFrame({"window_id": ["a", "b", "c", "d"], "ade": [1.0, 2.0, 3.0, 4.0], "fde": [2.0, 4, 6, 8],
+                  "nonlinear": [1, 0, 1, 0], "ade_best20": [0.5] * 4, "fde_best20": [1.0] * 4,
+                  "accuracy": [0.25, 0.5, 0.75, 1.0]}).to_csv(path, index=False)
+    m = stats.aggregate_metrics(stats.load_per_window([path]), tmp_path / "metrics.csv")
+    row = m.iloc[0]
+    assert (row["dataset"], row["split"], row["subset"], row["method"], row["seed"]) == ("eth_ucy", "eth", "full", "original", 3)
+    assert row["n_windows"] == 4 and row["ade"] == 2.5 and row["nl_ade"] == 2.0 and row["nl_fraction"] == 0.5
+    assert row["accuracy"] == 0.625
+    assert list(pd.read_csv(tmp_path / "metrics.csv").columns) == list(stats.KEYS + stats.METRIC_COLUMNS)
+
+    bad = path.with_name("seed4.csv")
+    bad.write_text("window_id,ade,fde,nonlinear,ade_best20,fde_best20,accuracy\na,1,2,0,,,\nb,nan,2,0,,,\n")
+    with pytest.raises(ValueError, match=r"seed4.csv, line 3: ade must be a finite"):
+        stats.read_eval_file(bad)
+    bad.write_text("window_id,ade,fde,nonlinear,ade_best20,fde_best20,accuracy\na,1,2,0,0.5,1,\nb,1,2,0,,1,\n")
+    with pytest.raises(ValueError, match=r"line 3: ade_best20 is blank here"):
+        stats.read_eval_file(bad)
+    with pytest.raises(ValueError, match="not an eval file path"):
+        stats.parse_eval_path(tmp_path / "x.csv")
+
+
+def test_stats_config_from_dict():
+    cfg = stats.StatsConfig.from_dict({"n_boot": 500, "references": ["original"]})
+    assert cfg.n_boot == 500 and cfg.references == ("original",)
+    with pytest.raises(ValueError, match="stats: unknown key"):
+        stats.StatsConfig.from_dict({"nboot": 5})
+    with pytest.raises(ValueError, match=r"stats.n_boot: bad value"):
+        stats.StatsConfig.from_dict({"n_boot": 2.5})
+    with pytest.raises(ValueError, match="n_boot must be >= 100"):
+        stats.StatsConfig.from_dict({"n_boot": 10})

@@ -1,0 +1,53 @@
+"""Data: fetch and verify the published files, then cut and cache the windows."""
+
+
+# Runs where the network is (the submit host on a cluster).
+localrules:
+    fetch_data,
+
+
+rule fetch_data:
+    """Copy the dataset from the local mirror (config data_mirror / env
+    MEDIRL_DATA_MIRROR) or download it from its public source, verify every
+    file's SHA-256, and write the verified checksums (sha256sum format)."""
+    output:
+        checksums="resources/checksums/{dataset}.sha256",
+    params:
+        # Only the file list: re-fetch when the dataset's published files change.
+        dataset=lambda w: config["datasets"][w.dataset],
+        data_dir=config["data_dir"],
+    log:
+        "logs/fetch_data/{dataset}.log",
+    benchmark:
+        "benchmarks/fetch_data/{dataset}.tsv"
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=30,
+    conda:
+        "../../envs/medirl.yaml"
+    script:
+        "../scripts/fetch_data.py"
+
+
+rule prepare_windows:
+    """Cut one split's train/val/test windows (8 observed + 12 future) and cache them."""
+    input:
+        checksums="resources/checksums/{dataset}.sha256",
+    output:
+        windows="resources/windows/{dataset}/{split}.npz",
+    params:
+        dataset=lambda w: config["datasets"][w.dataset],
+        data_dir=config["data_dir"],
+    log:
+        "logs/prepare_windows/{dataset}/{split}.log",
+    benchmark:
+        "benchmarks/prepare_windows/{dataset}/{split}.tsv"
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=30,
+    conda:
+        "../../envs/medirl.yaml"
+    script:
+        "../scripts/prepare_windows.py"

@@ -1,0 +1,168 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+title: medirl study config
+description: >
+  The whole study: which data, which subsets and seeds, the base variant and its
+  ablations. Validated when the workflow is parsed; additionalProperties is false
+  at every level, so an unknown key or a typo is an error that names it.
+  Values of the flat variant settings are checked again (ranges, combinations)
+  by medirl.variant.resolve_variant.
+type: object
+additionalProperties: false
+required: [datasets, splits, subsets, seeds, base, ablations]
+properties:
+  data_dir:
+    description: Folder the published data files are fetched into and read from.
+    type: string
+    minLength: 1
+    default: data
+  data_mirror:
+    description: >
+      Local folder with a copy of the published files (same layout as data_dir);
+      null = environment variable MEDIRL_DATA_MIRROR, else download from the
+      public sources. Checksums are verified either way.
+    type: [string, "null"]
+    default: null
+  device:
+    description: Torch device for training and forecasting (auto = cuda when available, else cpu).
+    type: string
+    pattern: "^(auto|cpu|cuda(:[0-9]+)?)$"
+    default: auto
+  datasets:
+    description: Dataset definitions (config/datasets.yaml), by name.
+    type: object
+    minProperties: 1
+    propertyNames: {$ref: "#/$defs/name"}
+    additionalProperties: {$ref: "dataset.schema.yaml"}
+  splits:
+    description: Which of each dataset's splits the study runs; an empty list leaves the dataset out.
+    type: object
+    minProperties: 1
+    propertyNames: {$ref: "#/$defs/name"}
+    additionalProperties:
+      type: array
+      uniqueItems: true
+      items: {$ref: "#/$defs/name"}
+  subsets:
+    description: >
+      Named data subsets: window counts of the train/val/test draws (a count of
+      null takes every window) or a built-in name. An overlay removes an
+      inherited subset by setting it to null.
+    type: object
+    minProperties: 1
+    propertyNames: {$ref: "#/$defs/name"}
+    additionalProperties: {$ref: "#/$defs/subset"}
+  seeds:
+    description: Run seeds (data subset draw, network initialisation, sampling).
+    type: array
+    minItems: 1
+    uniqueItems: true
+    items: {type: integer, minimum: 0}
+  base:
+    description: Settings of the base ("original") variant.
+    $ref: "#/$defs/settings"
+  ablations:
+    description: >
+      Variant name -> overrides of base. Exactly these variants run; {} is the base
+      itself. An overlay removes an inherited entry by setting it to null.
+    type: object
+    minProperties: 1
+    propertyNames:
+      allOf:
+        - {$ref: "#/$defs/name"}
+        - {not: {enum: [cv, linear]}}
+    additionalProperties: {$ref: "#/$defs/settings"}
+  stats:
+    description: Statistics of summary.csv (medirl.stats.StatsConfig).
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      n_boot: {type: integer, minimum: 100, description: Hierarchical bootstrap replicates per block.}
+      n_perm: {type: integer, minimum: 0, description: Sign-flip permutations per block.}
+      ci_level: {type: number, exclusiveMinimum: 0.5, exclusiveMaximum: 1, description: Coverage of every confidence interval.}
+      rng_seed: {type: integer, minimum: 0, description: Seed of the bootstrap/permutation generator.}
+      references:
+        description: Methods every other method is compared with (paired).
+        type: array
+        uniqueItems: true
+        items: {$ref: "#/$defs/name"}
+  report:
+    description: Settings of the HTML report (medirl.report.ReportConfig).
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      headline_subset:
+        description: Subset drawn in the figures (null = full when run, else the first subset).
+        type: [string, "null"]
+      benchmark_subset: {type: string, description: Subset of the ETH/UCY benchmark table.}
+      benchmark_dataset: {type: string, description: Dataset name of the ETH/UCY benchmark.}
+      dpi: {type: integer, minimum: 30, maximum: 300, description: Resolution of the PNG figures.}
+$defs:
+  name:
+    description: A name used in file paths and wildcards.
+    type: string
+    pattern: "^[A-Za-z0-9][A-Za-z0-9_]*$"
+  subset:
+    oneOf:
+      - description: A built-in subset of medirl.data.subsets (seed_scale = 100/40/40, full = all).
+        enum: [seed_scale, full]
+      - type: object
+        additionalProperties: false
+        properties:
+          train:
+            description: Training windows drawn (null or absent = all).
+            type: [integer, "null"]
+            minimum: 1
+          val:
+            description: Validation windows drawn (null or absent = all).
+            type: [integer, "null"]
+            minimum: 1
+          test:
+            description: Test windows drawn (null or absent = all).
+            type: [integer, "null"]
+            minimum: 1
+  settings:
+    description: The flat variant keys of docs/DESIGN.md, each routed to the config that owns it.
+    type: object
+    additionalProperties: false
+    properties:
+      cells_forward: {type: integer, minimum: 1, description: Lattice cells ahead of the pedestrian.}
+      cells_back: {type: integer, minimum: 0, description: Lattice cells behind the pedestrian.}
+      cells_side: {type: integer, minimum: 0, description: Lattice cells to each side.}
+      min_cell_size: {type: number, exclusiveMinimum: 0, description: Smallest lattice cell (m).}
+      state_dims:
+        description: State coordinates in the coords channel ([x, y, z] or [x, y]; z = height).
+        type: array
+        uniqueItems: true
+        items: {enum: [x, y, z]}
+        allOf:
+          - {contains: {const: x}}
+          - {contains: {const: y}}
+      channels:
+        description: Feature channel groups.
+        type: array
+        uniqueItems: true
+        minItems: 1
+        items: {enum: [coords, sam, motion]}
+      sam_sectors: {type: integer, minimum: 1, description: Social Affinity Map angular sectors.}
+      sam_ring_edges:
+        description: Outer radii (m) of the Social Affinity Map rings, increasing; the first ring starts at 0.
+        type: array
+        minItems: 1
+        items: {type: number, exclusiveMinimum: 0}
+      architecture: {enum: [dense, cellwise], description: "Reward network: dense (the paper's) or cellwise."}
+      hidden_sizes:
+        description: Hidden layer widths, input side first; empty = linear reward.
+        type: array
+        items: {type: integer, minimum: 1}
+      activation: {enum: [relu, leaky_relu], description: Hidden layer activation.}
+      dense_pool: {type: integer, minimum: 1, description: "Dense input only: block edge (cells) over which per-state features are averaged."}
+      loss: {enum: [maxent, mse], description: Training objective.}
+      gamma: {type: number, exclusiveMinimum: 0, maximum: 1, description: Discount factor of soft value iteration.}
+      learning_rate: {type: number, exclusiveMinimum: 0, description: Adam learning rate.}
+      weight_decay: {type: number, minimum: 0, description: L2 penalty (the log P(theta) prior).}
+      batch_size: {type: integer, minimum: 1, description: Windows per optimiser step.}
+      epochs: {type: integer, minimum: 1, description: Maximum training epochs.}
+      patience: {type: integer, minimum: 1, description: Stop after this many epochs without a lower validation loss.}
+      n_samples: {type: integer, minimum: 1, description: Sampled forecasts for best-of-K metrics.}

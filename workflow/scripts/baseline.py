@@ -1,0 +1,29 @@
+"""Job script of rule baseline: constant velocity and linear fit on one subset draw.
+
+The baselines see exactly the test windows the models of the same subset and
+seed are scored on (same ``select_subset`` draw).
+
+Debug outside Snakemake: ``.venv/bin/python workflow/scripts/baseline.py``.
+"""
+
+from _helpers import job_logging, mock_snakemake
+from medirl.baselines import constant_velocity, linear_fit
+from medirl.data.subsets import SubsetConfig, select_subset
+from medirl.data.windows import SplitData
+from medirl.metrics import per_window_errors
+
+if "snakemake" not in globals():
+    snakemake = mock_snakemake(
+        "baseline", dataset="thor_magni", split="scenario5", subset="seed_scale", seed="0"
+    )
+
+with job_logging(snakemake):
+    w = snakemake.wildcards
+    subset = SubsetConfig.from_dict(snakemake.params.subset, where=f"subsets.{w.subset}")
+    test = select_subset(SplitData.load(snakemake.input.windows), subset, int(w.seed)).test
+    # Forecasts and metrics are on the ground plane (x, y); z is never forecast.
+    obs, fut = test.obs[..., :2], test.fut[..., :2]
+    for method, predict in (("cv", constant_velocity), ("linear", linear_fit)):
+        errors = per_window_errors(predict(obs, horizon=fut.shape[1]), fut, window_id=test.window_id)
+        errors.to_csv(snakemake.output[method], index=False)
+        print(f"{method}: {len(errors)} windows, ADE {errors['ade'].mean():.3f} m, FDE {errors['fde'].mean():.3f} m")

@@ -1,0 +1,36 @@
+"""Job script of rule report: render results/report.html and its figure/table files.
+
+Debug outside Snakemake: ``.venv/bin/python workflow/scripts/report.py``.
+"""
+
+from pathlib import Path
+
+from _helpers import REPO_ROOT, job_logging, mock_snakemake
+from medirl.report import ReportConfig, collect_provenance, render_report
+
+if "snakemake" not in globals():
+    snakemake = mock_snakemake("report")
+
+with job_logging(snakemake):
+    # Benchmarks of jobs finished in an earlier run may have been cleaned away;
+    # the provenance lists the run times that exist.
+    benchmarks = [b for b in snakemake.params.benchmarks if Path(b).is_file()]
+    provenance = collect_provenance(
+        snakemake.config,
+        repo_dir=REPO_ROOT,
+        checksum_files=snakemake.input.checksums,
+        benchmark_files=benchmarks,
+    )
+    artifacts = render_report(
+        metrics_csv=snakemake.input.metrics,
+        summary_csv=snakemake.input.summary,
+        eval_files=snakemake.input.errors,
+        loss_files=snakemake.input.losses,
+        config=snakemake.config,
+        out_html=snakemake.output.html,
+        assets_dir=snakemake.output.assets,
+        not_applicable=snakemake.params.not_applicable,
+        provenance=provenance,
+        report_cfg=ReportConfig.from_dict(snakemake.params.report, where="report"),
+    )
+    print(f"{artifacts.html}: {len(artifacts.figures)} figures, {len(artifacts.tables)} tables")
