@@ -33,6 +33,10 @@ for _section in ("subsets", "ablations"):
 validate(config, "workflow/schemas/config.schema.yaml")
 
 
+# Front page of `snakemake --report results/snakemake_report.zip`.
+report: "report/workflow.rst"
+
+
 include: "workflow/rules/common.smk"
 include: "workflow/rules/data.smk"
 include: "workflow/rules/baselines.smk"

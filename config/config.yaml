@@ -57,3 +57,7 @@ ablations:
 
 # Statistics of results/tables/summary.csv (medirl.stats.StatsConfig; defaults when empty).
 stats: {}
+
+# The HTML report (medirl.report.ReportConfig; defaults when empty): e.g.
+# headline_subset (the subset drawn in the figures), dpi.
+report: {}

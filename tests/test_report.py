@@ -14,36 +14,39 @@ import pytest
 
 from medirl import report, stats
 
-VARIANTS = ("original", "no_hidden_layer", "no_state_dim", "mse")
+VARIANTS = ("original", "no_hidden_layer", "no_state_dim", "mse_loss")
 PANELS = (("eth_ucy", "eth"), ("eth_ucy", "hotel"), ("thor_magni", "scenario5"))
 SUBSETS = ("seed_scale", "full")
 SEEDS = (0, 1)
 # Per-method mean shift of the ADE (m) relative to the original variant.
-SHIFT = {"original": 0.0, "no_hidden_layer": 0.15, "no_state_dim": -0.15, "mse": 0.0, "cv": 0.05, "linear": 0.3}
+SHIFT = {"original": 0.0, "no_hidden_layer": 0.15, "no_state_dim": -0.15, "mse_loss": 0.0, "cv": 0.05, "linear": 0.3}
 
 
-def make_study(root: Path, n_windows: int = 30) -> dict:
+def make_study(root: Path, n_windows: int = 30, not_applicable=(("eth_ucy", "no_state_dim"),)) -> dict:
     """Write eval CSVs, losses.csv + model.json for a tiny study; return render_report kwargs.
 
-    no_state_dim is not applicable on eth_ucy (no z), as in the real study.
+    ``full`` has ``n_windows`` test windows per seed, ``seed_scale`` half of them; the
+    (dataset, variant) pairs in ``not_applicable`` are skipped (no_state_dim needs no z).
     """
+    skip = set(not_applicable)
     rng = np.random.default_rng(7)
     eval_files, loss_files = [], []
     for dataset, split in PANELS:
         for subset in SUBSETS:
             for seed in SEEDS:
-                ids = [f"{split}:{seed}:{i}" for i in range(n_windows)]
-                base = rng.gamma(4.0, 0.1, n_windows) + 0.2
-                nonlinear = rng.random(n_windows) < 0.6
+                n = n_windows if subset == "full" else n_windows // 2
+                ids = [f"{split}:{seed}:{i}" for i in range(n)]
+                base = rng.gamma(4.0, 0.1, n) + 0.2
+                nonlinear = rng.random(n) < 0.6
                 for method, shift in SHIFT.items():
-                    if method == "no_state_dim" and dataset == "eth_ucy":
+                    if (dataset, method) in skip:
                         continue
-                    ade = np.abs(base + shift + rng.normal(0, 0.02, n_windows))
+                    ade = np.abs(base + shift + rng.normal(0, 0.02, n))
                     model = method not in report.BASELINES
                     df = pd.DataFrame({
                         "window_id": ids, "ade": ade, "fde": 2.1 * ade, "nonlinear": nonlinear.astype(int),
                         "ade_best20": 0.7 * ade if model else np.nan, "fde_best20": 1.3 * ade if model else np.nan,
-                        "accuracy": rng.random(n_windows) if model else np.nan,
+                        "accuracy": rng.random(n) if model else np.nan,
                     })
                     path = root / "eval" / dataset / split / subset / method / f"seed{seed}.csv"
                     path.parent.mkdir(parents=True, exist_ok=True)
@@ -54,7 +57,7 @@ def make_study(root: Path, n_windows: int = 30) -> dict:
                     run = root / "train" / dataset / split / subset / method / f"seed{seed}"
                     run.mkdir(parents=True, exist_ok=True)
                     epochs = np.arange(1, 6 + seed)  # seeds stop at different epochs (early stopping)
-                    loss = (10.0 if method == "mse" else 50.0) * np.exp(-0.3 * epochs) + rng.random(epochs.size)
+                    loss = (10.0 if method == "mse_loss" else 50.0) * np.exp(-0.3 * epochs) + rng.random(epochs.size)
                     pd.DataFrame({"epoch": epochs, "train_loss": loss, "val_loss": loss * 1.1}).to_csv(
                         run / "losses.csv", index=False)
                     (run / "model.json").write_text(json.dumps({"seed": seed, "train_seconds": 12.5 + seed}))
@@ -67,7 +70,7 @@ def make_study(root: Path, n_windows: int = 30) -> dict:
         "seeds": list(SEEDS),
         "subsets": {"seed_scale": {"train": 100, "val": 30, "test": 40}, "full": {"train": None, "val": None, "test": None}},
         "ablations": {"original": {}, "no_hidden_layer": {"hidden_sizes": [4096]},
-                      "no_state_dim": {"state_dims": ["x", "y"]}, "mse": {"loss": "mse"}},
+                      "no_state_dim": {"state_dims": ["x", "y"]}, "mse_loss": {"loss": "mse"}},
         "stats": {"n_boot": 200, "n_perm": 200},
     }
     checksums = root / "eth_ucy.sha256"
@@ -78,7 +81,7 @@ def make_study(root: Path, n_windows: int = 30) -> dict:
     provenance = report.collect_provenance(config, repo_dir=root, checksum_files=[checksums], benchmark_files=[bench])
     return dict(metrics_csv=tables / "metrics.csv", summary_csv=tables / "summary.csv", eval_files=eval_files,
                 loss_files=loss_files, config=config, out_html=root / "report.html", assets_dir=root / "assets",
-                not_applicable=[{"dataset": "eth_ucy", "variant": "no_state_dim", "reason": "no z column"}],
+                not_applicable=[{"dataset": d, "variant": v, "reason": "no z column"} for d, v in sorted(skip)],
                 provenance=provenance)
 
 
@@ -203,3 +206,16 @@ def test_missing_train_seconds_is_named(tmp_path):
     (run / "model.json").write_text("{}")
     with pytest.raises(ValueError, match="model.json: needs a numeric 'train_seconds'"):
         report.load_histories([run / "losses.csv"])
+
+
+def test_report_without_reference_on_a_dataset(tmp_path):
+    """When the reference variant itself is not applicable on a dataset, comparisons there are
+    blank and hypotheses 'not applicable', but the report still renders."""
+    na = [("eth_ucy", v) for v in VARIANTS if v != "no_state_dim"]
+    kwargs = make_study(tmp_path, n_windows=10, not_applicable=na)
+    out = report.render_report(**kwargs)
+    hyp = pd.read_csv(out.tables["hypotheses"])
+    eth = hyp[(hyp.dataset == "eth_ucy")]
+    assert set(eth[eth.variant == "no_state_dim"]["verdict"]) == {"no reference"}  # no original to pair with
+    assert set(eth[eth.variant == "no_hidden_layer"]["verdict"]) == {"not applicable"}
+    assert "not applicable: no z column" in out.html.read_text(encoding="utf-8")

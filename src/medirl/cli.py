@@ -26,6 +26,7 @@ import yaml
 
 from .baselines import BASELINES
 from .data import DataFetchError, fetch_dataset, load_datasets, load_split, resolve_mirror
+from .data.splits import load_part
 from .metrics import per_window_errors, summarise
 
 DEFAULT_CONFIGS = ("config/config.yaml", "config/datasets.yaml")
@@ -59,8 +60,10 @@ def cmd_baseline(args: argparse.Namespace) -> int:
     log = (lambda m: print(m, file=sys.stderr)) if args.json else print
     mirror = resolve_mirror(args.data_mirror if args.data_mirror is not None else cfg.get("data_mirror"))
     fetch_dataset(ds, args.data_dir, mirror=mirror, log=log)
-    split = load_split(ds, args.split, args.data_dir, cache_dir=None if args.no_cache else args.cache_dir, log=log)
-    test = split.test
+    if args.no_cache:  # only the test files are needed, so read only those
+        test = load_part(ds, args.split, "test", args.data_dir, log=log)
+    else:  # the whole split, cached for the workflow's later jobs
+        test = load_split(ds, args.split, args.data_dir, cache_dir=args.cache_dir, log=log).test
     pred = BASELINES[args.method](test.obs, horizon=test.fut.shape[1])
     summary = summarise(per_window_errors(pred, test.fut, window_id=test.window_id))
     result = {"dataset": args.dataset, "split": args.split, "method": args.method,

@@ -92,13 +92,16 @@ class LatticeConfig:
     cells_side: int = 6
     """Cells to each side of the heading line."""
     min_cell_size: float = 0.1
-    """Smallest cell edge in metres (cell = observed speed × dt, clamped to this)."""
+    """Smallest cell edge in metres (cell = cell_scale × observed speed × dt, clamped to this)."""
+    cell_scale: float = 1.0
+    """Cell edge in units of the last observed step length (1 = one forward move is constant velocity)."""
 
     def __post_init__(self) -> None:
         check(self.cells_forward >= 1, "cells_forward", f"must be >= 1, got {self.cells_forward}")
         check(self.cells_back >= 0, "cells_back", f"must be >= 0, got {self.cells_back}")
         check(self.cells_side >= 0, "cells_side", f"must be >= 0, got {self.cells_side}")
         check(self.min_cell_size > 0, "min_cell_size", f"must be > 0 metres, got {self.min_cell_size}")
+        check(self.cell_scale > 0, "cell_scale", f"must be > 0, got {self.cell_scale}")
 
     @classmethod
     def from_dict(cls, d: dict, where: str = "lattice") -> "LatticeConfig":
@@ -188,16 +191,22 @@ class Geometry:
     cell_size: np.ndarray
     """float64 (N,) cell edge in metres."""
 
+    def _check(self, xy: np.ndarray, name: str) -> int:
+        n = len(self.origin)
+        if xy.shape[0] != n or xy.shape[-1] != 2:
+            raise ValueError(f"{name}: expected shape ({n}, ..., 2) for {n} windows, got {xy.shape}")
+        return n
+
     def to_world(self, cell_xy: np.ndarray) -> np.ndarray:
         """Cell coordinates ``(N, ..., 2)`` (may be fractional) -> world metres ``(N, ..., 2)``."""
-        n = len(self.origin)
+        n = self._check(cell_xy, "to_world")
         flat = cell_xy.reshape(n, -1, 2) * self.cell_size[:, None, None]
         world = np.einsum("nij,nkj->nki", self.rotation, flat) + self.origin[:, None, :]
         return world.reshape(cell_xy.shape)
 
     def to_cells(self, world_xy: np.ndarray) -> np.ndarray:
         """World metres ``(N, ..., 2)`` -> fractional cell coordinates ``(N, ..., 2)`` (inverse of :meth:`to_world`)."""
-        n = len(self.origin)
+        n = self._check(world_xy, "to_cells")
         flat = world_xy.reshape(n, -1, 2) - self.origin[:, None, :]
         local = np.einsum("nji,nkj->nki", self.rotation, flat) / self.cell_size[:, None, None]
         return local.reshape(world_xy.shape)
@@ -223,7 +232,7 @@ def window_geometry(windows: "Windows", cfg: LatticeConfig) -> Geometry:
     displacements = np.diff(obs, axis=1)
     heading = _headings(displacements)
     rotation = np.stack([heading, np.stack([-heading[:, 1], heading[:, 0]], axis=1)], axis=2)
-    cell = np.maximum(np.linalg.norm(displacements[:, -1], axis=-1), cfg.min_cell_size)
+    cell = np.maximum(cfg.cell_scale * np.linalg.norm(displacements[:, -1], axis=-1), cfg.min_cell_size)
     return Geometry(origin=obs[:, -1].copy(), rotation=rotation, cell_size=cell)
 
 

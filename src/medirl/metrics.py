@@ -61,7 +61,7 @@ def quadratic_residual(fut: np.ndarray) -> np.ndarray:
     xy = _xy(fut, "fut", 3)
     t = np.arange(xy.shape[1], dtype=np.float64)
     q, _ = np.linalg.qr(np.stack([np.ones_like(t), t, t * t], axis=1))  # (T, 3)
-    resid = xy - np.einsum("tk,sk,nsd->ntd", q, q, xy)
+    resid = xy - (q @ q.T) @ xy  # (T, T) projection applied to every window and axis
     return (resid ** 2).sum(axis=(1, 2))
 
 

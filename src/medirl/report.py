@@ -54,7 +54,7 @@ LABELS = {
     "no_state_dim": "Removed State Dimension",
     "no_discount": "Removed Discount Factor",
     "leaky_relu": "Leaky ReLU instead of ReLU",
-    "mse": "Mean Squared Error instead of Max Entropy",
+    "mse_loss": "Mean Squared Error instead of Max Entropy",
     "cv": "Constant velocity",
     "linear": "Linear extrapolation",
 }
@@ -77,7 +77,7 @@ HYPOTHESES = (
     Hypothesis("no_state_dim", "Removing the height z from the state (3-D to 2-D) improves accuracy.", "lower"),
     Hypothesis("no_discount", "Removing the discount factor makes the model operate worse.", "higher"),
     Hypothesis("leaky_relu", "Leaky ReLU makes the activation more robust and the model better.", "lower"),
-    Hypothesis("mse", "Replacing the MaxEnt objective by mean squared error makes the model worse.", "higher"),
+    Hypothesis("mse_loss", "Replacing the MaxEnt objective by mean squared error makes the model worse.", "higher"),
 )
 
 #: Fahad, Chen & Guo (IROS 2018): their own data and code (accuracy in %, rest in m).
@@ -85,9 +85,9 @@ FAHAD_2018 = {"accuracy": 96.6, "ade": 0.40, "fde": 0.81, "nl_ade": 0.41}
 #: Gupta & Gunukula (2024) ADE in m: other data, and code that was not MEDIRL.
 REPLICATION_2024 = {
     "original": 1.12, "no_hidden_layer": 1.14, "no_state_dim": 0.91,
-    "no_discount": 1.13, "leaky_relu": 1.15, "mse": 1.15,
+    "no_discount": 1.13, "leaky_relu": 1.15, "mse_loss": 1.15,
 }
-REPLICATION_2024_RANKING = ("no_state_dim", "original", "no_discount", "no_hidden_layer", "mse", "leaky_relu")
+REPLICATION_2024_RANKING = ("no_state_dim", "original", "no_discount", "no_hidden_layer", "mse_loss", "leaky_relu")
 #: ETH/UCY mean over the five splits (ADE, FDE in m), reported by others.
 PUBLISHED_ETH_UCY = (
     ("Linear", "0.79", "1.59", "Gupta et al., Social GAN, CVPR 2018, Table 1"),
@@ -112,7 +112,7 @@ class ReportConfig:
     """Settings of the HTML report (config key ``report``)."""
 
     headline_subset: str | None = None
-    """Subset drawn in the figures; None = ``full`` when run, else the first subset in config order."""
+    """Subset drawn in the figures; None = the subset with the most test windows (ties: config order)."""
     benchmark_subset: str = "full"
     """Subset of the ETH/UCY benchmark table (the benchmark is defined on every test window)."""
     benchmark_dataset: str = "eth_ucy"
@@ -273,7 +273,8 @@ def hypotheses_table(summary: pd.DataFrame, subset: str, variants: Sequence[str]
     """Verdict per (hypothesis, dataset, split) from the CI of ADE(variant) - ADE(original).
 
     held: the CI lies wholly on the predicted side of 0; did not hold: wholly on the
-    other side; inconclusive: it includes 0. Not run / not applicable are listed too.
+    other side; inconclusive: it includes 0. Also listed: not applicable, not run, and
+    no reference (the variant ran but ``original`` did not, so there is nothing to pair with).
     """
     ade = summary[(summary["subset"] == subset) & (summary["metric"] == "ade")]
     rows = []
@@ -290,7 +291,7 @@ def hypotheses_table(summary: pd.DataFrame, subset: str, variants: Sequence[str]
                 r = hit.iloc[0]
                 found = r[f"vs_{REFERENCE}_direction"]
                 verdict = ("inconclusive" if found == "inconclusive" else "held" if found == h.expected
-                           else "did not hold" if found in ("lower", "higher") else "not run")
+                           else "did not hold" if found in ("lower", "higher") else "no reference")
                 rows.append({**base, "diff": r[f"vs_{REFERENCE}_diff"], "diff_lo": r[f"vs_{REFERENCE}_diff_lo"],
                              "diff_hi": r[f"vs_{REFERENCE}_diff_hi"], "p_holm": r[f"vs_{REFERENCE}_p_holm"],
                              "verdict": verdict})
@@ -366,11 +367,18 @@ def _palette(methods: Sequence[str]) -> dict[str, tuple]:
     return out
 
 
-def _grid(n: int, height: float = 2.6):
-    """A grid of n panels, three per row, flattened; extra axes are hidden."""
+def _grid(n: int, height: float = 2.6, right: float = 0.98):
+    """A grid of n panels, three per row, with a fixed layout; returns (figure, axes[:n]).
+
+    Fixed margins instead of tight_layout: tight_layout draws every figure an extra
+    time, which was a third of the report's rendering time.
+    """
     ncols = min(3, n)
     nrows = math.ceil(n / ncols)
-    fig, axes = plt.subplots(nrows, ncols, figsize=(3.8 * ncols, height * nrows), squeeze=False)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(3.8 * ncols, height * nrows + 0.6), squeeze=False)
+    top = 1 - 0.55 / (height * nrows + 0.6)
+    fig.subplots_adjust(left=0.07, right=right, bottom=0.45 / (height * nrows + 0.6) + 0.04, top=top - 0.04,
+                        wspace=0.3, hspace=0.55)
     axes = axes.ravel()
     for ax in axes[n:]:
         ax.set_visible(False)
@@ -385,8 +393,17 @@ def _na_panel(ax, title: str, reason: str) -> None:
     ax.set_yticks([])
 
 
+def _seed_band(h: pd.DataFrame, column: str) -> pd.DataFrame:
+    """Per epoch: mean, min and max of ``column`` over the seeds that reached that epoch."""
+    return h.groupby("epoch")[column].agg(["mean", "min", "max"]).reset_index()
+
+
 def fig_variant_loss(hist: pd.DataFrame, variant: str, panels, not_applicable, colour) -> plt.Figure:
-    """Epoch Training Loss of one variant: train and val loss per epoch, mean and range over seeds."""
+    """Epoch Training Loss of one variant: train and val loss per epoch, mean and range over seeds.
+
+    The band is the range over seeds (min to max): with a handful of seeds an
+    interval estimate per epoch would pretend more than the data hold.
+    """
     fig, axes = _grid(len(panels))
     legend = True  # on the first panel that has data
     for ax, (dataset, split) in zip(axes, panels):
@@ -398,17 +415,18 @@ def fig_variant_loss(hist: pd.DataFrame, variant: str, panels, not_applicable, c
         if h.empty:
             _na_panel(ax, title, "no training history")
             continue
-        long = h.melt(id_vars=["epoch", "seed"], value_vars=["train_loss", "val_loss"], var_name="loss")
-        # errorbar=("pi", 100): the band is the range over seeds (few seeds; no CI pretence).
-        sns.lineplot(data=long, x="epoch", y="value", style="loss", color=colour, errorbar=("pi", 100),
-                     ax=ax, legend=legend)
-        legend = False
+        for column, style, name in (("train_loss", "-", "train"), ("val_loss", "--", "validation")):
+            b = _seed_band(h, column)
+            ax.plot(b["epoch"], b["mean"], style, color=colour, lw=1.4, label=name)
+            ax.fill_between(b["epoch"], b["min"], b["max"], color=colour, alpha=0.2, lw=0)
+        if legend:
+            ax.legend(fontsize=7)
+            legend = False
         n_seeds = h["seed"].nunique()
         ax.set_title(f"{title} ({n_seeds} seed{'s' if n_seeds != 1 else ''})", fontsize=9)
         ax.set_xlabel("epoch")
         ax.set_ylabel("loss")
     fig.suptitle(f"Epoch Training Loss: {label(variant)}", fontsize=11)
-    fig.tight_layout()
     return fig
 
 
@@ -416,7 +434,8 @@ def fig_variant_ade(per_window: pd.DataFrame, summary: pd.DataFrame, variant: st
                     not_applicable, palette) -> plt.Figure:
     """Average Displacement of one variant: per-window ADE distribution beside constant velocity.
 
-    Dashed lines and the panel titles give the means (from summary.csv).
+    Step histograms (density) over all seeds' windows; dashed lines and the panel
+    titles give the means from summary.csv.
     """
     fig, axes = _grid(len(panels))
     legend = True  # on the first panel that has data
@@ -426,27 +445,32 @@ def fig_variant_ade(per_window: pd.DataFrame, summary: pd.DataFrame, variant: st
         if (dataset, variant) in not_applicable:
             _na_panel(ax, title, not_applicable[(dataset, variant)])
             continue
-        pw = per_window[(per_window["dataset"] == dataset) & (per_window["split"] == split)
-                        & per_window["method"].isin([variant, ANCHOR])]
-        if (pw["method"] == variant).sum() == 0:
+        pw = per_window[(per_window["dataset"] == dataset) & (per_window["split"] == split)]
+        values = {m: pw.loc[pw["method"] == m, "ade"].to_numpy() for m in (variant, ANCHOR)}
+        values = {m: v for m, v in values.items() if v.size}
+        if variant not in values:
             _na_panel(ax, title, "no evaluation")
             continue
         # Clip the long right tail at the 99th percentile so the bulk stays readable.
-        hi = float(np.quantile(pw["ade"], 0.99))
-        sns.histplot(data=pw.assign(ade=pw["ade"].clip(upper=hi)), x="ade", hue="method",
-                     hue_order=[m for m in (variant, ANCHOR) if m in set(pw["method"])], palette=palette,
-                     stat="density", common_norm=False, element="step", bins=40, ax=ax, legend=legend)
-        legend = False
+        hi = float(np.quantile(np.concatenate(list(values.values())), 0.99))
+        edges = np.linspace(0.0, hi, 41)
+        for m, v in values.items():
+            density, _ = np.histogram(np.minimum(v, hi), bins=edges, density=True)
+            ax.stairs(density, edges, color=palette[m], fill=m == variant, alpha=0.35 if m == variant else 1.0,
+                      lw=1.2, label=m)
         parts = []
-        for m in (variant, ANCHOR):
+        for m in values:
             r = ade[(ade["dataset"] == dataset) & (ade["split"] == split) & (ade["method"] == m)]
             if not r.empty:
                 ax.axvline(float(r["mean"].iloc[0]), color=palette[m], ls="--", lw=1)
                 parts.append(f"{'cv ' if m == ANCHOR else ''}{float(r['mean'].iloc[0]):.3f} m")
+        if legend:
+            ax.legend(fontsize=7)
+            legend = False
         ax.set_title(f"{title}: " + " | ".join(parts), fontsize=9)
         ax.set_xlabel("ADE per window (m)")
+        ax.set_ylabel("density")
     fig.suptitle(f"Average Displacement: {label(variant)} vs constant velocity ({subset})", fontsize=11)
-    fig.tight_layout()
     return fig
 
 
@@ -456,23 +480,23 @@ def fig_all_losses(hist: pd.DataFrame, variants: Sequence[str], panels, palette)
     Normalised because the MaxEnt negative log-likelihood and the MSE objective have
     different units; the ratio shows how far each variant's training went.
     """
-    fig, axes = _grid(len(panels))
+    fig, axes = _grid(len(panels), right=0.84)
     for ax, (dataset, split) in zip(axes, panels):
         h = hist[(hist["dataset"] == dataset) & (hist["split"] == split) & hist["method"].isin(variants)]
         ax.set_title(f"{dataset}/{split}", fontsize=9)
-        if h.empty:
-            continue
-        first = h[h["epoch"] == h.groupby(["method", "seed"])["epoch"].transform("min")]
-        scale = first.set_index(["method", "seed"])["train_loss"].abs().replace(0, 1.0)
-        rel = h["train_loss"].to_numpy() / scale.loc[list(zip(h["method"], h["seed"]))].to_numpy()
-        sns.lineplot(data=h.assign(relative=rel), x="epoch", y="relative", hue="method",
-                     hue_order=[v for v in variants if v in set(h["method"])], palette=palette,
-                     errorbar=None, ax=ax, legend=False)
+        ax.set_xlabel("epoch")
         ax.set_ylabel("train loss / epoch-1 loss")
+        for v in variants:
+            hv = h[h["method"] == v]
+            if hv.empty:
+                continue
+            first = hv.loc[hv.groupby("seed")["epoch"].idxmin()].set_index("seed")["train_loss"].abs()
+            rel = hv["train_loss"].to_numpy() / first.replace(0, 1.0).loc[hv["seed"]].to_numpy()
+            b = _seed_band(hv.assign(relative=rel), "relative")
+            ax.plot(b["epoch"], b["mean"], color=palette[v], lw=1.3)
     # One legend for the figure: panels can lack variants (not applicable there).
     handles = [Line2D([], [], color=palette[v], label=v) for v in variants]
     fig.suptitle("Training curves of all variants", fontsize=11)
-    fig.tight_layout(rect=(0, 0, 0.85, 1))
     fig.legend(handles=handles, loc="center right", fontsize=8, title="variant")
     return fig
 
@@ -481,6 +505,7 @@ def fig_differences(summary: pd.DataFrame, subset: str, reference: str, methods:
                     palette, ci_level: float) -> plt.Figure:
     """ADE(method) - ADE(reference) with its hierarchical-bootstrap CI, per panel (forest plot)."""
     fig, axes = _grid(len(panels), height=0.35 * len(methods) + 1.2)
+    fig.subplots_adjust(left=0.12, wspace=0.5)  # room for the method names
     ade = summary[(summary["subset"] == subset) & (summary["metric"] == "ade")]
     col = f"vs_{reference}_diff"
     for ax, (dataset, split) in zip(axes, panels):
@@ -495,7 +520,6 @@ def fig_differences(summary: pd.DataFrame, subset: str, reference: str, methods:
         ax.set_title(f"{dataset}/{split}", fontsize=9)
         ax.set_xlabel(f"ADE difference to {reference} (m)")
     fig.suptitle(f"Paired ADE difference to {label(reference)} ({subset}; {ci_level:.0%} CI)", fontsize=11)
-    fig.tight_layout()
     return fig
 
 
@@ -667,31 +691,36 @@ def render_report(
     methods = variants + [b for b in BASELINES if b in present]
     subsets = list(dict.fromkeys(s for s in (config.get("subsets") or {}) if s in set(summary["subset"])))
     subsets += sorted(set(summary["subset"]) - set(subsets))
-    headline = cfg.headline_subset or ("full" if "full" in subsets else subsets[0])
+    if cfg.headline_subset is None:
+        # The most test windows make the most informative figures (full when it was run).
+        size = summary.groupby("subset")["n_windows"].sum()
+        headline = max(subsets, key=lambda x: (size.get(x, 0), -subsets.index(x)))
+    else:
+        headline = cfg.headline_subset
     if headline not in subsets:
         raise ValueError(f"report.headline_subset: {headline!r} was not run (subsets: {subsets})")
     panels = _panels(summary)
 
-    per_window = stats.load_per_window(eval_files)
-    per_window = per_window[per_window["subset"] == headline]
+    # Distributions are drawn for the headline subset only: read just those files.
+    per_window = stats.load_per_window([f for f in eval_files if stats.parse_eval_path(f)["subset"] == headline])
     hist, runs = load_histories(loss_files)
     hist_h = hist[hist["subset"] == headline]
     palette = _palette(methods)
-    sns.set_theme(style="whitegrid", context="paper")
-
     figures, uris = {}, {}
 
     def add(name: str, fig: plt.Figure) -> None:
         figures[name] = assets / f"{name}.png"
         uris[name] = _png(fig, figures[name], cfg.dpi)
 
-    for v in variants:
-        add(f"loss_{v}", fig_variant_loss(hist_h, v, panels, na, palette[v]))
-        add(f"ade_{v}", fig_variant_ade(per_window, summary, v, headline, panels, na, palette))
-    add("loss_all", fig_all_losses(hist_h, variants, panels, palette))
-    for ref in (REFERENCE, ANCHOR):
-        if ref in present:
-            add(f"diff_vs_{ref}", fig_differences(summary, headline, ref, methods, panels, palette, ci_level))
+    # seaborn's look, scoped to these figures (no global rcParams change for the caller).
+    with plt.rc_context({**sns.axes_style("whitegrid"), **sns.plotting_context("paper")}):
+        for v in variants:
+            add(f"loss_{v}", fig_variant_loss(hist_h, v, panels, na, palette[v]))
+            add(f"ade_{v}", fig_variant_ade(per_window, summary, v, headline, panels, na, palette))
+        add("loss_all", fig_all_losses(hist_h, variants, panels, palette))
+        for ref in (REFERENCE, ANCHOR):
+            if ref in present:
+                add(f"diff_vs_{ref}", fig_differences(summary, headline, ref, methods, panels, palette, ci_level))
 
     ranking = ranking_table(summary, headline, variants)
     hypotheses = hypotheses_table(summary, headline, variants, na)

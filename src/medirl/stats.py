@@ -31,6 +31,8 @@ import numpy as np
 import pandas as pd
 from scipy import stats as sps
 
+from medirl.metrics import summarise
+
 #: Columns of a per-window error file, in order (docs/DESIGN.md).
 EVAL_COLUMNS = ("window_id", "ade", "fde", "nonlinear", "ade_best20", "fde_best20", "accuracy")
 #: Wildcards parsed from an eval path ``{dataset}/{split}/{subset}/{method}/seed{seed}.csv``.
@@ -175,32 +177,15 @@ def load_per_window(paths: Iterable[str | os.PathLike]) -> pd.DataFrame:
 # ----------------------------------------------------------------------- aggregation
 
 
-def summarise_windows(df: pd.DataFrame) -> dict:
-    """Window means of one (dataset, split, subset, method, seed), the metrics.csv columns.
-
-    ``nl_ade`` is the mean ADE over the windows flagged non-linear (Social-GAN rule) and
-    ``nl_fraction`` the flagged share, reported together because 53-91 % of test futures
-    are flagged and NL-ADE is then close to ADE. NaN where undefined (no flagged window;
-    best-of-20 and accuracy for baselines).
-    """
-    nl = df["nonlinear"].to_numpy(bool)
-    ade = df["ade"].to_numpy(float)
-    return {
-        "n_windows": int(len(df)),
-        "ade": float(ade.mean()),
-        "fde": float(df["fde"].mean()),
-        "nl_ade": float(ade[nl].mean()) if nl.any() else math.nan,
-        "nl_fraction": float(nl.mean()),
-        "ade_best20": float(df["ade_best20"].mean()),
-        "fde_best20": float(df["fde_best20"].mean()),
-        "accuracy": float(df["accuracy"].mean()),
-    }
-
-
 def aggregate_metrics(per_window: pd.DataFrame, out_csv: str | os.PathLike | None = None) -> pd.DataFrame:
-    """``metrics.csv``: one row per (dataset, split, subset, method, seed), sorted by the keys."""
+    """``metrics.csv``: one row per (dataset, split, subset, method, seed), sorted by the keys.
+
+    The per-seed numbers are :func:`medirl.metrics.summarise` (window means; ``nl_ade``
+    over the windows flagged non-linear, reported with ``nl_fraction`` because most
+    test futures are flagged; NaN where undefined, e.g. best-of-20 of baselines).
+    """
     rows = [
-        {**dict(zip(KEYS, key)), **summarise_windows(group)}
+        {**dict(zip(KEYS, key)), **summarise(group)}
         for key, group in per_window.groupby(list(KEYS), sort=True)
     ]
     table = pd.DataFrame(rows, columns=list(KEYS) + list(METRIC_COLUMNS))
@@ -237,15 +222,21 @@ def hierarchical_bootstrap(groups: Sequence[np.ndarray], n_boot: int, rng: np.ra
         n = values.shape[0]
         if values.ndim != 2 or values.shape[1] != K or n == 0:
             raise ValueError(f"seed {s}: values must be a non-empty (n, {K}) matrix, got {values.shape}")
+        # Centre before the float32 product so rounding scales with the spread, not the level.
+        centre = values.mean(axis=0)
+        values32 = (values - centre).astype(np.float32)
         replicate = np.nonzero(seed_draw == s)[0]  # one entry per (replicate, slot) drawing seed s
         step = max(1, _CHUNK_CELLS // n)
         for start in range(0, replicate.size, step):
             rows = replicate[start : start + step]
             m = rows.size
             draws = rng.integers(0, n, size=(m, n)) + (np.arange(m) * n)[:, None]
-            counts = np.bincount(draws.ravel(), minlength=m * n).reshape(m, n).astype(float)
+            counts = np.bincount(draws.ravel(), minlength=m * n).reshape(m, n).astype(np.float32)
+            # float32 product: counts are small integers (exact) and the replicate means
+            # only feed percentiles printed to 3 decimals; the point estimate stays float64.
+            # Counts sum to n, so mean = centre + counts @ (values - centre) / n.
             # add.at: the same replicate can draw seed s in several slots.
-            np.add.at(total, rows, counts @ values / n)
+            np.add.at(total, rows, (counts @ values32) / n + centre)
     return total / S
 
 
@@ -284,14 +275,18 @@ def sign_flip_p(D: np.ndarray, n_perm: int, rng: np.random.Generator) -> np.ndar
     if n_perm == 0:
         return np.full(K, np.nan)
     observed = np.abs(D.mean(axis=0))
-    # A relative tolerance so that flips reproducing |mean| up to rounding count as ties.
-    threshold = observed * (1 - 1e-12)
+    # A relative tolerance (float32 products) so that flips reproducing |mean| up to
+    # rounding count as ties.
+    threshold = observed * (1 - 1e-5)
     exceed = np.zeros(K)
+    D32 = D.astype(np.float32)
     step = max(1, _CHUNK_CELLS // n)
     for start in range(0, n_perm, step):
         m = min(step, n_perm - start)
-        signs = rng.integers(0, 2, size=(m, n)).astype(float) * 2.0 - 1.0
-        exceed += (np.abs(signs @ D / n) >= threshold).sum(axis=0)
+        # One random byte gives 8 signs: 8x fewer draws than one integer per sign.
+        bits = np.unpackbits(rng.integers(0, 256, size=(m, (n + 7) // 8), dtype=np.uint8), axis=1)[:, :n]
+        signs = bits.astype(np.float32) * 2.0 - 1.0
+        exceed += (np.abs(signs @ D32 / n) >= threshold).sum(axis=0)
     return (1.0 + exceed) / (n_perm + 1.0)
 
 
@@ -391,19 +386,19 @@ def _block_matrices(block: pd.DataFrame, where: str) -> tuple[list[int], list[st
         at_seed = block[block["seed"] == seed]
         windows = None
         for method in methods:
-            ids = at_seed.loc[at_seed["method"] == method, "window_id"]
-            if ids.empty:
+            ids = np.sort(at_seed.loc[at_seed["method"] == method, "window_id"].to_numpy(dtype=str))
+            if ids.size == 0:
                 raise ValueError(f"{where}: method {method!r} has no results for seed {seed}")
             if windows is None:
-                windows, first = set(ids), method
-            elif set(ids) != windows:
+                windows, first = ids, method
+            elif not np.array_equal(ids, windows):
                 raise ValueError(
                     f"{where}, seed {seed}: methods {first!r} and {method!r} were scored on different "
                     "windows; paired comparisons need identical windows"
                 )
+        wide = at_seed.pivot(index="window_id", columns="method", values=list(SUMMARY_METRICS)).sort_index()
         for metric in SUMMARY_METRICS:
-            wide = at_seed.pivot(index="window_id", columns="method", values=metric)[methods].sort_index()
-            per_metric[metric].append(wide.to_numpy(float))
+            per_metric[metric].append(wide[metric][methods].to_numpy(float))
     return seeds, methods, per_metric
 
 
@@ -452,31 +447,33 @@ def summary_table(
             row.update(mean=point[c] if ok else math.nan, ci_lo=lo[c] if ok else math.nan, ci_hi=hi[c] if ok else math.nan)
             block_rows[(metric, meth)] = row
 
+        # Every (reference, metric, method) comparison of the block; one sign-flip matrix
+        # serves all of them (the permutation draws dominate the cost on big splits).
+        comparisons = [(ref, metric, meth) for ref in cfg.references if ref in methods
+                       for metric in SUMMARY_METRICS for meth in methods
+                       if meth != ref and present[col[(metric, meth)]] and present[col[(metric, ref)]]]
+        diffs = np.stack([pooled[:, col[(metric, meth)]] - pooled[:, col[(metric, ref)]]
+                          for ref, metric, meth in comparisons], axis=1) if comparisons else np.zeros((n_windows, 0))
+        p_perm = sign_flip_p(diffs, cfg.n_perm, rng)
+        for k, (ref, metric, meth) in enumerate(comparisons):
+            c, r = col[(metric, meth)], col[(metric, ref)]
+            d_lo, d_hi = percentile_ci(reps[:, c] - reps[:, r], cfg.ci_level)
+            d = diffs[:, k]
+            block_rows[(metric, meth)].update({
+                f"vs_{ref}_diff": point[c] - point[r],
+                f"vs_{ref}_diff_lo": float(d_lo),
+                f"vs_{ref}_diff_hi": float(d_hi),
+                f"vs_{ref}_p_wilcoxon": wilcoxon_p(d),
+                f"vs_{ref}_p_perm": float(p_perm[k]),
+                f"vs_{ref}_dz": cohens_dz(d),
+                f"vs_{ref}_rank_biserial": rank_biserial(d),
+                f"vs_{ref}_n_pairs": int(d.size),
+                f"vs_{ref}_direction": direction(float(d_lo), float(d_hi)),
+            })
+        # Holm family: every method compared with the same reference, per metric.
         for ref in cfg.references:
-            if ref not in methods:
-                continue
-            pairs = [(metric, meth) for metric in SUMMARY_METRICS for meth in methods
-                     if meth != ref and present[col[(metric, meth)]] and present[col[(metric, ref)]]]
-            diffs = np.stack([pooled[:, col[p]] - pooled[:, col[(p[0], ref)]] for p in pairs], axis=1) if pairs else np.zeros((n_windows, 0))
-            p_perm = sign_flip_p(diffs, cfg.n_perm, rng) if pairs else []
-            for k, (metric, meth) in enumerate(pairs):
-                c, r = col[(metric, meth)], col[(metric, ref)]
-                d_lo, d_hi = percentile_ci(reps[:, c] - reps[:, r], cfg.ci_level)
-                d = diffs[:, k]
-                block_rows[(metric, meth)].update({
-                    f"vs_{ref}_diff": point[c] - point[r],
-                    f"vs_{ref}_diff_lo": float(d_lo),
-                    f"vs_{ref}_diff_hi": float(d_hi),
-                    f"vs_{ref}_p_wilcoxon": wilcoxon_p(d),
-                    f"vs_{ref}_p_perm": float(p_perm[k]),
-                    f"vs_{ref}_dz": cohens_dz(d),
-                    f"vs_{ref}_rank_biserial": rank_biserial(d),
-                    f"vs_{ref}_n_pairs": int(d.size),
-                    f"vs_{ref}_direction": direction(float(d_lo), float(d_hi)),
-                })
-            # Holm family: every method compared with this reference, per metric.
             for metric in SUMMARY_METRICS:
-                fam = [block_rows[(metric, meth)] for meth in methods if (metric, meth) in pairs]
+                fam = [block_rows[(metric, meth)] for r, m_, meth in comparisons if r == ref and m_ == metric]
                 for row, adj in zip(fam, holm([row[f"vs_{ref}_p_wilcoxon"] for row in fam])):
                     row[f"vs_{ref}_p_holm"] = float(adj)
         rows.extend(block_rows.values())

@@ -41,7 +41,8 @@ from typing import TYPE_CHECKING, Callable
 import numpy as np
 import torch
 
-from medirl.features import HORIZON, build_lattice, compute_features, expert_states, window_geometry
+from medirl.features import (HORIZON, build_lattice, channel_names, compute_features, expert_states,
+                             window_geometry)
 from medirl.mdp import soft_value_iteration, state_visitation
 from medirl.model import RewardNet, build_reward_net
 from medirl.variant import check, parse_config
@@ -175,7 +176,7 @@ def train_variant(train: "Windows", val: "Windows", variant: "Variant", seed: in
     cfg = variant.train
     started = time.perf_counter()
     lattice = build_lattice(variant.lattice)
-    n_channels = len(compute_features(train.take([0]), lattice, variant.features)[1])
+    n_channels = len(channel_names(variant.features))
     with torch.random.fork_rng(devices=[]):
         torch.manual_seed(seed)
         net = build_reward_net(variant.model, n_channels, lattice.coords)

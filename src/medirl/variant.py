@@ -89,7 +89,7 @@ def parse_config(cls: type[T], d: Mapping[str, Any] | None, where: str) -> T:
     names = {f.name for f in dataclasses.fields(cls)}
     unknown = sorted(set(d) - names)
     if unknown:
-        raise ValueError(f"{where}: unknown key(s) {unknown}; allowed: {sorted(names)}")
+        raise ValueError(f"{where}.{unknown[0]}: unknown key; allowed: {sorted(names)}")
     try:
         kwargs = {k: _coerce(v, hints[k], k) for k, v in d.items()}
         return cls(**kwargs)

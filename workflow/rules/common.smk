@@ -5,6 +5,7 @@ that the dataset does not define or an ablation with an unknown setting is an
 error naming its config key before any job starts.
 """
 
+import os
 import re
 
 from medirl.data.config import load_datasets
@@ -66,6 +67,18 @@ NOT_APPLICABLE = [
 ]
 
 
+def dataset_entry(dataset):
+    """A dataset's config entry without its free-text description: editing the
+    description must not re-cut the windows (and so re-run the study)."""
+    return {k: v for k, v in config["datasets"][dataset].items() if k != "description"}
+
+
+def dataset_files(dataset):
+    """Path -> SHA-256 of a dataset's published files (root-relative, under its root)."""
+    entry = config["datasets"][dataset]
+    return {f"{entry['root']}/{f['path']}": f["sha256"] for f in entry["files"]}
+
+
 def _alternatives(names):
     """Wildcard regex matching exactly one of ``names``."""
     return "|".join(re.escape(n) for n in sorted(names, key=len, reverse=True))
@@ -99,6 +112,9 @@ def model_runs():
         if variant_applies(cell["dataset"], variant)
     ]
 
+
+#: Variants with at least one model run (a variant that needs z runs nowhere without z data).
+RUN_VARIANTS = [v for v in VARIANTS if any(r["variant"] == v for r in model_runs())]
 
 LOSSES_CSV = "results/train/{dataset}/{split}/{subset}/{variant}/seed{seed}/losses.csv"
 EVAL_CSV = "results/eval/{dataset}/{split}/{subset}/{method}/seed{seed}.csv"

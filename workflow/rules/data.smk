@@ -13,8 +13,9 @@ rule fetch_data:
     output:
         checksums="resources/checksums/{dataset}.sha256",
     params:
-        # Only the file list: re-fetch when the dataset's published files change.
-        dataset=lambda w: config["datasets"][w.dataset],
+        # What the fetched files are (their checksums), not how they are parsed: a
+        # re-fetch rewrites the checksum file and so re-runs everything downstream.
+        files=lambda w: dataset_files(w.dataset),
         data_dir=config["data_dir"],
     log:
         "logs/fetch_data/{dataset}.log",
@@ -37,7 +38,7 @@ rule prepare_windows:
     output:
         windows="resources/windows/{dataset}/{split}.npz",
     params:
-        dataset=lambda w: config["datasets"][w.dataset],
+        dataset=lambda w: dataset_entry(w.dataset),
         data_dir=config["data_dir"],
     log:
         "logs/prepare_windows/{dataset}/{split}.log",

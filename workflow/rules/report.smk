@@ -1,5 +1,10 @@
 """Aggregation over the grid and the HTML report."""
 
+#: Captions of the outputs registered for `snakemake --report` (relative to this file).
+CAPTIONS = "../../report/captions"
+#: Folder of the report's figures (PNG) and derived tables (CSV).
+REPORT_ASSETS = "results/report"
+
 
 localrules:
     report,
@@ -14,12 +19,12 @@ rule aggregate:
         metrics=report(
             "results/tables/metrics.csv",
             category="Tables",
-            caption="../report/metrics.rst",
+            caption=f"{CAPTIONS}/metrics.rst",
         ),
         summary=report(
             "results/tables/summary.csv",
             category="Tables",
-            caption="../report/summary.rst",
+            caption=f"{CAPTIONS}/summary.rst",
         ),
     params:
         stats=config["stats"],
@@ -50,17 +55,55 @@ rule report:
         html=report(
             "results/report.html",
             category="Report",
-            caption="../report/report.rst",
+            caption=f"{CAPTIONS}/report_html.rst",
         ),
-        # Every file in it exists after any finished run (render_report writes them all).
-        assets=report(
-            directory("results/report"),
-            patterns=["{name}.png", "{name}.csv"],
-            category="Figures and tables",
-            labels={"name": "{name}"},
-            caption="../report/assets.rst",
+        # The same figures and tables as PNG/CSV files, each registered for
+        # Snakemake's own --report; every one exists after any finished run.
+        loss=[
+            report(
+                f"{REPORT_ASSETS}/loss_{v}.png",
+                category="Epoch training loss",
+                labels={"variant": v},
+                caption=f"{CAPTIONS}/loss_variant.rst",
+            )
+            for v in RUN_VARIANTS
+        ],
+        ade=[
+            report(
+                f"{REPORT_ASSETS}/ade_{v}.png",
+                category="Average displacement",
+                labels={"variant": v},
+                caption=f"{CAPTIONS}/ade_variant.rst",
+            )
+            for v in RUN_VARIANTS
+        ],
+        loss_all=report(
+            f"{REPORT_ASSETS}/loss_all.png",
+            category="Epoch training loss",
+            labels={"variant": "all"},
+            caption=f"{CAPTIONS}/loss_all.rst",
         ),
+        diff=[
+            report(
+                f"{REPORT_ASSETS}/diff_vs_{ref}.png",
+                category="Paired differences",
+                labels={"reference": ref},
+                caption=f"{CAPTIONS}/diff.rst",
+            )
+            for ref in ("original", "cv")
+            if ref in RUN_VARIANTS or ref in BASELINES
+        ],
+        tables=[
+            report(
+                f"{REPORT_ASSETS}/{name}.csv",
+                category="Tables",
+                labels={"table": name},
+                caption=f"{CAPTIONS}/{name}.rst",
+            )
+            for name in ("ranking", "hypotheses", "benchmark", "reproduction", "run_times")
+        ],
     params:
+        assets=lambda w, output: os.path.dirname(output.loss_all),
         not_applicable=NOT_APPLICABLE,
         report=config["report"],
         benchmarks=upstream_benchmarks(),

@@ -38,6 +38,7 @@ def mock_snakemake(rulename: str, configfiles: tuple[str, ...] = (), workdir: st
     """
     from snakemake.api import SnakemakeApi
     from snakemake.dag import DAG
+    from snakemake.iocontainers import Namedlist
     from snakemake.jobs import Job
     from snakemake.script import Snakemake
     from snakemake.settings.types import ConfigSettings, OutputSettings, ResourceSettings
@@ -65,22 +66,25 @@ def mock_snakemake(rulename: str, configfiles: tuple[str, ...] = (), workdir: st
             )
         dag = DAG(workflow, rules=[rule])
         job = Job(rule, dag, {k: str(v) for k, v in wildcards.items()})
-        absolute = [[os.path.abspath(p) for p in files] for files in (job.input, job.output, job.log)]
-        for files, paths in zip((job.input, job.output, job.log), absolute):
-            for i, path in enumerate(paths):
-                files[i] = path
+        # Clones keep the item names (snakemake.input.windows ...) with absolute paths,
+        # so the script works whatever directory it is later run from.
+        input_, output, log = (
+            Namedlist(toclone=files, custom_map=lambda f: os.path.abspath(str(f)))
+            for files in (job.input, job.output, job.log)
+        )
         job_obj = Snakemake(
-            job.input,
-            job.output,
+            input_,
+            output,
             job.params,
             job.wildcards,
             job.threads,
             job.resources,
-            job.log,
+            log,
             workflow.config,
             rule.name,
             None,
         )
+    os.chdir(workdir)  # leaving the API context restores the directory it started in
     for path in [*job_obj.output, *job_obj.log]:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
     return job_obj

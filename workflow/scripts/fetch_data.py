@@ -13,10 +13,8 @@ if "snakemake" not in globals():
     snakemake = mock_snakemake("fetch_data", dataset="thor_magni")
 
 with job_logging(snakemake):
-    dataset = DatasetConfig.from_dict(
-        snakemake.params.dataset, where=f"datasets.{snakemake.wildcards.dataset}",
-        name=snakemake.wildcards.dataset,
-    )
+    name = snakemake.wildcards.dataset
+    dataset = DatasetConfig.from_dict(snakemake.config["datasets"][name], where=f"datasets.{name}", name=name)
     mirror = resolve_mirror(snakemake.config.get("data_mirror"))
     print(f"{dataset.name}: source {mirror or 'public URLs'}")
     checksums = fetch_dataset(dataset, snakemake.params.data_dir, mirror=mirror)

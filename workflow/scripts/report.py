@@ -28,7 +28,7 @@ with job_logging(snakemake):
         loss_files=snakemake.input.losses,
         config=snakemake.config,
         out_html=snakemake.output.html,
-        assets_dir=snakemake.output.assets,
+        assets_dir=snakemake.params.assets,
         not_applicable=snakemake.params.not_applicable,
         provenance=provenance,
         report_cfg=ReportConfig.from_dict(snakemake.params.report, where="report"),

@@ -1,0 +1,341 @@
+"""``python -m medirl.bench``: throughput of the MaxEnt core and of a paper-width training step.
+
+What is measured (CPU, ``torch.get_num_threads()`` threads, printed; the best of
+``repeats`` wall-clock runs after one warm-up, so a busy machine inflates the
+numbers less):
+
+(a) ``medirl.mdp``: :func:`~medirl.mdp.soft_value_iteration` followed by
+    :func:`~medirl.mdp.state_visitation` on an ``side`` × ``side`` lattice with
+    the project's 9 actions (8 king moves plus stay, :data:`medirl.features.ACTIONS`;
+    moves off the border unavailable), horizon H, a batch of B reward maps, float32.
+    Throughput is in *state–action updates per second*: one update is one
+    ``(t, s, a)`` term of either recursion, so one call does ``2 · B · H · S · A``.
+    Timed without gradients ("inference") and with the backward pass of a loss on
+    the visitation ("training": the gradient flows through both recursions).
+(b) the per-state Python-loop oracle (:mod:`medirl.mdp_reference`) on a smaller
+    batch and horizon, normalised per update, reported as a ratio.
+(c) a plain vectorised reference written the obvious way (:func:`plain_soft_value_iteration`:
+    one ``value[..., next_state]`` gather plus ``torch.logsumexp`` per step;
+    :func:`plain_state_visitation`: one gather over the predecessor table per step;
+    autograd for the gradient), reported as a ratio.
+(d) training throughput in windows per second of one optimiser step of
+    :func:`medirl.train.batch_loss` with the paper-width network
+    (:func:`medirl.model.build_reward_net` with the default :class:`~medirl.model.ModelConfig`,
+    hidden 4096 → 2048) on the default lattice (:class:`~medirl.features.LatticeConfig`),
+    random inputs and random feasible expert paths, fused Adam as in training.
+
+``--quick`` runs tiny sizes (a smoke test in seconds); ``--json`` appends one
+machine-readable line with every number.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, fields
+
+import numpy as np
+import torch
+
+from medirl.features import ACTIONS, FeatureConfig, LatticeConfig, build_lattice, channel_names
+from medirl.mdp import soft_value_iteration, state_visitation
+from medirl.mdp_reference import soft_value_iteration_loops, state_visitation_loops
+from medirl.model import ModelConfig, build_reward_net
+from medirl.train import HORIZON, TrainConfig, batch_loss
+
+__all__ = [
+    "BenchConfig",
+    "lattice_next_state",
+    "plain_soft_value_iteration",
+    "plain_state_visitation",
+    "run",
+    "main",
+]
+
+
+@dataclass(frozen=True)
+class BenchConfig:
+    """Problem sizes of the benchmark."""
+
+    side: int = 32
+    """Edge of the square lattice of (a)-(c), in cells (S = side²)."""
+    horizon: int = 30
+    """Moves H of (a) and (c)."""
+    batch: int = 256
+    """Reward maps per call in (a) and (c)."""
+    gamma: float = 0.9
+    """Discount of (a)-(c) (< 1, so the discounting multiply is part of the work)."""
+    oracle_batch: int = 1
+    """Reward maps given to the Python-loop oracle (b)."""
+    oracle_horizon: int = 2
+    """Moves of the Python-loop oracle (b); its time is normalised per update."""
+    train_batch: int = 32
+    """Windows per optimiser step in (d) (the training default)."""
+    train_steps: int = 3
+    """Optimiser steps timed per repeat in (d)."""
+    repeats: int = 3
+    """Timed runs per measurement after one warm-up; the fastest is reported."""
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name == "gamma":
+                if not 0.0 < value <= 1.0:
+                    raise ValueError(f"bench.gamma: must lie in (0, 1], got {value}")
+            elif not isinstance(value, int) or value < (2 if f.name == "side" else 1):
+                raise ValueError(f"bench.{f.name}: must be an integer >= {2 if f.name == 'side' else 1}, got {value!r}")
+
+    @classmethod
+    def from_dict(cls, d: dict, where: str = "bench") -> "BenchConfig":
+        """Build from a mapping; unknown keys or bad values raise ``ValueError`` naming the key."""
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(d) - known)
+        if unknown:
+            raise ValueError(f"{where}: unknown key(s) {unknown}; known: {sorted(known)}")
+        try:
+            return cls(**d)
+        except ValueError as error:
+            raise ValueError(f"{where}: {error}") from None
+
+
+QUICK = BenchConfig(side=6, horizon=5, batch=4, oracle_batch=1, oracle_horizon=2, train_batch=4, train_steps=1, repeats=1)
+"""Tiny sizes for ``--quick`` (the test suite's smoke run)."""
+
+
+def lattice_next_state(side: int) -> torch.Tensor:
+    """``(side², 9)`` table of the square lattice, actions :data:`medirl.features.ACTIONS`, -1 off the border.
+
+    State ``i * side + j`` is cell ``(i, j)``; every action is a shift, so each
+    maps distinct states to distinct successors.
+    """
+    i, j = np.meshgrid(np.arange(side), np.arange(side), indexing="ij")
+    cells = np.stack([i.ravel(), j.ravel()], axis=1)
+    target = cells[:, None, :] + ACTIONS[None, :, :]
+    inside = ((target >= 0) & (target < side)).all(axis=-1)
+    index = target[..., 0] * side + target[..., 1]
+    return torch.from_numpy(np.where(inside, index, -1))
+
+
+def plain_soft_value_iteration(
+    reward: torch.Tensor, next_state: torch.Tensor, horizon: int, gamma: float
+) -> torch.Tensor:
+    """Reference (c): the recursion of :func:`medirl.mdp.soft_value_iteration` written plainly.
+
+    Unavailable actions gather a ``-inf`` appended to the values; ``torch.logsumexp``
+    normalises; autograd differentiates.
+    """
+    n_states = next_state.shape[0]
+    index = torch.where(next_state < 0, n_states, next_state)
+    minus_inf = reward.new_full((*reward.shape[:-1], 1), -math.inf)
+    value, steps = reward, []
+    for _ in range(horizon):
+        continuation = gamma * torch.cat([value, minus_inf], dim=-1)[..., index]
+        log_normaliser = torch.logsumexp(continuation, dim=-1, keepdim=True)
+        steps.append(continuation - log_normaliser)
+        value = reward + log_normaliser.squeeze(-1)
+    steps.reverse()
+    return torch.stack(steps, dim=-3)
+
+
+def plain_state_visitation(log_policy: torch.Tensor, next_state: torch.Tensor, start: torch.Tensor) -> torch.Tensor:
+    """Reference (c): expected visits via one gather over the predecessor table per step.
+
+    ``prev[s', a]`` is the state that action ``a`` moves to ``s'`` (requires every
+    action to map distinct states to distinct successors, as on a lattice).
+    """
+    n_states, n_actions = next_state.shape
+    source, action = (next_state >= 0).nonzero(as_tuple=True)
+    flat_prev = torch.full((n_states, n_actions), n_states * n_actions, dtype=torch.long)
+    flat_prev[next_state[source, action], action] = source * n_actions + action
+    policy = log_policy.exp()
+    distribution = start.expand(*log_policy.shape[:-3], n_states)
+    zero = policy.new_zeros((*log_policy.shape[:-3], 1))
+    visits = distribution
+    for t in range(log_policy.shape[-3]):
+        flow = (distribution.unsqueeze(-1) * policy[..., t, :, :]).flatten(-2)
+        distribution = torch.cat([flow, zero], dim=-1)[..., flat_prev].sum(dim=-1)
+        visits = visits + distribution
+    return visits
+
+
+def _best_seconds(fn: Callable[[], object], repeats: int) -> float:
+    """Fastest of ``repeats`` timed calls after one untimed warm-up call."""
+    fn()
+    best = math.inf
+    for _ in range(repeats):
+        started = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - started)
+    return best
+
+
+def _core_timings(
+    soft_vi: Callable, visitation: Callable, reward: torch.Tensor, next_state: torch.Tensor,
+    start: torch.Tensor, cfg: BenchConfig,
+) -> dict[str, float]:
+    """Seconds per call without gradients and with a backward pass through both recursions."""
+    weights = torch.linspace(-1.0, 1.0, reward.shape[-1])
+
+    def inference() -> None:
+        with torch.no_grad():
+            visitation(soft_vi(reward, next_state, cfg.horizon, cfg.gamma), next_state, start)
+
+    def training() -> None:
+        leaf = reward.detach().requires_grad_(True)
+        visits = visitation(soft_vi(leaf, next_state, cfg.horizon, cfg.gamma), next_state, start)
+        (visits * weights).sum().backward()
+
+    return {"inference_s": _best_seconds(inference, cfg.repeats), "training_s": _best_seconds(training, cfg.repeats)}
+
+
+def _oracle_seconds_per_update(reward: torch.Tensor, next_state: torch.Tensor, start: torch.Tensor,
+                               cfg: BenchConfig) -> float:
+    """Seconds per state–action update of the per-state Python loops (b)."""
+    table, start_list = next_state.tolist(), start.tolist()
+    rewards = reward[: cfg.oracle_batch].tolist()
+
+    def loops() -> None:
+        for row in rewards:
+            log_policy = soft_value_iteration_loops(row, table, cfg.oracle_horizon, cfg.gamma)
+            state_visitation_loops(log_policy, table, start_list)
+
+    n_updates = 2 * len(rewards) * cfg.oracle_horizon * next_state.numel()
+    return _best_seconds(loops, cfg.repeats) / n_updates
+
+
+def _random_expert_paths(next_state: torch.Tensor, start_index: int, n_paths: int,
+                         generator: torch.Generator) -> tuple[torch.Tensor, torch.Tensor]:
+    """Random feasible lattice paths ``(n, H+1)`` states and ``(n, H)`` actions from the start state."""
+    state = torch.full((n_paths,), start_index, dtype=torch.long)
+    states, actions = [state], []
+    for _ in range(HORIZON):
+        available = (next_state[state] >= 0).float()
+        action = torch.multinomial(available, 1, generator=generator).squeeze(-1)
+        state = next_state[state, action]
+        states.append(state)
+        actions.append(action)
+    return torch.stack(states, dim=1), torch.stack(actions, dim=1)
+
+
+def _training_throughput(cfg: BenchConfig, generator: torch.Generator) -> dict[str, float]:
+    """(d): windows per second of optimiser steps of :func:`medirl.train.batch_loss`, per loss."""
+    lattice = build_lattice(LatticeConfig())
+    n_channels = len(channel_names(FeatureConfig()))
+    net = build_reward_net(ModelConfig(), n_channels, lattice.coords)
+    features = torch.randn(cfg.train_batch, lattice.n_states, n_channels, generator=generator)
+    with torch.no_grad():
+        encoded = net.normalise(net.reduce(features))
+    states, actions = _random_expert_paths(lattice.next_state, lattice.start_index, cfg.train_batch, generator)
+    optimiser = torch.optim.Adam(net.parameters(), lr=1e-3, fused=True)
+    result = {
+        "train_states": lattice.n_states,
+        "train_parameters": sum(p.numel() for p in net.parameters()),
+        "train_input": encoded[0].numel(),
+    }
+    for loss_name in ("maxent", "mse"):
+        train_cfg = TrainConfig(loss=loss_name, batch_size=cfg.train_batch)
+
+        def steps() -> None:
+            for _ in range(cfg.train_steps):
+                loss = batch_loss(net, encoded, states, actions, lattice.next_state, lattice.start_index, train_cfg)
+                optimiser.zero_grad(set_to_none=True)
+                loss.backward()
+                optimiser.step()
+
+        seconds = _best_seconds(steps, cfg.repeats)
+        result[f"train_{loss_name}_windows_per_s"] = cfg.train_batch * cfg.train_steps / seconds
+
+    # The MaxEnt core's share of a step: soft value iteration with its backward pass alone.
+    reward = torch.randn(cfg.train_batch, lattice.n_states, generator=generator)
+
+    def core_only() -> None:
+        leaf = reward.clone().requires_grad_(True)
+        log_policy = soft_value_iteration(leaf, lattice.next_state, HORIZON, TrainConfig().gamma)
+        log_policy[torch.arange(cfg.train_batch)[:, None], torch.arange(HORIZON), states[:, :-1], actions].sum().backward()
+
+    result["train_core_windows_per_s"] = cfg.train_batch / _best_seconds(core_only, cfg.repeats)
+    return result
+
+
+def run(cfg: BenchConfig, seed: int = 0) -> dict[str, float | int | str]:
+    """Run (a)-(d) and return every number (see the module docstring for the definitions)."""
+    generator = torch.Generator().manual_seed(seed)
+    next_state = lattice_next_state(cfg.side)
+    n_states, n_actions = next_state.shape
+    reward = torch.randn(cfg.batch, n_states, generator=generator)
+    start = torch.zeros(n_states)
+    start[(cfg.side // 2) * cfg.side + cfg.side // 2] = 1.0  # the centre cell
+    n_updates = 2 * cfg.batch * cfg.horizon * n_states * n_actions
+
+    # Guard: the three implementations compute the same thing on this problem.
+    with torch.no_grad():
+        ours = state_visitation(soft_value_iteration(reward, next_state, cfg.horizon, cfg.gamma), next_state, start)
+        plain = plain_state_visitation(
+            plain_soft_value_iteration(reward, next_state, cfg.horizon, cfg.gamma), next_state, start
+        )
+    if not torch.allclose(ours, plain, rtol=1e-4, atol=1e-4):
+        raise RuntimeError("bench: medirl.mdp and the plain reference disagree; the timings would be meaningless")
+
+    result: dict[str, float | int | str] = {
+        "torch": torch.__version__,
+        "threads": torch.get_num_threads(),
+        "states": n_states,
+        "actions": n_actions,
+        "horizon": cfg.horizon,
+        "batch": cfg.batch,
+        "updates_per_call": n_updates,
+    }
+    for name, soft_vi, visitation in (
+        ("mdp", soft_value_iteration, state_visitation),
+        ("plain", plain_soft_value_iteration, plain_state_visitation),
+    ):
+        timings = _core_timings(soft_vi, visitation, reward, next_state, start, cfg)
+        result[f"{name}_inference_s"] = timings["inference_s"]
+        result[f"{name}_training_s"] = timings["training_s"]
+        result[f"{name}_inference_updates_per_s"] = n_updates / timings["inference_s"]
+        result[f"{name}_training_updates_per_s"] = n_updates / timings["training_s"]
+    result["oracle_updates_per_s"] = 1.0 / _oracle_seconds_per_update(reward, next_state, start, cfg)
+    result["speedup_vs_oracle"] = result["mdp_inference_updates_per_s"] / result["oracle_updates_per_s"]
+    result["speedup_vs_plain_inference"] = result["plain_inference_s"] / result["mdp_inference_s"]
+    result["speedup_vs_plain_training"] = result["plain_training_s"] / result["mdp_training_s"]
+    result.update(_training_throughput(cfg, generator))
+    return result
+
+
+def _report_lines(r: dict) -> list[str]:
+    return [
+        f"torch {r['torch']}, {r['threads']} CPU thread(s) (torch.get_num_threads())",
+        f"(a) medirl.mdp, {r['states']} states x {r['actions']} actions (8 king moves + stay), "
+        f"H={r['horizon']}, batch {r['batch']}, float32, {r['updates_per_call']:.3g} updates per call",
+        f"    inference {r['mdp_inference_s'] * 1e3:9.1f} ms  {r['mdp_inference_updates_per_s']:.3g} updates/s",
+        f"    training  {r['mdp_training_s'] * 1e3:9.1f} ms  {r['mdp_training_updates_per_s']:.3g} updates/s",
+        f"(b) per-state Python loops: {r['oracle_updates_per_s']:.3g} updates/s; "
+        f"medirl.mdp is {r['speedup_vs_oracle']:.0f}x faster",
+        f"(c) plain gather + logsumexp: inference {r['plain_inference_s'] * 1e3:.1f} ms, "
+        f"training {r['plain_training_s'] * 1e3:.1f} ms; medirl.mdp is {r['speedup_vs_plain_inference']:.2f}x "
+        f"(inference) / {r['speedup_vs_plain_training']:.2f}x (training) faster",
+        f"(d) training step, paper-width net ({r['train_parameters']:,} parameters, {r['train_input']} inputs, "
+        f"{r['train_states']} states, H={HORIZON}): maxent {r['train_maxent_windows_per_s']:.1f} windows/s, "
+        f"mse {r['train_mse_windows_per_s']:.1f} windows/s; soft value iteration + backward alone "
+        f"{r['train_core_windows_per_s']:.0f} windows/s",
+    ]
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m medirl.bench", description=__doc__.split("\n", 1)[0])
+    parser.add_argument("--quick", action="store_true", help="tiny sizes: a smoke test that finishes in seconds")
+    parser.add_argument("--json", action="store_true", help="append one JSON line with every number")
+    args = parser.parse_args(argv)
+    result = run(QUICK if args.quick else BenchConfig())
+    for line in _report_lines(result):
+        print(line, flush=True)
+    if args.json:
+        print(json.dumps(result, sort_keys=True))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,94 @@
+"""Shared fixtures: the repository, the data mirror, and one real run of the quick study.
+
+``quick_study`` runs ``snakemake --cores 2 --configfile config/quick.yaml`` once per
+test session in a temporary copy of the workflow, so every test that needs a
+finished study (tables, report, rerun behaviour) shares that one run.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+
+#: What a run of the workflow needs from the repository; the medirl package
+#: itself comes from the installed (editable) environment.
+WORKFLOW_ENTRIES = ("Snakefile", "config", "workflow", "envs", "report")
+
+#: Limit for one real quick-study run (measured: about 3.5 min on a loaded 2-core machine).
+QUICK_TIMEOUT_S = 900
+
+
+def copy_workflow(dest: Path) -> Path:
+    """A fresh working copy of the workflow in ``dest`` (outputs then land there)."""
+    dest.mkdir(parents=True, exist_ok=True)
+    for entry in WORKFLOW_ENTRIES:
+        src = REPO / entry
+        if src.is_dir():
+            shutil.copytree(src, dest / entry, ignore=shutil.ignore_patterns("__pycache__"))
+        elif src.is_file():
+            shutil.copy2(src, dest / entry)
+    return dest
+
+
+def snakemake(workdir: Path, *args: str, env: dict | None = None, timeout: float = 300) -> subprocess.CompletedProcess:
+    """Run this environment's Snakemake in ``workdir``; output captured as text."""
+    return subprocess.run(
+        [sys.executable, "-m", "snakemake", *args],
+        cwd=workdir,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+
+
+@pytest.fixture(scope="session")
+def data_mirror() -> Path:
+    """The local data mirror: ``$MEDIRL_DATA_MIRROR`` (relative to the repository
+    root, as in the README's test command), else ``../shared/data`` beside it."""
+    value = os.environ.get("MEDIRL_DATA_MIRROR")
+    path = (REPO / value).resolve() if value else (REPO.parent / "shared" / "data").resolve()
+    if not path.is_dir():
+        pytest.skip(f"no data mirror at {path}: set MEDIRL_DATA_MIRROR to the shared data folder")
+    return path
+
+
+@pytest.fixture(scope="session")
+def study_env(data_mirror: Path) -> dict:
+    """Environment for workflow runs: the mirror as an absolute path (runs happen in temp folders)."""
+    return {**os.environ, "MEDIRL_DATA_MIRROR": str(data_mirror)}
+
+
+@dataclass(frozen=True)
+class StudyRun:
+    """A finished workflow run."""
+
+    workdir: Path
+    """Working copy the run wrote into (results/, logs/, benchmarks/ ...)."""
+    wall_s: float
+    """Wall-clock seconds of the run."""
+    stdout: str
+    """Snakemake's output (its log goes to stderr)."""
+    stderr: str
+
+
+@pytest.fixture(scope="session")
+def quick_study(tmp_path_factory, study_env) -> StudyRun:
+    """One real run of the quick study (config/quick.yaml), shared by the session."""
+    workdir = copy_workflow(tmp_path_factory.mktemp("quick_study"))
+    t0 = time.monotonic()
+    done = snakemake(workdir, "--cores", "2", "--configfile", "config/quick.yaml", env=study_env,
+                     timeout=QUICK_TIMEOUT_S)
+    wall = time.monotonic() - t0
+    assert done.returncode == 0, f"quick study failed (rc {done.returncode}):\n{done.stderr[-6000:]}"
+    print(f"quick study: {wall:.0f} s wall in {workdir}")
+    return StudyRun(workdir=workdir, wall_s=wall, stdout=done.stdout, stderr=done.stderr)

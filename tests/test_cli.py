@@ -1,0 +1,65 @@
+"""``python -m medirl baseline``: JSON on the last line, clear errors."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from medirl.cli import build_parser, main
+
+REPO = Path(__file__).resolve().parents[1]
+MIRROR = Path(os.environ.get("MEDIRL_DATA_MIRROR") or REPO.parent / "shared" / "data")
+needs_data = pytest.mark.skipif(not (MIRROR / "thor_magni").is_dir(), reason=f"no shared data at {MIRROR}")
+
+
+def args(tmp: Path, *extra: str) -> list[str]:
+    return ["baseline", "--config", str(REPO / "config" / "datasets.yaml"), "--data-dir", str(tmp / "data"),
+            "--cache-dir", str(tmp / "cache"), *extra]
+
+
+@needs_data
+def test_baseline_json_last_line(tmp_path, capsys):
+    rc = main(args(tmp_path, "--dataset", "thor_magni", "--split", "scenario5", "--method", "linear",
+                   "--data-mirror", str(MIRROR), "--json"))
+    out = capsys.readouterr().out.strip().splitlines()
+    assert rc == 0
+    result = json.loads(out[-1])
+    assert result["n_windows"] == 151 and result["method"] == "linear"
+    assert {"ade", "fde", "nl_ade", "nl_fraction"} <= set(result) and result["ade"] > 0
+    assert (tmp_path / "cache" / "thor_magni" / "scenario5.npz").is_file()
+
+
+@needs_data
+def test_module_entry_point_eth_cv(tmp_path):
+    """The documented command, as a subprocess (fetches from the mirror, loads eth, scores CV)."""
+    proc = subprocess.run([sys.executable, "-m", "medirl", *args(tmp_path, "--dataset", "eth_ucy", "--split", "eth",
+                                                                "--method", "cv", "--data-mirror", str(MIRROR),
+                                                                "--json", "--no-cache")],
+                          capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    result = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert result["n_windows"] == 181
+    assert abs(result["ade"] - 0.995) <= 0.001 and abs(result["fde"] - 2.234) <= 0.001
+
+
+def test_errors_are_reported_without_traceback(tmp_path, capsys, monkeypatch):
+    monkeypatch.delenv("MEDIRL_DATA_MIRROR", raising=False)
+    with pytest.raises(SystemExit, match="dataset 'nope' not in"):
+        main(args(tmp_path, "--dataset", "nope", "--split", "eth"))
+    with pytest.raises(SystemExit, match="split 'mars' not defined for eth_ucy"):
+        main(args(tmp_path, "--dataset", "eth_ucy", "--split", "mars"))
+    rc = main(args(tmp_path, "--dataset", "eth_ucy", "--split", "eth", "--data-mirror", str(tmp_path / "none")))
+    assert rc == 2 and "is not a folder" in capsys.readouterr().err
+
+
+def test_parser_has_subcommands():
+    parser = build_parser()
+    with pytest.raises(SystemExit):
+        parser.parse_args([])
+    ns = parser.parse_args(["baseline", "--dataset", "eth_ucy", "--split", "eth"])
+    assert ns.method == "cv" and ns.func.__name__ == "cmd_baseline"

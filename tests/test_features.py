@@ -1,0 +1,157 @@
+"""Lattice geometry, feature channels, expert projection (medirl.features)."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from factories import make_windows, random_walkers, walker
+from medirl.features import (ACTIONS, HORIZON, FeatureConfig, LatticeConfig, build_lattice, channel_names,
+                             compute_features, expert_states, window_geometry)
+
+LAT = LatticeConfig(cells_forward=12, cells_back=2, cells_side=4, min_cell_size=0.1)
+
+
+def test_lattice_size_start_and_border_masking():
+    lat = build_lattice(LAT)
+    assert lat.n_states == 15 * 9 and lat.next_state.shape == (lat.n_states, 9)
+    assert tuple(lat.coords[lat.start_index]) == (0, 0)
+    ns = lat.next_state.numpy()
+    for s, (i, j) in enumerate(lat.coords):
+        for a, (di, dj) in enumerate(ACTIONS):
+            inside = -2 <= i + di <= 12 and -4 <= j + dj <= 4
+            assert (ns[s, a] >= 0) == inside
+            if inside:
+                assert tuple(lat.coords[ns[s, a]]) == (i + di, j + dj)
+    assert (ns[:, 0] == np.arange(lat.n_states)).all()  # stay is always available
+
+
+def test_geometry_heading_cell_size_and_round_trip():
+    w = make_windows([walker(speed=1.0, heading=np.pi / 2), walker(speed=0.05, heading=np.pi)])
+    geo = window_geometry(w, LAT)
+    np.testing.assert_allclose(geo.cell_size, [0.4, 0.1])  # speed × dt, then the clamp
+    np.testing.assert_allclose(geo.rotation[0][:, 0], [0, 1], atol=1e-12)  # +x along the heading (north)
+    np.testing.assert_allclose(geo.rotation[0][:, 1], [-1, 0], atol=1e-12)  # +y to its left
+    np.testing.assert_allclose(geo.origin, w.obs[:, -1, :2])
+    cells = np.random.default_rng(0).normal(size=(2, 5, 2)) * 3
+    np.testing.assert_allclose(geo.to_cells(geo.to_world(cells)), cells, atol=1e-12)
+    # Constant velocity is exactly one forward cell per step.
+    np.testing.assert_allclose(geo.to_cells(w.fut[:, :, :2])[0], np.stack([np.arange(1, 13), np.zeros(12)], 1),
+                               atol=1e-9)
+    with pytest.raises(ValueError, match="expected shape"):
+        geo.to_cells(w.fut[:1, :, :2])
+
+
+def test_heading_falls_back_when_standing_still():
+    track = walker(speed=1.0, heading=np.pi / 2)
+    track[7] = track[6]  # stood still in the last step
+    geo = window_geometry(make_windows([track]), LAT)
+    np.testing.assert_allclose(geo.rotation[0][:, 0], [0, 1], atol=1e-12)
+    assert geo.cell_size[0] == LAT.min_cell_size
+
+
+def test_features_ignore_the_future():
+    w = random_walkers(6, seed=3, has_z=True)
+    cfg = FeatureConfig()
+    f1, names = compute_features(w, build_lattice(LAT), cfg)
+    changed = dataclasses.replace(w, fut=w.fut + np.random.default_rng(1).normal(size=w.fut.shape) * 5)
+    f2, _ = compute_features(changed, build_lattice(LAT), cfg)
+    assert f1.dtype == np.float32 and f1.shape == (6, build_lattice(LAT).n_states, len(names))
+    np.testing.assert_array_equal(f1, f2)
+    assert names == channel_names(cfg) and names[:3] == ["coords_x", "coords_y", "coords_z"]
+    # ... but they do depend on the past.
+    moved = dataclasses.replace(w, obs=w.obs + np.array([0.0, 0.0, 0.1]))
+    assert not np.array_equal(compute_features(moved, build_lattice(LAT), cfg)[0], f1)
+
+
+def test_z_requested_without_z_is_a_clear_error():
+    with pytest.raises(ValueError, match="state_dims contains 'z'"):
+        compute_features(random_walkers(2, seed=0), build_lattice(LAT), FeatureConfig())
+    f, names = compute_features(random_walkers(2, seed=0), build_lattice(LAT), FeatureConfig(state_dims=("x", "y")))
+    assert "coords_z" not in names
+
+
+def test_sam_counts_a_hand_placed_neighbour():
+    # Pedestrian walks +x at 1 m/s (cell 0.4 m); a neighbour stands 0.8 m ahead, 0.3 m to the left.
+    ped = walker(speed=1.0, heading=0.0)
+    origin = ped[7]
+    neighbour = np.tile(origin + [0.8, 0.3], (20, 1))
+    w = make_windows([ped], [[neighbour]])
+    cfg = FeatureConfig(state_dims=("x", "y"), channels=("sam",), sam_sectors=4, sam_ring_edges=(0.5, 1.0))
+    lat = build_lattice(LAT)
+    f, names = compute_features(w, lat, cfg)
+    at = {tuple(c): f[0, s] for s, c in enumerate(lat.coords)}
+    idx = {n: k for k, n in enumerate(names)}
+    # From cell (2, 0) = (0.8, 0) m the neighbour is 0.3 m to the left: inner ring, sector "left" (1).
+    assert at[(2, 0)].sum() == 1 and at[(2, 0)][idx["sam_r0_s1"]] == 1
+    # From the origin it is 0.85 m ahead: outer ring, sector "ahead" (0).
+    assert at[(0, 0)].sum() == 1 and at[(0, 0)][idx["sam_r1_s0"]] == 1
+    # From (1, 2) = (0.4, 0.8) m it is at (0.4, -0.5): 0.64 m, outer ring, sector "right" (3).
+    assert at[(1, 2)][idx["sam_r1_s3"]] == 1
+    # Far away nothing is counted.
+    assert at[(12, 4)].sum() == 0
+
+
+def test_sam_extrapolates_neighbours_to_the_arrival_time():
+    ped = walker(speed=1.0, heading=0.0)
+    origin = ped[7]
+    # A neighbour walking with the pedestrian at the same velocity, 1.5 m to its left.
+    mate = walker(speed=1.0, heading=0.0, start=ped[0] + [0.0, 1.5])
+    w = make_windows([ped], [[mate]])
+    cfg = FeatureConfig(state_dims=("x", "y"), channels=("sam",), sam_sectors=4, sam_ring_edges=(0.5, 2.0))
+    lat = build_lattice(LAT)
+    f, names = compute_features(w, lat, cfg)
+    idx = names.index("sam_r0_s1")
+    # When the pedestrian arrives at (t, 1) (t steps ahead), the mate is 1.5 - 0.4 = 1.1 m to its left.
+    for t in range(1, 12):
+        s = lat.index_of(np.array([t, 1]))
+        assert f[0, s, names.index("sam_r1_s1")] == 1 and f[0, s, idx] == 0
+    assert np.isfinite(origin).all()
+
+
+def test_motion_channels():
+    turning = walker(speed=1.0, heading=0.0, turn=0.1)
+    slowing = walker(speed=1.5, heading=0.0, accel=-0.05)
+    w = make_windows([turning, slowing])
+    cfg = FeatureConfig(state_dims=("x", "y"), channels=("motion",))
+    lat = build_lattice(LAT)
+    f, names = compute_features(w, lat, cfg)
+    m = {n: f[:, :, k] for k, n in enumerate(names)}
+    np.testing.assert_allclose(m["motion_turn"][0], 0.1, atol=1e-6)
+    assert m["motion_speed_change"][1, 0] < 0 and abs(m["motion_speed_change"][0, 0]) < 1e-5
+    np.testing.assert_allclose(m["motion_speed"][0], 1.0, rtol=1e-5)
+    ahead, side = lat.index_of(np.array([3, 0])), lat.index_of(np.array([0, 3]))
+    assert m["motion_align"][0, ahead] == pytest.approx(1.0) and m["motion_align"][0, side] == pytest.approx(0.0)
+    # The constant-turn-rate path bends left: (3, 1) is nearer to it than (3, -1).
+    left, right = lat.index_of(np.array([3, 1])), lat.index_of(np.array([3, -1]))
+    assert m["motion_turn_dist"][0, left] < m["motion_turn_dist"][0, right]
+
+
+def test_expert_projection_straight_and_turning():
+    lat = build_lattice(LatticeConfig(cells_forward=12, cells_back=2, cells_side=12))
+    straight = make_windows([walker(speed=1.2)])
+    states, actions = expert_states(straight, lat, window_geometry(straight, lat.config))
+    assert states.shape == (1, HORIZON + 1) and actions.shape == (1, HORIZON)
+    assert (actions == 1).all() and [tuple(lat.coords[s]) for s in states[0]] == [(t, 0) for t in range(13)]
+    # Left turn starting at the first future step: the projected path drifts to +y.
+    track = walker(speed=1.2)
+    track[8:] = track[7] + np.cumsum(1.2 * 0.4 * np.stack([np.cos(0.15 * np.arange(1, 13)),
+                                                             np.sin(0.15 * np.arange(1, 13))], 1), 0)
+    turning = make_windows([track])
+    geo = window_geometry(turning, lat.config)
+    states, actions = expert_states(turning, lat, geo)
+    cells = lat.coords[states[0]]
+    truth = geo.to_cells(turning.fut[:, :, :2])[0]
+    assert cells[-1, 1] >= 8 and (np.diff(cells[:, 1]) >= 0).all()
+    # Greedy projection stays within about one cell of the truth.
+    assert np.abs(cells[1:] - truth).max() <= 1.0
+    # Each recorded action leads from state t to state t+1.
+    ns = lat.next_state.numpy()
+    assert (ns[states[0, :-1], actions[0]] == states[0, 1:]).all()
+
+
+def test_expert_stops_at_the_border():
+    lat = build_lattice(LatticeConfig(cells_forward=5, cells_back=1, cells_side=1))
+    w = make_windows([walker(speed=1.0)])
+    states, _ = expert_states(w, lat, window_geometry(w, lat.config))
+    assert [lat.coords[s][0] for s in states[0]] == [0, 1, 2, 3, 4, 5] + [5] * 7

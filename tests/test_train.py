@@ -1,0 +1,104 @@
+"""MaxEnt / mse training, determinism, early stopping and checkpoints (medirl.train)."""
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from factories import random_walkers
+from medirl.features import HORIZON, build_lattice, expert_states, window_geometry
+from medirl.mdp import soft_value_iteration, state_visitation
+from medirl.train import batch_loss, load_checkpoint, save_checkpoint, train_variant
+from medirl.variant import resolve_variant
+
+CPU = torch.device("cpu")
+SMALL = {"state_dims": ["x", "y"], "hidden_sizes": [32, 16], "cells_forward": 12, "cells_back": 1, "cells_side": 3,
+         "epochs": 3, "patience": 3, "batch_size": 16, "learning_rate": 0.003}
+
+
+@pytest.fixture(scope="module")
+def data():
+    return random_walkers(64, seed=0), random_walkers(16, seed=1)
+
+
+def quiet(_msg):
+    pass
+
+
+def test_same_seed_same_history_and_weights(data):
+    v = resolve_variant(SMALL, {}, "test")
+    a = train_variant(*data, v, seed=3, device=CPU, progress=quiet)
+    b = train_variant(*data, v, seed=3, device=CPU, progress=quiet)
+    assert a.history == b.history
+    assert all(torch.equal(a.state_dict[k], b.state_dict[k]) for k in a.state_dict)
+    c = train_variant(*data, v, seed=4, device=CPU, progress=quiet)
+    assert c.history != a.history
+    assert [row["epoch"] for row in a.history] == [1, 2, 3]
+
+
+@pytest.mark.parametrize("loss", ["maxent", "mse"])
+def test_loss_decreases(data, loss):
+    v = resolve_variant(SMALL, {"loss": loss, "epochs": 4}, "test")
+    lines = []
+    result = train_variant(*data, v, seed=0, device=CPU, progress=lines.append)
+    train_losses = [row["train_loss"] for row in result.history]
+    assert train_losses[-1] < train_losses[0]
+    assert result.history[-1]["val_loss"] < result.history[0]["val_loss"]
+    assert len(lines) == 4 and lines[0].startswith("epoch 1/4")
+
+
+def test_maxent_gradient_is_expected_minus_demonstrated_visitation(data):
+    """At gamma = 1, d(-log P(path))/dR = E[mu] - mu_D (Wulfmeier 2015, Eq. 8)."""
+    train, _ = data
+    v = resolve_variant(SMALL, {"gamma": 1.0}, "test")
+    lattice = build_lattice(v.lattice)
+    states, actions = (torch.from_numpy(a) for a in expert_states(train, lattice, window_geometry(train, v.lattice)))
+    reward = torch.randn(len(train), lattice.n_states, dtype=torch.float64, requires_grad=True)
+
+    class Fixed(torch.nn.Module):  # a "network" whose reward is the leaf tensor itself
+        def reward_from_encoded(self, encoded):
+            return reward
+
+    loss = batch_loss(Fixed(), None, states, actions, lattice.next_state, lattice.start_index, v.train)
+    (grad,) = torch.autograd.grad(loss, reward)
+    start = torch.zeros(lattice.n_states, dtype=torch.float64)
+    start[lattice.start_index] = 1
+    with torch.no_grad():
+        log_policy = soft_value_iteration(reward, lattice.next_state, HORIZON, 1.0)
+        expected = state_visitation(log_policy, lattice.next_state, start)
+    demonstrated = torch.zeros_like(expected).scatter_add_(1, states, torch.ones_like(states, dtype=expected.dtype))
+    torch.testing.assert_close(grad * len(train), expected - demonstrated)
+
+
+def test_early_stopping_restores_best(data):
+    # A large learning rate makes the validation loss rise quickly; patience 1 stops there.
+    v = resolve_variant(SMALL, {"epochs": 8, "patience": 1, "learning_rate": 0.3}, "test")
+    result = train_variant(*data, v, seed=0, device=CPU, progress=quiet)
+    vals = [row["val_loss"] for row in result.history]
+    best = int(np.argmin(vals)) + 1
+    assert result.metadata["best_epoch"] == best
+    assert result.metadata["epochs_run"] == len(vals) == min(best + 1, 8)
+
+
+def test_checkpoint_round_trip_weights_only(tmp_path, data):
+    v = resolve_variant(SMALL, {"epochs": 1}, "test")
+    result = train_variant(*data, v, seed=0, device=CPU, progress=quiet)
+    pt, js = tmp_path / "m" / "model.pt", tmp_path / "m" / "model.json"
+    save_checkpoint(result, pt, js)
+    assert sorted(p.name for p in pt.parent.iterdir()) == ["model.json", "model.pt"]  # no temp files left
+    meta = json.loads(js.read_text())
+    assert meta["seed"] == 0 and meta["epochs_run"] == 1 and meta["n_states"] == build_lattice(v.lattice).n_states
+    assert len(meta["channel_names"]) == meta["n_channels"] and meta["train_seconds"] > 0
+    torch.load(pt, weights_only=True)  # loadable with the safe unpickler
+    net, variant, meta2 = load_checkpoint(pt, js, CPU)
+    assert variant == v and meta2 == meta
+    for k, tensor in net.state_dict().items():
+        assert torch.equal(tensor, result.state_dict[k]), k
+    assert net.feature_std.ne(1).any()  # normalisation statistics came back with the weights
+
+
+def test_z_variant_on_data_without_z_is_refused(data):
+    v = resolve_variant({**SMALL, "state_dims": ["x", "y", "z"]}, {}, "test")
+    with pytest.raises(ValueError, match="height z"):
+        train_variant(*data, v, seed=0, device=CPU, progress=quiet)
