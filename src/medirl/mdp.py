@@ -212,7 +212,7 @@ class _StateDistributionPerStep(torch.autograd.Function):
         transitions = ctx.transitions
         n_rows, horizon, n_states, _ = log_policy.shape
         need_log_policy = ctx.needs_input_grad[0]
-        grad_log_policy = torch.zeros_like(log_policy) if need_log_policy else None
+        grad_log_policy = torch.empty_like(log_policy) if need_log_policy else None
         policy = log_policy.new_empty(n_rows, transitions.n_actions, n_states)
         grad_distribution = grad_steps[:, horizon]
         for t in reversed(range(horizon)):
