@@ -17,6 +17,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from medirl.mdp import (
+    _Transitions,
     sample_paths,
     soft_value_iteration,
     state_distribution_per_step,
@@ -281,6 +282,82 @@ def test_gradient_through_visitation_matches_finite_differences():
     assert torch.autograd.gradcheck(objective, (reward,))
 
 
+def non_injective_table() -> torch.Tensor:
+    """Action 0 sends states 0, 1 and 2 to state 3: a successor with several predecessors."""
+    return torch.tensor([[3, 1], [3, -1], [3, 0], [0, 2], [4, -1]])
+
+
+def test_push_paths_predecessor_gather_and_scatter():
+    """Lattices take the predecessor-gather path, other tables the scatter path; both match the oracle."""
+    assert _Transitions(lattice_table(3)).predecessor is not None
+    assert _Transitions(non_injective_table()).predecessor is None
+    rng = np.random.default_rng(9)
+    for table in (lattice_table(3), non_injective_table()):
+        reward = rng.normal(size=table.shape[0])
+        start = rng.dirichlet(np.ones(table.shape[0]))
+        expected = soft_value_iteration_loops(reward.tolist(), table.tolist(), 4, 0.6)
+        log_policy = soft_value_iteration(torch.tensor(reward), table, 4, 0.6)
+        visits = state_visitation(log_policy, table, torch.tensor(start))
+        np.testing.assert_allclose(
+            visits.numpy(), state_visitation_loops(expected, table.tolist(), start.tolist()), rtol=1e-10, atol=1e-12
+        )
+
+        def objective(reward, start):
+            steps = state_distribution_per_step(soft_value_iteration(reward, table, 3, 0.6), table, start)
+            return (steps * torch.arange(steps.numel(), dtype=DOUBLE).reshape(steps.shape).sin()).sum()
+
+        inputs = (torch.tensor(reward, requires_grad=True), torch.tensor(start, requires_grad=True))
+        assert torch.autograd.gradcheck(objective, inputs)
+
+
+def test_any_log_policy_layout_gives_the_same_result_and_gradient():
+    """The log-policy is a transposed view; a contiguous copy or a slice must work the same."""
+    table = lattice_table(4)
+    reward = torch.tensor(np.random.default_rng(10).normal(size=(3, 16)))
+    start = torch.full((16,), 1.0 / 16, dtype=DOUBLE)
+    weights = torch.linspace(-1.0, 1.0, 16, dtype=DOUBLE)
+    log_policy = soft_value_iteration(reward, table, 5, 0.9)
+    for variant in (log_policy.contiguous(), log_policy.clone(memory_format=torch.contiguous_format)[:, 1:4]):
+        full = log_policy if variant.shape[1] == 5 else log_policy[:, 1:4]
+        torch.testing.assert_close(
+            state_distribution_per_step(variant, table, start), state_distribution_per_step(full, table, start)
+        )
+        leaf_a, leaf_b = variant.detach().requires_grad_(True), full.detach().requires_grad_(True)
+        (state_visitation(leaf_a, table, start) * weights).sum().backward()
+        (state_visitation(leaf_b, table, start) * weights).sum().backward()
+        torch.testing.assert_close(leaf_a.grad, leaf_b.grad)
+    # A contiguous incoming gradient (e.g. from indexing) reaches the reward correctly.
+    leaf = reward.clone().requires_grad_(True)
+    soft_value_iteration(leaf, table, 5, 0.9).contiguous()[:, 2, 5, 1].sum().backward()
+    leaf_ref = reward.clone().requires_grad_(True)
+    soft_value_iteration(leaf_ref, table, 5, 0.9)[:, 2, 5, 1].sum().backward()
+    torch.testing.assert_close(leaf.grad, leaf_ref.grad)
+
+
+def test_transition_tables_follow_in_place_changes():
+    """The cached index tables must not outlive an in-place edit of next_state."""
+    table = lattice_table(3)
+    reward = torch.tensor(np.random.default_rng(11).normal(size=9))
+    soft_value_iteration(reward, table, 3, 1.0)
+    table[4, 1] = -1  # remove one move from the centre cell
+    expected = np.array(soft_value_iteration_loops(reward.tolist(), table.tolist(), 3, 1.0))
+    log_policy = soft_value_iteration(reward, table, 3, 1.0).numpy()
+    np.testing.assert_array_equal(np.isneginf(log_policy), np.isneginf(expected))
+    table[4, 1] = -5
+    with pytest.raises(ValueError, match=r"\[-1, 9\)"):
+        soft_value_iteration(reward, table, 3, 1.0)
+
+
+def test_works_under_inference_mode():
+    """predict may run under torch.inference_mode(), where tables have no version counter."""
+    reward = torch.tensor(np.random.default_rng(12).normal(size=9))
+    expected = state_visitation(soft_value_iteration(reward, lattice_table(3), 3, 0.9), lattice_table(3), reward.softmax(0))
+    with torch.inference_mode():
+        table = lattice_table(3).clone()
+        visits = state_visitation(soft_value_iteration(reward, table, 3, 0.9), table, reward.softmax(0))
+    torch.testing.assert_close(visits, expected)
+
+
 def test_sample_paths_reproducible_feasible_and_distributed():
     table = lattice_table(4)
     n_states, horizon = table.shape[0], 5
@@ -336,3 +413,12 @@ def test_argument_checks():
     log_policy = soft_value_iteration(reward, table, 2, 1.0)
     with pytest.raises(ValueError, match=r"\(B, H, S, A\)"):
         sample_paths(log_policy, table, torch.tensor(0), 3)
+    with pytest.raises(ValueError, match=r"\(\.\.\., H, 4, 9\)"):
+        state_distribution_per_step(log_policy[..., :5], table, torch.zeros(4))
+    with pytest.raises(ValueError, match=r"start must have shape \(\.\.\., 4\)"):
+        state_visitation(log_policy, table, torch.zeros(3))
+    # The index tables live on next_state's device (meta stands in for a GPU here).
+    with pytest.raises(ValueError, match="reward is on meta but next_state is on cpu"):
+        soft_value_iteration(torch.zeros(4, device="meta"), table, 2, 1.0)
+    with pytest.raises(ValueError, match="start is on meta"):
+        state_visitation(log_policy, table, torch.zeros(4, device="meta"))

@@ -1,8 +1,10 @@
 """``python -m medirl.bench``: throughput of the MaxEnt core and of a paper-width training step.
 
-What is measured (CPU, ``torch.get_num_threads()`` threads, printed; the best of
-``repeats`` wall-clock runs after one warm-up, so a busy machine inflates the
-numbers less):
+What is measured (CPU, ``torch.get_num_threads()`` threads, printed, or
+``--threads N``; the best of ``repeats`` wall-clock runs after one warm-up, so a
+busy machine inflates the numbers less; on a machine with more runnable
+processes than cores use ``--threads 1``, since torch's threads then wait on
+each other and 2 threads ran 5x slower than 1 in our measurements):
 
 (a) ``medirl.mdp``: :func:`~medirl.mdp.soft_value_iteration` followed by
     :func:`~medirl.mdp.state_visitation` on an ``side`` × ``side`` lattice with
@@ -84,9 +86,9 @@ class BenchConfig:
             value = getattr(self, f.name)
             if f.name == "gamma":
                 if not 0.0 < value <= 1.0:
-                    raise ValueError(f"bench.gamma: must lie in (0, 1], got {value}")
+                    raise ValueError(f"gamma: must lie in (0, 1], got {value}")
             elif not isinstance(value, int) or value < (2 if f.name == "side" else 1):
-                raise ValueError(f"bench.{f.name}: must be an integer >= {2 if f.name == 'side' else 1}, got {value!r}")
+                raise ValueError(f"{f.name}: must be an integer >= {2 if f.name == 'side' else 1}, got {value!r}")
 
     @classmethod
     def from_dict(cls, d: dict, where: str = "bench") -> "BenchConfig":
@@ -98,7 +100,7 @@ class BenchConfig:
         try:
             return cls(**d)
         except ValueError as error:
-            raise ValueError(f"{where}: {error}") from None
+            raise ValueError(f"{where}.{error}") from None
 
 
 QUICK = BenchConfig(side=6, horizon=5, batch=4, oracle_batch=1, oracle_horizon=2, train_batch=4, train_steps=1, repeats=1)
@@ -328,7 +330,14 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m medirl.bench", description=__doc__.split("\n", 1)[0])
     parser.add_argument("--quick", action="store_true", help="tiny sizes: a smoke test that finishes in seconds")
     parser.add_argument("--json", action="store_true", help="append one JSON line with every number")
+    parser.add_argument("--threads", type=int, default=None,
+                        help="torch CPU threads (default: leave torch.get_num_threads() as it is); "
+                             "on a busy machine 1 avoids threads waiting on each other")
     args = parser.parse_args(argv)
+    if args.threads is not None:
+        if args.threads < 1:
+            parser.error(f"--threads must be >= 1, got {args.threads}")
+        torch.set_num_threads(args.threads)
     result = run(QUICK if args.quick else BenchConfig())
     for line in _report_lines(result):
         print(line, flush=True)

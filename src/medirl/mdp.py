@@ -17,6 +17,8 @@ expected state visitation frequencies); Wulfmeier, Ondruska & Posner,
 
 from __future__ import annotations
 
+import weakref
+
 import torch
 
 __all__ = [
@@ -47,14 +49,22 @@ def validate_transitions(next_state: torch.Tensor) -> None:
         raise ValueError(f"states without any available action: {dead_ends[:10].tolist()}")
 
 
-class _Transitions:
-    """Index tables derived once per call from a validated ``next_state``.
+def _check_device(tensor: torch.Tensor, name: str, next_state: torch.Tensor) -> None:
+    """Index tables live on ``next_state``'s device; a mismatch would fail deep inside a gather."""
+    if tensor.device != next_state.device:
+        raise ValueError(f"{name} is on {tensor.device} but next_state is on {next_state.device}")
 
-    Internally every recursion works in *action-major* layout ``(N, A, S)``: the
-    reductions over actions then run over contiguous length-S rows, which is
-    about ten times faster on CPU than reducing the short trailing ``A`` axis of
-    the public ``(..., S, A)`` layout; each step writes its result back
-    transposed.
+
+class _Transitions:
+    """Index tables derived from a validated ``next_state``.
+
+    Every recursion works in *action-major* layout ``(N, A, S)``: the reductions
+    over actions then run over contiguous length-S rows, which on CPU is about
+    ten times faster than reducing the short trailing ``A`` axis of the public
+    ``(..., S, A)`` layout. The log-policy is therefore stored action-major and
+    handed out as its transposed ``(..., H, S, A)`` view, so no step pays for a
+    transposing copy (a transposed copy or a strided ``exp`` costs several
+    times a contiguous one).
 
     Two movements of per-state quantities along the transitions are needed:
 
@@ -67,8 +77,8 @@ class _Transitions:
       which is several times faster than ``index_add`` and has no write
       conflicts.
 
-    Building the tables costs a few operations on ``S * A`` integers, which is
-    negligible next to one ``(N, A, S)`` step, so they are not cached.
+    Building the tables (validation included) costs about 0.2 ms, a tenth of a
+    training-sized soft value iteration, so :func:`_transitions_for` caches them.
     """
 
     def __init__(self, next_state: torch.Tensor) -> None:
@@ -85,7 +95,7 @@ class _Transitions:
         source_key = (action_offset + torch.arange(n_states, device=device))[available]  # flat (a, s)
         counts = torch.bincount(target_key, minlength=n_actions * n_states)
         self.predecessor: torch.Tensor | None = None
-        if target_key.numel() == 0 or int(counts.max()) <= 1:
+        if int(counts.max()) <= 1:
             # Index A*S addresses the zero padding entry of a push buffer.
             predecessor = torch.full((n_actions * n_states,), n_actions * n_states, device=device)
             predecessor[target_key] = source_key
@@ -113,6 +123,31 @@ class _Transitions:
         return totals[:, :-1]
 
 
+_CACHE_SIZE = 8
+_transitions_cache: dict[int, tuple[weakref.ref, int, _Transitions]] = {}
+
+
+def _transitions_for(next_state: torch.Tensor) -> _Transitions:
+    """The :class:`_Transitions` of ``next_state``, reused while the same tensor is unchanged.
+
+    A table is usually one long-lived tensor (``Lattice.next_state``) passed to
+    every call. The cache entry is keyed by the tensor's identity and checked
+    against a weak reference (a new tensor at a recycled address misses) and
+    against the tensor's version counter, which every in-place write bumps.
+    """
+    if next_state.is_inference():
+        # Inference tensors have no version counter, so a cached entry could go stale.
+        return _Transitions(next_state)
+    entry = _transitions_cache.get(id(next_state))
+    if entry is not None and entry[0]() is next_state and entry[1] == next_state._version:
+        return entry[2]
+    transitions = _Transitions(next_state)
+    if len(_transitions_cache) >= _CACHE_SIZE:
+        _transitions_cache.pop(next(iter(_transitions_cache)))  # oldest first
+    _transitions_cache[id(next_state)] = (weakref.ref(next_state), next_state._version, transitions)
+    return transitions
+
+
 class _SoftValueIteration(torch.autograd.Function):
     """Soft value iteration on ``(N, S)`` rewards with a hand-written backward pass.
 
@@ -133,7 +168,8 @@ class _SoftValueIteration(torch.autograd.Function):
     @staticmethod
     def forward(ctx, reward, transitions, horizon, gamma):
         n_rows, n_states = reward.shape
-        log_policy = reward.new_empty(n_rows, horizon, n_states, transitions.n_actions)
+        # Action-major storage; the caller gets the (N, H, S, A) view of it.
+        storage = reward.new_empty(n_rows, horizon, transitions.n_actions, n_states)
         value = reward
         for t in reversed(range(horizon)):
             continuation = transitions.pull(value if gamma == 1.0 else gamma * value, float("-inf"))
@@ -145,9 +181,9 @@ class _SoftValueIteration(torch.autograd.Function):
             row_max = continuation.amax(dim=-2, keepdim=True)
             continuation.sub_(row_max)
             log_normaliser = continuation.exp().sum(dim=-2, keepdim=True).log_()
-            continuation.sub_(log_normaliser)
-            log_policy[:, t].copy_(continuation.transpose(-1, -2))
+            torch.sub(continuation, log_normaliser, out=storage[:, t])
             value = reward + (row_max + log_normaliser).squeeze(-2)
+        log_policy = storage.transpose(-1, -2)
         ctx.save_for_backward(log_policy)
         ctx.transitions, ctx.gamma = transitions, gamma
         return log_policy
@@ -158,14 +194,16 @@ class _SoftValueIteration(torch.autograd.Function):
         (log_policy,) = ctx.saved_tensors
         transitions, gamma = ctx.transitions, ctx.gamma
         n_rows, horizon, n_states, _ = log_policy.shape
+        # (N, H, A, S) views: contiguous for tensors in this module's layout.
+        log_policy, grad_log_policy = log_policy.transpose(-1, -2), grad_log_policy.transpose(-1, -2)
         grad_value = log_policy.new_zeros(n_rows, n_states)  # dL/dV_0 = 0
         grad_reward = log_policy.new_zeros(n_rows, n_states)
         buffer, grad_continuation = transitions.push_buffer(n_rows, log_policy)
         policy = log_policy.new_empty(n_rows, transitions.n_actions, n_states)
         for t in range(horizon):
             grad_reward += grad_value
-            grad_continuation.copy_(grad_log_policy[:, t].transpose(-1, -2))
-            torch.exp(log_policy[:, t].transpose(-1, -2), out=policy)
+            grad_continuation.copy_(grad_log_policy[:, t])
+            torch.exp(log_policy[:, t], out=policy)
             coefficient = grad_continuation.sum(dim=-2, keepdim=True).sub_(grad_value.unsqueeze(-2))
             grad_continuation.sub_(policy.mul_(coefficient))
             grad_value = transitions.push(buffer)
@@ -194,10 +232,11 @@ class _StateDistributionPerStep(torch.autograd.Function):
         steps = log_policy.new_empty(n_rows, horizon + 1, n_states)
         steps[:, 0] = start
         buffer, flow = transitions.push_buffer(n_rows, log_policy)
+        action_major = log_policy.transpose(-1, -2)  # contiguous when made by soft_value_iteration
         distribution = start
         for t in range(horizon):
             # exp(-inf) = 0 removes unavailable actions from the flow.
-            torch.exp(log_policy[:, t].transpose(-1, -2), out=flow)
+            torch.exp(action_major[:, t], out=flow)
             flow.mul_(distribution.unsqueeze(-2))
             distribution = transitions.push(buffer)
             steps[:, t + 1] = distribution
@@ -212,15 +251,18 @@ class _StateDistributionPerStep(torch.autograd.Function):
         transitions = ctx.transitions
         n_rows, horizon, n_states, _ = log_policy.shape
         need_log_policy = ctx.needs_input_grad[0]
-        grad_log_policy = torch.empty_like(log_policy) if need_log_policy else None
+        action_major = log_policy.transpose(-1, -2)
+        # The gradient is returned in the same action-major layout as the log-policy.
+        grad_storage = torch.empty_like(action_major, memory_format=torch.contiguous_format) if need_log_policy else None
         policy = log_policy.new_empty(n_rows, transitions.n_actions, n_states)
         grad_distribution = grad_steps[:, horizon]
         for t in reversed(range(horizon)):
-            torch.exp(log_policy[:, t].transpose(-1, -2), out=policy)
+            torch.exp(action_major[:, t], out=policy)
             weighted = transitions.pull(grad_distribution, 0.0).mul_(policy)  # pi_t * dL/dD_{t+1}(s')
             if need_log_policy:
-                grad_log_policy[:, t].copy_((weighted * steps[:, t].unsqueeze(-2)).transpose(-1, -2))
+                torch.mul(weighted, steps[:, t].unsqueeze(-2), out=grad_storage[:, t])
             grad_distribution = grad_steps[:, t] + weighted.sum(dim=-2)
+        grad_log_policy = grad_storage.transpose(-1, -2) if need_log_policy else None
         return grad_log_policy, grad_distribution, None
 
 
@@ -247,18 +289,21 @@ def soft_value_iteration(
         gamma: discount in (0, 1].
 
     Returns:
-        ``(..., H, S, A)`` log-policy; ``-inf`` for unavailable actions.
+        ``(..., H, S, A)`` log-policy; ``-inf`` for unavailable actions. It is a
+        transposed view of action-major storage (not contiguous: use
+        ``reshape``, not ``view``, to flatten its last two axes).
     """
     if horizon < 1:
         raise ValueError(f"horizon must be >= 1, got {horizon}")
     if not 0.0 < gamma <= 1.0:
         raise ValueError(f"gamma must lie in (0, 1], got {gamma}")
-    transitions = _Transitions(next_state)
+    transitions = _transitions_for(next_state)
     if reward.dim() < 1 or reward.shape[-1] != transitions.n_states:
         raise ValueError(
             f"reward has {reward.shape[-1] if reward.dim() else 0} states "
             f"but next_state has {transitions.n_states}"
         )
+    _check_device(reward, "reward", next_state)
     batch_shape = reward.shape[:-1]
     flat = reward.reshape(-1, transitions.n_states)
     log_policy = _SoftValueIteration.apply(flat, transitions, int(horizon), float(gamma))
@@ -282,7 +327,7 @@ def state_distribution_per_step(
     Returns:
         ``(..., H + 1, S)``; every row sums to the mass of ``start``.
     """
-    transitions = _Transitions(next_state)
+    transitions = _transitions_for(next_state)
     n_states, n_actions = transitions.n_states, transitions.n_actions
     if log_policy.dim() < 3 or tuple(log_policy.shape[-2:]) != (n_states, n_actions):
         raise ValueError(
@@ -291,6 +336,8 @@ def state_distribution_per_step(
         )
     if start.dim() < 1 or start.shape[-1] != n_states:
         raise ValueError(f"start must have shape (..., {n_states}), got {tuple(start.shape)}")
+    _check_device(log_policy, "log_policy", next_state)
+    _check_device(start, "start", next_state)
     horizon = log_policy.shape[-3]
     batch_shape = torch.broadcast_shapes(log_policy.shape[:-3], start.shape[:-1])
     dtype = torch.promote_types(log_policy.dtype, start.dtype)

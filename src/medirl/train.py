@@ -67,8 +67,14 @@ class TrainConfig:
 
     loss: str = "maxent"
     """``maxent`` (expert-path NLL; gradient E[mu] - mu_D) or ``mse`` (visitation squared error)."""
-    gamma: float = 0.9
-    """Discount of soft value iteration, in (0, 1]; the ``no_discount`` ablation sets 1."""
+    gamma: float = 0.99
+    """Discount of soft value iteration, in (0, 1]; the ``no_discount`` ablation sets 1.
+
+    Default 0.99, not the replication's assumed 0.01: with gamma = 0.01 the soft
+    policy is ``softmax(0.01 * V_{t+1})``, nearly myopic and nearly uniform unless
+    rewards grow to hundreds, i.e. no longer MaxEnt planning over the 12-step
+    horizon; 0.99 keeps planning (the exact path likelihood is gamma = 1, which
+    gave the lower ADE on zara1 than 0.9) while leaving the ablation a real change."""
     learning_rate: float = 0.001
     """Adam step size (paper: 0.001)."""
     weight_decay: float = 0.0

@@ -1,0 +1,76 @@
+"""Tests of ``python -m medirl.bench`` and of the plain references it times."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import pytest
+import torch
+
+from medirl.bench import (
+    BenchConfig,
+    lattice_next_state,
+    plain_soft_value_iteration,
+    plain_state_visitation,
+)
+from medirl.mdp import soft_value_iteration, state_visitation, validate_transitions
+
+
+def test_quick_run_prints_report_and_json():
+    done = subprocess.run(
+        [sys.executable, "-m", "medirl.bench", "--quick", "--json"],
+        capture_output=True, text=True, timeout=300, check=True,
+    )
+    lines = done.stdout.strip().splitlines()
+    assert lines[0].startswith("torch ") and f"{torch.get_num_threads()} CPU thread" in lines[0]
+    assert any(line.startswith("(d) training step, paper-width net") for line in lines)
+    result = json.loads(lines[-1])
+    assert result["states"] == 36 and result["actions"] == 9 and result["horizon"] == 5
+    assert result["updates_per_call"] == 2 * 4 * 5 * 36 * 9
+    for key in (
+        "mdp_inference_updates_per_s", "mdp_training_updates_per_s", "plain_inference_updates_per_s",
+        "plain_training_updates_per_s", "oracle_updates_per_s", "speedup_vs_oracle",
+        "train_maxent_windows_per_s", "train_mse_windows_per_s", "train_core_windows_per_s",
+    ):
+        assert math.isfinite(result[key]) and result[key] > 0, key
+    # The paper's widths: the dense net has hidden layers of 4096 and 2048 units.
+    n_in, n_states = result["train_input"], result["train_states"]
+    assert result["train_parameters"] == (n_in + 1) * 4096 + 4097 * 2048 + 2049 * n_states
+
+
+def test_lattice_next_state_is_the_king_move_grid():
+    table = lattice_next_state(4)
+    validate_transitions(table)
+    assert table.shape == (16, 9)
+    assert (table[:, 0] == torch.arange(16)).all()  # action 0 = stay
+    assert int((table >= 0).sum(dim=1)[5]) == 9  # an interior cell has every move
+    assert int((table >= 0).sum(dim=1)[0]) == 4  # a corner: stay + 3 moves
+    for a in range(9):  # every action is injective (a shift)
+        targets = table[:, a][table[:, a] >= 0]
+        assert len(targets.unique()) == len(targets)
+
+
+@pytest.mark.parametrize("gamma", [1.0, 0.7])
+def test_plain_references_agree_with_mdp(gamma):
+    """The timed reference computes the same quantity, so the speed ratio compares like with like."""
+    table = lattice_next_state(5)
+    reward = torch.randn(3, 25, dtype=torch.float64, generator=torch.Generator().manual_seed(0))
+    start = torch.zeros(25, dtype=torch.float64)
+    start[12] = 1.0
+    plain = plain_soft_value_iteration(reward, table, 6, gamma)
+    ours = soft_value_iteration(reward, table, 6, gamma)
+    torch.testing.assert_close(plain, ours)
+    torch.testing.assert_close(plain_state_visitation(plain, table, start), state_visitation(ours, table, start))
+
+
+def test_bench_config_from_dict_names_the_key():
+    assert BenchConfig.from_dict({"side": 8}).side == 8
+    with pytest.raises(ValueError, match=r"bench: unknown key\(s\) \['sides'\]"):
+        BenchConfig.from_dict({"sides": 8})
+    with pytest.raises(ValueError, match=r"bench\.gamma"):
+        BenchConfig.from_dict({"gamma": 0.0})
+    with pytest.raises(ValueError, match=r"bench\.batch"):
+        BenchConfig.from_dict({"batch": 0})
