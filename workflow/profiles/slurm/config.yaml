@@ -37,6 +37,17 @@ rerun-incomplete: true
 keep-going: true
 show-failed-logs: true
 
+# One SLURM job per model run instead of two: `evaluate` needs exactly the model
+# its `train` job just wrote, so both run back to back in one allocation (one
+# queue wait, one Snakemake start-up on the node). Likewise a split's windows
+# and the baselines scored on them. A group job asks for the largest threads /
+# mem_mb / runtime of its members, since they run one after the other.
+groups:
+  - train=model_run
+  - evaluate=model_run
+  - prepare_windows=split_data
+  - baseline=split_data
+
 # Resources every job gets unless its rule or set-resources below says otherwise.
 default-resources:
   # Partition to submit to. `debug` is the partition of the single-node test
