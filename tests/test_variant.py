@@ -7,7 +7,7 @@ import pytest
 from medirl.features import FeatureConfig, LatticeConfig
 from medirl.model import ModelConfig
 from medirl.train import TrainConfig
-from medirl.variant import Variant, resolve_variant
+from medirl.variant import Variant, resolve_variant, not_applicable_reason
 
 BASE = {"state_dims": ["x", "y", "z"], "hidden_sizes": [4096, 2048], "activation": "relu", "loss": "maxent",
         "learning_rate": 0.001, "batch_size": 32, "epochs": 10, "patience": 3, "n_samples": 20}
@@ -64,3 +64,25 @@ def test_concept_from_dict_checks():
         TrainConfig.from_dict({"patience": 0}, where="x")
     with pytest.raises(ValueError, match=r"variant: unknown section"):
         Variant.from_dict({"optimiser": {}})
+
+
+def test_for_data_drops_z_only_where_the_data_has_none():
+    v = resolve_variant(BASE, {}, "ablations.original")
+    assert v.for_data(True) is v
+    flat = v.for_data(False)
+    assert flat.features.state_dims == tuple(d for d in v.features.state_dims if d != "z")
+    assert not flat.requires_z
+    assert flat.model == v.model and flat.train == v.train
+
+
+def test_removing_z_is_void_only_on_data_without_z():
+    variants = {
+        "original": resolve_variant(BASE, {}, "ablations.original"),
+        "no_state_dim": resolve_variant(BASE, {"state_dims": ["x", "y"]}, "ablations.no_state_dim"),
+        "no_discount": resolve_variant(BASE, {"gamma": 1.0}, "ablations.no_discount"),
+    }
+    reason = not_applicable_reason("no_state_dim", variants, "original", has_z=False, dataset="eth_ucy")
+    assert reason is not None and "eth_ucy" in reason
+    assert not_applicable_reason("no_state_dim", variants, "original", has_z=True, dataset="thor") is None
+    assert not_applicable_reason("no_discount", variants, "original", has_z=False, dataset="eth_ucy") is None
+    assert not_applicable_reason("original", variants, "original", has_z=False, dataset="eth_ucy") is None

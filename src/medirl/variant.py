@@ -33,7 +33,7 @@ import typing
 from dataclasses import dataclass
 from typing import Any, Mapping, TypeVar
 
-__all__ = ["ConfigError", "check", "parse_config", "Variant", "resolve_variant"]
+__all__ = ["ConfigError", "check", "parse_config", "Variant", "resolve_variant", "not_applicable_reason"]
 
 T = TypeVar("T")
 
@@ -141,6 +141,18 @@ class Variant:
         "not applicable" on data without z."""
         return "z" in self.features.state_dims and "coords" in self.features.channels
 
+    def for_data(self, has_z: bool) -> "Variant":
+        """The variant as it runs on a dataset: the height z is used where the data has it.
+
+        On data without z, ``z`` is dropped from ``state_dims`` (the paper's 3-D state
+        becomes the 2-D state there), so the base variant still runs on ETH/UCY and
+        only an ablation that *removes* z becomes void (see :func:`not_applicable_reason`).
+        """
+        if has_z or "z" not in self.features.state_dims:
+            return self
+        state_dims = tuple(d for d in self.features.state_dims if d != "z")
+        return dataclasses.replace(self, features=dataclasses.replace(self.features, state_dims=state_dims))
+
     def to_dict(self) -> dict[str, dict[str, Any]]:
         """JSON-able nested mapping ``{concept: {field: value}}`` (tuples become lists)."""
 
@@ -190,3 +202,20 @@ def resolve_variant(base: Mapping[str, Any], overrides: Mapping[str, Any] | None
     # Errors name the flat key under ``where`` (the user wrote flat keys, not sections).
     return Variant(**{concept: parse_config(c, routed[concept], where) for concept, c in concepts.items()})
 
+
+
+def not_applicable_reason(name: str, variants: Mapping[str, Variant], reference: str, has_z: bool,
+                          dataset: str) -> str | None:
+    """Why variant ``name`` does not run on ``dataset``, or None when it does.
+
+    An ablation is void on a dataset when, as it runs there (:meth:`Variant.for_data`),
+    it is the very same model as the reference variant although its settings differ:
+    removing z on data that has no z. Running it would only repeat the reference.
+    """
+    if name == reference or reference not in variants:
+        return None
+    variant, base = variants[name], variants[reference]
+    if variant != base and variant.for_data(has_z) == base.for_data(has_z):
+        return (f"on {dataset} (no height z recorded) {name} is the same model as {reference}: "
+                f"the settings it changes do not exist in these data")
+    return None
