@@ -18,7 +18,7 @@ device: auto
 # Splits of each dataset that the study runs (an empty list leaves a dataset out).
 splits:
   thor_magni: [scenario5]                      # has the height z: all six variants run
-  eth_ucy: [eth, hotel, univ, zara1, zara2]    # no z: variants that need z are "not applicable"
+  eth_ucy: [eth, hotel, univ, zara1, zara2]    # no z: 2-D state; no_state_dim is "not applicable"
 
 # Named data subsets, drawn reproducibly from the run seed (null count = every window).
 subsets:

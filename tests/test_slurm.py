@@ -3,9 +3,11 @@
 A session fixture starts munged, slurmctld and slurmd by hand (no systemd in CI)
 with a config written to a temp folder (tests/slurm/slurm_cluster.py), and stops
 them by process id when the session ends, whether the tests passed or not. The
-study then runs twice from clean copies of the workflow: once through
-``snakemake-executor-plugin-slurm`` with ``workflow/profiles/slurm`` and once
-locally with ``--cores 2``; every per-window error table and
+quick study then runs from a clean copy of the workflow through
+``snakemake-executor-plugin-slurm`` with ``workflow/profiles/slurm``, and is
+compared with the session's local ``--cores 2`` run of the same study (the
+``quick_study`` fixture of conftest.py, shared with the e2e tests, so only the
+SLURM run adds time): every per-window error table and
 ``results/tables/metrics.csv`` must agree to 1e-9 (same seeds, same threads per
 job). Skipped, with the reason, where the SLURM binaries or the plugin are not
 installed (``bash .ci/slurm_setup.sh`` installs them; ``.ci/run`` calls it).
@@ -15,6 +17,7 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -26,17 +29,13 @@ import pandas as pd
 import pytest
 
 sys.path.insert(0, str(Path(__file__).with_name("slurm")))
-from slurm_cluster import LocalSlurmCluster, missing_binaries  # noqa: E402
+from conftest import REPO, copy_workflow  # noqa: E402
+from slurm_cluster import LocalSlurmCluster, missing_binaries, pid_is  # noqa: E402
 
 pytestmark = pytest.mark.slurm
 
-REPO = Path(__file__).resolve().parents[1]
 PROFILE = REPO / "workflow" / "profiles" / "slurm"
 QUICK = "config/quick.yaml"
-
-#: What a run of the workflow needs from the repository (the medirl package
-#: itself comes from the installed, editable venv).
-WORKFLOW_ENTRIES = ("Snakefile", "config", "workflow", "envs", "report")
 
 #: Settings of the test cluster that a real cluster's profile would not have:
 #: no accounting (so no account, and job status from squeue, which MinJobAge=300
@@ -57,6 +56,9 @@ TEST_CLUSTER_ARGS = (
 #: Rules whose jobs must have gone through SLURM (fetch_data and report are
 #: localrules: they run on the submit host by design).
 SUBMITTED_RULES = ("prepare_windows", "baseline", "train", "evaluate", "aggregate")
+
+#: A job header in Snakemake's output ("rule train:", "localrule train:" inside a job).
+_RULE_LINE = re.compile(r"^\s*(?:local)?rule (\w+):", re.MULTILINE)
 
 #: Wall-clock limit of one study run; far above the measured time (docs/slurm.md).
 RUN_TIMEOUT_S = 600
@@ -81,29 +83,6 @@ def slurm_cluster():
             cluster.stop()
     finally:
         shutil.rmtree(root, ignore_errors=True)
-
-
-def _study_env() -> dict[str, str]:
-    """This process's environment with the data mirror as an absolute path (runs use other cwds)."""
-    env = dict(os.environ)
-    mirror = env.get("MEDIRL_DATA_MIRROR") or str(REPO.parent / "shared" / "data")
-    env["MEDIRL_DATA_MIRROR"] = os.path.abspath(mirror)
-    # Jobs find `python`/`snakemake` of this venv first, on the node as locally.
-    env["PATH"] = str(Path(sys.executable).parent) + os.pathsep + env.get("PATH", "")
-    return env
-
-
-def _copy_workflow(dest: Path) -> Path:
-    """A clean copy of the workflow (no results, caches or logs) to run in, so runs never collide."""
-    dest.mkdir(parents=True)
-    ignore = shutil.ignore_patterns("__pycache__", ".snakemake", "results", "resources", "logs", "benchmarks")
-    for name in WORKFLOW_ENTRIES:
-        src = REPO / name
-        if src.is_dir():
-            shutil.copytree(src, dest / name, ignore=ignore)
-        elif src.exists():
-            shutil.copy2(src, dest / name)
-    return dest
 
 
 def _snakemake(workdir: Path, args: list[str], env: dict[str, str], log: Path) -> subprocess.Popen:
@@ -176,49 +155,42 @@ def test_cluster_runs_a_batch_job_with_a_step(slurm_cluster, tmp_path):
     not (REPO / "Snakefile").exists() or not (REPO / QUICK).exists(),
     reason="the workflow (Snakefile, config/quick.yaml) is not in this tree",
 )
-def test_quick_study_on_slurm_equals_local_run(slurm_cluster, tmp_path):
-    """The same quick study, through SLURM and locally, gives identical numbers.
-
-    Both runs start together: the SLURM run spends most of its wall time in
-    scheduling and status polls, so the local run fills the idle cores instead of
-    adding its own duration to the test.
-    """
-    env = _study_env()
-    slurm_dir = _copy_workflow(tmp_path / "slurm")
-    local_dir = _copy_workflow(tmp_path / "local")
-    slurm_log, local_log = tmp_path / "slurm.log", tmp_path / "local.log"
+def test_quick_study_on_slurm_equals_local_run(slurm_cluster, quick_study, study_env, tmp_path):
+    """The quick study through SLURM gives the local run's numbers, and really ran in SLURM."""
+    slurm_dir = copy_workflow(tmp_path / "slurm")
+    slurm_log = tmp_path / "slurm.log"
+    # Jobs start `python -m snakemake` on the node: this venv must come first there too.
+    env = slurm_cluster.env(study_env)
+    env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env['PATH']}"
 
     t0 = time.monotonic()
-    slurm_proc = _snakemake(
-        slurm_dir, ["--profile", str(PROFILE), *TEST_CLUSTER_ARGS], slurm_cluster.env(env), slurm_log
-    )
+    proc = _snakemake(slurm_dir, ["--profile", str(PROFILE), *TEST_CLUSTER_ARGS], env, slurm_log)
     try:
-        local_proc = _snakemake(local_dir, ["--cores", "2"], env, local_log)
-        _finish(local_proc, local_log, "local run")
-        t_local = time.monotonic() - t0
-        _finish(slurm_proc, slurm_log, "SLURM run", extra=slurm_cluster.log_tail())
-        t_slurm = time.monotonic() - t0
+        _finish(proc, slurm_log, "SLURM run", extra=slurm_cluster.log_tail())
     finally:
-        if slurm_proc.poll() is None:
-            slurm_proc.kill()
-            slurm_proc.wait()
-    print(f"quick study: local {t_local:.0f} s, SLURM {t_slurm:.0f} s (started together)")
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    print(f"quick study: local {quick_study.wall_s:.0f} s, SLURM {time.monotonic() - t0:.0f} s")
 
-    # Every rule that should be submitted really ran as a SLURM job.
-    slurm_logs = slurm_dir / ".snakemake" / "slurm_logs"
-    for rule in SUBMITTED_RULES:
-        logs = list((slurm_logs / f"rule_{rule}").rglob("*.log"))
-        assert logs, f"no SLURM job log for rule {rule} under {slurm_logs}"
-    completed = slurm_cluster.run("squeue", "--states=all", "--noheader", "--format=%T", check=False).stdout.split()
-    assert completed and set(completed) == {"COMPLETED"}, f"SLURM job states: {sorted(set(completed))}"
+    # Every rule that should be submitted ran inside a SLURM job (the job logs
+    # are those of the Snakemake that the job started on the node), and every
+    # job SLURM knows of completed.
+    job_logs = list((slurm_dir / ".snakemake" / "slurm_logs").rglob("*.log"))
+    rules_in_jobs = {
+        m.group(1) for log in job_logs for m in _RULE_LINE.finditer(log.read_text(errors="replace"))
+    }
+    assert set(SUBMITTED_RULES) <= rules_in_jobs, f"rules seen in SLURM job logs: {sorted(rules_in_jobs)}"
+    states = slurm_cluster.run("squeue", "--states=all", "--noheader", "--format=%T", check=False).stdout.split()
+    assert states and set(states) == {"COMPLETED"}, f"SLURM job states: {sorted(set(states))}"
 
-    local_tables, slurm_tables = _eval_tables(local_dir), _eval_tables(slurm_dir)
+    local_tables, slurm_tables = _eval_tables(quick_study.workdir), _eval_tables(slurm_dir)
     assert local_tables, "local run wrote no per-window error tables"
     assert sorted(slurm_tables) == sorted(local_tables)
     for name, table in local_tables.items():
         _assert_same_table(slurm_tables[name], table, ["window_id"], f"results/eval/{name}")
 
-    metrics = [pd.read_csv(d / "results" / "tables" / "metrics.csv") for d in (slurm_dir, local_dir)]
+    metrics = [pd.read_csv(d / "results" / "tables" / "metrics.csv") for d in (slurm_dir, quick_study.workdir)]
     assert len(metrics[1]) > 0
     _assert_same_table(*metrics, ["dataset", "split", "subset", "method", "seed"], "results/tables/metrics.csv")
 
@@ -226,20 +198,19 @@ def test_quick_study_on_slurm_equals_local_run(slurm_cluster, tmp_path):
 def test_a_second_cluster_starts_beside_the_first_and_stop_kills_it(slurm_cluster):
     """Free ports and a private munge socket let two clusters run at once (two pytest
     sessions on one machine); stop() after a failure leaves none of its daemons."""
-    from slurm_cluster import _pid_runs
 
     root = Path(tempfile.mkdtemp(prefix="medirl-slurm-"))
     try:
         second = LocalSlurmCluster.start(root, timeout=60)
         pids = dict(second.pids)
         assert set(pids) == {"munged", "slurmctld", "slurmd"}
-        assert all(_pid_runs(pid, daemon) for daemon, pid in pids.items())
+        assert all(pid_is(pid, daemon) for daemon, pid in pids.items())
         with pytest.raises(RuntimeError, match="simulated"):
             try:
                 raise RuntimeError("simulated test failure")
             finally:
                 second.stop()
-        assert not any(_pid_runs(pid, daemon) for daemon, pid in pids.items())
+        assert not any(pid_is(pid, daemon) for daemon, pid in pids.items())
     finally:
         shutil.rmtree(root, ignore_errors=True)
     # The session's cluster is untouched.

@@ -24,7 +24,7 @@ from snakemake.utils import update_config, validate
 
 from conftest import REPO, copy_workflow, snakemake
 from medirl.data.config import load_datasets
-from medirl.variant import resolve_variant
+from medirl.variant import not_applicable_reason, resolve_variant
 
 SCHEMA = REPO / "workflow" / "schemas" / "config.schema.yaml"
 BASELINES = ("cv", "linear")
@@ -49,10 +49,10 @@ def expected_grid(config: dict) -> dict[str, list[tuple]]:
     datasets = load_datasets(config["datasets"])
     splits = [(d, s) for d, names in config["splits"].items() for s in names]
     cells = [(d, s, sub, seed) for d, s in splits for sub in config["subsets"] for seed in config["seeds"]]
-    needs_z = {name: resolve_variant(config["base"], o, where=f"ablations.{name}").requires_z
-               for name, o in config["ablations"].items()}
-    runs = [(d, s, sub, v, seed) for d, s, sub, seed in cells for v in config["ablations"]
-            if datasets[d].has_z or not needs_z[v]]
+    variants = {name: resolve_variant(config["base"], o, where=f"ablations.{name}")
+                for name, o in config["ablations"].items()}
+    runs = [(d, s, sub, v, seed) for d, s, sub, seed in cells for v in variants
+            if not_applicable_reason(v, variants, "original", datasets[d].has_z, d) is None]
     return {
         "fetch_data": sorted({d for d, _ in splits}),
         "prepare_windows": splits,
@@ -139,12 +139,13 @@ def test_dry_run_schedules_exactly_the_grid(workdir, overlays):
     assert job_counts(done.stdout) == expected
 
 
-def test_default_study_skips_variants_that_need_z_on_eth_ucy():
+def test_default_study_leaves_out_only_the_void_ablation_on_eth_ucy():
     grid = expected_grid(load_config())
     eth_variants = {v for d, _, _, v, _ in grid["train"] if d == "eth_ucy"}
     thor_variants = {v for d, _, _, v, _ in grid["train"] if d == "thor_magni"}
     assert thor_variants == set(load_config()["ablations"])
-    assert eth_variants == {"no_state_dim"}  # the only variant whose state is (x, y)
+    # Without z, removing z gives the original model itself: not applicable there.
+    assert eth_variants == set(load_config()["ablations"]) - {"no_state_dim"}
 
 
 def test_mock_snakemake_gives_the_rule_its_job(tmp_path, monkeypatch):
@@ -221,7 +222,7 @@ def test_rerun_does_nothing_and_a_new_ablation_adds_only_its_jobs(quick_study):
     assert "Nothing to be done" in again.stdout + again.stderr
 
     extra = wd / "extra_ablation.yaml"
-    extra.write_text("ablations:\n  two_d_high_lr: {state_dims: [x, y], learning_rate: 0.01}\n")
+    extra.write_text("ablations:\n  high_lr: {learning_rate: 0.01}\n")
     done = snakemake(wd, "-n", "--quiet", "rules", "--configfile", "config/quick.yaml", str(extra), timeout=120)
     assert done.returncode == 0, done.stderr[-3000:]
     n_splits = sum(len(v) for v in load_config("config/quick.yaml")["splits"].values())

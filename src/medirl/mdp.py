@@ -17,6 +17,7 @@ expected state visitation frequencies); Wulfmeier, Ondruska & Posner,
 
 from __future__ import annotations
 
+import math
 import weakref
 
 import torch
@@ -53,6 +54,24 @@ def _check_device(tensor: torch.Tensor, name: str, next_state: torch.Tensor) -> 
     """Index tables live on ``next_state``'s device; a mismatch would fail deep inside a gather."""
     if tensor.device != next_state.device:
         raise ValueError(f"{name} is on {tensor.device} but next_state is on {next_state.device}")
+
+
+def _clamped_exp(log_values: torch.Tensor, out: torch.Tensor) -> torch.Tensor:
+    """``exp(max(log_values, log(tiny) + 1))`` into ``out``: exp without subnormal results.
+
+    Arguments below ``log(smallest normal float)`` (the ``-inf`` of unavailable
+    actions, and the very negative log-probabilities of peaked policies) make
+    ``exp`` produce subnormals, which x86 CPUs handle through slow microcode
+    assists: measured 3x slower with 4 % ``-inf`` entries and up to 20x slower
+    when most entries underflow. Clamping first changes only probabilities
+    below ``3e-38`` (float32; ``1e-307`` float64) into that value, which cannot
+    move a sum that contains the row's largest term (1 after the shift) or any
+    normal flow; unavailable entries are never read by :meth:`_Transitions.push`
+    or weighted by :meth:`_Transitions.pull` (fill 0), so their exact zeros in
+    the results stay exact.
+    """
+    floor = math.log(torch.finfo(log_values.dtype).tiny) + 1.0
+    return torch.clamp(log_values, min=floor, out=out).exp_()
 
 
 class _Transitions:
@@ -101,10 +120,14 @@ class _Transitions:
             predecessor[target_key] = source_key
             self.predecessor = predecessor
 
-    def pull(self, values: torch.Tensor, fill: float) -> torch.Tensor:
-        """``(N, S) -> (N, A, S)``: ``values[n, next_state[s, a]]``, ``fill`` where unavailable."""
+    def pull(self, values: torch.Tensor, fill: float, out: torch.Tensor) -> torch.Tensor:
+        """``(N, S) -> (N, A, S)``: ``values[n, next_state[s, a]]``, ``fill`` where unavailable.
+
+        Written into ``out``, a contiguous ``(N, A, S)`` work buffer, which is returned.
+        """
         padded = torch.cat([values, values.new_full((values.shape[0], 1), fill)], dim=-1)
-        return padded.index_select(-1, self.successor).view(-1, self.n_actions, self.n_states)
+        torch.index_select(padded, -1, self.successor, out=out.view(values.shape[0], -1))
+        return out
 
     def push_buffer(self, n_rows: int, like: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """A ``(N, A*S + 1)`` buffer with a zero last column, and its ``(N, A, S)`` flow view."""
@@ -112,11 +135,14 @@ class _Transitions:
         buffer[:, -1] = 0.0
         return buffer, buffer[:, :-1].view(n_rows, self.n_actions, self.n_states)
 
-    def push(self, buffer: torch.Tensor) -> torch.Tensor:
-        """``(N, A*S + 1) -> (N, S)``: sum the flow view of ``buffer`` into successor states."""
+    def push(self, buffer: torch.Tensor, scratch: torch.Tensor) -> torch.Tensor:
+        """``(N, A*S + 1) -> (N, S)``: sum the flow view of ``buffer`` into successor states.
+
+        ``scratch`` is a contiguous ``(N, A, S)`` work buffer (overwritten).
+        """
         if self.predecessor is not None:
-            gathered = buffer.index_select(-1, self.predecessor)
-            return gathered.view(-1, self.n_actions, self.n_states).sum(dim=-2)
+            torch.index_select(buffer, -1, self.predecessor, out=scratch.view(buffer.shape[0], -1))
+            return scratch.sum(dim=-2)
         totals = buffer.new_zeros(buffer.shape[0], self.n_states + 1)
         # Unavailable moves land in the padding column S, which is dropped.
         totals.index_add_(-1, self.successor, buffer[:, :-1])
@@ -170,9 +196,15 @@ class _SoftValueIteration(torch.autograd.Function):
         n_rows, n_states = reward.shape
         # Action-major storage; the caller gets the (N, H, S, A) view of it.
         storage = reward.new_empty(n_rows, horizon, transitions.n_actions, n_states)
+        # Work buffers reused by every step: fresh multi-megabyte allocations per
+        # step cost page faults that showed up as a third of the run time.
+        continuation_buffer = reward.new_empty(n_rows, transitions.n_actions, n_states)
+        exponential = torch.empty_like(continuation_buffer)
         value = reward
         for t in reversed(range(horizon)):
-            continuation = transitions.pull(value if gamma == 1.0 else gamma * value, float("-inf"))
+            continuation = transitions.pull(
+                value if gamma == 1.0 else gamma * value, float("-inf"), out=continuation_buffer
+            )
             # R(s) is common to every action of s, so it cancels in Q_t - V_t: the
             # policy is the softmax of the continuation values alone. Shifting by
             # the row maximum before exponentiating makes the shifted values exact
@@ -180,7 +212,7 @@ class _SoftValueIteration(torch.autograd.Function):
             # float precision even when values are of order 1e4 or more.
             row_max = continuation.amax(dim=-2, keepdim=True)
             continuation.sub_(row_max)
-            log_normaliser = continuation.exp().sum(dim=-2, keepdim=True).log_()
+            log_normaliser = _clamped_exp(continuation, out=exponential).sum(dim=-2, keepdim=True).log_()
             torch.sub(continuation, log_normaliser, out=storage[:, t])
             value = reward + (row_max + log_normaliser).squeeze(-2)
         log_policy = storage.transpose(-1, -2)
@@ -200,13 +232,14 @@ class _SoftValueIteration(torch.autograd.Function):
         grad_reward = log_policy.new_zeros(n_rows, n_states)
         buffer, grad_continuation = transitions.push_buffer(n_rows, log_policy)
         policy = log_policy.new_empty(n_rows, transitions.n_actions, n_states)
+        scratch = torch.empty_like(policy)
         for t in range(horizon):
             grad_reward += grad_value
             grad_continuation.copy_(grad_log_policy[:, t])
-            torch.exp(log_policy[:, t], out=policy)
+            _clamped_exp(log_policy[:, t], out=policy)
             coefficient = grad_continuation.sum(dim=-2, keepdim=True).sub_(grad_value.unsqueeze(-2))
             grad_continuation.sub_(policy.mul_(coefficient))
-            grad_value = transitions.push(buffer)
+            grad_value = transitions.push(buffer, scratch)
             if gamma != 1.0:
                 grad_value.mul_(gamma)
         grad_reward += grad_value  # V_H = R
@@ -233,12 +266,13 @@ class _StateDistributionPerStep(torch.autograd.Function):
         steps[:, 0] = start
         buffer, flow = transitions.push_buffer(n_rows, log_policy)
         action_major = log_policy.transpose(-1, -2)  # contiguous when made by soft_value_iteration
+        scratch = torch.empty_like(flow, memory_format=torch.contiguous_format)
         distribution = start
         for t in range(horizon):
-            # exp(-inf) = 0 removes unavailable actions from the flow.
-            torch.exp(action_major[:, t], out=flow)
+            # Unavailable actions carry no flow: push() never reads them.
+            _clamped_exp(action_major[:, t], out=flow)
             flow.mul_(distribution.unsqueeze(-2))
-            distribution = transitions.push(buffer)
+            distribution = transitions.push(buffer, scratch)
             steps[:, t + 1] = distribution
         ctx.save_for_backward(log_policy, steps)
         ctx.transitions = transitions
@@ -255,10 +289,12 @@ class _StateDistributionPerStep(torch.autograd.Function):
         # The gradient is returned in the same action-major layout as the log-policy.
         grad_storage = torch.empty_like(action_major, memory_format=torch.contiguous_format) if need_log_policy else None
         policy = log_policy.new_empty(n_rows, transitions.n_actions, n_states)
+        successor_gradient = torch.empty_like(policy)
         grad_distribution = grad_steps[:, horizon]
         for t in reversed(range(horizon)):
-            torch.exp(action_major[:, t], out=policy)
-            weighted = transitions.pull(grad_distribution, 0.0).mul_(policy)  # pi_t * dL/dD_{t+1}(s')
+            _clamped_exp(action_major[:, t], out=policy)
+            # pi_t(a | s) * dL/dD_{t+1}(next_state[s, a])
+            weighted = transitions.pull(grad_distribution, 0.0, out=successor_gradient).mul_(policy)
             if need_log_policy:
                 torch.mul(weighted, steps[:, t].unsqueeze(-2), out=grad_storage[:, t])
             grad_distribution = grad_steps[:, t] + weighted.sum(dim=-2)

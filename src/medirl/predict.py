@@ -1,17 +1,45 @@
 """Forecasting from the learned reward.
 
-Timing model (``medirl.features`` module docstring): one lattice move per 0.4 s
+Lattice timing (``medirl.features`` module docstring): one lattice move per 0.4 s
 future sample, cell size = observed speed × dt, so the state after ``t`` moves is the
 position at future sample ``t`` (t = 1..12) and a straight run of forward moves is
 exactly constant velocity.
 
-* Deterministic forecast: the expected position at each future step,
-  ``mean_t = sum_s D_t(s) · world(s)``, with ``D_t`` from
-  :func:`medirl.mdp.state_distribution_per_step` (start = the origin cell) and
-  ``world(s) = origin + cell_size · R · coords(s)``.
-* K sampled forecasts (``n_samples``, default 20): policy rollouts from
-  :func:`medirl.mdp.sample_paths` with a generator seeded by ``seed``, mapped to
-  the world the same way (for best-of-K metrics).
+Deterministic forecast and its timing model (``PredictConfig.timing``)
+----------------------------------------------------------------------
+The spatial shape of the forecast is always the **expected path** of the learned
+MaxEnt policy, ``m_t = sum_s D_t(s) · coords(s)`` (t = 0..12, ``m_0`` = the origin),
+with ``D_t`` from :func:`medirl.mdp.state_distribution_per_step`. The timing model
+decides *where along that path* the pedestrian is at future sample ``t``:
+
+``expected_moves`` (default)
+    the forecast at ``t`` lies at arc length ``ell_t = v · dt · sum_{tau < t} P_tau(move)``
+    along the path, where ``P_tau(move) = sum_s D_tau(s) · (1 - pi_tau(stay | s))`` is the
+    policy's probability of *not* taking the stay action at step ``tau`` and ``v · dt``
+    is the observed step length ``|p_7 - p_6|``. Each move is one observed step; the
+    learned stay probability is the model's slowing down / stopping. Why: the expected
+    position ``m_t`` itself lags the truth (the average over a spread of rollouts that
+    fan out sideways is shorter than any of them: 9.3 cells forward at t = 12 on zara1
+    against 10.8 for the truth), whereas the number of moves is what the time-indexed
+    lattice actually encodes as speed.
+``observed_speed``
+    arc length ``ell_t = t · v · dt``: constant speed along the policy's expected path
+    (the MISSION's "mean of policy rollouts mapped to time with the observed speed").
+``expected``
+    ``m_t`` itself, no re-timing (the raw expectation, which lags).
+
+Re-timing (:func:`retime`) walks the polyline ``m_0 .. m_12`` and extrapolates past its
+end along the direction of its last non-degenerate segment (the heading +x when the
+path has zero length), so a pedestrian whose policy keeps moving is never frozen at the
+end of a short expected path. A straight forward-moving policy gives constant velocity
+under every timing model.
+
+Other outputs
+-------------
+* K sampled forecasts (``n_samples``, default 20): raw policy rollouts from
+  :func:`medirl.mdp.sample_paths` with a generator seeded by ``seed``, one lattice move
+  per sample (for best-of-K metrics; re-timing individual zig-zag rollouts with the
+  observed speed shortens them and was worse: zara1 best-of-20 FDE 0.70 vs 0.48).
 * ``move_accuracy`` per window (evaluation only, it reads the future): the fraction
   of the 12 steps at which the most probable action ``argmax_a pi_t(a | s_t)`` in the
   demonstrated (projected) state ``s_t`` equals the demonstrated projected action.
@@ -28,7 +56,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import torch
 
-from medirl.features import HORIZON, build_lattice, compute_features, expert_states, window_geometry
+from medirl.features import ACTIONS, HORIZON, build_lattice, compute_features, expert_states, window_geometry
 from medirl.mdp import sample_paths, soft_value_iteration, state_distribution_per_step
 from medirl.variant import check, parse_config
 
@@ -37,10 +65,20 @@ if TYPE_CHECKING:
     from medirl.model import RewardNet
     from medirl.variant import Variant
 
-__all__ = ["PredictConfig", "Forecast", "forecast"]
+__all__ = ["PredictConfig", "Forecast", "forecast", "retime", "TIMINGS"]
 
 CHUNK = 512
 """Windows per forward pass."""
+
+TIMINGS = ("expected_moves", "observed_speed", "expected")
+"""Timing models of the deterministic forecast (module docstring)."""
+
+STAY = 0
+"""Index of the stay action in :data:`medirl.features.ACTIONS`."""
+assert tuple(ACTIONS[STAY]) == (0, 0), "the stay action must be ACTIONS[0]"
+
+DEGENERATE = 1e-9
+"""Segment length (cells) below which a path segment has no direction."""
 
 
 @dataclass(frozen=True)
@@ -49,9 +87,14 @@ class PredictConfig:
 
     n_samples: int = 20
     """Sampled forecasts per window (best-of-K metrics; the benchmark uses K = 20)."""
+    timing: str = "expected_moves"
+    """Timing model of the deterministic forecast along the expected path: ``expected_moves``
+    (arc = observed step × expected number of non-stay moves), ``observed_speed``
+    (arc = t × observed step) or ``expected`` (the raw expected position; module docstring)."""
 
     def __post_init__(self) -> None:
         check(self.n_samples >= 1, "n_samples", f"must be >= 1, got {self.n_samples}")
+        check(self.timing in TIMINGS, "timing", f"allowed {list(TIMINGS)}, got {self.timing!r}")
 
     @classmethod
     def from_dict(cls, d: dict, where: str = "predict") -> "PredictConfig":
@@ -63,11 +106,59 @@ class Forecast:
     """Forecasts for N windows, world metres (x, y)."""
 
     mean: np.ndarray
-    """float64 (N, 12, 2) expected position at each future step."""
+    """float64 (N, 12, 2) deterministic forecast (``PredictConfig.timing``)."""
     samples: np.ndarray
     """float64 (N, K, 12, 2) sampled forecasts."""
     move_accuracy: np.ndarray
     """float64 (N,) next-move accuracy along the demonstrated path."""
+
+
+def retime(curve: np.ndarray, arc: np.ndarray) -> np.ndarray:
+    """Points at arc lengths ``arc`` along polylines ``curve``.
+
+    Args:
+        curve: ``(N, P, 2)`` vertices, ``curve[:, 0]`` the start (P >= 2).
+        arc: ``(N, T)`` arc lengths >= 0 in the units of ``curve``.
+
+    Returns:
+        ``(N, T, 2)``: the point at arc length ``arc[n, t]`` from ``curve[n, 0]`` along the
+        segments; beyond the polyline's length, its end plus the excess along the unit
+        direction of its last segment longer than :data:`DEGENERATE` (+x if none is).
+    """
+    n, p, _ = curve.shape
+    if p < 2 or arc.shape[0] != n or arc.ndim != 2:
+        raise ValueError(f"retime: need curve (N, P>=2, 2) and arc (N, T), got {curve.shape} and {arc.shape}")
+    if (arc < 0).any():
+        raise ValueError("retime: arc lengths must be >= 0")
+    seg = np.diff(curve, axis=1)  # (N, P-1, 2)
+    seg_len = np.linalg.norm(seg, axis=-1)
+    cum = np.concatenate([np.zeros((n, 1)), np.cumsum(seg_len, axis=1)], axis=1)  # (N, P)
+    rows = np.arange(n)
+    moving = seg_len > DEGENERATE
+    last = p - 2 - np.argmax(moving[:, ::-1], axis=1)
+    direction = seg[rows, last] / np.maximum(seg_len[rows, last], DEGENERATE)[:, None]
+    direction[~moving.any(axis=1)] = (1.0, 0.0)
+    # Segment k holds arc lengths [cum_k, cum_{k+1}]; the last segment also takes the overshoot.
+    k = np.clip((cum[:, None, :] <= arc[:, :, None]).sum(axis=-1) - 1, 0, p - 2)  # (N, T)
+    r = rows[:, None]
+    frac = np.clip((arc - cum[r, k]) / np.maximum(seg_len[r, k], DEGENERATE), 0.0, 1.0)
+    on_curve = curve[r, k] + frac[..., None] * seg[r, k]
+    beyond = curve[:, -1, None, :] + (arc - cum[:, -1:])[..., None] * direction[:, None, :]
+    return np.where((arc <= cum[:, -1:])[..., None], on_curve, beyond)
+
+
+def _deterministic(distribution: torch.Tensor, log_policy: torch.Tensor, coords: torch.Tensor,
+                   step_cells: np.ndarray, timing: str) -> np.ndarray:
+    """Deterministic forecast in cell coordinates ``(n, H, 2)`` (module docstring)."""
+    path = (distribution.double() @ coords).cpu().numpy()  # (n, H+1, 2), path[:, 0] = origin
+    if timing == "expected":
+        return path[:, 1:]
+    if timing == "observed_speed":
+        moves = np.broadcast_to(np.arange(1.0, HORIZON + 1), (len(path), HORIZON))
+    else:
+        p_move = (distribution[:, :-1].double() * (1.0 - log_policy[..., STAY].double().exp())).sum(dim=-1)
+        moves = torch.cumsum(p_move, dim=1).clamp_min(0.0).cpu().numpy()  # (n, H) expected moves by t
+    return retime(path, moves * step_cells[:, None])
 
 
 def forecast(net: "RewardNet", variant: "Variant", windows: "Windows", seed: int, device: torch.device) -> Forecast:
@@ -85,11 +176,13 @@ def forecast(net: "RewardNet", variant: "Variant", windows: "Windows", seed: int
         part = windows.take(np.arange(lo, min(lo + CHUNK, len(windows))))
         features, _ = compute_features(part, lattice, variant.features)
         geometry = window_geometry(part, variant.lattice)
+        # Observed step |p_7 - p_6| in cells (1 / cell_scale unless min_cell_size clamps the cell).
+        step_cells = np.linalg.norm(part.obs[:, -1, :2] - part.obs[:, -2, :2], axis=-1) / geometry.cell_size
         with torch.no_grad():
             reward = net(torch.from_numpy(features).to(device))
             log_policy = soft_value_iteration(reward, next_state, HORIZON, variant.train.gamma)
             distribution = state_distribution_per_step(log_policy, next_state, start)  # (n, H+1, S)
-            mean_cells = (distribution[:, 1:].double() @ coords).cpu().numpy()  # (n, H, 2)
+            mean_cells = _deterministic(distribution, log_policy, coords, step_cells, variant.predict.timing)
             start_state = torch.full((len(part),), lattice.start_index, dtype=torch.long, device=device)
             paths = sample_paths(log_policy, next_state, start_state, k, generator)[:, :, 1:]  # (n, K, H)
             path_cells = coords[paths].cpu().numpy()  # (n, K, H, 2)

@@ -96,7 +96,7 @@ def _which(name: str) -> str:
     raise FileNotFoundError(f"{name} not found on PATH (install slurm-wlm and munge: .ci/slurm_setup.sh)")
 
 
-def _pid_runs(pid: int, daemon: str) -> bool:
+def pid_is(pid: int, daemon: str) -> bool:
     """True when ``pid`` is alive and still is ``daemon`` (guards against pid reuse)."""
     try:
         cmdline = Path(f"/proc/{pid}/cmdline").read_bytes()
@@ -307,7 +307,7 @@ class LocalSlurmCluster:
         SIGTERM first, SIGKILL after ``grace`` seconds. Safe to call twice and
         after a failed start.
         """
-        if self.pids.get("slurmctld") and _pid_runs(self.pids["slurmctld"], "slurmctld"):
+        if self.pids.get("slurmctld") and pid_is(self.pids["slurmctld"], "slurmctld"):
             # Leftover jobs (a failed test) must not keep slurmstepd processes alive.
             self.run("scancel", "--full", f"--user={getpass.getuser()}", check=False, timeout=15)
         for daemon in reversed(_DAEMONS):
@@ -315,7 +315,7 @@ class LocalSlurmCluster:
             if pid is None:
                 continue
             proc = self._procs.pop(daemon, None)
-            if _pid_runs(pid, daemon):
+            if pid_is(pid, daemon):
                 os.kill(pid, signal.SIGTERM)
             if not _wait_gone(pid, daemon, proc, grace):
                 os.kill(pid, signal.SIGKILL)
@@ -341,7 +341,7 @@ def _wait_gone(pid: int, daemon: str, proc: subprocess.Popen | None, timeout: fl
         except subprocess.TimeoutExpired:
             return False
     deadline = time.monotonic() + timeout
-    while _pid_runs(pid, daemon):
+    while pid_is(pid, daemon):
         if time.monotonic() > deadline:
             return False
         time.sleep(0.1)

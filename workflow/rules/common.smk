@@ -9,10 +9,12 @@ import os
 import re
 
 from medirl.data.config import load_datasets
-from medirl.variant import resolve_variant
+from medirl.variant import not_applicable_reason, resolve_variant
 
 #: Baseline methods; each is scored on the very windows the models are scored on.
 BASELINES = ("cv", "linear")
+#: The variant every ablation is compared with (and against which it can be void).
+REFERENCE = "original"
 
 DATASETS = load_datasets(config["datasets"], where="datasets")
 
@@ -49,18 +51,24 @@ SUBSETS = config["subsets"]
 SEEDS = config["seeds"]
 
 
+def skip_reason(dataset, variant):
+    """Why ``variant`` is not run on ``dataset`` (None: it runs).
+
+    The height z is used where the data has it (``Variant.for_data``), so on
+    data without z an ablation that only removes z is the reference model
+    itself: it is left out of the DAG and reported as not applicable.
+    """
+    return not_applicable_reason(variant, VARIANTS, REFERENCE, DATASETS[dataset].has_z, dataset)
+
+
 def variant_applies(dataset, variant):
-    """A variant whose state needs the height z runs only on datasets that record z."""
-    return DATASETS[dataset].has_z or not VARIANTS[variant].requires_z
+    """True when ``variant`` runs on ``dataset``."""
+    return skip_reason(dataset, variant) is None
 
 
 #: Variants left out of the DAG, passed to the report as "not applicable".
 NOT_APPLICABLE = [
-    {
-        "dataset": dataset,
-        "variant": variant,
-        "reason": f"the variant's state uses z and dataset {dataset} has no z column",
-    }
+    {"dataset": dataset, "variant": variant, "reason": skip_reason(dataset, variant)}
     for dataset in dict.fromkeys(d for d, _ in SPLITS)
     for variant in VARIANTS
     if not variant_applies(dataset, variant)

@@ -1,7 +1,7 @@
 """Job script of rule train: one variant on one subset draw and seed.
 
-Writes the state dict (model.pt), its metadata (model.json: resolved variant,
-feature channels, seed, run identity) and the per-epoch losses (losses.csv).
+Writes the state dict (model.pt), its metadata (model.json: the variant as run on
+these data, feature channels, seed, run identity) and the per-epoch losses (losses.csv).
 
 Debug outside Snakemake: ``.venv/bin/python workflow/scripts/train.py``.
 """
@@ -26,10 +26,12 @@ with job_logging(snakemake):
     device = RuntimeConfig.from_dict({"device": snakemake.config["device"]}, where="config").setup(
         threads=snakemake.threads, seed=seed
     )
-    # params.settings is the variant's merged flat settings (base + overrides).
-    variant = resolve_variant(snakemake.params.settings, {}, where=f"ablations.{w.variant}")
     subset = SubsetConfig.from_dict(snakemake.params.subset, where=f"subsets.{w.subset}")
     data = select_subset(SplitData.load(snakemake.input.windows), subset, seed)
+    # params.settings is the variant's merged flat settings (base + overrides); the
+    # height z is used where the data has it (the 3-D state becomes 2-D without z).
+    variant = resolve_variant(snakemake.params.settings, {}, where=f"ablations.{w.variant}")
+    variant = variant.for_data(data.train.has_z)
     print(f"{w.dataset}/{w.split}/{w.subset}/{w.variant}/seed{seed}: "
           f"{len(data.train)} train, {len(data.val)} val windows on {device}")
     result = train_variant(data.train, data.val, variant, seed, device, progress=print)
