@@ -13,7 +13,8 @@ import pytest
 from medirl.cli import build_parser, main
 
 REPO = Path(__file__).resolve().parents[1]
-MIRROR = Path(os.environ.get("MEDIRL_DATA_MIRROR") or REPO.parent / "shared" / "data")
+# Relative values are relative to the repository root, as in the README's test command.
+MIRROR = (REPO / (os.environ.get("MEDIRL_DATA_MIRROR") or "../shared/data")).resolve()
 needs_data = pytest.mark.skipif(not (MIRROR / "thor_magni").is_dir(), reason=f"no shared data at {MIRROR}")
 
 

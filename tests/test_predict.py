@@ -7,7 +7,7 @@ import torch
 from factories import make_windows, random_walkers, walker
 from medirl.features import build_lattice
 from medirl.model import build_reward_net
-from medirl.predict import forecast
+from medirl.predict import TIMINGS, PredictConfig, forecast, retime
 from medirl.train import train_variant
 from medirl.variant import resolve_variant
 
@@ -31,12 +31,12 @@ def test_shapes_and_seeded_samples():
     assert a.mean.shape == (7, 12, 2) and a.samples.shape == (7, 5, 12, 2) and a.move_accuracy.shape == (7,)
     np.testing.assert_array_equal(a.samples, b.samples)
     assert not np.array_equal(a.samples, c.samples)
-    np.testing.assert_array_equal(a.mean, c.mean)  # the expectation does not depend on the seed
+    np.testing.assert_array_equal(a.mean, c.mean)  # the deterministic forecast does not depend on the seed
     assert ((a.move_accuracy >= 0) & (a.move_accuracy <= 1)).all()
 
 
-def test_mean_is_the_expectation_of_the_samples():
-    v = resolve_variant(SMALL, {"n_samples": 4000}, "test")
+def test_expected_timing_is_the_expectation_of_the_samples():
+    v = resolve_variant(SMALL, {"n_samples": 4000, "timing": "expected"}, "test")
     windows = random_walkers(2, seed=5)
     f = forecast(untrained(v, 31), v, windows, seed=0, device=CPU)
     np.testing.assert_allclose(f.samples.mean(axis=1), f.mean, atol=0.05)
@@ -58,3 +58,68 @@ def test_straight_walkers_after_training_follow_constant_velocity():
     ade = np.linalg.norm(f.mean - cv, axis=-1).mean()
     assert ade < 0.1, ade
     assert f.move_accuracy.min() == pytest.approx(1.0)
+
+
+class FixedReward(torch.nn.Module):
+    """A stand-in reward network returning one fixed reward map for every window."""
+
+    def __init__(self, reward):
+        super().__init__()
+        self.reward = torch.as_tensor(reward, dtype=torch.float32)
+
+    def forward(self, features):
+        return self.reward.expand(len(features), -1)
+
+
+def test_retime_walks_the_arc_length_of_a_hand_built_curve():
+    # L-shaped path (0,0) -> (3,0) -> (3,4), with a repeated vertex (a "stay") at the end.
+    curve = np.array([[[0.0, 0.0], [3.0, 0.0], [3.0, 4.0], [3.0, 4.0]]])
+    arc = np.array([[0.0, 1.0, 3.0, 5.0, 7.0, 9.0]])
+    expected = [[0, 0], [1, 0], [3, 0], [3, 2], [3, 4], [3, 6]]  # beyond the end: along the last real segment
+    np.testing.assert_allclose(retime(curve, arc)[0], expected, atol=1e-12)
+    # A path of zero length is extrapolated along the heading (+x).
+    np.testing.assert_allclose(retime(np.zeros((1, 3, 2)), np.array([[0.5, 2.0]]))[0], [[0.5, 0], [2.0, 0]])
+    with pytest.raises(ValueError, match="arc lengths"):
+        retime(curve, -arc)
+
+
+def test_timing_is_validated():
+    assert PredictConfig().timing == "expected_moves"
+    with pytest.raises(ValueError, match="chk.timing"):
+        resolve_variant(SMALL, {"timing": "fastest"}, "chk")
+
+
+@pytest.mark.parametrize("timing", TIMINGS)
+def test_a_forward_reward_forecasts_constant_velocity_under_every_timing(timing):
+    v = resolve_variant(SMALL, {"timing": timing}, "test")
+    coords = build_lattice(v.lattice).coords
+    net = FixedReward(20.0 * coords[:, 0] - 20.0 * np.abs(coords[:, 1]))  # forward moves only, in effect
+    test = make_windows([walker(speed=1.1, heading=0.7, start=(1.0, 2.0)), walker(speed=0.6, heading=-2.0)])
+    f = forecast(net, v, test, seed=0, device=CPU)
+    np.testing.assert_allclose(f.mean, test.fut[..., :2], atol=1e-3)
+
+
+def test_expected_moves_timing_slows_down_where_the_policy_stays():
+    v = resolve_variant(SMALL, {}, "test")
+    coords = build_lattice(v.lattice).coords
+    net = FixedReward(np.where((coords == 0).all(axis=1), 0.0, -8.0))  # staying at the origin is best
+    test = make_windows([walker(speed=1.0, heading=0.3)])
+    moves = forecast(net, v, test, seed=0, device=CPU).mean
+    speed = forecast(net, resolve_variant(SMALL, {"timing": "observed_speed"}, "test"), test, seed=0, device=CPU).mean
+    origin = test.obs[:, -1, :2]
+    step = np.linalg.norm(test.obs[0, -1, :2] - test.obs[0, -2, :2])
+    # observed_speed keeps walking 12 steps along the (short, straight) expected path; expected_moves nearly stops.
+    assert np.linalg.norm(speed[0, -1] - origin[0]) == pytest.approx(12 * step, rel=0.02)
+    assert np.linalg.norm(moves[0, -1] - origin[0]) < 0.2 * step
+
+
+def test_deterministic_forecast_is_reproducible():
+    v = resolve_variant(SMALL, {"n_samples": 3}, "test")
+    windows = random_walkers(5, seed=3)
+    net = untrained(v, 31)
+    a, b = (forecast(net, v, windows, seed=s, device=CPU) for s in (0, 0))
+    np.testing.assert_array_equal(a.mean, b.mean)
+    np.testing.assert_array_equal(a.samples, b.samples)
+    # The re-timed forecast starts next to the last observed position, at most one observed step away.
+    step = np.linalg.norm(windows.obs[:, -1, :2] - windows.obs[:, -2, :2], axis=-1)
+    assert (np.linalg.norm(a.mean[:, 0] - windows.obs[:, -1, :2], axis=-1) <= step + 1e-9).all()

@@ -151,11 +151,15 @@ def test_seed_beyond_32_bits_is_accepted(restore_torch_state):
     assert _draws() == a
 
 
-def test_deterministic_switch(restore_torch_state):
+def test_deterministic_switch_applies_on_cuda_only(restore_torch_state):
     torch.use_deterministic_algorithms(False)
     seed_everything(0, deterministic=False)
     assert not torch.are_deterministic_algorithms_enabled()
     seed_everything(0, deterministic=True)
+    if not torch.cuda.is_available():
+        # CPU kernels are deterministic for a fixed thread count; the switch stays off.
+        assert not torch.are_deterministic_algorithms_enabled()
+        return
     assert torch.are_deterministic_algorithms_enabled()
     assert torch.is_deterministic_algorithms_warn_only_enabled()
     assert torch.backends.cudnn.deterministic and not torch.backends.cudnn.benchmark

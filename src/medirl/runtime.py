@@ -112,7 +112,11 @@ def seed_everything(seed: int, deterministic: bool = True) -> None:
     # NumPy's legacy global seed must fit in 32 bits.
     np.random.seed(seed % 2**32)
     torch.manual_seed(seed)  # also seeds every CUDA device
-    if deterministic:
+    # Only CUDA has nondeterministic kernels among the ops medirl uses (index_add,
+    # cuBLAS reductions); on the CPU, with the thread count fixed, they are
+    # deterministic already. The switch is skipped there because it imports torch's
+    # compiler stack, about 1.5 s of start-up in every one of the study's jobs.
+    if deterministic and torch.cuda.is_available():
         os.environ.setdefault("CUBLAS_WORKSPACE_CONFIG", ":4096:8")
         torch.use_deterministic_algorithms(True, warn_only=True)
         torch.backends.cudnn.benchmark = False
