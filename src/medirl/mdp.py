@@ -129,11 +129,15 @@ class _Transitions:
         torch.index_select(padded, -1, self.successor, out=out.view(values.shape[0], -1))
         return out
 
-    def push_buffer(self, n_rows: int, like: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """A ``(N, A*S + 1)`` buffer with a zero last column, and its ``(N, A, S)`` flow view."""
+    def push_buffer(self, n_rows: int, like: torch.Tensor) -> torch.Tensor:
+        """A ``(N, A*S + 1)`` work buffer for :meth:`push` with a zero last column."""
         buffer = like.new_empty(n_rows, self.n_actions * self.n_states + 1)
         buffer[:, -1] = 0.0
-        return buffer, buffer[:, :-1].view(n_rows, self.n_actions, self.n_states)
+        return buffer
+
+    def flow_view(self, buffer: torch.Tensor) -> torch.Tensor:
+        """The ``(N, A, S)`` flow part of a :meth:`push_buffer` (all but the zero column)."""
+        return buffer[:, :-1].view(buffer.shape[0], self.n_actions, self.n_states)
 
     def push(self, buffer: torch.Tensor, scratch: torch.Tensor) -> torch.Tensor:
         """``(N, A*S + 1) -> (N, S)``: sum the flow view of ``buffer`` into successor states.
@@ -174,6 +178,19 @@ def _transitions_for(next_state: torch.Tensor) -> _Transitions:
     return transitions
 
 
+_CHUNK_ELEMENTS = 1 << 17
+"""Batch rows processed together: work buffers of ~128 K entries (512 KB float32) stay
+in a core's L2 cache across a step's passes; whole-batch buffers (9 MB at S = 1024,
+A = 9, B = 256) ran 30 % slower."""
+
+
+def _row_chunks(n_rows: int, transitions: _Transitions) -> tuple[list[slice], int]:
+    """Slices of at most ``_CHUNK_ELEMENTS / (A * S)`` rows (at least one) covering ``n_rows``."""
+    size = max(1, _CHUNK_ELEMENTS // (transitions.n_actions * transitions.n_states))
+    size = min(size, max(n_rows, 1))
+    return [slice(lo, min(lo + size, n_rows)) for lo in range(0, n_rows, size)], size
+
+
 class _SoftValueIteration(torch.autograd.Function):
     """Soft value iteration on ``(N, S)`` rewards with a hand-written backward pass.
 
@@ -188,33 +205,38 @@ class _SoftValueIteration(torch.autograd.Function):
         dL/dR(s)         = sum_{t=0..H} dL/dV_t(s)
 
     where ``G_t`` is the incoming gradient of ``log pi_t``. Gradients arriving at
-    unavailable entries are dropped, as a mask would drop them.
+    unavailable entries are dropped, as a mask would drop them. Rows are
+    independent, so both passes run over :func:`_row_chunks`.
     """
 
     @staticmethod
     def forward(ctx, reward, transitions, horizon, gamma):
         n_rows, n_states = reward.shape
+        n_actions = transitions.n_actions
         # Action-major storage; the caller gets the (N, H, S, A) view of it.
-        storage = reward.new_empty(n_rows, horizon, transitions.n_actions, n_states)
-        # Work buffers reused by every step: fresh multi-megabyte allocations per
-        # step cost page faults that showed up as a third of the run time.
-        continuation_buffer = reward.new_empty(n_rows, transitions.n_actions, n_states)
-        exponential = torch.empty_like(continuation_buffer)
-        value = reward
-        for t in reversed(range(horizon)):
-            continuation = transitions.pull(
-                value if gamma == 1.0 else gamma * value, float("-inf"), out=continuation_buffer
-            )
-            # R(s) is common to every action of s, so it cancels in Q_t - V_t: the
-            # policy is the softmax of the continuation values alone. Shifting by
-            # the row maximum before exponentiating makes the shifted values exact
-            # (nearby floats subtract exactly), so the policy stays normalised to
-            # float precision even when values are of order 1e4 or more.
-            row_max = continuation.amax(dim=-2, keepdim=True)
-            continuation.sub_(row_max)
-            log_normaliser = _clamped_exp(continuation, out=exponential).sum(dim=-2, keepdim=True).log_()
-            torch.sub(continuation, log_normaliser, out=storage[:, t])
-            value = reward + (row_max + log_normaliser).squeeze(-2)
+        storage = reward.new_empty(n_rows, horizon, n_actions, n_states)
+        chunks, size = _row_chunks(n_rows, transitions)
+        continuation_buffer = reward.new_empty(size, n_actions, n_states)
+        exponential_buffer = torch.empty_like(continuation_buffer)
+        for rows in chunks:
+            chunk_reward = reward[rows]
+            n = chunk_reward.shape[0]
+            value = chunk_reward
+            for t in reversed(range(horizon)):
+                continuation = transitions.pull(
+                    value if gamma == 1.0 else gamma * value, float("-inf"), out=continuation_buffer[:n]
+                )
+                # R(s) is common to every action of s, so it cancels in Q_t - V_t: the
+                # policy is the softmax of the continuation values alone. Shifting by
+                # the row maximum before exponentiating makes the shifted values exact
+                # (nearby floats subtract exactly), so the policy stays normalised to
+                # float precision even when values are of order 1e4 or more.
+                row_max = continuation.amax(dim=-2, keepdim=True)
+                continuation.sub_(row_max)
+                exponential = _clamped_exp(continuation, out=exponential_buffer[:n])
+                log_normaliser = exponential.sum(dim=-2, keepdim=True).log_()
+                torch.sub(continuation, log_normaliser, out=storage[rows, t])
+                value = chunk_reward + (row_max + log_normaliser).squeeze(-2)
         log_policy = storage.transpose(-1, -2)
         ctx.save_for_backward(log_policy)
         ctx.transitions, ctx.gamma = transitions, gamma
@@ -225,24 +247,29 @@ class _SoftValueIteration(torch.autograd.Function):
     def backward(ctx, grad_log_policy):
         (log_policy,) = ctx.saved_tensors
         transitions, gamma = ctx.transitions, ctx.gamma
-        n_rows, horizon, n_states, _ = log_policy.shape
+        n_rows, horizon, n_states, n_actions = log_policy.shape
         # (N, H, A, S) views: contiguous for tensors in this module's layout.
         log_policy, grad_log_policy = log_policy.transpose(-1, -2), grad_log_policy.transpose(-1, -2)
-        grad_value = log_policy.new_zeros(n_rows, n_states)  # dL/dV_0 = 0
         grad_reward = log_policy.new_zeros(n_rows, n_states)
-        buffer, grad_continuation = transitions.push_buffer(n_rows, log_policy)
-        policy = log_policy.new_empty(n_rows, transitions.n_actions, n_states)
-        scratch = torch.empty_like(policy)
-        for t in range(horizon):
-            grad_reward += grad_value
-            grad_continuation.copy_(grad_log_policy[:, t])
-            _clamped_exp(log_policy[:, t], out=policy)
-            coefficient = grad_continuation.sum(dim=-2, keepdim=True).sub_(grad_value.unsqueeze(-2))
-            grad_continuation.sub_(policy.mul_(coefficient))
-            grad_value = transitions.push(buffer, scratch)
-            if gamma != 1.0:
-                grad_value.mul_(gamma)
-        grad_reward += grad_value  # V_H = R
+        chunks, size = _row_chunks(n_rows, transitions)
+        push_buffer = transitions.push_buffer(size, log_policy)
+        policy_buffer = log_policy.new_empty(size, n_actions, n_states)
+        scratch_buffer = torch.empty_like(policy_buffer)
+        for rows in chunks:
+            n = rows.stop - rows.start
+            buffer, policy, scratch = push_buffer[:n], policy_buffer[:n], scratch_buffer[:n]
+            grad_continuation = transitions.flow_view(buffer)
+            grad_value = log_policy.new_zeros(n, n_states)  # dL/dV_0 = 0
+            for t in range(horizon):
+                grad_reward[rows] += grad_value
+                grad_continuation.copy_(grad_log_policy[rows, t])
+                _clamped_exp(log_policy[rows, t], out=policy)
+                coefficient = grad_continuation.sum(dim=-2, keepdim=True).sub_(grad_value.unsqueeze(-2))
+                grad_continuation.sub_(policy.mul_(coefficient))
+                grad_value = transitions.push(buffer, scratch)
+                if gamma != 1.0:
+                    grad_value.mul_(gamma)
+            grad_reward[rows] += grad_value  # V_H = R
         return grad_reward, None, None, None
 
 
@@ -256,24 +283,30 @@ class _StateDistributionPerStep(torch.autograd.Function):
         dL/dD_t(s)          = g_t(s) + sum_a pi_t(a | s) * dL/dD_{t+1}(next_state[s, a])
 
     Only the ``(N, H + 1, S)`` result is kept for the backward pass; the policy
-    is recomputed from the log-policy one step at a time.
+    is recomputed from the log-policy one step at a time. Rows run over
+    :func:`_row_chunks`.
     """
 
     @staticmethod
     def forward(ctx, log_policy, start, transitions):
-        n_rows, horizon, n_states, _ = log_policy.shape
+        n_rows, horizon, n_states, n_actions = log_policy.shape
         steps = log_policy.new_empty(n_rows, horizon + 1, n_states)
         steps[:, 0] = start
-        buffer, flow = transitions.push_buffer(n_rows, log_policy)
         action_major = log_policy.transpose(-1, -2)  # contiguous when made by soft_value_iteration
-        scratch = torch.empty_like(flow, memory_format=torch.contiguous_format)
-        distribution = start
-        for t in range(horizon):
-            # Unavailable actions carry no flow: push() never reads them.
-            _clamped_exp(action_major[:, t], out=flow)
-            flow.mul_(distribution.unsqueeze(-2))
-            distribution = transitions.push(buffer, scratch)
-            steps[:, t + 1] = distribution
+        chunks, size = _row_chunks(n_rows, transitions)
+        push_buffer = transitions.push_buffer(size, log_policy)
+        scratch_buffer = log_policy.new_empty(size, n_actions, n_states)
+        for rows in chunks:
+            n = rows.stop - rows.start
+            buffer, scratch = push_buffer[:n], scratch_buffer[:n]
+            flow = transitions.flow_view(buffer)
+            distribution = start[rows]
+            for t in range(horizon):
+                # Unavailable actions carry no flow: push() never reads them.
+                _clamped_exp(action_major[rows, t], out=flow)
+                flow.mul_(distribution.unsqueeze(-2))
+                distribution = transitions.push(buffer, scratch)
+                steps[rows, t + 1] = distribution
         ctx.save_for_backward(log_policy, steps)
         ctx.transitions = transitions
         return steps
@@ -283,23 +316,29 @@ class _StateDistributionPerStep(torch.autograd.Function):
     def backward(ctx, grad_steps):
         log_policy, steps = ctx.saved_tensors
         transitions = ctx.transitions
-        n_rows, horizon, n_states, _ = log_policy.shape
+        n_rows, horizon, n_states, n_actions = log_policy.shape
         need_log_policy = ctx.needs_input_grad[0]
         action_major = log_policy.transpose(-1, -2)
         # The gradient is returned in the same action-major layout as the log-policy.
         grad_storage = torch.empty_like(action_major, memory_format=torch.contiguous_format) if need_log_policy else None
-        policy = log_policy.new_empty(n_rows, transitions.n_actions, n_states)
-        successor_gradient = torch.empty_like(policy)
-        grad_distribution = grad_steps[:, horizon]
-        for t in reversed(range(horizon)):
-            _clamped_exp(action_major[:, t], out=policy)
-            # pi_t(a | s) * dL/dD_{t+1}(next_state[s, a])
-            weighted = transitions.pull(grad_distribution, 0.0, out=successor_gradient).mul_(policy)
-            if need_log_policy:
-                torch.mul(weighted, steps[:, t].unsqueeze(-2), out=grad_storage[:, t])
-            grad_distribution = grad_steps[:, t] + weighted.sum(dim=-2)
+        grad_start = log_policy.new_empty(n_rows, n_states)
+        chunks, size = _row_chunks(n_rows, transitions)
+        policy_buffer = log_policy.new_empty(size, n_actions, n_states)
+        successor_buffer = torch.empty_like(policy_buffer)
+        for rows in chunks:
+            n = rows.stop - rows.start
+            policy, successor_gradient = policy_buffer[:n], successor_buffer[:n]
+            grad_distribution = grad_steps[rows, horizon]
+            for t in reversed(range(horizon)):
+                _clamped_exp(action_major[rows, t], out=policy)
+                # pi_t(a | s) * dL/dD_{t+1}(next_state[s, a])
+                weighted = transitions.pull(grad_distribution, 0.0, out=successor_gradient).mul_(policy)
+                if need_log_policy:
+                    torch.mul(weighted, steps[rows, t].unsqueeze(-2), out=grad_storage[rows, t])
+                grad_distribution = grad_steps[rows, t] + weighted.sum(dim=-2)
+            grad_start[rows] = grad_distribution
         grad_log_policy = grad_storage.transpose(-1, -2) if need_log_policy else None
-        return grad_log_policy, grad_distribution, None
+        return grad_log_policy, grad_start, None
 
 
 def soft_value_iteration(
