@@ -155,3 +155,50 @@ def test_expert_stops_at_the_border():
     w = make_windows([walker(speed=1.0)])
     states, _ = expert_states(w, lat, window_geometry(w, lat.config))
     assert [lat.coords[s][0] for s in states[0]] == [0, 1, 2, 3, 4, 5] + [5] * 7
+
+
+def _track(steps: list[tuple[float, float]]) -> np.ndarray:
+    """A 20-sample track from 7 observed displacements (metres), then standing still."""
+    pos = np.concatenate([np.zeros((1, 2)), np.cumsum(np.asarray(steps, dtype=float), axis=0)])
+    return np.concatenate([pos, np.repeat(pos[-1:], 12, axis=0)])
+
+
+def test_history_channels_hand_computed():
+    # Steps of 0.2, 0.3, 0.4, 0.5 m along +x, 0.5 m along +y (a left turn), 0.5 m along +y, then 0.25 m along +x.
+    fast = _track([(0.2, 0), (0.3, 0), (0.4, 0), (0.5, 0), (0, 0.5), (0, 0.5), (0.25, 0)])
+    origin = fast[7]
+    standing = np.tile(origin + [1.5, 0.5], (20, 1))  # 18° off the heading: ahead
+    beside = np.tile(origin + [0.2, 1.0], (20, 1))  # nearer, but 79° off the heading: not ahead
+    behind = np.tile(origin + [-0.5, 0.0], (20, 1))
+    slow = _track([(0.05, 0)] * 7)  # 0.125 m/s: nearly stopped throughout
+    w = make_windows([fast, slow], [[standing, beside, behind], []])
+    lat = build_lattice(LAT)
+    f, names = compute_features(w, lat, FeatureConfig(state_dims=("x", "y"), channels=("history",)))
+    assert names == channel_names(FeatureConfig(channels=("history",))) and f.shape == (2, lat.n_states, 13)
+    h = {n: f[:, :, k] for k, n in enumerate(names)}
+    for k, ratio in enumerate([0.8, 1.2, 1.6, 2.0, 2.0, 2.0], start=1):
+        np.testing.assert_allclose(h[f"history_ratio_{k}"][0], ratio, rtol=1e-6)  # |d_k| / |d_7|, every state
+    np.testing.assert_allclose(h["history_min_ratio"][0], 0.8, rtol=1e-6)
+    np.testing.assert_allclose(h["history_max_ratio"][0], 2.0, rtol=1e-6)
+    assert (h["history_stopped"][0] == 0).all() and (h["history_stopped"][1] == 1).all()
+    # Turns between steps 4->5, 5->6, 6->7: +pi/2 (left), 0, -pi/2 (right); the mean of their absolute values.
+    np.testing.assert_allclose(h["history_heading_change"][0], np.pi / 3, rtol=1e-6)
+    gap, gap_before = np.hypot(1.5, 0.5), np.hypot(1.75, 0.5)  # from p_7, and from p_6 = p_7 - (0.25, 0)
+    np.testing.assert_allclose(h["history_gap_ahead"][0], gap, rtol=1e-6)
+    np.testing.assert_allclose(h["history_closing"][0], (gap_before - gap) / 0.4, rtol=1e-5)
+    # Nobody ahead (and NaN-padded neighbour slots): capped gap, no closing speed.
+    np.testing.assert_allclose(h["history_gap_ahead"][1], 4.0)
+    assert (h["history_closing"][1] == 0).all() and (h["history_ratio_3"][1] == 1).all()
+    # Per state: forward cell i in units of the mean observed step (0.25 m cell / (2.65 m / 7)) over cells_forward.
+    for i in (-2, 0, 6, 12):
+        s = lat.index_of(np.array([i, 1]))
+        assert h["history_mean_step_x"][0, s] == pytest.approx(i * 0.25 / (2.65 / 7) / 12, rel=1e-5)
+        assert h["history_mean_step_x"][1, s] == pytest.approx(i * 0.1 / 0.05 / 12, rel=1e-5)  # 0.1 m cell clamp
+
+
+def test_history_ratios_are_capped_when_the_last_step_is_nearly_still():
+    track = _track([(0.5, 0)] * 6 + [(0.02, 0)])
+    f, names = compute_features(make_windows([track]), build_lattice(LAT),
+                                FeatureConfig(state_dims=("x", "y"), channels=("history",)))
+    np.testing.assert_allclose(f[0, :, names.index("history_ratio_1")], 4.0)  # 25 clipped to RATIO_CAP
+    np.testing.assert_allclose(f[0, :, names.index("history_min_ratio")], 1.0)

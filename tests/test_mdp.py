@@ -16,6 +16,7 @@ import torch
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from medirl import mdp
 from medirl.mdp import (
     _Transitions,
     sample_paths,
@@ -332,6 +333,28 @@ def test_any_log_policy_layout_gives_the_same_result_and_gradient():
     leaf_ref = reward.clone().requires_grad_(True)
     soft_value_iteration(leaf_ref, table, 5, 0.9)[:, 2, 5, 1].sum().backward()
     torch.testing.assert_close(leaf.grad, leaf_ref.grad)
+
+
+@pytest.mark.parametrize("chunk_elements", [1, 2 * 9 * 9 + 5])
+def test_row_chunking_matches_unchunked(monkeypatch, chunk_elements):
+    """Rows are processed in cache-sized chunks; chunk size must not change results or gradients."""
+    table = lattice_table(3)  # A * S = 81: chunks of 1 row, or of 2 rows with a shorter last chunk
+    rng = np.random.default_rng(13)
+    reward = torch.tensor(rng.normal(size=(5, 9)), requires_grad=True)
+    start = torch.tensor(rng.dirichlet(np.ones(9), size=5), requires_grad=True)
+    weights = torch.tensor(rng.normal(size=(5, 9)))
+
+    def run():
+        log_policy = soft_value_iteration(reward, table, 4, 0.8)
+        visits = state_visitation(log_policy, table, start)
+        loss = (visits * weights).sum() + log_policy[:, 1, 4, 2].sum()
+        return (log_policy.detach(), visits.detach(), *torch.autograd.grad(loss, (reward, start)))
+
+    expected = run()
+    monkeypatch.setattr(mdp, "_CHUNK_ELEMENTS", chunk_elements)
+    assert len(mdp._row_chunks(5, mdp._Transitions(table))[0]) == (5 if chunk_elements == 1 else 3)
+    for got, want in zip(run(), expected):
+        torch.testing.assert_close(got, want, rtol=0, atol=1e-12)
 
 
 def test_transition_tables_follow_in_place_changes():

@@ -23,6 +23,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
@@ -151,27 +152,57 @@ def test_cluster_runs_a_batch_job_with_a_step(slurm_cluster, tmp_path):
     assert "COMPLETED" in state, state
 
 
-@pytest.mark.skipif(
-    not (REPO / "Snakefile").exists() or not (REPO / QUICK).exists(),
-    reason="the workflow (Snakefile, config/quick.yaml) is not in this tree",
-)
-def test_quick_study_on_slurm_equals_local_run(slurm_cluster, quick_study, study_env, tmp_path):
-    """The quick study through SLURM gives the local run's numbers, and really ran in SLURM."""
-    slurm_dir = copy_workflow(tmp_path / "slurm")
-    slurm_log = tmp_path / "slurm.log"
+@dataclass(frozen=True)
+class SubmittedStudy:
+    """A quick-study run through SLURM that has been started (see :func:`slurm_quick_study`)."""
+
+    proc: subprocess.Popen
+    """The submitting Snakemake process."""
+    workdir: Path
+    """Its working copy of the workflow."""
+    log: Path
+    """Its output."""
+    started: float
+    """``time.monotonic()`` at start."""
+
+
+@pytest.fixture(scope="session")
+def slurm_quick_study(slurm_cluster, study_env, tmp_path_factory):
+    """The quick study submitted through SLURM with workflow/profiles/slurm, started, not awaited.
+
+    Session-scoped so that a test asking for it before ``quick_study`` starts the
+    SLURM run first and the local run then overlaps it: the SLURM run spends much
+    of its wall time in queue polls and Snakemake start-ups on the node, and
+    contention for the cores does not change any number. Killed at the end of
+    the session if still running.
+    """
+    if not (REPO / "Snakefile").exists() or not (REPO / QUICK).exists():
+        pytest.skip("the workflow (Snakefile, config/quick.yaml) is not in this tree")
+    workdir = copy_workflow(tmp_path_factory.mktemp("slurm_quick_study"))
+    log = workdir / "snakemake-slurm.log"
     # Jobs start `python -m snakemake` on the node: this venv must come first there too.
     env = slurm_cluster.env(study_env)
     env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env['PATH']}"
+    run = SubmittedStudy(
+        proc=_snakemake(workdir, ["--profile", str(PROFILE), *TEST_CLUSTER_ARGS], env, log),
+        workdir=workdir,
+        log=log,
+        started=time.monotonic(),
+    )
+    yield run
+    if run.proc.poll() is None:
+        run.proc.kill()
+        run.proc.wait()
 
-    t0 = time.monotonic()
-    proc = _snakemake(slurm_dir, ["--profile", str(PROFILE), *TEST_CLUSTER_ARGS], env, slurm_log)
-    try:
-        _finish(proc, slurm_log, "SLURM run", extra=slurm_cluster.log_tail())
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    print(f"quick study: local {quick_study.wall_s:.0f} s, SLURM {time.monotonic() - t0:.0f} s")
+
+def test_quick_study_on_slurm_equals_local_run(slurm_cluster, slurm_quick_study, quick_study):
+    """The quick study through SLURM gives the local run's numbers, and really ran in SLURM."""
+    slurm_dir = slurm_quick_study.workdir
+    _finish(slurm_quick_study.proc, slurm_quick_study.log, "SLURM run", extra=slurm_cluster.log_tail())
+    print(
+        f"quick study: local {quick_study.wall_s:.0f} s, "
+        f"SLURM {time.monotonic() - slurm_quick_study.started:.0f} s (overlapping)"
+    )
 
     # Every rule that should be submitted ran inside a SLURM job (the job logs
     # are those of the Snakemake that the job started on the node), and every
