@@ -52,7 +52,7 @@ def test_heading_falls_back_when_standing_still():
 
 def test_features_ignore_the_future():
     w = random_walkers(6, seed=3, has_z=True)
-    cfg = FeatureConfig()
+    cfg = FeatureConfig(channels=("coords", "sam", "motion", "history"))  # every group, the opt-in one too
     f1, names = compute_features(w, build_lattice(LAT), cfg)
     changed = dataclasses.replace(w, fut=w.fut + np.random.default_rng(1).normal(size=w.fut.shape) * 5)
     f2, _ = compute_features(changed, build_lattice(LAT), cfg)

@@ -140,8 +140,9 @@ class FeatureConfig:
 
     state_dims: tuple[str, ...] = ("x", "y", "z")
     """State coordinates in the ``coords`` channel: ``[x, y, z]`` or ``[x, y]`` (z = height)."""
-    channels: tuple[str, ...] = ("coords", "sam", "motion", "history")
-    """Channel groups, any of ``coords``, ``sam``, ``motion``, ``history``."""
+    channels: tuple[str, ...] = ("coords", "sam", "motion")
+    """Channel groups, any of ``coords``, ``sam``, ``motion``, ``history`` (the speed-history
+    group is opt-in: it did not lower the deterministic ADE; module docstring)."""
     sam_sectors: int = 8
     """Angular sectors of the Social Affinity Map."""
     sam_ring_edges: tuple[float, ...] = (0.5, 1.0, 2.0)
@@ -366,7 +367,7 @@ def _gap_ahead(windows: "Windows", geometry: Geometry) -> tuple[np.ndarray, np.n
 
 
 def _history(windows: "Windows", lattice: Lattice, geometry: Geometry) -> np.ndarray:
-    """Speed-history channels ``(N, S, 13)`` (module docstring)."""
+    """Speed-history channels ``(N, S, 13)`` (module docstring, ``history``)."""
     n, s = len(windows), lattice.n_states
     displacements = np.diff(windows.obs[:, :, :2], axis=1)  # (N, 7, 2)
     step_len = np.linalg.norm(displacements, axis=-1)
