@@ -23,9 +23,9 @@ splits:
 # Named data subsets, drawn reproducibly from the run seed (null count = every window).
 subsets:
   seed_scale: {train: 100, val: 40, test: 40}    # the replication's 100 training / 40 test windows
-  # TODO(lead): size of the larger subset, chosen from the measured per-job costs
-  # so that the whole default study stays within about 30 min on 2 cores.
-  medium: {train: 1000, val: 200, test: 400}
+  # The larger subset, sized so the whole default study stays within 30 min on
+  # 2 cores (measured: ~9 s to train 500 windows at paper width on 1 thread).
+  medium: {train: 500, val: 100, test: 500}
 
 seeds: [0, 1, 2]
 
@@ -39,9 +39,8 @@ base:
   loss: maxent                 # MaxEnt deep IRL: gradient mu_D - E[mu]
   learning_rate: 0.001         # Adam, as in the paper
   batch_size: 32
-  # TODO(lead): epochs/patience from the measured per-job costs (paper: 50 epochs with early stopping).
-  epochs: 10
-  patience: 3
+  epochs: 50                   # the paper's 50, with early stopping on the validation loss
+  patience: 3                  # (the best epoch is typically 2-3 at these sizes)
   n_samples: 20                # sampled forecasts for best-of-20
   gamma: 0.9                   # discount of soft value iteration (no_discount sets 1.0)
 
@@ -60,4 +59,7 @@ stats: {}
 
 # The HTML report (medirl.report.ReportConfig; defaults when empty): e.g.
 # headline_subset (the subset drawn in the figures), dpi.
-report: {}
+report:
+  # The ETH/UCY benchmark table of the default study is scored on the medium
+  # subset's test windows (config/full.yaml scores every window).
+  benchmark_subset: medium

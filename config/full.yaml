@@ -9,6 +9,9 @@ subsets:
   full: {train: null, val: null, test: null}
 
 base:
-  # TODO(lead): epochs/patience for full-data training (paper: 50 epochs, early stopping).
+  # The paper's 50 epochs with early stopping; full splits need more patience.
   epochs: 50
   patience: 5
+
+report:
+  benchmark_subset: full     # the benchmark table on every test window, as published
