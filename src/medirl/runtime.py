@@ -97,11 +97,14 @@ def configure_threads(n: int) -> int:
 def seed_everything(seed: int, deterministic: bool = True) -> None:
     """Seed Python's ``random``, NumPy's global generator and torch (CPU and all GPUs).
 
-    With ``deterministic`` also asks torch for deterministic kernels where that is
-    cheap: ``torch.use_deterministic_algorithms(True, warn_only=True)`` (ops without
-    a deterministic kernel warn instead of failing the job), cuDNN autotuning off
-    and cuDNN deterministic, and ``CUBLAS_WORKSPACE_CONFIG`` for deterministic
-    cuBLAS (read when CUDA initialises, so it is set only if not already given).
+    With ``deterministic``, and only where CUDA is available, also asks torch for
+    deterministic kernels: ``torch.use_deterministic_algorithms(True, warn_only=True)``
+    (ops without a deterministic kernel warn instead of failing the job), cuDNN
+    autotuning off and cuDNN deterministic, and ``CUBLAS_WORKSPACE_CONFIG`` for
+    deterministic cuBLAS (read when CUDA initialises, so it is set only if not
+    already given). On the CPU that switch would cost start-up time and change
+    nothing (see the comment below); CPU runs are reproducible through a fixed
+    thread count (:func:`configure_threads`).
     Code that needs its own stream should still take an explicit
     ``torch.Generator`` / ``numpy.random.default_rng(seed)``; this covers library
     code that draws from the global generators.
