@@ -68,7 +68,7 @@ def test_plain_references_agree_with_mdp(gamma):
 
 def test_bench_config_from_dict_names_the_key():
     assert BenchConfig.from_dict({"side": 8}).side == 8
-    with pytest.raises(ValueError, match=r"bench: unknown key\(s\) \['sides'\]"):
+    with pytest.raises(ValueError, match=r"bench\.sides: unknown key"):
         BenchConfig.from_dict({"sides": 8})
     with pytest.raises(ValueError, match=r"bench\.gamma"):
         BenchConfig.from_dict({"gamma": 0.0})

@@ -173,7 +173,7 @@ def test_malformed_line_names_file_and_line(tmp_path, corrupt, message):
     lines = eth_lines()
     lines[6] = "\t".join(corrupt(lines[6].split("\t")))
     err = read_error(tmp_path, lines)
-    assert f"bad.txt:7:" in err and message in err
+    assert "bad.txt:7:" in err and message in err
 
 
 def test_duplicate_and_backwards_time(tmp_path):

@@ -191,11 +191,11 @@ def test_benchmark_mean_needs_all_five_splits(rendered):
 
 def test_report_config_errors():
     assert report.ReportConfig.from_dict({"headline_subset": "full"}).headline_subset == "full"
-    with pytest.raises(ValueError, match="report: unknown key"):
+    with pytest.raises(ValueError, match=r"report\.headlin_subset: unknown key"):
         report.ReportConfig.from_dict({"headlin_subset": "full"})
-    with pytest.raises(ValueError, match=r"report.dpi"):
+    with pytest.raises(ValueError, match=r"report\.dpi: expected an integer"):
         report.ReportConfig.from_dict({"dpi": "high"})
-    with pytest.raises(ValueError, match="dpi must lie"):
+    with pytest.raises(ValueError, match=r"report\.dpi: must lie"):
         report.ReportConfig.from_dict({"dpi": 5})
 
 

@@ -159,9 +159,9 @@ def test_aggregate_metrics_and_file_checks(tmp_path):
 def test_stats_config_from_dict():
     cfg = stats.StatsConfig.from_dict({"n_boot": 500, "references": ["original"]})
     assert cfg.n_boot == 500 and cfg.references == ("original",)
-    with pytest.raises(ValueError, match="stats: unknown key"):
+    with pytest.raises(ValueError, match=r"stats\.nboot: unknown key"):
         stats.StatsConfig.from_dict({"nboot": 5})
-    with pytest.raises(ValueError, match=r"stats.n_boot: bad value"):
+    with pytest.raises(ValueError, match=r"stats\.n_boot: expected an integer"):
         stats.StatsConfig.from_dict({"n_boot": 2.5})
-    with pytest.raises(ValueError, match="n_boot must be >= 100"):
+    with pytest.raises(ValueError, match=r"stats\.n_boot: must be >= 100"):
         stats.StatsConfig.from_dict({"n_boot": 10})

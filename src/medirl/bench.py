@@ -42,6 +42,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 import torch
 
+from medirl.configuration import check, parse_config
 from medirl.features import ACTIONS, FeatureConfig, LatticeConfig, build_lattice, channel_names
 from medirl.mdp import soft_value_iteration, state_visitation
 from medirl.mdp_reference import soft_value_iteration_loops, state_visitation_loops
@@ -82,25 +83,16 @@ class BenchConfig:
     """Timed runs per measurement after one warm-up; the fastest is reported."""
 
     def __post_init__(self) -> None:
+        check(0.0 < self.gamma <= 1.0, "gamma", f"must lie in (0, 1], got {self.gamma}")
         for f in fields(self):
-            value = getattr(self, f.name)
-            if f.name == "gamma":
-                if not 0.0 < value <= 1.0:
-                    raise ValueError(f"gamma: must lie in (0, 1], got {value}")
-            elif not isinstance(value, int) or value < (2 if f.name == "side" else 1):
-                raise ValueError(f"{f.name}: must be an integer >= {2 if f.name == 'side' else 1}, got {value!r}")
+            if f.name != "gamma":
+                least = 2 if f.name == "side" else 1
+                check(getattr(self, f.name) >= least, f.name, f"must be >= {least}, got {getattr(self, f.name)}")
 
     @classmethod
     def from_dict(cls, d: dict, where: str = "bench") -> "BenchConfig":
         """Build from a mapping; unknown keys or bad values raise ``ValueError`` naming the key."""
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(d) - known)
-        if unknown:
-            raise ValueError(f"{where}: unknown key(s) {unknown}; known: {sorted(known)}")
-        try:
-            return cls(**d)
-        except ValueError as error:
-            raise ValueError(f"{where}.{error}") from None
+        return parse_config(cls, d, where)
 
 
 QUICK = BenchConfig(side=6, horizon=5, batch=4, oracle_batch=1, oracle_horizon=2, train_batch=4, train_steps=1, repeats=1)

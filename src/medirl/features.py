@@ -62,7 +62,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import torch
 
-from medirl.variant import check, parse_config
+from medirl.configuration import check, parse_config
 
 if TYPE_CHECKING:
     from medirl.data.windows import Windows

@@ -32,7 +32,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from medirl.variant import check, parse_config
+from medirl.configuration import check, parse_config
 
 __all__ = ["ModelConfig", "RewardNet", "build_reward_net", "pooling_matrix"]
 

@@ -58,7 +58,7 @@ import torch
 
 from medirl.features import ACTIONS, HORIZON, build_lattice, compute_features, expert_states, window_geometry
 from medirl.mdp import sample_paths, soft_value_iteration, state_distribution_per_step
-from medirl.variant import check, parse_config
+from medirl.configuration import check, parse_config
 
 if TYPE_CHECKING:
     from medirl.data.windows import Windows

@@ -14,7 +14,6 @@ times); published numbers are constants below, labelled with their source.
 from __future__ import annotations
 
 import base64
-import dataclasses
 import hashlib
 import io
 import json
@@ -41,6 +40,7 @@ import pandas as pd  # noqa: E402
 import seaborn as sns  # noqa: E402
 import yaml  # noqa: E402
 
+from medirl.configuration import check, parse_config  # noqa: E402
 from medirl import stats  # noqa: E402
 
 BASELINES = ("cv", "linear")
@@ -121,26 +121,12 @@ class ReportConfig:
     """Resolution of the PNG figures."""
 
     def __post_init__(self) -> None:
-        if not 30 <= self.dpi <= 300:
-            raise ValueError(f"dpi must lie in [30, 300], got {self.dpi}")
+        check(30 <= self.dpi <= 300, "dpi", f"must lie in [30, 300], got {self.dpi}")
 
     @classmethod
     def from_dict(cls, d: Mapping | None, where: str = "report") -> "ReportConfig":
         """Build from a config mapping; unknown keys or bad values raise ValueError naming ``where.key``."""
-        d = dict(d or {})
-        names = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(d) - names)
-        if unknown:
-            raise ValueError(f"{where}: unknown key(s) {unknown}; allowed: {sorted(names)}")
-        for key, value in d.items():
-            ok = (isinstance(value, int) and not isinstance(value, bool)) if key == "dpi" else (
-                isinstance(value, str) or (value is None and key == "headline_subset"))
-            if not ok:
-                raise ValueError(f"{where}.{key}: bad value {value!r}")
-        try:
-            return cls(**d)
-        except ValueError as exc:
-            raise ValueError(f"{where}: {exc}") from None
+        return parse_config(cls, d, where)
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,6 @@ negative difference means the method has the *lower* error.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import os
 from collections.abc import Iterable, Mapping, Sequence
@@ -31,6 +30,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats as sps
 
+from medirl.configuration import check, parse_config
 from medirl.metrics import summarise
 
 #: Columns of a per-window error file, in order (docs/DESIGN.md).
@@ -65,40 +65,14 @@ class StatsConfig:
     """Methods every other method is compared with (paired); missing ones are skipped."""
 
     def __post_init__(self) -> None:
-        if self.n_boot < 100:
-            raise ValueError(f"n_boot must be >= 100 for a percentile CI, got {self.n_boot}")
-        if self.n_perm < 0:
-            raise ValueError(f"n_perm must be >= 0, got {self.n_perm}")
-        if not 0.5 < self.ci_level < 1.0:
-            raise ValueError(f"ci_level must lie in (0.5, 1), got {self.ci_level}")
+        check(self.n_boot >= 100, "n_boot", f"must be >= 100 for a percentile CI, got {self.n_boot}")
+        check(self.n_perm >= 0, "n_perm", f"must be >= 0, got {self.n_perm}")
+        check(0.5 < self.ci_level < 1.0, "ci_level", f"must lie in (0.5, 1), got {self.ci_level}")
 
     @classmethod
     def from_dict(cls, d: Mapping | None, where: str = "stats") -> "StatsConfig":
         """Build from a config mapping; unknown keys or bad values raise ValueError naming ``where.key``."""
-        d = dict(d or {})
-        fields = {f.name: f for f in dataclasses.fields(cls)}
-        unknown = sorted(set(d) - set(fields))
-        if unknown:
-            raise ValueError(f"{where}: unknown key(s) {unknown}; allowed: {sorted(fields)}")
-        kwargs = {}
-        for key, value in d.items():
-            try:
-                if key == "references":
-                    if isinstance(value, str) or not all(isinstance(v, str) for v in value):
-                        raise TypeError("expected a list of method names")
-                    kwargs[key] = tuple(value)
-                elif key == "ci_level":
-                    kwargs[key] = float(value)
-                else:
-                    if isinstance(value, bool) or int(value) != value:
-                        raise TypeError("expected an integer")
-                    kwargs[key] = int(value)
-            except (TypeError, ValueError) as exc:
-                raise ValueError(f"{where}.{key}: bad value {value!r} ({exc})") from None
-        try:
-            return cls(**kwargs)
-        except ValueError as exc:
-            raise ValueError(f"{where}: {exc}") from None
+        return parse_config(cls, d, where)
 
 
 # --------------------------------------------------------------------------- loading

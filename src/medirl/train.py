@@ -45,7 +45,7 @@ from medirl.features import (HORIZON, build_lattice, channel_names, compute_feat
                              window_geometry)
 from medirl.mdp import soft_value_iteration, state_visitation
 from medirl.model import RewardNet, build_reward_net
-from medirl.variant import check, parse_config
+from medirl.configuration import check, parse_config
 
 if TYPE_CHECKING:
     from medirl.data.windows import Windows

@@ -18,90 +18,20 @@ concept config         keys
 A key no concept owns is an error naming ``where`` and the key, so a typo in an
 ablation can never silently run the base model.
 
-This module also holds :func:`parse_config`, the one ``from_dict`` implementation
-every concept config uses (type coercion from YAML/JSON values, unknown-key and
-range checks with the key path in the message). The concept modules import it;
-this module imports them only inside functions, which keeps the import graph
-acyclic (``train`` needs :class:`Variant`, :class:`Variant` needs ``TrainConfig``).
+Every concept config is parsed by :func:`medirl.configuration.parse_config`. This
+module imports the concept modules only inside functions, which keeps the import
+graph acyclic (``train`` needs :class:`Variant`, :class:`Variant` needs ``TrainConfig``).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import math
-import typing
 from dataclasses import dataclass
-from typing import Any, Mapping, TypeVar
+from typing import Any, Mapping
 
-__all__ = ["ConfigError", "check", "parse_config", "Variant", "resolve_variant", "not_applicable_reason"]
+from medirl.configuration import parse_config
 
-T = TypeVar("T")
-
-
-class ConfigError(ValueError):
-    """A bad value for one field; ``key`` names the field (no key path yet)."""
-
-    def __init__(self, key: str, message: str) -> None:
-        super().__init__(f"{key}: {message}")
-        self.key = key
-        self.message = message
-
-
-def _coerce(value: Any, annotation: Any, key: str) -> Any:
-    """Convert a YAML/JSON value to the field's annotated type (lists become tuples).
-
-    Booleans are rejected where a number is expected: YAML reads ``yes`` as True and
-    ``True == 1`` would otherwise pass as an integer.
-    """
-    origin = typing.get_origin(annotation)
-    if origin is tuple:
-        (item_type, _ellipsis) = typing.get_args(annotation)
-        if isinstance(value, (str, bytes)) or not isinstance(value, (list, tuple)):
-            raise ConfigError(key, f"expected a list, got {value!r}")
-        return tuple(_coerce(v, item_type, f"{key}[{i}]") for i, v in enumerate(value))
-    if annotation is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(key, f"expected an integer, got {value!r}")
-        return value
-    if annotation is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise ConfigError(key, f"expected a finite number, got {value!r}")
-        return float(value)
-    if annotation is str:
-        if not isinstance(value, str):
-            raise ConfigError(key, f"expected a string, got {value!r}")
-        return value
-    raise TypeError(f"unsupported config field type {annotation!r} for {key}")  # programming error
-
-
-def parse_config(cls: type[T], d: Mapping[str, Any] | None, where: str) -> T:
-    """Build the frozen config dataclass ``cls`` from mapping ``d``.
-
-    Unknown keys, values of the wrong type and values the class's ``validate()``
-    rejects all raise ``ValueError`` of the form ``"{where}.{key}: ..."``.
-    Missing keys take the field defaults.
-    """
-    if d is None:
-        d = {}
-    if not isinstance(d, Mapping):
-        raise ValueError(f"{where}: expected a mapping, got {type(d).__name__}")
-    hints = typing.get_type_hints(cls)
-    names = {f.name for f in dataclasses.fields(cls)}
-    unknown = sorted(set(d) - names)
-    if unknown:
-        raise ValueError(f"{where}.{unknown[0]}: unknown key; allowed: {sorted(names)}")
-    try:
-        kwargs = {k: _coerce(v, hints[k], k) for k, v in d.items()}
-        return cls(**kwargs)
-    except ConfigError as err:
-        raise ValueError(f"{where}.{err.key}: {err.message}") from None
-
-
-def check(condition: bool, key: str, message: str) -> None:
-    """Raise :class:`ConfigError` for ``key`` unless ``condition`` holds (used by ``validate``)."""
-    if not condition:
-        raise ConfigError(key, message)
-
+__all__ = ["Variant", "resolve_variant", "not_applicable_reason"]
 
 def _concepts() -> dict[str, type]:
     """Concept name -> config class, in routing order (imported here to avoid an import cycle)."""

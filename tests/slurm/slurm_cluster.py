@@ -72,14 +72,24 @@ _MAX_SOCKET_PATH = 100
 _DAEMONS = ("munged", "slurmctld", "slurmd")
 
 
+def _find(name: str) -> str | None:
+    """Path of executable ``name`` on ``PATH`` or in the sbin folders (daemons live there)."""
+    for d in os.environ.get("PATH", "").split(os.pathsep) + ["/usr/sbin", "/sbin"]:
+        if d and Path(d, name).is_file():
+            return str(Path(d, name))
+    return None
+
+
+def _which(name: str) -> str:
+    path = _find(name)
+    if path is None:
+        raise FileNotFoundError(f"{name} not found on PATH (install slurm-wlm and munge: .ci/slurm_setup.sh)")
+    return path
+
+
 def missing_binaries() -> list[str]:
-    """Names from :data:`REQUIRED_BINARIES` that are not on ``PATH`` (also ``/usr/sbin``)."""
-    search = os.environ.get("PATH", "") + os.pathsep + "/usr/sbin" + os.pathsep + "/sbin"
-    return [
-        name
-        for name in REQUIRED_BINARIES
-        if not any(Path(d, name).is_file() for d in search.split(os.pathsep) if d)
-    ]
+    """Names from :data:`REQUIRED_BINARIES` that are not installed."""
+    return [name for name in REQUIRED_BINARIES if _find(name) is None]
 
 
 def _free_port() -> int:
@@ -87,13 +97,6 @@ def _free_port() -> int:
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
-
-
-def _which(name: str) -> str:
-    for d in os.environ.get("PATH", "").split(os.pathsep) + ["/usr/sbin", "/sbin"]:
-        if d and Path(d, name).is_file():
-            return str(Path(d, name))
-    raise FileNotFoundError(f"{name} not found on PATH (install slurm-wlm and munge: .ci/slurm_setup.sh)")
 
 
 def pid_is(pid: int, daemon: str) -> bool:
