@@ -14,16 +14,19 @@ set -euo pipefail
 repo_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 venv="${1:-$repo_root/.venv}"
 
-# Plugin 2.8.0 is the version verified with snakemake 9.27.1 against Debian 12's
-# SLURM 22.05 (job status via squeue, --slurm-no-account); its jobstep companion
-# plugin comes in as a dependency.
-plugin_pin="snakemake-executor-plugin-slurm==2.8.0"
+# Plugin 2.8.0 + its jobstep companion 0.6.1 are the versions verified with
+# snakemake 9.27.1 against Debian 12's SLURM 22.05 (job status via squeue,
+# --slurm-no-account). jobstep is pinned too because it runs the job on the
+# node, and 0.6.1 changed its environment handling (see docs/slurm.md).
+plugin_pins=(snakemake-executor-plugin-slurm==2.8.0 snakemake-executor-plugin-slurm-jobstep==0.6.1)
 
-need_apt=0
-for bin in slurmctld slurmd munged sbatch sinfo; do
-  command -v "$bin" >/dev/null 2>&1 || need_apt=1
-done
-if [ "$need_apt" = 1 ]; then
+installed() {  # installed PACKAGE...: all given Debian packages are installed
+  for pkg in "$@"; do
+    dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || return 1
+  done
+}
+
+if ! installed slurm-wlm munge; then
   if [ "$(id -u)" != 0 ]; then
     echo "slurm_setup: slurm-wlm/munge missing and not root; cannot apt-get install" >&2
     exit 1
@@ -37,9 +40,12 @@ if [ "$need_apt" = 1 ]; then
   apt-get -o DPkg::Lock::Timeout=600 install -y -qq --no-install-recommends slurm-wlm munge >/dev/null
 fi
 
-if ! "$venv/bin/python" -m pip show snakemake-executor-plugin-slurm 2>/dev/null \
-    | grep -qx "Version: ${plugin_pin##*==}"; then
-  "$venv/bin/python" -m pip install -q "$plugin_pin"
-fi
+for pin in "${plugin_pins[@]}"; do
+  if ! "$venv/bin/python" -m pip show "${pin%%==*}" 2>/dev/null | grep -qx "Version: ${pin##*==}"; then
+    "$venv/bin/python" -m pip install -q "${plugin_pins[@]}"
+    break
+  fi
+done
 
-echo "slurm_setup: slurm-wlm $(dpkg-query -W -f='${Version}' slurm-wlm), $(munged --version), $("$venv/bin/python" -m pip show snakemake-executor-plugin-slurm | grep ^Version)"
+echo "slurm_setup: slurm-wlm $(dpkg-query -W -f='${Version}' slurm-wlm), $(/usr/sbin/munged --version)," \
+  "$("$venv/bin/python" -m pip list 2>/dev/null | awk '/^snakemake-executor-plugin-slurm/ {printf "%s %s ", $1, $2}')"

@@ -18,7 +18,9 @@ Pitfalls this handles (each cost a failed start when missing):
 * The node name must be what slurmd calls itself, and a container's hostname may
   not resolve: slurmd is started with ``-N <short hostname>`` and both the
   controller and the node are addressed as ``127.0.0.1``.
-* munged refuses a key file readable by others; the key is written 0600.
+* munged refuses a key file readable by others (the key is written 0600) and a
+  socket below a folder that not everyone may search, such as pytest's private
+  ``tmp_path`` base: the cluster folder and its ``munge/`` are made 0755.
 * Clients (sbatch, squeue, and the ``srun`` that the Snakemake plugin calls inside
   each job) find this cluster only through ``SLURM_CONF``; :meth:`env` sets it and
   sbatch's default ``--export=ALL`` carries it into the jobs.
@@ -319,9 +321,9 @@ class LocalSlurmCluster:
                 continue
             proc = self._procs.pop(daemon, None)
             if pid_is(pid, daemon):
-                os.kill(pid, signal.SIGTERM)
+                _signal(pid, signal.SIGTERM)
             if not _wait_gone(pid, daemon, proc, grace):
-                os.kill(pid, signal.SIGKILL)
+                _signal(pid, signal.SIGKILL)
                 _wait_gone(pid, daemon, proc, grace)
         pid_file = self.root / "run" / "daemons.json"
         if pid_file.exists():
@@ -333,6 +335,14 @@ class LocalSlurmCluster:
         root = Path(root).resolve()
         saved = json.loads((root / "run" / "daemons.json").read_text())
         return cls(root=root, node=saved["node"], pids={k: int(v) for k, v in saved["pids"].items()})
+
+
+def _signal(pid: int, sig: int) -> None:
+    """Send ``sig`` to ``pid``; a process that exited meanwhile is not an error."""
+    try:
+        os.kill(pid, sig)
+    except ProcessLookupError:
+        pass
 
 
 def _wait_gone(pid: int, daemon: str, proc: subprocess.Popen | None, timeout: float) -> bool:

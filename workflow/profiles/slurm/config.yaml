@@ -15,9 +15,9 @@
 # Submit through the SLURM executor plugin instead of running jobs locally.
 executor: slurm
 
-# At most this many jobs queued or running in SLURM at once; the quick study has
-# a few dozen jobs, the full study thousands (array-like fan-out over
-# variant x seed x split), so this bounds what we put in the queue at one time.
+# At most this many jobs queued or running in SLURM at once: the fan-out over
+# split x variant x seed x subset makes hundreds of jobs in the default study,
+# and this bounds what we put in the queue at one time.
 jobs: 50
 
 # Seconds to wait for an output file to appear on the submit host after the job
@@ -40,8 +40,10 @@ show-failed-logs: true
 # One SLURM job per model run instead of two: `evaluate` needs exactly the model
 # its `train` job just wrote, so both run back to back in one allocation (one
 # queue wait, one Snakemake start-up on the node). Likewise a split's windows
-# and the baselines scored on them. A group job asks for the largest threads /
-# mem_mb / runtime of its members, since they run one after the other.
+# and the baselines scored on them. Such a group job asks for the largest
+# threads and mem_mb of its members (they run one after the other). Do not pack
+# several runs into one job (--group-components): their CPUs add up, and a job
+# asking for more CPUs than a node has pends forever.
 groups:
   - train=model_run
   - evaluate=model_run
@@ -78,7 +80,7 @@ set-threads:
   report: 1           # figures + HTML (runs on the submit host)
 
 # Per-rule memory (MB), wall-clock limit (minutes) and partition. Peak memory
-# measured on the quick study (benchmarks/*/max_rss) is well under these.
+# measured on the quick study (benchmarks/*/max_rss): 75-620 MB per job.
 set-resources:
   fetch_data:
     mem_mb: 500
