@@ -86,3 +86,10 @@ def test_removing_z_is_void_only_on_data_without_z():
     assert not_applicable_reason("no_state_dim", variants, "original", has_z=True, dataset="thor") is None
     assert not_applicable_reason("no_discount", variants, "original", has_z=False, dataset="eth_ucy") is None
     assert not_applicable_reason("original", variants, "original", has_z=False, dataset="eth_ucy") is None
+
+
+def test_a_bad_base_value_is_reported_under_base():
+    with pytest.raises(ValueError, match=r"^base\.patience: expected an integer"):
+        resolve_variant({**BASE, "patience": "three"}, {}, "ablations.no_discount")
+    with pytest.raises(ValueError, match=r"^ablations\.fast\.learning_rate: expected a finite number"):
+        resolve_variant(BASE, {"learning_rate": "fast"}, "ablations.fast")

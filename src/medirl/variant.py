@@ -120,18 +120,24 @@ def resolve_variant(base: Mapping[str, Any], overrides: Mapping[str, Any] | None
     for name, mapping in (("base", base), (where, overrides)):
         if mapping is not None and not isinstance(mapping, Mapping):
             raise ValueError(f"{name}: expected a mapping, got {type(mapping).__name__}")
-    merged = {**(base or {}), **(overrides or {})}
+    if base:
+        # Validated on its own first, so that a bad base value is reported as
+        # ``base.<key>`` and not as a key of whichever ablation happened to be resolved.
+        _route(base, "base")
+    return _route({**(base or {}), **(overrides or {})}, where)
+
+
+def _route(flat: Mapping[str, Any], where: str) -> Variant:
+    """Route every flat key to the concept config owning a field of that name; parse each."""
     concepts = _concepts()
     owner = {f.name: concept for concept, c in concepts.items() for f in dataclasses.fields(c)}
     routed: dict[str, dict[str, Any]] = {concept: {} for concept in concepts}
-    for key, value in merged.items():
+    for key, value in flat.items():
         if key not in owner:
-            source = where if overrides and key in overrides else "base"
-            raise ValueError(f"{source}.{key}: unknown variant setting; known: {sorted(owner)}")
+            raise ValueError(f"{where}.{key}: unknown variant setting; known: {sorted(owner)}")
         routed[owner[key]][key] = value
     # Errors name the flat key under ``where`` (the user wrote flat keys, not sections).
     return Variant(**{concept: parse_config(c, routed[concept], where) for concept, c in concepts.items()})
-
 
 
 def not_applicable_reason(name: str, variants: Mapping[str, Variant], reference: str, has_z: bool,
