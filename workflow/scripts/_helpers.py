@@ -11,6 +11,7 @@
 
 * :func:`job_logging` sends a job's output (progress lines, warnings, a
   traceback) into the rule's ``log:`` file.
+* :func:`subset_draw` gives a job its (subset, seed) draw of the split's windows.
 """
 
 from __future__ import annotations
@@ -115,3 +116,16 @@ def job_logging(snakemake):
         finally:
             root.removeHandler(handler)
 
+
+def subset_draw(snakemake):
+    """The job's ``{subset}`` draw for ``{seed}`` from its split's cached windows.
+
+    Baselines, training and evaluation of one (split, subset, seed) cell all take
+    their windows from here, so every method of a cell sees the same test windows.
+    """
+    from medirl.data.subsets import SubsetConfig, select_subset
+    from medirl.data.windows import SplitData
+
+    w = snakemake.wildcards
+    subset = SubsetConfig.from_dict(snakemake.params.subset, where=f"subsets.{w.subset}")
+    return select_subset(SplitData.load(snakemake.input.windows), subset, int(w.seed))

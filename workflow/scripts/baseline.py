@@ -6,10 +6,8 @@ seed are scored on (same ``select_subset`` draw).
 Debug outside Snakemake: ``.venv/bin/python workflow/scripts/baseline.py``.
 """
 
-from _helpers import job_logging, mock_snakemake
+from _helpers import job_logging, mock_snakemake, subset_draw
 from medirl.baselines import constant_velocity, linear_fit
-from medirl.data.subsets import SubsetConfig, select_subset
-from medirl.data.windows import SplitData
 from medirl.metrics import per_window_errors
 
 if "snakemake" not in globals():
@@ -18,9 +16,7 @@ if "snakemake" not in globals():
     )
 
 with job_logging(snakemake):
-    w = snakemake.wildcards
-    subset = SubsetConfig.from_dict(snakemake.params.subset, where=f"subsets.{w.subset}")
-    test = select_subset(SplitData.load(snakemake.input.windows), subset, int(w.seed)).test
+    test = subset_draw(snakemake).test
     # Forecasts and metrics are on the ground plane (x, y); z is never forecast.
     obs, fut = test.obs[..., :2], test.fut[..., :2]
     for method, predict in (("cv", constant_velocity), ("linear", linear_fit)):

@@ -6,9 +6,7 @@ baselines of this cell are scored on, so every comparison is paired.
 Debug outside Snakemake: ``.venv/bin/python workflow/scripts/evaluate.py``.
 """
 
-from _helpers import job_logging, mock_snakemake
-from medirl.data.subsets import SubsetConfig, select_subset
-from medirl.data.windows import SplitData
+from _helpers import job_logging, mock_snakemake, subset_draw
 from medirl.metrics import per_window_errors
 from medirl.predict import forecast
 from medirl.runtime import RuntimeConfig
@@ -25,8 +23,7 @@ with job_logging(snakemake):
     device = RuntimeConfig.from_dict({"device": snakemake.config["device"]}, where="config").setup(
         threads=snakemake.threads, seed=seed
     )
-    subset = SubsetConfig.from_dict(snakemake.params.subset, where=f"subsets.{w.subset}")
-    test = select_subset(SplitData.load(snakemake.input.windows), subset, seed).test
+    test = subset_draw(snakemake).test
     net, variant, _metadata = load_checkpoint(snakemake.input.model, snakemake.input.metadata, device)
     result = forecast(net, variant, test, seed, device)
     errors = per_window_errors(

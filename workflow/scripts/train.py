@@ -8,9 +8,7 @@ Debug outside Snakemake: ``.venv/bin/python workflow/scripts/train.py``.
 
 import pandas as pd
 
-from _helpers import job_logging, mock_snakemake
-from medirl.data.subsets import SubsetConfig, select_subset
-from medirl.data.windows import SplitData
+from _helpers import job_logging, mock_snakemake, subset_draw
 from medirl.runtime import RuntimeConfig
 from medirl.train import save_checkpoint, train_variant
 from medirl.variant import resolve_variant
@@ -26,8 +24,7 @@ with job_logging(snakemake):
     device = RuntimeConfig.from_dict({"device": snakemake.config["device"]}, where="config").setup(
         threads=snakemake.threads, seed=seed
     )
-    subset = SubsetConfig.from_dict(snakemake.params.subset, where=f"subsets.{w.subset}")
-    data = select_subset(SplitData.load(snakemake.input.windows), subset, seed)
+    data = subset_draw(snakemake)
     # params.settings is the variant's merged flat settings (base + overrides); the
     # height z is used where the data has it (the 3-D state becomes 2-D without z).
     variant = resolve_variant(snakemake.params.settings, {}, where=f"ablations.{w.variant}")
