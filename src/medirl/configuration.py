@@ -43,7 +43,7 @@ def _coerce(value: Any, annotation: Any, key: str) -> Any:
         return _coerce(value, inner, key)
     if annotation is bool:
         if not isinstance(value, bool):
-            raise ConfigError(key, f"expected true or false, got {value!r}")
+            raise ConfigError(key, f"expected true/false, got {value!r}")
         return value
     if origin is tuple:
         (item_type, _ellipsis) = typing.get_args(annotation)

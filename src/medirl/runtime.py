@@ -30,6 +30,8 @@ from typing import Any, Mapping
 import numpy as np
 import torch
 
+from medirl.configuration import check, parse_config
+
 #: Accepted device settings: ``auto`` (cuda when available, else cpu), ``cpu``,
 #: ``cuda`` or ``cuda:N`` (N = index among the GPUs the job can see, which on
 #: SLURM are the ones it was allocated through CUDA_VISIBLE_DEVICES).
@@ -135,21 +137,14 @@ class RuntimeConfig:
     deterministic: bool = True
     """Ask torch for deterministic kernels (see :func:`seed_everything`)."""
 
+    def __post_init__(self) -> None:
+        check(_DEVICE_RE.match(self.device) is not None, "device",
+              f"{self.device!r} is not a device; use auto, cpu, cuda or cuda:N")
+
     @classmethod
     def from_dict(cls, d: Mapping[str, Any], where: str = "runtime") -> "RuntimeConfig":
         """Build from a mapping; unknown keys and bad values raise ``ValueError`` naming ``where.key``."""
-        if not isinstance(d, Mapping):
-            raise ValueError(f"{where}: expected a mapping, got {type(d).__name__}")
-        known = {"device", "deterministic"}
-        unknown = sorted(set(d) - known)
-        if unknown:
-            raise ValueError(f"{where}.{unknown[0]}: unknown key; expected one of {sorted(known)}")
-        cfg = cls(**d)
-        if not isinstance(cfg.device, str) or not _DEVICE_RE.match(cfg.device):
-            raise ValueError(f"{where}.device: {cfg.device!r} is not a device; use auto, cpu, cuda or cuda:N")
-        if not isinstance(cfg.deterministic, bool):
-            raise ValueError(f"{where}.deterministic: expected true/false, got {cfg.deterministic!r}")
-        return cfg
+        return parse_config(cls, d, where)
 
     def setup(self, threads: int, seed: int, where: str = "device") -> torch.device:
         """Select the device, use ``threads`` threads, seed everything; return the device.
