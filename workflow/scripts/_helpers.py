@@ -12,6 +12,7 @@
 * :func:`job_logging` sends a job's output (progress lines, warnings, a
   traceback) into the rule's ``log:`` file.
 * :func:`subset_draw` gives a job its (subset, seed) draw of the split's windows.
+* :func:`job_device` sets up torch for a job (device, threads, seed).
 """
 
 from __future__ import annotations
@@ -129,3 +130,14 @@ def subset_draw(snakemake):
     w = snakemake.wildcards
     subset = SubsetConfig.from_dict(snakemake.params.subset, where=f"subsets.{w.subset}")
     return select_subset(SplitData.load(snakemake.input.windows), subset, int(w.seed))
+
+
+def job_device(snakemake):
+    """Set up torch for this job: the config's ``device``, the rule's threads, the ``{seed}``.
+
+    Returns the torch device.
+    """
+    from medirl.runtime import RuntimeConfig
+
+    runtime = RuntimeConfig.from_dict({"device": snakemake.config["device"]}, where="config")
+    return runtime.setup(threads=snakemake.threads, seed=int(snakemake.wildcards.seed))

@@ -6,10 +6,9 @@ baselines of this cell are scored on, so every comparison is paired.
 Debug outside Snakemake: ``.venv/bin/python workflow/scripts/evaluate.py``.
 """
 
-from _helpers import job_logging, mock_snakemake, subset_draw
+from _helpers import job_device, job_logging, mock_snakemake, subset_draw
 from medirl.metrics import per_window_errors
 from medirl.predict import forecast
-from medirl.runtime import RuntimeConfig
 from medirl.train import load_checkpoint
 
 if "snakemake" not in globals():
@@ -20,9 +19,7 @@ if "snakemake" not in globals():
 with job_logging(snakemake):
     w = snakemake.wildcards
     seed = int(w.seed)
-    device = RuntimeConfig.from_dict({"device": snakemake.config["device"]}, where="config").setup(
-        threads=snakemake.threads, seed=seed
-    )
+    device = job_device(snakemake)
     test = subset_draw(snakemake).test
     net, variant, _metadata = load_checkpoint(snakemake.input.model, snakemake.input.metadata, device)
     result = forecast(net, variant, test, seed, device)

@@ -8,8 +8,7 @@ Debug outside Snakemake: ``.venv/bin/python workflow/scripts/train.py``.
 
 import pandas as pd
 
-from _helpers import job_logging, mock_snakemake, subset_draw
-from medirl.runtime import RuntimeConfig
+from _helpers import job_device, job_logging, mock_snakemake, subset_draw
 from medirl.train import save_checkpoint, train_variant
 from medirl.variant import resolve_variant
 
@@ -21,9 +20,7 @@ if "snakemake" not in globals():
 with job_logging(snakemake):
     w = snakemake.wildcards
     seed = int(w.seed)
-    device = RuntimeConfig.from_dict({"device": snakemake.config["device"]}, where="config").setup(
-        threads=snakemake.threads, seed=seed
-    )
+    device = job_device(snakemake)
     data = subset_draw(snakemake)
     # params.settings is the variant's merged flat settings (base + overrides); the
     # height z is used where the data has it (the 3-D state becomes 2-D without z).

@@ -45,6 +45,17 @@ def _positive(value: Any, where: str) -> float:
     return float(value)
 
 
+def _positive_exactly_when(value: Any, needed: bool, where: str, missing: str, unexpected: str) -> float | None:
+    """A positive number that must be given when ``needed`` and must be absent otherwise."""
+    if needed:
+        if value is None:
+            raise ValueError(f"{where}: {missing}")
+        return _positive(value, where)
+    if value is not None:
+        raise ValueError(f"{where}: {unexpected}")
+    return None
+
+
 def _fraction(value: Any, where: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value < 1:
         raise ValueError(f"{where}: expected a fraction in [0, 1), got {value!r}")
@@ -138,20 +149,12 @@ class FormatConfig:
         unit = d.get("unit", "m")
         if unit not in (*UNIT_TO_METRES, "px"):
             raise ValueError(f"{where}.unit: expected one of m, cm, mm, px, got {unit!r}")
-        pixel_scale = d.get("pixel_scale")
-        if unit == "px":
-            if pixel_scale is None:
-                raise ValueError(f"{where}.pixel_scale: required (metres per pixel) when unit is px")
-            pixel_scale = _positive(pixel_scale, f"{where}.pixel_scale")
-        elif pixel_scale is not None:
-            raise ValueError(f"{where}.pixel_scale: only allowed with unit: px")
-        frame_dt = d.get("frame_dt")
-        if columns.frame is not None:
-            if frame_dt is None:
-                raise ValueError(f"{where}.frame_dt: required (seconds per frame number) when columns.frame is set")
-            frame_dt = _positive(frame_dt, f"{where}.frame_dt")
-        elif frame_dt is not None:
-            raise ValueError(f"{where}.frame_dt: only allowed with columns.frame")
+        pixel_scale = _positive_exactly_when(d.get("pixel_scale"), unit == "px", f"{where}.pixel_scale",
+                                             "required (metres per pixel) when unit is px",
+                                             "only allowed with unit: px")
+        frame_dt = _positive_exactly_when(d.get("frame_dt"), columns.frame is not None, f"{where}.frame_dt",
+                                          "required (seconds per frame number) when columns.frame is set",
+                                          "only allowed with columns.frame")
         max_gap = d.get("max_gap")
         return cls(
             columns=columns,
