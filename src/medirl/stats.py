@@ -31,6 +31,7 @@ import pandas as pd
 from scipy import stats as sps
 
 from medirl.configuration import check, parse_config
+from medirl.fileio import atomic_write
 from medirl.metrics import summarise
 
 #: Columns of a per-window error file, in order (docs/DESIGN.md).
@@ -468,9 +469,5 @@ def summary_table(
 
 
 def _write_csv(table: pd.DataFrame, path: str | os.PathLike) -> None:
-    """Atomic CSV write (tmp + rename) so an interrupted job never leaves a half table."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    table.to_csv(tmp, index=False, float_format="%.6g")
-    os.replace(tmp, path)
+    """Atomic CSV write so an interrupted job never leaves a half table."""
+    atomic_write(path, lambda tmp: table.to_csv(tmp, index=False, float_format="%.6g"))

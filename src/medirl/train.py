@@ -31,8 +31,6 @@ from __future__ import annotations
 import copy
 import json
 import math
-import os
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -43,6 +41,7 @@ import torch
 
 from medirl.features import (HORIZON, build_lattice, channel_names, compute_features, expert_states,
                              window_geometry)
+from medirl.fileio import atomic_write
 from medirl.mdp import soft_value_iteration, state_visitation
 from medirl.model import RewardNet, build_reward_net
 from medirl.configuration import check, parse_config
@@ -249,29 +248,10 @@ def train_variant(train: "Windows", val: "Windows", variant: "Variant", seed: in
     return TrainResult(state_dict=state_dict, metadata=metadata, history=history)
 
 
-def _atomic_write(path: Path, write: Callable[[str], None]) -> None:
-    """``write(tmp_path)`` then rename over ``path``: readers see the old file or the new one."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def save_checkpoint(result: TrainResult, pt_path: str | Path, json_path: str | Path) -> None:
     """Write the state dict (``torch.save``) and the metadata (JSON), each atomically."""
-    _atomic_write(Path(pt_path), lambda tmp: torch.save(result.state_dict, tmp))
-
-    def write_json(tmp: str) -> None:
-        with open(tmp, "w") as fh:
-            json.dump(result.metadata, fh, indent=2, sort_keys=True)
-
-    _atomic_write(Path(json_path), write_json)
+    atomic_write(pt_path, lambda tmp: torch.save(result.state_dict, tmp))
+    atomic_write(json_path, lambda tmp: tmp.write_text(json.dumps(result.metadata, indent=2, sort_keys=True)))
 
 
 def load_checkpoint(pt_path: str | Path, json_path: str | Path, device: torch.device
