@@ -69,7 +69,7 @@ def test_full_custom_and_capped_sizes():
 
 @pytest.mark.parametrize("d, message", [
     ({"train": 0}, r"subsets.x.train: expected a positive integer"),
-    ({"training": 10}, r"subsets.x: unknown key\(s\) \['training'\]"),
+    ({"training": 10}, r"subsets.x.training: unknown key; allowed: \['test', 'train', 'val'\]"),
     ("tiny", r"subsets.x: unknown built-in subset 'tiny'"),
     ([1, 2], r"subsets.x: expected a mapping"),
 ])
@@ -103,7 +103,7 @@ def _entry(**over):
 
 
 @pytest.mark.parametrize("over, message", [
-    ({"colour": 1}, r"datasets.d: unknown key\(s\) \['colour'\]"),
+    ({"colour": 1}, r"datasets.d.colour: unknown key; allowed: \['description', 'files'"),
     ({"format": {"columns": {"time": "t", "id": "i", "x": "x", "y": "y"}, "native_dt": 0.4, "unit": "ft"}},
      r"datasets.d.format.unit: expected one of m, cm, mm, px"),
     ({"format": {"columns": {"time": "t", "id": "i", "x": "x", "y": "y"}, "native_dt": 0.4, "unit": "px"}},
@@ -118,9 +118,9 @@ def _entry(**over):
      r"datasets.d.format.native_dt: expected a positive number"),
     ({"parts": {"all": "{scene}.txt"}}, r"datasets.d.parts.all: file 'a.txt' \(scene a\) is not listed"),
     ({"splits": {"s": {"kind": "leave_out", "test_scenes": ["b"]}}},
-     r"datasets.d.splits.s: part 'train' is not defined in datasets.d.parts"),
-    ({"splits": {"s": {"kind": "random"}}}, r"datasets.d.splits.s: missing required key\(s\) \['seed'\]"),
-    ({"splits": {"s": {"kind": "kfold"}}}, r"datasets.d.splits.s.kind: expected leave_out or random"),
+     r"datasets.d.splits.s.train_part: part 'train' is not defined in parts \(\['all'\]\)"),
+    ({"splits": {"s": {"kind": "random"}}}, r"datasets.d.splits.s.seed: required key is missing"),
+    ({"splits": {"s": {"kind": "kfold"}}}, r"datasets.d.splits.s.kind: expected one of leave_out, random, got 'kfold'"),
     ({"files": [{"path": "a.csv", "url": "u", "sha256": "xyz"}]}, r"datasets.d.files\[0\].sha256: expected 64 hex"),
     ({"windowing": "chunks"}, r"datasets.d.windowing: expected one of"),
     ({"neighbours": "thor_recordings"}, r"datasets.d.neighbours: thor_recordings needs format.columns.agent"),

@@ -9,9 +9,11 @@ Social-GAN rule; ``tracklet``: one window per 20-sample track) and ``neighbours`
 (``same_time``; ``thor_recordings``: THÖR-MAGNI recording blocks, see
 ``medirl.data.loaders.thor_recording_groups``).
 
-Every config object is a frozen dataclass whose ``from_dict(d, where)`` raises
-``ValueError`` naming the offending key (``where`` is the key path, e.g.
-``datasets.eth_ucy.format.unit``).
+Every config object is a frozen dataclass parsed by
+:func:`medirl.configuration.parse_config`; ``DatasetConfig.from_dict(d, where)``
+raises ``ValueError`` naming the offending key path (``where`` is the path of the
+entry, e.g. ``datasets.eth_ucy``, so a bad unit reads
+``datasets.eth_ucy.format.unit: ...``).
 """
 
 from __future__ import annotations
@@ -20,90 +22,66 @@ import dataclasses
 import math
 import re
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal, Mapping
+
+from medirl.configuration import check, parse_config
 
 #: Metres per unit for the supported length units (``px`` needs ``pixel_scale``).
 UNIT_TO_METRES = {"m": 1.0, "cm": 0.01, "mm": 0.001}
 
-
-def _check_keys(d: Any, where: str, required: set[str], optional: set[str]) -> dict:
-    """Validate that ``d`` is a mapping with exactly the allowed keys."""
-    if not isinstance(d, dict):
-        raise ValueError(f"{where}: expected a mapping, got {type(d).__name__}")
-    unknown = set(d) - required - optional
-    if unknown:
-        raise ValueError(f"{where}: unknown key(s) {sorted(unknown)}; allowed: {sorted(required | optional)}")
-    missing = required - set(d)
-    if missing:
-        raise ValueError(f"{where}: missing required key(s) {sorted(missing)}")
-    return d
+Column = str | int
+"""A column: its header name (``header: true``) or its 0-based index."""
 
 
-def _positive(value: Any, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-        raise ValueError(f"{where}: expected a positive number, got {value!r}")
-    return float(value)
+def _check_nonempty(obj: Any, *names: str) -> None:
+    """Each named field (text, list or mapping) is non-empty, and so is every text in a named list."""
+    for name in names:
+        value = getattr(obj, name)
+        check(len(value) > 0, name, "must not be empty")
+        for i, item in enumerate(value if isinstance(value, tuple) else ()):
+            check(item != "", f"{name}[{i}]", "expected a non-empty string")
 
 
-def _positive_exactly_when(value: Any, needed: bool, where: str, missing: str, unexpected: str) -> float | None:
-    """A positive number that must be given when ``needed`` and must be absent otherwise."""
-    if needed:
-        if value is None:
-            raise ValueError(f"{where}: {missing}")
-        return _positive(value, where)
-    if value is not None:
-        raise ValueError(f"{where}: {unexpected}")
-    return None
+def _check_positive(obj: Any, *names: str) -> None:
+    """Each named number field that is set is > 0."""
+    for name in names:
+        value = getattr(obj, name)
+        check(value is None or value > 0, name, f"expected a positive number, got {value!r}")
 
 
-def _fraction(value: Any, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value < 1:
-        raise ValueError(f"{where}: expected a fraction in [0, 1), got {value!r}")
-    return float(value)
-
-
-def _str(value: Any, where: str) -> str:
-    if not isinstance(value, str) or not value:
-        raise ValueError(f"{where}: expected a non-empty string, got {value!r}")
-    return value
-
-
-def _str_list(value: Any, where: str) -> tuple[str, ...]:
-    if not isinstance(value, list) or not value:
-        raise ValueError(f"{where}: expected a non-empty list of strings, got {value!r}")
-    return tuple(_str(v, f"{where}[{i}]") for i, v in enumerate(value))
+def _check_given_exactly_when(obj: Any, name: str, needed: bool, missing: str, unexpected: str) -> None:
+    """Optional field ``name`` must be set when ``needed`` and left out otherwise."""
+    given = getattr(obj, name) is not None
+    check(given or not needed, name, missing)
+    check(needed or not given, name, unexpected)
 
 
 @dataclass(frozen=True)
 class ColumnsConfig:
     """Which input columns hold what: header names (``header: true``) or 0-based indices."""
 
-    id: str | int
+    id: Column
     """Track identity (pedestrian id, tracklet id); kept as text."""
-    x: str | int
+    x: Column
     """x position, in ``format.unit``."""
-    y: str | int
+    y: Column
     """y position, in ``format.unit``."""
-    time: str | int | None = None
+    time: Column | None = None
     """Time stamp in seconds (exactly one of ``time`` and ``frame``)."""
-    frame: str | int | None = None
+    frame: Column | None = None
     """Frame number; seconds = frame × ``format.frame_dt``."""
-    z: str | int | None = None
+    z: Column | None = None
     """Optional height column (THÖR-MAGNI: helmet height); gives 3-D windows."""
-    agent: str | int | None = None
+    agent: Column | None = None
     """Optional physical agent column (THÖR-MAGNI ``ag_id``), used by ``neighbours: thor_recordings``."""
 
-    @classmethod
-    def from_dict(cls, d: Any, where: str) -> "ColumnsConfig":
-        _check_keys(d, where, {"id", "x", "y"}, {"time", "frame", "z", "agent"})
-        for key, value in d.items():
-            if isinstance(value, bool) or not isinstance(value, (str, int)) or (isinstance(value, int) and value < 0):
-                raise ValueError(f"{where}.{key}: expected a column name or a 0-based index, got {value!r}")
-        if ("time" in d) == ("frame" in d):
-            raise ValueError(f"{where}: give exactly one of 'time' (seconds) and 'frame' (frame number)")
-        return cls(**d)
+    def __post_init__(self) -> None:
+        for role, col in self.selected().items():
+            check(isinstance(col, str) or col >= 0, role, f"expected a column name or a 0-based index, got {col!r}")
+        check((self.time is None) != (self.frame is None), "",
+              "give exactly one of 'time' (seconds) and 'frame' (frame number)")
 
-    def selected(self) -> dict[str, str | int]:
+    def selected(self) -> dict[str, Column]:
         """Role -> column for every column that is set."""
         return {k: v for k, v in dataclasses.asdict(self).items() if v is not None}
 
@@ -120,7 +98,7 @@ class FormatConfig:
     """Field separator; ``whitespace`` = any run of blanks/tabs."""
     header: bool = True
     """Whether the first line names the columns."""
-    unit: str = "m"
+    unit: Literal["m", "cm", "mm", "px"] = "m"
     """Length unit of x, y, z: ``m``, ``cm``, ``mm`` or ``px`` (then ``pixel_scale`` is required)."""
     pixel_scale: float | None = None
     """Metres per pixel when ``unit: px``."""
@@ -133,41 +111,18 @@ class FormatConfig:
     max_speed: float = 10.0
     """Samples reached at more than this speed (m/s) from the previous kept sample are dropped (logged)."""
 
-    @classmethod
-    def from_dict(cls, d: Any, where: str) -> "FormatConfig":
-        _check_keys(d, where, {"columns", "native_dt"},
-                    {"delimiter", "header", "unit", "pixel_scale", "frame_dt", "target_dt", "max_gap", "max_speed"})
-        columns = ColumnsConfig.from_dict(d["columns"], f"{where}.columns")
-        delimiter = _str(d.get("delimiter", ","), f"{where}.delimiter")
-        header = d.get("header", True)
-        if not isinstance(header, bool):
-            raise ValueError(f"{where}.header: expected true or false, got {header!r}")
-        if not header:
-            for role, col in columns.selected().items():
-                if not isinstance(col, int):
-                    raise ValueError(f"{where}.columns.{role}: without a header, columns are 0-based indices, got {col!r}")
-        unit = d.get("unit", "m")
-        if unit not in (*UNIT_TO_METRES, "px"):
-            raise ValueError(f"{where}.unit: expected one of m, cm, mm, px, got {unit!r}")
-        pixel_scale = _positive_exactly_when(d.get("pixel_scale"), unit == "px", f"{where}.pixel_scale",
-                                             "required (metres per pixel) when unit is px",
-                                             "only allowed with unit: px")
-        frame_dt = _positive_exactly_when(d.get("frame_dt"), columns.frame is not None, f"{where}.frame_dt",
-                                          "required (seconds per frame number) when columns.frame is set",
-                                          "only allowed with columns.frame")
-        max_gap = d.get("max_gap")
-        return cls(
-            columns=columns,
-            native_dt=_positive(d["native_dt"], f"{where}.native_dt"),
-            delimiter=delimiter,
-            header=header,
-            unit=unit,
-            pixel_scale=pixel_scale,
-            frame_dt=frame_dt,
-            target_dt=_positive(d.get("target_dt", 0.4), f"{where}.target_dt"),
-            max_gap=None if max_gap is None else _positive(max_gap, f"{where}.max_gap"),
-            max_speed=_positive(d.get("max_speed", 10.0), f"{where}.max_speed"),
-        )
+    def __post_init__(self) -> None:
+        _check_nonempty(self, "delimiter")
+        if not self.header:
+            for role, col in self.columns.selected().items():
+                check(isinstance(col, int), f"columns.{role}",
+                      f"without a header, columns are 0-based indices, got {col!r}")
+        _check_given_exactly_when(self, "pixel_scale", self.unit == "px",
+                                  "required (metres per pixel) when unit is px", "only allowed with unit: px")
+        _check_given_exactly_when(self, "frame_dt", self.columns.frame is not None,
+                                  "required (seconds per frame number) when columns.frame is set",
+                                  "only allowed with columns.frame")
+        _check_positive(self, "native_dt", "pixel_scale", "frame_dt", "target_dt", "max_gap", "max_speed")
 
     @property
     def metres_per_unit(self) -> float:
@@ -192,72 +147,90 @@ class FileEntry:
     url: str
     """Public download URL (pinned to a commit)."""
     sha256: str
-    """Hex SHA-256 of the file's bytes."""
+    """Hex SHA-256 of the file's bytes (stored lower-case)."""
 
-    @classmethod
-    def from_dict(cls, d: Any, where: str) -> "FileEntry":
-        _check_keys(d, where, {"path", "url", "sha256"}, set())
-        path = _str(d["path"], f"{where}.path")
-        if path.startswith("/") or ".." in path.split("/"):
-            raise ValueError(f"{where}.path: must be relative inside the dataset root, got {path!r}")
-        sha = _str(d["sha256"], f"{where}.sha256").lower()
-        if not re.fullmatch(r"[0-9a-f]{64}", sha):
-            raise ValueError(f"{where}.sha256: expected 64 hex digits, got {d['sha256']!r}")
-        return cls(path=path, url=_str(d["url"], f"{where}.url"), sha256=sha)
+    def __post_init__(self) -> None:
+        _check_nonempty(self, "path", "url")
+        check(not self.path.startswith("/") and ".." not in self.path.split("/"), "path",
+              f"must be relative inside the dataset root, got {self.path!r}")
+        check(re.fullmatch(r"[0-9a-fA-F]{64}", self.sha256) is not None, "sha256",
+              f"expected 64 hex digits, got {self.sha256!r}")
+        object.__setattr__(self, "sha256", self.sha256.lower())  # checksums compare as text
 
 
 @dataclass(frozen=True)
-class SplitSpec:
-    """How one named split is formed from the dataset's scenes and parts."""
+class LeaveOutSplit:
+    """``kind: leave_out``: the test scenes' ``test_part`` is the test set; every other
+    scene gives the training set and, by ``val_part`` or ``val_fraction``, the validation set."""
 
-    kind: str
-    """``leave_out`` (test scenes vs all others) or ``random`` (by track, fixed seed)."""
-    test_scenes: tuple[str, ...] = ()
-    """``leave_out``: scenes whose ``test_part`` file forms the test set."""
+    kind: Literal["leave_out"]
+    """Split kind."""
+    test_scenes: tuple[str, ...]
+    """Scenes whose ``test_part`` file forms the test set."""
     test_part: str = "all"
-    """``leave_out``: part read for the test scenes."""
+    """Part read for the test scenes."""
     train_part: str = "train"
-    """``leave_out``: part of every other scene read for training."""
-    val_part: str = "val"
-    """``leave_out``: part of every other scene read for validation."""
+    """Part of every other scene read for training."""
+    val_part: str | None = None
+    """Part of every other scene read for validation; ``val`` unless ``val_fraction`` is given."""
+    val_fraction: float | None = None
+    """Instead of ``val_part``: this fraction of the tracks (pedestrian id per file) of the
+    training part is carved off for validation, so no pedestrian is in both (``medirl.data.splits``)."""
+    val_seed: int | None = None
+    """Seed of the ``val_fraction`` draw (required with it; fixed, independent of the run seed)."""
+
+    def __post_init__(self) -> None:
+        _check_nonempty(self, "test_scenes", "test_part", "train_part")
+        carved = self.val_fraction is not None
+        check(not (carved and self.val_part is not None), "val_part", "give val_part or val_fraction, not both")
+        check(not carved or 0 < self.val_fraction < 1, "val_fraction",
+              f"expected a fraction in (0, 1), got {self.val_fraction!r}")
+        _check_given_exactly_when(self, "val_seed", carved, "required with val_fraction",
+                                  "only allowed with val_fraction")
+        check(self.val_seed is None or self.val_seed >= 0, "val_seed",
+              f"expected a non-negative integer, got {self.val_seed!r}")
+        if not carved and self.val_part is None:
+            object.__setattr__(self, "val_part", "val")  # the default part, resolved once here
+        _check_nonempty(self, *(["val_part"] if self.val_part is not None else []))
+
+    def part_fields(self) -> dict[str, str]:
+        """Field name -> part name for every part this split reads."""
+        fields = {"test_part": self.test_part, "train_part": self.train_part, "val_part": self.val_part}
+        return {k: v for k, v in fields.items() if v is not None}
+
+
+@dataclass(frozen=True)
+class RandomSplit:
+    """``kind: random``: the tracks of every scene's ``part`` are shuffled with ``seed`` and dealt
+    out to test, validation and training (``medirl.data.splits``)."""
+
+    kind: Literal["random"]
+    """Split kind."""
+    seed: int
+    """Split seed (fixed, independent of the run seed)."""
     part: str = "all"
-    """``random``: part read for every scene."""
+    """Part read for every scene."""
     test_fraction: float = 0.3
-    """``random``: fraction of tracks that form the test set."""
+    """Fraction of tracks that form the test set."""
     val_fraction: float = 0.1
-    """``random``: fraction of the remaining (training) tracks carved off for validation."""
-    seed: int = 0
-    """``random``: split seed (fixed, independent of the run seed)."""
+    """Fraction of the remaining (training) tracks carved off for validation."""
 
-    @classmethod
-    def from_dict(cls, d: Any, where: str) -> "SplitSpec":
-        if not isinstance(d, dict) or "kind" not in d:
-            raise ValueError(f"{where}: expected a mapping with 'kind' (leave_out or random)")
-        kind = d["kind"]
-        if kind == "leave_out":
-            _check_keys(d, where, {"kind", "test_scenes"}, {"test_part", "train_part", "val_part"})
-            return cls(kind=kind, test_scenes=_str_list(d["test_scenes"], f"{where}.test_scenes"),
-                       test_part=_str(d.get("test_part", "all"), f"{where}.test_part"),
-                       train_part=_str(d.get("train_part", "train"), f"{where}.train_part"),
-                       val_part=_str(d.get("val_part", "val"), f"{where}.val_part"))
-        if kind == "random":
-            _check_keys(d, where, {"kind", "seed"}, {"part", "test_fraction", "val_fraction"})
-            seed = d["seed"]
-            if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-                raise ValueError(f"{where}.seed: expected a non-negative integer, got {seed!r}")
-            test_fraction = _fraction(d.get("test_fraction", 0.3), f"{where}.test_fraction")
-            if test_fraction == 0:
-                raise ValueError(f"{where}.test_fraction: must be > 0")
-            return cls(kind=kind, part=_str(d.get("part", "all"), f"{where}.part"), test_fraction=test_fraction,
-                       val_fraction=_fraction(d.get("val_fraction", 0.1), f"{where}.val_fraction"), seed=seed)
-        raise ValueError(f"{where}.kind: expected leave_out or random, got {kind!r}")
+    test_scenes = ()
+    """Every scene gives test tracks; none is held out whole."""
 
-    def parts(self) -> tuple[str, ...]:
-        return (self.test_part, self.train_part, self.val_part) if self.kind == "leave_out" else (self.part,)
+    def __post_init__(self) -> None:
+        check(self.seed >= 0, "seed", f"expected a non-negative integer, got {self.seed!r}")
+        _check_nonempty(self, "part")
+        check(0 < self.test_fraction < 1, "test_fraction", f"expected a fraction in (0, 1), got {self.test_fraction!r}")
+        check(0 <= self.val_fraction < 1, "val_fraction", f"expected a fraction in [0, 1), got {self.val_fraction!r}")
+
+    def part_fields(self) -> dict[str, str]:
+        """Field name -> part name for every part this split reads."""
+        return {"part": self.part}
 
 
-WINDOWING = ("sliding", "tracklet")
-NEIGHBOURS = ("same_time", "thor_recordings")
+SplitSpec = LeaveOutSplit | RandomSplit
+"""How one named split is formed from the dataset's scenes and parts (told apart by ``kind``)."""
 
 
 @dataclass(frozen=True)
@@ -278,69 +251,43 @@ class DatasetConfig:
     """Parsing, units and timing."""
     splits: dict[str, SplitSpec]
     """Named splits."""
-    windowing: str = "sliding"
+    windowing: Literal["sliding", "tracklet"] = "sliding"
     """``sliding``: Social-GAN sequences over each file's frame list; ``tracklet``: one window per 20-sample track."""
     min_peds: int = 1
     """``sliding``: a sequence counts when more than this many pedestrians are present in all 20 frames."""
-    neighbours: str = "same_time"
+    neighbours: Literal["same_time", "thor_recordings"] = "same_time"
     """``same_time``: every other track of the file at the same grid step; ``thor_recordings``: only tracks of the same recording."""
     description: str = ""
     """Free text (citation, licence)."""
 
+    def __post_init__(self) -> None:
+        _check_nonempty(self, "name", "root", "files", "scenes", "parts", "splits")
+        paths = [f.path for f in self.files]
+        check(len(set(paths)) == len(paths), "files", "duplicate paths")
+        for part, pattern in self.parts.items():
+            for scene in self.scenes:
+                try:
+                    path = pattern.format(scene=scene)
+                except (KeyError, IndexError, ValueError) as err:
+                    raise ValueError(f"parts.{part}: bad pattern {pattern!r} ({err!r}); only {{scene}} is replaced")
+                check(path in paths, f"parts.{part}", f"file {path!r} (scene {scene}) is not listed in files")
+        for split_name, spec in self.splits.items():
+            for field, part in spec.part_fields().items():
+                check(part in self.parts, f"splits.{split_name}.{field}",
+                      f"part {part!r} is not defined in parts ({sorted(self.parts)})")
+            for scene in spec.test_scenes:
+                check(scene in self.scenes, f"splits.{split_name}.test_scenes", f"unknown scene {scene!r}")
+        check(self.min_peds >= 0, "min_peds", f"expected a non-negative integer, got {self.min_peds!r}")
+        check(self.neighbours != "thor_recordings"
+              or (self.format.columns.agent is not None and self.format.columns.time is not None),
+              "neighbours", "thor_recordings needs format.columns.agent and format.columns.time")
+
     @classmethod
     def from_dict(cls, d: Any, where: str, name: str | None = None) -> "DatasetConfig":
         """Build from a mapping; ``name`` defaults to ``d['name']`` or the last component of ``where``."""
-        _check_keys(d, where, {"root", "files", "scenes", "parts", "format", "splits"},
-                    {"name", "windowing", "min_peds", "neighbours", "description"})
-        name = name or d.get("name") or where.rsplit(".", 1)[-1]
-        files = d["files"]
-        if not isinstance(files, list) or not files:
-            raise ValueError(f"{where}.files: expected a non-empty list of {{path, url, sha256}}")
-        files = tuple(FileEntry.from_dict(f, f"{where}.files[{i}]") for i, f in enumerate(files))
-        paths = [f.path for f in files]
-        if len(set(paths)) != len(paths):
-            raise ValueError(f"{where}.files: duplicate paths")
-        scenes = _str_list(d["scenes"], f"{where}.scenes")
-        parts = d["parts"]
-        if not isinstance(parts, dict) or not parts:
-            raise ValueError(f"{where}.parts: expected a mapping part name -> file pattern")
-        for part, pattern in parts.items():
-            _str(pattern, f"{where}.parts.{part}")
-            for scene in scenes:
-                path = pattern.format(scene=scene)
-                if path not in paths:
-                    raise ValueError(f"{where}.parts.{part}: file {path!r} (scene {scene}) is not listed in {where}.files")
-        splits_d = d["splits"]
-        if not isinstance(splits_d, dict) or not splits_d:
-            raise ValueError(f"{where}.splits: expected a mapping split name -> split spec")
-        splits = {}
-        for split_name, spec_d in splits_d.items():
-            spec = SplitSpec.from_dict(spec_d, f"{where}.splits.{split_name}")
-            for part in spec.parts():
-                if part not in parts:
-                    raise ValueError(f"{where}.splits.{split_name}: part {part!r} is not defined in {where}.parts")
-            for scene in spec.test_scenes:
-                if scene not in scenes:
-                    raise ValueError(f"{where}.splits.{split_name}.test_scenes: unknown scene {scene!r}")
-            splits[split_name] = spec
-        windowing = d.get("windowing", "sliding")
-        if windowing not in WINDOWING:
-            raise ValueError(f"{where}.windowing: expected one of {WINDOWING}, got {windowing!r}")
-        neighbours = d.get("neighbours", "same_time")
-        if neighbours not in NEIGHBOURS:
-            raise ValueError(f"{where}.neighbours: expected one of {NEIGHBOURS}, got {neighbours!r}")
-        fmt = FormatConfig.from_dict(d["format"], f"{where}.format")
-        if neighbours == "thor_recordings" and (fmt.columns.agent is None or fmt.columns.time is None):
-            raise ValueError(f"{where}.neighbours: thor_recordings needs format.columns.agent and format.columns.time")
-        min_peds = d.get("min_peds", 1)
-        if isinstance(min_peds, bool) or not isinstance(min_peds, int) or min_peds < 0:
-            raise ValueError(f"{where}.min_peds: expected a non-negative integer, got {min_peds!r}")
-        description = d.get("description", "")
-        if not isinstance(description, str):
-            raise ValueError(f"{where}.description: expected text")
-        return cls(name=_str(name, f"{where}.name"), root=_str(d["root"], f"{where}.root"), files=files,
-                   scenes=scenes, parts=dict(parts), format=fmt, splits=splits, windowing=windowing,
-                   min_peds=min_peds, neighbours=neighbours, description=description)
+        if isinstance(d, Mapping):
+            d = {**d, "name": name or d.get("name") or where.rsplit(".", 1)[-1]}
+        return parse_config(cls, d, where)
 
     @property
     def has_z(self) -> bool:
@@ -362,4 +309,3 @@ def load_datasets(mapping: Any, where: str = "datasets") -> dict[str, DatasetCon
     if not isinstance(mapping, dict) or not mapping:
         raise ValueError(f"{where}: expected a mapping dataset name -> dataset entry")
     return {name: DatasetConfig.from_dict(entry, f"{where}.{name}", name=name) for name, entry in mapping.items()}
-

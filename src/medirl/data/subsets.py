@@ -9,9 +9,11 @@ from __future__ import annotations
 
 import zlib
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
+
+from medirl.configuration import check, parse_config
 
 from .windows import SplitData
 
@@ -29,9 +31,15 @@ class SubsetConfig:
     name: str = "custom"
     """Subset name (for messages)."""
 
+    def __post_init__(self) -> None:
+        for part in ("train", "val", "test"):
+            size = getattr(self, part)
+            check(size is None or size >= 1, part, f"expected a positive integer or null (all), got {size!r}")
+
     @classmethod
     def from_dict(cls, d: Any, where: str) -> "SubsetConfig":
-        """``d`` is a built-in name (``seed_scale``, ``full``) or ``{train, val, test}``."""
+        """``d`` is a built-in name (``seed_scale``, ``full``) or ``{train, val, test}``; the
+        subset's name is the last component of ``where``."""
         name = where.rsplit(".", 1)[-1]
         if isinstance(d, str):
             if d not in BUILTIN:
@@ -39,18 +47,9 @@ class SubsetConfig:
             return BUILTIN[d]
         if d is None and name in BUILTIN:
             return BUILTIN[name]
-        if not isinstance(d, dict):
+        if not isinstance(d, Mapping):
             raise ValueError(f"{where}: expected a mapping {{train, val, test}} or a built-in name, got {d!r}")
-        unknown = set(d) - {"train", "val", "test"}
-        if unknown:
-            raise ValueError(f"{where}: unknown key(s) {sorted(unknown)}; allowed: train, val, test")
-        sizes = {}
-        for part in ("train", "val", "test"):
-            v = d.get(part)
-            if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 1):
-                raise ValueError(f"{where}.{part}: expected a positive integer or null (all), got {v!r}")
-            sizes[part] = v
-        return cls(**sizes, name=name)
+        return parse_config(cls, d, where, name=name)
 
 
 BUILTIN = {
