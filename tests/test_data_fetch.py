@@ -60,8 +60,9 @@ def test_checksum_mismatch_is_an_error_and_leaves_nothing(tmp_path):
     mirror = make_mirror(tmp_path, {**CONTENT, "two.csv": b"tampered\n"})
     with pytest.raises(DataFetchError, match=r"checksum mismatch for two.csv .*MEDIRL_DATA_MIRROR"):
         fetch_dataset(entry(), tmp_path / "data", mirror=mirror, log=lambda m: None)
-    assert not (tmp_path / "data" / "ds" / "two.csv").exists()
-    assert not list((tmp_path / "data" / "ds").glob("*.part"))
+    ds = tmp_path / "data" / "ds"
+    # only the verified first file: no two.csv, and no temporary file left beside it
+    assert sorted(p.relative_to(ds).as_posix() for p in ds.rglob("*")) == ["a", "a/one.csv"]
 
 
 def test_corrupted_local_file_is_fetched_again(tmp_path):

@@ -2,8 +2,8 @@
 
 The mirror has the layout of the shared data folder (``<mirror>/<root>/<path>``);
 the data dir gets the same layout. Every file is checked against the SHA-256 in
-its config entry; files are written to a temp name and renamed only once
-verified, so an interrupted fetch never leaves a file that looks complete.
+its config entry; files are written atomically (:func:`medirl.fileio.atomic_write`)
+and only once verified, so an interrupted fetch never leaves a file that looks complete.
 """
 
 from __future__ import annotations
@@ -11,11 +11,12 @@ from __future__ import annotations
 import hashlib
 import os
 import shutil
-import tempfile
 import urllib.error
 import urllib.request
 from pathlib import Path
 from typing import Callable
+
+from medirl.fileio import atomic_write
 
 from .config import DatasetConfig, FileEntry
 
@@ -53,10 +54,9 @@ def resolve_mirror(config_value: str | os.PathLike | None) -> Path | None:
 
 
 def _write_verified(dest: Path, entry: FileEntry, fill: Callable[[object], None], origin: str) -> None:
-    dest.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=dest.parent, prefix=dest.name + ".", suffix=".part")
-    try:
-        with os.fdopen(fd, "wb") as fh:
+    """Write ``dest`` with ``fill(binary file)``; it appears only once its checksum is verified."""
+    def write(tmp: Path) -> None:
+        with open(tmp, "wb") as fh:
             fill(fh)
         got = sha256_file(tmp)
         if got != entry.sha256:
@@ -64,9 +64,8 @@ def _write_verified(dest: Path, entry: FileEntry, fill: Callable[[object], None]
                 f"checksum mismatch for {entry.path} from {origin}: expected sha256 {entry.sha256}, got {got}. "
                 "The source file differs from the published one; point the mirror at an unmodified copy "
                 f"({_HOW_TO_FIX}) or fix the sha256 in the dataset config if the publication changed")
-        os.replace(tmp, dest)
-    finally:
-        Path(tmp).unlink(missing_ok=True)
+
+    atomic_write(dest, write)
 
 
 def fetch_dataset(entry: DatasetConfig, data_dir: str | Path, mirror: str | Path | None = None,

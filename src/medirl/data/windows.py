@@ -7,13 +7,13 @@ same 8 times (NaN where a neighbour is absent).
 
 from __future__ import annotations
 
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence
 
 import numpy as np
+
+from medirl.fileio import atomic_write
 
 OBS_LEN = 8
 """Observed samples per window (3.2 s at 0.4 s)."""
@@ -111,7 +111,7 @@ class Windows:
                    dt=float(arrays[prefix + "dt"]), has_z=bool(arrays[prefix + "has_z"]))
 
     def save(self, path: str | Path) -> None:
-        """Write ``.npz`` atomically (temp file + rename)."""
+        """Write ``.npz`` atomically (:func:`save_npz_atomic`)."""
         save_npz_atomic(path, self.to_arrays())
 
     @classmethod
@@ -148,18 +148,13 @@ class SplitData:
 
 
 def save_npz_atomic(path: str | Path, arrays: dict[str, np.ndarray]) -> None:
-    """Compressed ``.npz`` written to a temp file in the same folder, then renamed.
+    """Compressed ``.npz``, written atomically (:func:`medirl.fileio.atomic_write`).
 
-    Compressed because neighbour arrays are mostly NaN padding; the rename makes a
-    crash leave either the old file or the new one, never a torn one.
+    Compressed because neighbour arrays are mostly NaN padding; the atomic write
+    makes a crash leave either the old file or the new one, never a torn one.
     """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
+    def write(tmp: Path) -> None:
+        with open(tmp, "wb") as fh:  # a file object: np.savez would append .npz to another suffix
             np.savez_compressed(fh, **arrays)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+
+    atomic_write(path, write)
