@@ -16,6 +16,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+import yaml
+from snakemake.utils import update_config
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -25,6 +27,18 @@ WORKFLOW_ENTRIES = ("Snakefile", "config", "workflow", "envs", "report")
 
 #: Limit for one real quick-study run (measured: about 3.5 min on a loaded 2-core machine).
 QUICK_TIMEOUT_S = 900
+
+
+def load_config(*overlays: str) -> dict:
+    """The config Snakemake builds: datasets.yaml, config.yaml, then each overlay,
+    deep-merged by Snakemake's own ``update_config``; null subsets/ablations removed
+    (the overlay convention documented in config/quick.yaml)."""
+    config: dict = {}
+    for name in ("config/datasets.yaml", "config/config.yaml", *overlays):
+        update_config(config, yaml.safe_load((REPO / name).read_text()))
+    for section in ("subsets", "ablations"):
+        config[section] = {k: v for k, v in config[section].items() if v is not None}
+    return config
 
 
 def copy_workflow(dest: Path) -> Path:

@@ -8,7 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from medirl.baselines import BASELINES, constant_velocity, linear_fit
+from medirl.baselines import constant_velocity, linear_fit
+from medirl.study import BASELINES
 
 
 def test_constant_velocity_extrapolates_last_displacement():
@@ -49,6 +50,6 @@ def test_linear_fit_matches_polyfit(obs):
 
 
 def test_registry_and_shape_errors():
-    assert set(BASELINES) == {"cv", "linear"}
+    assert dict(BASELINES) == {"cv": constant_velocity, "linear": linear_fit}
     with pytest.raises(ValueError, match="obs must be"):
         constant_velocity(np.zeros((8, 2)))

@@ -14,55 +14,50 @@ import math
 import re
 import sys
 import zipfile
+from dataclasses import astuple
 from pathlib import Path
 
 import pandas as pd
 import pytest
-import yaml
 from snakemake.exceptions import WorkflowError
-from snakemake.utils import update_config, validate
+from snakemake.utils import validate
 
-from conftest import REPO, copy_workflow, snakemake
-from medirl.data.config import load_datasets
-from medirl.variant import not_applicable_reason, resolve_variant
+from conftest import REPO, copy_workflow, load_config, snakemake
+from medirl.study import BASELINES, Study
 
 SCHEMA = REPO / "workflow" / "schemas" / "config.schema.yaml"
-BASELINES = ("cv", "linear")
 METRICS_COLUMNS = ["dataset", "split", "subset", "method", "seed", "n_windows", "ade", "fde", "nl_ade",
                    "nl_fraction", "ade_best20", "fde_best20", "accuracy"]
 
 
-def load_config(*overlays: str) -> dict:
-    """The config Snakemake builds: datasets.yaml, config.yaml, then each overlay,
-    deep-merged by Snakemake's own ``update_config``; null subsets/ablations removed
-    (the overlay convention documented in config/quick.yaml)."""
-    config: dict = {}
-    for name in ("config/datasets.yaml", "config/config.yaml", *overlays):
-        update_config(config, yaml.safe_load((REPO / name).read_text()))
-    for section in ("subsets", "ablations"):
-        config[section] = {k: v for k, v in config[section].items() if v is not None}
-    return config
-
-
 def expected_grid(config: dict) -> dict[str, list[tuple]]:
-    """Every job the config should produce, derived here from the config alone."""
-    datasets = load_datasets(config["datasets"])
-    splits = [(d, s) for d, names in config["splits"].items() for s in names]
-    cells = [(d, s, sub, seed) for d, s in splits for sub in config["subsets"] for seed in config["seeds"]]
-    variants = {name: resolve_variant(config["base"], o, where=f"ablations.{name}")
-                for name, o in config["ablations"].items()}
-    runs = [(d, s, sub, v, seed) for d, s, sub, seed in cells for v in variants
-            if not_applicable_reason(v, variants, "original", datasets[d].has_z, d) is None]
+    """Every job the config should produce, per rule, as its sorted wildcard values (from ``Study``)."""
+    study = Study.from_config(config)
+    runs = sorted((r.dataset, r.split, r.subset, r.method, str(r.seed)) for r in study.model_runs())
     return {
-        "fetch_data": sorted({d for d, _ in splits}),
-        "prepare_windows": splits,
-        "baseline": cells,
+        "fetch_data": [(d,) for d in sorted(study.dataset_names)],
+        "prepare_windows": sorted(study.splits),
+        "baseline": sorted((c.dataset, c.split, c.subset, str(c.seed)) for c in study.cells()),
         "train": runs,
         "evaluate": runs,
         "aggregate": [()],
         "report": [()],
         "all": [()],
     }
+
+
+def planned_jobs(output: str) -> dict[str, list[tuple]]:
+    """Rule -> sorted wildcard values of every job in a dry run's job list."""
+    jobs: dict[str, list[tuple]] = {}
+    rule = None
+    for line in output.splitlines():
+        m = re.fullmatch(r"(?:local)?rule (\w+):", line.strip())
+        if m:
+            rule = m.group(1)
+            jobs.setdefault(rule, []).append(())
+        elif rule and line.strip().startswith("wildcards:"):
+            jobs[rule][-1] = tuple(kv.split("=", 1)[1] for kv in line.split(":", 1)[1].strip().split(", "))
+    return {r: sorted(j) for r, j in jobs.items()}
 
 
 def job_counts(output: str) -> dict[str, int]:
@@ -103,7 +98,6 @@ def test_shipped_configs_satisfy_the_schema(overlays):
         (("report", "headline"), "full", "headline"),
         (("datasets", "thor_magni", "format", "unt"), "m", "unt"),       # typo inside a dataset entry
         (("base", "activation"), "tanh", "tanh"),                        # bad enumerated value
-        (("ablations", "cv"), {}, "cv"),                                 # a baseline's name
     ],
 )
 def test_unknown_keys_and_bad_values_are_schema_errors(path, value, key):
@@ -133,10 +127,17 @@ def test_workflow_rejects_a_typo_before_running_anything(workdir):
 @pytest.mark.parametrize("overlays", [(), ("config/quick.yaml",), ("config/full.yaml",)])
 def test_dry_run_schedules_exactly_the_grid(workdir, overlays):
     args = [a for o in overlays for a in ("--configfile", o)]
-    done = snakemake(workdir, "-n", "--quiet", "rules", *args, timeout=120)
+    done = snakemake(workdir, "-n", *args, timeout=120)
     assert done.returncode == 0, done.stderr[-3000:]
-    expected = {rule: len(jobs) for rule, jobs in expected_grid(load_config(*overlays)).items()}
-    assert job_counts(done.stdout) == expected
+    assert planned_jobs(done.stdout + done.stderr) == expected_grid(load_config(*overlays))
+
+
+def test_a_baseline_name_as_ablation_stops_the_dry_run(workdir):
+    bad = workdir / "baseline_name.yaml"
+    bad.write_text(f"ablations:\n  {next(iter(BASELINES))}: {{}}\n")
+    done = snakemake(workdir, "-n", "--configfile", "config/quick.yaml", str(bad), timeout=120)
+    assert done.returncode != 0
+    assert f"ablations.{next(iter(BASELINES))}: the name is taken by a baseline" in done.stdout + done.stderr
 
 
 def test_default_study_leaves_out_only_the_void_ablation_on_eth_ucy():
@@ -172,10 +173,8 @@ def test_mock_snakemake_gives_the_rule_its_job(tmp_path, monkeypatch):
 
 
 def expected_methods(config: dict) -> set[tuple]:
-    grid = expected_grid(config)
-    models = {(d, s, sub, v, seed) for d, s, sub, v, seed in grid["train"]}
-    baselines = {(d, s, sub, b, seed) for d, s, sub, seed in grid["baseline"] for b in BASELINES}
-    return models | baselines
+    """(dataset, split, subset, method, seed) of every run with per-window errors."""
+    return {astuple(run) for run in Study.from_config(config).runs()}
 
 
 @pytest.mark.e2e

@@ -1,6 +1,7 @@
 """Baseline forecasters, vectorised over windows, on x, y only.
 
-Both are scored on the very windows the learned models are scored on.
+Both are scored on the very windows the learned models are scored on; their method
+names (and the list of baselines a study runs) are :data:`medirl.study.BASELINES`.
 """
 
 from __future__ import annotations
@@ -44,7 +45,3 @@ def linear_fit(obs: np.ndarray, horizon: int = 12) -> np.ndarray:
     slope = np.einsum("t,ntd->nd", tc, xy - mean[:, None, :]) / (tc @ tc)
     t_fut = np.arange(n_obs, n_obs + horizon, dtype=np.float64) - t.mean()
     return mean[:, None, :] + t_fut[None, :, None] * slope[:, None, :]
-
-
-BASELINES = {"cv": constant_velocity, "linear": linear_fit}
-"""Baseline name (as used in ``results/eval/.../{method}``) -> forecaster."""

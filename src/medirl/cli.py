@@ -24,10 +24,10 @@ from typing import Sequence
 
 import yaml
 
-from .baselines import BASELINES
 from .data import DataFetchError, fetch_dataset, load_datasets, load_split, resolve_mirror
 from .data.splits import load_part
 from .metrics import per_window_errors, summarise
+from .study import ANCHOR, BASELINES
 
 DEFAULT_CONFIGS = ("config/config.yaml", "config/datasets.yaml")
 
@@ -86,7 +86,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("baseline", help="score a baseline (cv, linear) on a split's full test set")
     p.add_argument("--dataset", required=True, help="dataset entry name, e.g. eth_ucy, thor_magni")
     p.add_argument("--split", required=True, help="split name, e.g. eth, hotel, univ, zara1, zara2, scenario5")
-    p.add_argument("--method", choices=sorted(BASELINES), default="cv", help="baseline forecaster")
+    p.add_argument("--method", choices=sorted(BASELINES), default=ANCHOR, help="baseline forecaster")
     p.add_argument("--config", default=None,
                    help=f"YAML with a 'datasets:' mapping (default: first of {', '.join(DEFAULT_CONFIGS)})")
     p.add_argument("--data-dir", default="data", help="where dataset files are kept (default: data)")

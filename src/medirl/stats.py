@@ -24,7 +24,6 @@ import math
 import os
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -33,11 +32,12 @@ from scipy import stats as sps
 from medirl.configuration import check, parse_config
 from medirl.fileio import atomic_write
 from medirl.metrics import summarise
+from medirl.study import REFERENCES, RUN_FIELDS, RunKey
 
 #: Columns of a per-window error file, in order (docs/DESIGN.md).
 EVAL_COLUMNS = ("window_id", "ade", "fde", "nonlinear", "ade_best20", "fde_best20", "accuracy")
 #: Wildcards parsed from an eval path ``{dataset}/{split}/{subset}/{method}/seed{seed}.csv``.
-KEYS = ("dataset", "split", "subset", "method", "seed")
+KEYS = RUN_FIELDS
 #: A block shares windows: every method of a block is scored on the same windows per seed.
 BLOCK = ("dataset", "split", "subset")
 #: Metrics that get bootstrap CIs and paired comparisons in ``summary.csv``.
@@ -62,7 +62,7 @@ class StatsConfig:
     """Coverage of every confidence interval."""
     rng_seed: int = 20240613
     """Seed of the bootstrap/permutation generator; each block derives its own stream from it."""
-    references: tuple[str, ...] = ("original", "cv")
+    references: tuple[str, ...] = REFERENCES
     """Methods every other method is compared with (paired); missing ones are skipped."""
 
     def __post_init__(self) -> None:
@@ -80,13 +80,9 @@ class StatsConfig:
 
 
 def parse_eval_path(path: str | os.PathLike) -> dict:
-    """Wildcards of ``.../{dataset}/{split}/{subset}/{method}/seed{seed}.csv`` (root-agnostic)."""
-    p = Path(path)
-    parts = p.parts
-    if len(parts) < 5 or p.suffix != ".csv" or not p.stem.startswith("seed") or not p.stem[4:].isdigit():
-        raise ValueError(f"{path}: not an eval file path '.../{{dataset}}/{{split}}/{{subset}}/{{method}}/seed{{N}}.csv'")
-    dataset, split, subset, method = parts[-5:-1]
-    return {"dataset": dataset, "split": split, "subset": subset, "method": method, "seed": int(p.stem[4:])}
+    """Wildcards of ``.../{dataset}/{split}/{subset}/{method}/seed{seed}.csv`` (root-agnostic;
+    :meth:`medirl.study.RunKey.from_eval_csv`)."""
+    return RunKey.from_eval_csv(path).as_dict()
 
 
 def read_eval_file(path: str | os.PathLike) -> pd.DataFrame:

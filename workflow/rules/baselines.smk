@@ -1,20 +1,19 @@
-"""Baselines: constant velocity and linear extrapolation on the models' test windows."""
+"""Baselines (medirl.study.BASELINES) on the models' test windows."""
 
 
 rule baseline:
-    """Score both baselines on the subset's test windows (the subset depends on the
-    seed, so every seed has its own baseline rows to pair with)."""
+    """Score every baseline on the subset's test windows, one file each (the subset
+    depends on the seed, so every seed has its own baseline rows to pair with)."""
     input:
         windows="resources/windows/{dataset}/{split}.npz",
     output:
-        cv="results/eval/{dataset}/{split}/{subset}/cv/seed{seed}.csv",
-        linear="results/eval/{dataset}/{split}/{subset}/linear/seed{seed}.csv",
+        **{method: CELL.run(method).eval_csv() for method in STUDY.baselines},
     params:
-        subset=lambda w: SUBSETS[w.subset],
+        subset=subset_sizes,
     log:
-        "logs/baseline/{dataset}/{split}/{subset}/seed{seed}.log",
+        CELL.log("baseline"),
     benchmark:
-        "benchmarks/baseline/{dataset}/{split}/{subset}/seed{seed}.tsv"
+        CELL.benchmark("baseline")
     threads: 1
     resources:
         mem_mb=2000,

@@ -6,18 +6,18 @@ rule train:
     input:
         windows="resources/windows/{dataset}/{split}.npz",
     output:
-        model="results/train/{dataset}/{split}/{subset}/{variant}/seed{seed}/model.pt",
-        metadata="results/train/{dataset}/{split}/{subset}/{variant}/seed{seed}/model.json",
-        losses="results/train/{dataset}/{split}/{subset}/{variant}/seed{seed}/losses.csv",
+        model=f"{MODEL_RUN.train_dir()}/model.pt",
+        metadata=f"{MODEL_RUN.train_dir()}/model.json",
+        losses=f"{MODEL_RUN.train_dir()}/losses.csv",
     params:
         # Only this variant's resolved flat settings, so adding or editing another
         # ablation entry leaves this job's results valid.
-        settings=lambda w: VARIANT_SETTINGS[w.variant],
-        subset=lambda w: SUBSETS[w.subset],
+        settings=lambda w: STUDY.settings[w.variant],
+        subset=subset_sizes,
     log:
-        "logs/train/{dataset}/{split}/{subset}/{variant}/seed{seed}.log",
+        MODEL_RUN.log("train"),
     benchmark:
-        "benchmarks/train/{dataset}/{split}/{subset}/{variant}/seed{seed}.tsv"
+        MODEL_RUN.benchmark("train")
     threads: 1
     resources:
         mem_mb=4000,
@@ -35,13 +35,13 @@ rule evaluate:
         model=rules.train.output.model,
         metadata=rules.train.output.metadata,
     output:
-        errors="results/eval/{dataset}/{split}/{subset}/{variant}/seed{seed}.csv",
+        errors=MODEL_RUN.eval_csv(),
     params:
-        subset=lambda w: SUBSETS[w.subset],
+        subset=subset_sizes,
     log:
-        "logs/evaluate/{dataset}/{split}/{subset}/{variant}/seed{seed}.log",
+        MODEL_RUN.log("evaluate"),
     benchmark:
-        "benchmarks/evaluate/{dataset}/{split}/{subset}/{variant}/seed{seed}.tsv"
+        MODEL_RUN.benchmark("evaluate")
     threads: 1
     resources:
         mem_mb=4000,

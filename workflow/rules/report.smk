@@ -1,5 +1,7 @@
 """Aggregation over the grid and the HTML report."""
 
+import os
+
 #: Captions of the outputs registered for `snakemake --report` (relative to this file).
 CAPTIONS = "../../report/captions"
 #: Folder of the report's figures (PNG) and derived tables (CSV).
@@ -50,7 +52,7 @@ rule report:
         summary=rules.aggregate.output.summary,
         errors=eval_tables(),
         losses=loss_tables(),
-        checksums=expand(rules.fetch_data.output.checksums, dataset=sorted({d for d, _ in SPLITS})),
+        checksums=expand(rules.fetch_data.output.checksums, dataset=sorted(STUDY.dataset_names)),
     output:
         html=report(
             "results/report.html",
@@ -66,7 +68,7 @@ rule report:
                 labels={"variant": v},
                 caption=f"{CAPTIONS}/loss_variant.rst",
             )
-            for v in RUN_VARIANTS
+            for v in STUDY.run_variants
         ],
         ade=[
             report(
@@ -75,7 +77,7 @@ rule report:
                 labels={"variant": v},
                 caption=f"{CAPTIONS}/ade_variant.rst",
             )
-            for v in RUN_VARIANTS
+            for v in STUDY.run_variants
         ],
         loss_all=report(
             f"{REPORT_ASSETS}/loss_all.png",
@@ -90,8 +92,7 @@ rule report:
                 labels={"reference": ref},
                 caption=f"{CAPTIONS}/diff.rst",
             )
-            for ref in ("original", "cv")
-            if ref in RUN_VARIANTS or ref in BASELINES
+            for ref in STUDY.references
         ],
         tables=[
             report(
@@ -104,7 +105,7 @@ rule report:
         ],
     params:
         assets=lambda w, output: os.path.dirname(output.loss_all),
-        not_applicable=NOT_APPLICABLE,
+        not_applicable=STUDY.not_applicable,
         report=config["report"],
         benchmarks=upstream_benchmarks(),
     log:

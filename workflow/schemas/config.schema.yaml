@@ -63,13 +63,11 @@ properties:
   ablations:
     description: >
       Variant name -> overrides of base. Exactly these variants run; {} is the base
-      itself. An overlay removes an inherited entry by setting it to null.
+      itself. An overlay removes an inherited entry by setting it to null. A baseline's
+      name (medirl.study.BASELINES) is rejected when the grid is built.
     type: object
     minProperties: 1
-    propertyNames:
-      allOf:
-        - {$ref: "#/$defs/name"}
-        - {not: {enum: [cv, linear]}}
+    propertyNames: {$ref: "#/$defs/name"}
     additionalProperties: {$ref: "#/$defs/settings"}
   stats:
     description: Statistics of summary.csv (medirl.stats.StatsConfig).

@@ -1,4 +1,4 @@
-"""Job script of rule baseline: constant velocity and linear fit on one subset draw.
+"""Job script of rule baseline: every baseline (``medirl.study.BASELINES``) on one subset draw.
 
 The baselines see exactly the test windows the models of the same subset and
 seed are scored on (same ``select_subset`` draw).
@@ -7,8 +7,8 @@ Debug outside Snakemake: ``.venv/bin/python workflow/scripts/baseline.py``.
 """
 
 from _helpers import job_logging, mock_snakemake, subset_draw
-from medirl.baselines import constant_velocity, linear_fit
 from medirl.metrics import per_window_errors
+from medirl.study import BASELINES
 
 if "snakemake" not in globals():
     snakemake = mock_snakemake(
@@ -19,7 +19,7 @@ with job_logging(snakemake):
     test = subset_draw(snakemake).test
     # Forecasts and metrics are on the ground plane (x, y); z is never forecast.
     obs, fut = test.obs[..., :2], test.fut[..., :2]
-    for method, predict in (("cv", constant_velocity), ("linear", linear_fit)):
+    for method, predict in BASELINES.items():
         errors = per_window_errors(predict(obs, horizon=fut.shape[1]), fut, window_id=test.window_id)
         errors.to_csv(snakemake.output[method], index=False)
         print(f"{method}: {len(errors)} windows, ADE {errors['ade'].mean():.3f} m, FDE {errors['fde'].mean():.3f} m")

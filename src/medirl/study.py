@@ -1,0 +1,315 @@
+"""The study grid and its vocabulary, defined once (no torch: the workflow imports it to build the DAG).
+
+Everything that says *which* runs a study has and *where* their results live is here;
+the Snakemake rules (``workflow/rules/common.smk``: ``STUDY = Study.from_config(config)``),
+the statistics, the report and the tests read it from :class:`Study` and
+:class:`RunKey` instead of working it out again.
+
+Vocabulary
+----------
+:data:`REFERENCE`
+    the variant every ablation is compared with (``original``: the paper's model),
+    and against which an ablation can be void (:func:`medirl.variant.not_applicable_reason`).
+:data:`BASELINES`
+    baseline method name -> forecaster ``f(obs, horizon) -> (N, horizon, 2)``; each is
+    scored on the very test windows the models of its cell are scored on. **Adding a
+    baseline is one entry here** (its forecaster in :mod:`medirl.baselines`): the rule
+    ``baseline`` writes one file per entry, and the grid, tables and report follow.
+:data:`ANCHOR`
+    the baseline every method is also compared with (constant velocity).
+:data:`REFERENCES`
+    the methods the statistics pair every other method with (``StatsConfig.references``).
+
+Grid
+----
+A study is dataset splits × subsets × seeds (a **cell**, :class:`Cell`: every method of a
+cell is scored on the same windows) × methods (the baselines and the variants
+``ablations`` of the config, minus the variants not applicable to a dataset).
+
+Result-path layout
+------------------
+One run (:class:`RunKey`) is ``{dataset}/{split}/{subset}/{method}/seed{seed}``, under
+``results/train/`` (a folder: ``model.pt``, ``model.json``, ``losses.csv``),
+``results/eval/`` (``.csv``: per-window errors), ``logs/{rule}/`` (``.log``) and
+``benchmarks/{rule}/`` (``.tsv``). A job that serves a whole cell (rule ``baseline``)
+uses the cell path ``{dataset}/{split}/{subset}/seed{seed}``. :class:`RunKey` both
+formats these paths (also as Snakemake wildcard patterns) and parses them back.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+from medirl.baselines import constant_velocity, linear_fit
+from medirl.data.config import DatasetConfig, load_datasets
+from medirl.variant import Variant, not_applicable_reason, resolve_variant
+
+__all__ = ["REFERENCE", "ANCHOR", "BASELINES", "REFERENCES", "RUN_PATH", "CELL_PATH", "RUN_FIELDS", "Cell", "RunKey",
+           "Study", "variant_order"]
+
+REFERENCE = "original"
+"""The variant every ablation is compared with (the paper's network and objective)."""
+
+ANCHOR = "cv"
+"""The baseline every method is also compared with: constant velocity."""
+
+BASELINES: Mapping[str, Callable] = MappingProxyType({
+    ANCHOR: constant_velocity,
+    "linear": linear_fit,
+})
+"""Baseline method name (the ``{method}`` of its result paths) -> forecaster, in report order."""
+
+REFERENCES: tuple[str, ...] = (REFERENCE, ANCHOR)
+"""Methods every other method is compared with, paired (default of ``StatsConfig.references``)."""
+
+RUN_PATH = "{dataset}/{split}/{subset}/{method}/seed{seed}"
+"""Layout of one run's results below a root (``results/eval``, ``logs/train``, ...)."""
+CELL_PATH = "{dataset}/{split}/{subset}/seed{seed}"
+"""Layout of a job that serves every method of one cell (rule ``baseline``)."""
+
+_SEED = re.compile(r"seed(\d+)")
+
+
+class _Layout:
+    """Path formatting shared by :class:`Cell` and :class:`RunKey` (a frozen dataclass each)."""
+
+    TEMPLATE: str = ""
+
+    def path(self) -> str:
+        """The key's path below a root (:attr:`TEMPLATE`)."""
+        return self.TEMPLATE.format(**asdict(self))
+
+    def log(self, rule: str) -> str:
+        """``logs/{rule}/<path>.log``."""
+        return f"logs/{rule}/{self.path()}.log"
+
+    def benchmark(self, rule: str) -> str:
+        """``benchmarks/{rule}/<path>.tsv``."""
+        return f"benchmarks/{rule}/{self.path()}.tsv"
+
+    @classmethod
+    def wildcards(cls, **fixed: str):
+        """The key whose fields are Snakemake wildcards ``"{name}"`` except the ``fixed`` ones:
+        its paths are the rules' patterns (``RunKey.wildcards(method="{variant}").eval_csv()``
+        is ``results/eval/{dataset}/{split}/{subset}/{variant}/seed{seed}.csv``)."""
+        return cls(**({f.name: "{" + f.name + "}" for f in fields(cls)} | fixed))
+
+
+@dataclass(frozen=True, order=True)
+class Cell(_Layout):
+    """One (dataset, split, subset, seed) of the grid: every method in it sees the same windows.
+
+    Its path (:data:`CELL_PATH`) names the jobs that serve a whole cell (rule ``baseline``).
+    """
+
+    TEMPLATE = CELL_PATH
+
+    dataset: str
+    split: str
+    subset: str
+    seed: int
+
+    def run(self, method: str) -> "RunKey":
+        """The run of ``method`` in this cell."""
+        return RunKey(self.dataset, self.split, self.subset, method, self.seed)
+
+
+@dataclass(frozen=True, order=True)
+class RunKey(_Layout):
+    """One run: (dataset, split, subset, method, seed); formats and parses its result paths.
+
+    ``method`` is a variant name (trained model) or a baseline name. Formatting:
+    :meth:`path`, :meth:`train_dir`, :meth:`eval_csv`, :meth:`log`, :meth:`benchmark`;
+    the Snakemake patterns are the same methods on :meth:`wildcards`. Parsing
+    (root-agnostic: only the trailing components are read): :meth:`from_eval_csv`,
+    :meth:`from_train_file`.
+    """
+
+    TEMPLATE = RUN_PATH
+    TRAIN_ROOT = "results/train"
+    EVAL_ROOT = "results/eval"
+
+    dataset: str
+    split: str
+    subset: str
+    method: str
+    seed: int
+
+    @property
+    def cell(self) -> Cell:
+        return Cell(self.dataset, self.split, self.subset, self.seed)
+
+    def as_dict(self) -> dict[str, Any]:
+        """``{dataset, split, subset, method, seed}``."""
+        return asdict(self)
+
+    def train_dir(self) -> str:
+        """Folder of a trained model: ``model.pt``, ``model.json``, ``losses.csv``."""
+        return f"{self.TRAIN_ROOT}/{self.path()}"
+
+    def eval_csv(self) -> str:
+        """Per-window error file of the run (models and baselines alike)."""
+        return f"{self.EVAL_ROOT}/{self.path()}.csv"
+
+    @classmethod
+    def from_eval_csv(cls, path: str | os.PathLike) -> "RunKey":
+        """Parse ``.../{dataset}/{split}/{subset}/{method}/seed{seed}.csv``."""
+        p = Path(path)
+        match = _SEED.fullmatch(p.stem)
+        if len(p.parts) < 5 or p.suffix != ".csv" or match is None:
+            raise ValueError(f"{path}: not an eval file path "
+                             "'.../{dataset}/{split}/{subset}/{method}/seed{N}.csv'")
+        return cls(*p.parts[-5:-1], seed=int(match.group(1)))
+
+    @classmethod
+    def from_train_file(cls, path: str | os.PathLike, name: str | None = None) -> "RunKey":
+        """Parse ``.../{dataset}/{split}/{subset}/{method}/seed{seed}/<file>`` (``name``: the file name required)."""
+        p = Path(path)
+        match = _SEED.fullmatch(p.parent.name)
+        if len(p.parts) < 6 or match is None or (name is not None and p.name != name):
+            raise ValueError(f"{path}: not a '.../{{dataset}}/{{split}}/{{subset}}/{{method}}/seed{{N}}/"
+                             f"{name or '<file>'}' path")
+        return cls(*p.parts[-6:-2], seed=int(match.group(1)))
+
+
+#: Field names of a run, in path order (the key columns of ``metrics.csv``).
+RUN_FIELDS: tuple[str, ...] = tuple(f.name for f in fields(RunKey))
+
+
+def variant_order(names: Iterable[str]) -> list[str]:
+    """Variant names in config order with :data:`REFERENCE` first (when present)."""
+    names = list(names)
+    return ([REFERENCE] if REFERENCE in names else []) + [n for n in names if n != REFERENCE]
+
+
+@dataclass(frozen=True)
+class Study:
+    """One study: its datasets, splits, subsets, seeds and resolved variants (config order).
+
+    Build it with :meth:`from_config` from the merged workflow config (``datasets``,
+    ``splits``, ``subsets``, ``seeds``, ``base``, ``ablations``); every name is checked
+    there, so a bad entry is an error naming its config key before any job starts.
+    """
+
+    datasets: Mapping[str, DatasetConfig]
+    """Dataset name -> its entry (every dataset defined, whether the study uses it or not)."""
+    splits: tuple[tuple[str, str], ...]
+    """(dataset, split) pairs the study runs, in config order."""
+    subsets: Mapping[str, Mapping[str, Any]]
+    """Subset name -> its sizes ``{train, val, test}`` (config key ``subsets``), in config order."""
+    seeds: tuple[int, ...]
+    """Run seeds."""
+    variants: Mapping[str, Variant]
+    """Variant name -> resolved variant (``base`` + its ``ablations`` entry), in config order."""
+    settings: Mapping[str, Mapping[str, Any]]
+    """Variant name -> its flat settings (``base`` merged with its overrides), as the train job gets them."""
+    baselines: tuple[str, ...] = tuple(BASELINES)
+    """Baseline method names (:data:`BASELINES`)."""
+    reference: str = REFERENCE
+    """The reference variant (:data:`REFERENCE`)."""
+
+    @classmethod
+    def from_config(cls, config: Mapping[str, Any]) -> "Study":
+        """The study of a merged workflow config; ``ValueError`` naming the config key on a bad entry."""
+        datasets = load_datasets(config["datasets"], where="datasets")
+        splits = []
+        for dataset, names in config["splits"].items():
+            if dataset not in datasets:
+                raise ValueError(f"splits.{dataset}: no such dataset; defined under datasets: {sorted(datasets)}")
+            for split in names:
+                if split not in datasets[dataset].splits:
+                    raise ValueError(f"splits.{dataset}: split {split!r} is not defined in "
+                                     f"datasets.{dataset}.splits ({sorted(datasets[dataset].splits)})")
+                splits.append((dataset, split))
+        if not splits:
+            raise ValueError("splits: the study selects no dataset split")
+        ablations = config["ablations"]
+        for name in ablations:
+            if name in BASELINES:
+                raise ValueError(f"ablations.{name}: the name is taken by a baseline method ({list(BASELINES)})")
+        base = config["base"]
+        return cls(
+            datasets=datasets,
+            splits=tuple(splits),
+            subsets=dict(config["subsets"]),
+            seeds=tuple(config["seeds"]),
+            variants={name: resolve_variant(base, o, where=f"ablations.{name}") for name, o in ablations.items()},
+            settings={name: {**base, **(o or {})} for name, o in ablations.items()},
+        )
+
+    # ------------------------------------------------------------------ grid
+
+    @property
+    def dataset_names(self) -> list[str]:
+        """Datasets the study runs (those with a selected split), in config order."""
+        return list(dict.fromkeys(d for d, _ in self.splits))
+
+    def skip_reason(self, dataset: str, variant: str) -> str | None:
+        """Why ``variant`` does not run on ``dataset`` (None: it runs).
+
+        The height z is used where the data has it (``Variant.for_data``), so on data
+        without z an ablation that only removes z is the reference model itself: it is
+        left out of the grid and reported as not applicable.
+        """
+        return not_applicable_reason(variant, self.variants, self.reference, self.datasets[dataset].has_z, dataset)
+
+    def applies(self, dataset: str, variant: str) -> bool:
+        """True when ``variant`` runs on ``dataset``."""
+        return self.skip_reason(dataset, variant) is None
+
+    @property
+    def not_applicable(self) -> list[dict[str, str]]:
+        """``{dataset, variant, reason}`` of every variant left out on a dataset of the study."""
+        return [{"dataset": d, "variant": v, "reason": self.skip_reason(d, v)}
+                for d in self.dataset_names for v in self.variants if not self.applies(d, v)]
+
+    def cells(self) -> list[Cell]:
+        """Every (dataset, split, subset, seed) of the grid: splits, then subsets, then seeds."""
+        return [Cell(d, s, subset, seed) for d, s in self.splits for subset in self.subsets for seed in self.seeds]
+
+    def model_runs(self) -> list[RunKey]:
+        """Every (dataset, split, subset, variant, seed) that is trained and evaluated."""
+        return [cell.run(v) for cell in self.cells() for v in self.variants if self.applies(cell.dataset, v)]
+
+    def baseline_runs(self) -> list[RunKey]:
+        """Every baseline run: each baseline in each cell."""
+        return [cell.run(b) for cell in self.cells() for b in self.baselines]
+
+    def runs(self) -> list[RunKey]:
+        """Every run with a per-window error file: the baselines', then the models'."""
+        return self.baseline_runs() + self.model_runs()
+
+    @property
+    def run_variants(self) -> list[str]:
+        """Variants with at least one model run (config order)."""
+        ran = {r.method for r in self.model_runs()}
+        return [v for v in self.variants if v in ran]
+
+    # ------------------------------------------------------------ vocabulary
+
+    @property
+    def variant_order(self) -> list[str]:
+        """Variants in config order, the reference first."""
+        return variant_order(self.variants)
+
+    @property
+    def method_order(self) -> list[str]:
+        """Every method in display order: the variants (reference first), then the baselines."""
+        return self.variant_order + list(self.baselines)
+
+    @property
+    def references(self) -> list[str]:
+        """Of :data:`REFERENCES`, those with runs in this study."""
+        present = set(self.run_variants) | set(self.baselines)
+        return [r for r in REFERENCES if r in present]
+
+    def methods(self, present: Iterable[str]) -> list[str]:
+        """The methods of :attr:`method_order` that are in ``present`` (e.g. those with results)."""
+        present = set(present)
+        return [m for m in self.method_order if m in present]

@@ -1,0 +1,98 @@
+"""The study grid and its vocabulary (medirl.study): paths formatted and parsed, the grid, bad entries."""
+
+from __future__ import annotations
+
+import copy
+import subprocess
+import sys
+
+import pytest
+
+from conftest import load_config
+from medirl.study import ANCHOR, BASELINES, REFERENCE, REFERENCES, RUN_FIELDS, Cell, RunKey, Study, variant_order
+
+RUN = RunKey("eth_ucy", "zara1", "tiny", "no_discount", 3)
+
+
+def test_run_paths_format_and_parse_back():
+    assert RUN.path() == "eth_ucy/zara1/tiny/no_discount/seed3"
+    assert RUN.train_dir() == "results/train/eth_ucy/zara1/tiny/no_discount/seed3"
+    assert RUN.eval_csv() == "results/eval/eth_ucy/zara1/tiny/no_discount/seed3.csv"
+    assert RUN.log("train") == "logs/train/eth_ucy/zara1/tiny/no_discount/seed3.log"
+    assert RUN.benchmark("evaluate") == "benchmarks/evaluate/eth_ucy/zara1/tiny/no_discount/seed3.tsv"
+    assert RunKey.from_eval_csv("/any/root/" + RUN.eval_csv()) == RUN
+    assert RunKey.from_train_file(RUN.train_dir() + "/losses.csv", "losses.csv") == RUN
+    assert RUN.as_dict() == dict(zip(RUN_FIELDS, ("eth_ucy", "zara1", "tiny", "no_discount", 3)))
+    assert RUN.cell == Cell("eth_ucy", "zara1", "tiny", 3) and RUN.cell.run("no_discount") == RUN
+
+
+@pytest.mark.parametrize("path", ["a/b/c/seed1.csv", "r/d/s/sub/m/seed1.txt", "r/d/s/sub/m/seedx.csv",
+                                  "r/d/s/sub/m/run1.csv"])
+def test_bad_eval_paths_are_errors(path):
+    with pytest.raises(ValueError, match="not an eval file path"):
+        RunKey.from_eval_csv(path)
+
+
+def test_bad_train_paths_are_errors():
+    with pytest.raises(ValueError, match="losses.csv"):
+        RunKey.from_train_file(RUN.train_dir() + "/model.json", "losses.csv")
+    with pytest.raises(ValueError, match="seed"):
+        RunKey.from_train_file("results/train/d/s/sub/m/run3/losses.csv")
+
+
+def test_wildcard_patterns_are_the_same_layout():
+    model = RunKey.wildcards(method="{variant}")
+    assert model.eval_csv() == "results/eval/{dataset}/{split}/{subset}/{variant}/seed{seed}.csv"
+    assert model.log("train") == "logs/train/{dataset}/{split}/{subset}/{variant}/seed{seed}.log"
+    assert Cell.wildcards().run("cv").eval_csv() == "results/eval/{dataset}/{split}/{subset}/cv/seed{seed}.csv"
+    assert Cell.wildcards().benchmark("baseline") == "benchmarks/baseline/{dataset}/{split}/{subset}/seed{seed}.tsv"
+    # A pattern filled in is the concrete path.
+    assert model.eval_csv().format(**{**RUN.as_dict(), "variant": RUN.method}) == RUN.eval_csv()
+
+
+def test_quick_study_grid():
+    config = load_config("config/quick.yaml")
+    study = Study.from_config(config)
+    assert study.splits == (("thor_magni", "scenario5"), ("eth_ucy", "zara1"))
+    assert list(study.subsets) == ["tiny"] and study.seeds == (0,)
+    assert list(study.variants) == list(config["ablations"])
+    assert study.cells() == [Cell("thor_magni", "scenario5", "tiny", 0), Cell("eth_ucy", "zara1", "tiny", 0)]
+    # Without z, removing z is the original model itself: left out on eth_ucy only.
+    assert [(e["dataset"], e["variant"]) for e in study.not_applicable] == [("eth_ucy", "no_state_dim")]
+    runs = study.model_runs()
+    assert len(runs) == 2 * len(config["ablations"]) - 1
+    assert RunKey("eth_ucy", "zara1", "tiny", "no_state_dim", 0) not in runs
+    assert study.baseline_runs() == [c.run(b) for c in study.cells() for b in BASELINES]
+    assert study.runs() == study.baseline_runs() + runs
+    assert study.run_variants == list(config["ablations"])
+    assert study.settings["no_discount"] == {**config["base"], "gamma": 1.0}
+    assert study.method_order == variant_order(config["ablations"]) + list(BASELINES)
+    assert study.method_order[0] == REFERENCE
+    assert study.references == list(REFERENCES) == [REFERENCE, ANCHOR]
+    assert study.methods({"linear", "mse_loss", "unknown", REFERENCE}) == [REFERENCE, "mse_loss", "linear"]
+
+
+def test_variant_order_puts_the_reference_first():
+    assert variant_order(["b", REFERENCE, "a"]) == [REFERENCE, "b", "a"]
+    assert variant_order(["b", "a"]) == ["b", "a"]
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda c: c["splits"].update(nowhere=["x"]), "splits.nowhere: no such dataset"),
+    (lambda c: c["splits"].update(eth_ucy=["zara9"]), "splits.eth_ucy: split 'zara9' is not defined"),
+    (lambda c: c.update(splits={"eth_ucy": [], "thor_magni": []}), "splits: the study selects no dataset split"),
+    (lambda c: c["ablations"].update({ANCHOR: {}}), f"ablations.{ANCHOR}: the name is taken by a baseline"),
+    (lambda c: c["ablations"].update(typo={"gama": 1.0}), "ablations.typo.gama: unknown variant setting"),
+])
+def test_bad_entries_name_their_config_key(edit, message):
+    config = copy.deepcopy(load_config("config/quick.yaml"))
+    edit(config)
+    with pytest.raises(ValueError, match=message.replace(".", r"\.")):
+        Study.from_config(config)
+
+
+def test_importing_the_study_needs_no_torch():
+    code = "import sys; import medirl.study; assert 'torch' not in sys.modules, 'torch imported'"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          cwd=str(__import__("conftest").REPO / "tests"))
+    assert done.returncode == 0, done.stderr[-2000:]
