@@ -102,6 +102,9 @@ datasets:
     windowing: sliding      # Social-GAN rule: 20 consecutive frames of each file's frame list
     min_peds: 1             # a sequence counts when more than one pedestrian is present in all 20
     neighbours: same_time
+    # Validation from each training scene's val/ file. A dataset whose scenes have one
+    # file each carves it from the training scenes by track instead:
+    #   {kind: leave_out, test_scenes: [...], train_part: all, val_fraction: 0.2, val_seed: 0}
     splits:
       eth: {kind: leave_out, test_scenes: [biwi_eth]}
       hotel: {kind: leave_out, test_scenes: [biwi_hotel]}

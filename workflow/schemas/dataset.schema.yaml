@@ -76,12 +76,21 @@ properties:
         - type: object
           additionalProperties: false
           required: [kind, test_scenes]
+          # validation from val_part (default val), or carved from train_part by track
+          not: {required: [val_part, val_fraction]}
+          dependentRequired: {val_fraction: [val_seed], val_seed: [val_fraction]}
           properties:
             kind: {const: leave_out}
             test_scenes: {type: array, minItems: 1, items: {type: string}}
             test_part: {type: string}
             train_part: {type: string}
             val_part: {type: string}
+            val_fraction:
+              type: number
+              exclusiveMinimum: 0
+              exclusiveMaximum: 1
+              description: fraction of the training part's tracks carved off for validation (instead of val_part)
+            val_seed: {type: integer, minimum: 0, description: seed of the val_fraction draw}
         - type: object
           additionalProperties: false
           required: [kind, seed]

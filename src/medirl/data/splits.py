@@ -2,7 +2,13 @@
 
 ``leave_out`` (ETH/UCY Social-GAN protocol, ``/work/shared/data/README.md``): the
 test set is the ``test_part`` file (``all_data/``) of the test scenes; train and
-val are the ``train/`` and ``val/`` files of every other scene.
+val are the ``train/`` and ``val/`` files of every other scene. With
+``val_fraction`` instead of ``val_part`` (a dataset whose scenes have one file
+each), the validation set is carved out of the other scenes' ``train_part`` by
+track: the tracks (pedestrian id per file) are shuffled with ``val_seed`` and
+``round(val_fraction × tracks)`` of them validate, so no pedestrian has windows
+in both train and val (a validation pedestrian may still be a neighbour in a
+training window, as in any split of one recording).
 
 ``random`` (THÖR-MAGNI ``scenario5``): the tracks of every scene's ``part`` are
 shuffled with the fixed split seed; the first ``test_fraction`` (rounded) form
@@ -24,7 +30,7 @@ from typing import Callable
 
 import numpy as np
 
-from .config import DatasetConfig
+from .config import DatasetConfig, RandomSplit
 from .cutting import cut_windows
 from .fetch import verify_present
 from .loaders import load_tracks
@@ -41,19 +47,25 @@ def _code_version() -> str:
 
 
 def _files_for(cfg: DatasetConfig, split_name: str) -> dict[str, list[tuple[str, str]]]:
-    """Part role (train/val/test or 'all') -> [(scene, path relative to root)]."""
+    """Source -> [(scene, path relative to root)]. Sources: ``test``, ``train`` and ``val``
+    (read as they are), ``train_val`` (val carved from train by track) and ``all`` (random)."""
     if split_name not in cfg.splits:
         raise ValueError(f"datasets.{cfg.name}.splits: unknown split {split_name!r}; "
                          f"defined: {sorted(cfg.splits)}")
     spec = cfg.splits[split_name]
-    if spec.kind == "leave_out":
-        others = [s for s in cfg.scenes if s not in spec.test_scenes]
-        return {
-            "test": [(s, cfg.parts[spec.test_part].format(scene=s)) for s in spec.test_scenes],
-            "train": [(s, cfg.parts[spec.train_part].format(scene=s)) for s in others],
-            "val": [(s, cfg.parts[spec.val_part].format(scene=s)) for s in others],
-        }
-    return {"all": [(s, cfg.parts[spec.part].format(scene=s)) for s in cfg.scenes]}
+    if isinstance(spec, RandomSplit):
+        return {"all": [(s, cfg.parts[spec.part].format(scene=s)) for s in cfg.scenes]}
+    others = [s for s in cfg.scenes if s not in spec.test_scenes]
+    files = {"test": [(s, cfg.parts[spec.test_part].format(scene=s)) for s in spec.test_scenes]}
+    train = [(s, cfg.parts[spec.train_part].format(scene=s)) for s in others]
+    if spec.val_fraction is not None:
+        return {**files, "train_val": train}
+    return {**files, "train": train, "val": [(s, cfg.parts[spec.val_part].format(scene=s)) for s in others]}
+
+
+def _source(files: dict[str, list[tuple[str, str]]], role: str) -> str:
+    """Which source of :func:`_files_for` gives the windows of ``role``."""
+    return next(src for src in (role, "train_val", "all") if src in files)
 
 
 def cache_key(cfg: DatasetConfig, split_name: str) -> str:
@@ -64,6 +76,7 @@ def cache_key(cfg: DatasetConfig, split_name: str) -> str:
 
 
 def _read(cfg: DatasetConfig, files: list[tuple[str, str]], data_dir: Path, log) -> tuple[Windows, np.ndarray]:
+    """The windows of ``files`` and each window's track key ``scene:track`` (a pedestrian of one file)."""
     parts, keys = [], []
     for scene, rel in files:
         tracks = load_tracks(data_dir / cfg.root / rel, scene, cfg.format, cfg.neighbours, log=log)
@@ -73,18 +86,21 @@ def _read(cfg: DatasetConfig, files: list[tuple[str, str]], data_dir: Path, log)
     return Windows.concat(parts), np.concatenate(keys)
 
 
-def _random_split(cfg: DatasetConfig, split_name: str, windows: Windows, track_key: np.ndarray) -> SplitData:
-    spec = cfg.splits[split_name]
-    tracks = np.unique(track_key)  # sorted, so the split depends only on the seed and the data
-    perm = np.random.default_rng(spec.seed).permutation(len(tracks))
-    n_test = int(round(spec.test_fraction * len(tracks)))
-    n_val = int(round(spec.val_fraction * (len(tracks) - n_test)))
-    role = np.empty(len(tracks), dtype=object)
-    role[perm[:n_test]] = "test"
-    role[perm[n_test:n_test + n_val]] = "val"
-    role[perm[n_test + n_val:]] = "train"
+def _deal(windows: Windows, track_key: np.ndarray, seed: int,
+          shares: tuple[tuple[str, float], ...]) -> dict[str, Windows]:
+    """Deal whole tracks out to roles: the tracks are shuffled with ``seed``, then each
+    ``(role, fraction)`` of ``shares`` in turn takes ``round(fraction × tracks left)`` of
+    them, and ``train`` the rest. All windows of one track go to the same role."""
+    tracks = np.unique(track_key)  # sorted, so the deal depends only on the seed and the data
+    perm = np.random.default_rng(seed).permutation(len(tracks))
+    role = np.full(len(tracks), "train", dtype=object)
+    start = 0
+    for name, fraction in shares:
+        n = int(round(fraction * (len(tracks) - start)))
+        role[perm[start:start + n]] = name
+        start += n
     window_role = role[np.searchsorted(tracks, track_key)]
-    return SplitData(**{r: windows.take(np.flatnonzero(window_role == r)) for r in ("train", "val", "test")})
+    return {r: windows.take(np.flatnonzero(window_role == r)) for r in (*(n for n, _ in shares), "train")}
 
 
 def _check_nonempty(cfg: DatasetConfig, split_name: str, role: str, w: Windows) -> Windows:
@@ -93,33 +109,38 @@ def _check_nonempty(cfg: DatasetConfig, split_name: str, role: str, w: Windows) 
     return w
 
 
+def _load_roles(cfg: DatasetConfig, split_name: str, roles: tuple[str, ...], data_dir: Path,
+                log: Callable[[str], None]) -> dict[str, Windows]:
+    """The windows of each of ``roles``, reading (and verifying) only the files they come from."""
+    files = _files_for(cfg, split_name)  # first: it names an unknown split
+    spec = cfg.splits[split_name]
+    sources = sorted({_source(files, r) for r in roles})
+    verify_present(cfg, data_dir, sorted({p for src in sources for _, p in files[src]}))
+    out: dict[str, Windows] = {}
+    for src in sources:
+        windows, keys = _read(cfg, files[src], data_dir, log)
+        if src == "all":
+            out.update(_deal(windows, keys, spec.seed, (("test", spec.test_fraction), ("val", spec.val_fraction))))
+        elif src == "train_val":
+            out.update(_deal(windows, keys, spec.val_seed, (("val", spec.val_fraction),)))
+        else:
+            out[src] = windows
+    return {r: _check_nonempty(cfg, split_name, r, out[r]) for r in roles}
+
+
 def build_split(cfg: DatasetConfig, split_name: str, data_dir: str | Path,
                 log: Callable[[str], None] = print) -> SplitData:
     """Parse the split's files and cut its windows (no cache)."""
-    data_dir = Path(data_dir)
-    files = _files_for(cfg, split_name)
-    verify_present(cfg, data_dir, sorted({p for lst in files.values() for _, p in lst}))
-    if "all" in files:
-        windows, keys = _read(cfg, files["all"], data_dir, log)
-        split = _random_split(cfg, split_name, windows, keys)
-    else:
-        split = SplitData(**{r: _read(cfg, files[r], data_dir, log)[0] for r in ("train", "val", "test")})
-    for role, w in split.items():
-        _check_nonempty(cfg, split_name, role, w)
-    return split
+    return SplitData(**_load_roles(cfg, split_name, ("train", "val", "test"), Path(data_dir), log))
 
 
 def load_part(cfg: DatasetConfig, split_name: str, role: str, data_dir: str | Path,
               log: Callable[[str], None] = print) -> Windows:
-    """Only the ``role`` (train/val/test) windows of a split, reading only that part's files
-    (a ``random`` split needs all its files anyway). No cache."""
+    """Only the ``role`` (train/val/test) windows of a split, reading only the files that
+    part comes from (a ``random`` split needs all its files, a carved val its train files). No cache."""
     if role not in ("train", "val", "test"):
         raise ValueError(f"load_part: role must be train, val or test, got {role!r}")
-    files = _files_for(cfg, split_name)
-    if "all" in files:
-        return getattr(build_split(cfg, split_name, data_dir, log=log), role)
-    verify_present(cfg, Path(data_dir), [p for _, p in files[role]])
-    return _check_nonempty(cfg, split_name, role, _read(cfg, files[role], Path(data_dir), log)[0])
+    return _load_roles(cfg, split_name, (role,), Path(data_dir), log)[role]
 
 
 def load_split(dataset_cfg: DatasetConfig, split_name: str, data_dir: str | Path,
