@@ -8,11 +8,12 @@ import re
 from html.parser import HTMLParser
 from pathlib import Path
 
+import jinja2
 import numpy as np
 import pandas as pd
 import pytest
 
-from medirl import report, stats
+from medirl import report, stats, study
 
 VARIANTS = ("original", "no_hidden_layer", "no_state_dim", "mse_loss")
 PANELS = (("eth_ucy", "eth"), ("eth_ucy", "hotel"), ("thor_magni", "scenario5"))
@@ -42,7 +43,7 @@ def make_study(root: Path, n_windows: int = 30, not_applicable=(("eth_ucy", "no_
                     if (dataset, method) in skip:
                         continue
                     ade = np.abs(base + shift + rng.normal(0, 0.02, n))
-                    model = method not in report.BASELINES
+                    model = method not in study.BASELINES
                     df = pd.DataFrame({
                         "window_id": ids, "ade": ade, "fde": 2.1 * ade, "nonlinear": nonlinear.astype(int),
                         "ade_best20": 0.7 * ade if model else np.nan, "fde_best20": 1.3 * ade if model else np.nan,
@@ -206,6 +207,15 @@ def test_missing_train_seconds_is_named(tmp_path):
     (run / "model.json").write_text("{}")
     with pytest.raises(ValueError, match="model.json: needs a numeric 'train_seconds'"):
         report.load_histories([run / "losses.csv"])
+    (run / "model.json").write_text('{"train_seconds": 2.5}')
+    hist, runs = report.load_histories([run / "losses.csv"])
+    assert runs.to_dict("records") == [{"dataset": "eth_ucy", "split": "eth", "subset": "full", "method": "original",
+                                        "seed": 0, "epochs": 1, "train_seconds": 2.5}]
+    assert list(hist.columns) == list(report.inputs.HISTORY_COLUMNS)
+    misplaced = run.parent / "losses.csv"  # no seed{N} folder: the path does not name a run
+    misplaced.write_text("epoch,train_loss,val_loss\n1,1.0,1.0\n")
+    with pytest.raises(ValueError, match="losses.csv: not a"):
+        report.load_histories([misplaced])
 
 
 def test_report_without_reference_on_a_dataset(tmp_path):
@@ -219,3 +229,53 @@ def test_report_without_reference_on_a_dataset(tmp_path):
     assert set(eth[eth.variant == "no_state_dim"]["verdict"]) == {"no reference"}  # no original to pair with
     assert set(eth[eth.variant == "no_hidden_layer"]["verdict"]) == {"not applicable"}
     assert "not applicable: no z column" in out.html.read_text(encoding="utf-8")
+
+
+def test_report_scope_orders_the_study(rendered):
+    kwargs, _ = rendered
+    summary = pd.read_csv(kwargs["summary_csv"])
+    config = {**kwargs["config"], "ablations": {"mse_loss": {}, "original": {}, "no_hidden_layer": {}}}
+    scope = report.report_scope(summary, config, report.ReportConfig(), kwargs["not_applicable"])
+    # Reference first, then config order; only variants that ran; baselines after the variants.
+    assert scope.variants == (study.REFERENCE, "mse_loss", "no_hidden_layer")
+    assert scope.methods == scope.variants + tuple(study.BASELINES)
+    assert scope.subsets == SUBSETS and scope.headline == "full"  # full has the most windows
+    assert scope.panels == PANELS  # ETH/UCY splits in benchmark order (eth before hotel)
+    assert scope.not_applicable == {("eth_ucy", "no_state_dim"): "no z column"}
+    forced = report.report_scope(summary, config, report.ReportConfig(headline_subset="seed_scale"))
+    assert forced.headline == "seed_scale" and forced.not_applicable == {}
+    with pytest.raises(ValueError, match=r"report\.headline_subset: 'tiny' was not run"):
+        report.report_scope(summary, config, report.ReportConfig(headline_subset="tiny"))
+    with pytest.raises(ValueError, match=r"config\.ablations: expected a non-empty mapping"):
+        report.report_scope(summary, {**config, "ablations": {}}, report.ReportConfig())
+    with pytest.raises(ValueError, match=r"not_applicable\[0\]: needs keys"):
+        report.report_scope(summary, config, report.ReportConfig(), [{"dataset": "eth_ucy"}])
+
+
+def test_read_tables_names_the_bad_table(rendered, tmp_path):
+    kwargs, _ = rendered
+    metrics, summary = report.read_tables(kwargs["metrics_csv"], kwargs["summary_csv"])
+    assert set(stats.KEYS) <= set(metrics.columns) and not summary.empty
+    bad = tmp_path / "summary.csv"
+    summary.drop(columns=["metric"]).to_csv(bad, index=False)
+    with pytest.raises(ValueError, match=r"summary\.csv: empty or missing columns \['metric'\]"):
+        report.read_tables(kwargs["metrics_csv"], bad)
+
+
+def test_template_ships_with_the_package(rendered, tmp_path):
+    """The default template is package data; a template file given instead replaces it."""
+    from importlib.resources import files
+
+    assert files("medirl.report").joinpath("templates", "report.html.j2").is_file()
+    custom = tmp_path / "mine.html.j2"
+    custom.write_text("<p>{{ headline }} {{ anchor }}</p>")
+    assert report.render_page({"headline": "full", "anchor": study.ANCHOR}, custom) == f"<p>full {study.ANCHOR}</p>"
+    # The packaged template: StrictUndefined, so a missing key is an error, not a blank.
+    with pytest.raises(jinja2.UndefinedError, match="'title' is undefined"):
+        report.render_page({}, None)
+
+
+def test_every_baseline_has_a_label():
+    assert set(study.BASELINE_LABELS) == set(study.BASELINES)
+    assert report.label(study.ANCHOR) == study.BASELINE_LABELS[study.ANCHOR]
+    assert report.label(study.REFERENCE) == "Original" and report.label("new_ablation") == "new_ablation"

@@ -50,8 +50,8 @@ from medirl.baselines import constant_velocity, linear_fit
 from medirl.data.config import DatasetConfig, load_datasets
 from medirl.variant import Variant, not_applicable_reason, resolve_variant
 
-__all__ = ["REFERENCE", "ANCHOR", "BASELINES", "REFERENCES", "RUN_PATH", "CELL_PATH", "RUN_FIELDS", "Cell", "RunKey",
-           "Study", "variant_order"]
+__all__ = ["REFERENCE", "ANCHOR", "BASELINES", "BASELINE_LABELS", "REFERENCES", "RUN_PATH", "CELL_PATH", "RUN_FIELDS",
+           "Cell", "RunKey", "Study", "variant_order"]
 
 REFERENCE = "original"
 """The variant every ablation is compared with (the paper's network and objective)."""
@@ -64,6 +64,9 @@ BASELINES: Mapping[str, Callable] = MappingProxyType({
     "linear": linear_fit,
 })
 """Baseline method name (the ``{method}`` of its result paths) -> forecaster, in report order."""
+
+BASELINE_LABELS: Mapping[str, str] = MappingProxyType({ANCHOR: "Constant velocity", "linear": "Linear extrapolation"})
+"""Display name of each baseline (the report's wording); the same keys as :data:`BASELINES`."""
 
 REFERENCES: tuple[str, ...] = (REFERENCE, ANCHOR)
 """Methods every other method is compared with, paired (default of ``StatsConfig.references``)."""

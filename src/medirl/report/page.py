@@ -1,0 +1,231 @@
+"""The page: the template's context, formatted here, and the Jinja2 rendering.
+
+Every value handed to the template is a string (or a list/dict of strings) formatted
+here, so the template stays free of logic; the template ships with the package
+(``medirl/report/templates/report.html.j2``).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping
+from pathlib import Path
+
+import jinja2
+import numpy as np
+import pandas as pd
+import yaml
+
+from medirl import stats, study
+from medirl.report.config import ReportConfig
+from medirl.report.inputs import ReportScope
+from medirl.report.published import (CV_PROTOCOL, CV_PROTOCOL_TOLERANCE, ETH_UCY_SPLITS, FAHAD_2018, HYPOTHESES,
+                                     PUBLISHED_ETH_UCY, REPLICATION_2024, REPLICATION_2024_RANKING, label)
+from medirl.report.tables import ranking_sentence
+
+#: The report template inside this package (``templates/``).
+TEMPLATE = "report.html.j2"
+#: Verdicts that judge a hypothesis (the others say why it was not judged).
+JUDGED = ("held", "did not hold", "inconclusive")
+DASH = "—"
+
+
+def fmt(value, digits: int = 3) -> str:
+    """Number for the page; NaN/None become an em dash."""
+    if value is None or (isinstance(value, float) and not math.isfinite(value)) or value is pd.NA:
+        return DASH
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    return f"{float(value):.{digits}f}"
+
+
+def fmt_p(p) -> str:
+    """p-value: three significant digits, '< 1e-300' style below float range."""
+    if p is None or p is pd.NA or not math.isfinite(float(p)):
+        return DASH
+    p = float(p)
+    return "< 1e-300" if p == 0 else (f"{p:.3f}" if p >= 0.001 else f"{p:.1e}")
+
+
+def fmt_ci(mean, lo, hi, digits: int = 3) -> str:
+    """'mean [lo, hi]'; an em dash unless all three are finite numbers."""
+    if not all(isinstance(v, (int, float, np.floating)) and math.isfinite(float(v)) for v in (mean, lo, hi)):
+        return DASH
+    return f"{mean:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+
+
+def _comparison(r: pd.Series, ref: str) -> dict | None:
+    """The paired comparison of one summary row with reference ``ref`` (None when not computed)."""
+    p = f"vs_{ref}_"
+    if p + "diff" not in r.index:
+        return None
+    return {"diff": fmt_ci(r[p + "diff"], r[p + "diff_lo"], r[p + "diff_hi"]),
+            "p": fmt_p(r[p + "p_wilcoxon"]), "p_perm": fmt_p(r[p + "p_perm"]),
+            "p_holm": fmt_p(r[p + "p_holm"]), "dz": fmt(r[p + "dz"], 2),
+            "rbc": fmt(r[p + "rank_biserial"], 2),
+            "direction": r[p + "direction"] if isinstance(r[p + "direction"], str) else DASH}
+
+
+def _stats_rows(summary: pd.DataFrame, subset: str, metric: str, scope: ReportScope) -> list[dict]:
+    """Rows of the statistics table for one subset and metric (n/a variants included)."""
+    sel = summary[(summary["subset"] == subset) & (summary["metric"] == metric)]
+    na = scope.not_applicable
+    rows = []
+    for dataset, split in scope.panels:
+        g = sel[(sel["dataset"] == dataset) & (sel["split"] == split)].set_index("method")
+        for m in scope.methods:
+            base = {"panel": f"{dataset}/{split}", "method": m, "label": label(m)}
+            if (dataset, m) in na:
+                rows.append({**base, "na": na[(dataset, m)]})
+                continue
+            if m not in g.index or not math.isfinite(float(g.loc[m, "mean"])):
+                continue
+            r = g.loc[m]
+            rows.append({**base, "na": None, "n_seeds": int(r["n_seeds"]), "n_windows": int(r["n_windows"]),
+                         "mean": fmt_ci(r["mean"], r["ci_lo"], r["ci_hi"]),
+                         **{ref: _comparison(r, ref) for ref in study.REFERENCES}})
+    return rows
+
+
+def _variant_rows(v: str, ade: pd.DataFrame, times: pd.DataFrame, scope: ReportScope) -> list[dict]:
+    """Per panel: the variant's ADE with CI, the anchor's ADE, their difference, epochs and training time."""
+    rows = []
+    anchor = study.ANCHOR
+    for dataset, split in scope.panels:
+        if (dataset, v) in scope.not_applicable:
+            rows.append({"panel": f"{dataset}/{split}", "na": scope.not_applicable[(dataset, v)]})
+            continue
+        g = ade[(ade["dataset"] == dataset) & (ade["split"] == split)].set_index("method")
+        if v not in g.index:
+            continue
+        r = g.loc[v]
+        t = times[(times["dataset"] == dataset) & (times["split"] == split) & (times["subset"] == scope.headline)
+                  & (times["method"] == v)]
+        rows.append({
+            "panel": f"{dataset}/{split}", "na": None, "ade": fmt_ci(r["mean"], r["ci_lo"], r["ci_hi"]),
+            "anchor": fmt(g.loc[anchor, "mean"]) if anchor in g.index else DASH,
+            "vs_anchor": fmt_ci(r.get(f"vs_{anchor}_diff"), r.get(f"vs_{anchor}_diff_lo"),
+                                r.get(f"vs_{anchor}_diff_hi")),
+            "epochs": fmt(float(t["epochs"].iloc[0]), 1) if len(t) else DASH,
+            "seconds": fmt(float(t["train_seconds"].iloc[0]), 1) if len(t) else DASH,
+        })
+    return rows
+
+
+def _variant_sections(summary: pd.DataFrame, times: pd.DataFrame, scope: ReportScope, ablations: Mapping,
+                      uris: Mapping[str, str]) -> list[dict]:
+    """One section per variant: its settings, its two figures (numbered 2i+1, 2i+2) and its rows."""
+    ade = summary[(summary["subset"] == scope.headline) & (summary["metric"] == "ade")]
+    return [{"name": v, "label": label(v), "overrides": ablations.get(v) or {},
+             "loss_fig": 2 * i + 1, "ade_fig": 2 * i + 2, "loss_uri": uris[f"loss_{v}"],
+             "ade_uri": uris[f"ade_{v}"], "rows": _variant_rows(v, ade, times, scope)}
+            for i, v in enumerate(scope.variants)]
+
+
+def _rankings(ranking: pd.DataFrame) -> list[dict]:
+    """The ranking sentence per (dataset, split); a dataset's headline is its mean over splits."""
+    return [{"where": f"{dataset} ({'mean over its splits' if split == 'mean' else split})",
+             "sentence": ranking_sentence(ranking, dataset, split),
+             "headline": split == "mean" or ranking[ranking["dataset"] == dataset]["split"].nunique() == 1}
+            for (dataset, split), _ in ranking.groupby(["dataset", "split"], sort=False)]
+
+
+def _reproduction(repro: pd.DataFrame, ranking: pd.DataFrame) -> dict:
+    """This run beside the published numbers: rows per (dataset, method) and our ranking per dataset."""
+    rows = [{"dataset": r["dataset"], "n_splits": int(r["n_splits"]), "method": r["method"],
+             "label": label(r["method"]), "ade": fmt(r["ade"]), "fde": fmt(r["fde"]),
+             "nl_ade": fmt(r["nl_ade"]), "nl_fraction": fmt(100 * r["nl_fraction"], 1),
+             "accuracy": fmt(100 * r["accuracy"], 1), "replication": fmt(REPLICATION_2024.get(r["method"]), 2)}
+            for r in repro.to_dict("records")]
+    our_rank = {}
+    for dataset in sorted(ranking["dataset"].unique()):
+        g = ranking[(ranking["dataset"] == dataset) & (ranking["kind"] == "variant")]
+        split = "mean" if "mean" in set(g["split"]) else g["split"].iloc[0]
+        our_rank[dataset] = ", ".join(label(m) for m in g[g["split"] == split]["method"])
+    return {"fahad": FAHAD_2018, "repro_rows": rows, "our_rank": our_rank,
+            "replication_ranking": ", ".join(label(m) for m in REPLICATION_2024_RANKING)}
+
+
+def _cv_check(bench: pd.DataFrame) -> list[dict] | None:
+    """The anchor's deterministic ETH/UCY numbers against the Social-GAN protocol's (None when it did not run)."""
+    row = bench[(bench["method"] == study.ANCHOR) & (bench["forecast"] == "deterministic")]
+    if not len(row):
+        return None
+    r = row.iloc[0]
+    return [{"split": s, "ours": f"{fmt(r[f'{s}_ade'])} / {fmt(r[f'{s}_fde'])}",
+             "expected": f"{CV_PROTOCOL[s][0]:.3f} / {CV_PROTOCOL[s][1]:.3f}",
+             "match": bool(abs(r[f"{s}_ade"] - CV_PROTOCOL[s][0]) <= CV_PROTOCOL_TOLERANCE
+                           and abs(r[f"{s}_fde"] - CV_PROTOCOL[s][1]) <= CV_PROTOCOL_TOLERANCE)}
+            for s in ETH_UCY_SPLITS + ("mean",)]
+
+
+def _benchmark(bench: pd.DataFrame, cfg: ReportConfig) -> dict:
+    """The ETH/UCY benchmark rows ('ADE / FDE' per split), the published numbers and the anchor check."""
+    rows = [{"label": label(r["method"]) + (" (best-of-20)" if r["forecast"] == "best-of-20" else ""),
+             "cells": [f"{fmt(r[f'{s}_ade'])} / {fmt(r[f'{s}_fde'])}" for s in ETH_UCY_SPLITS + ("mean",)]}
+            for r in bench.to_dict("records")]
+    return {"bench_rows": rows, "bench_splits": list(ETH_UCY_SPLITS) + ["mean"],
+            "bench_subset": cfg.benchmark_subset, "bench_ran": not bench.empty, "published": PUBLISHED_ETH_UCY,
+            "cv_check": _cv_check(bench)}
+
+
+def _hypotheses(hypotheses: pd.DataFrame) -> list[dict]:
+    """Per hypothesis: its verdict per panel and an overall count over the judged splits."""
+    out = []
+    for h in HYPOTHESES:
+        g = hypotheses[hypotheses["variant"] == h.variant]
+        cells = [{"panel": f"{r['dataset']}/{r['split']}", "verdict": r["verdict"],
+                  "diff": fmt_ci(r["diff"], r["diff_lo"], r["diff_hi"]), "p_holm": fmt_p(r["p_holm"])}
+                 for r in g.to_dict("records")]
+        judged = g[g["verdict"].isin(JUDGED)]
+        counts = judged["verdict"].value_counts()
+        overall = ("not tested" if judged.empty else
+                   f"held in {counts.get('held', 0)}, did not hold in {counts.get('did not hold', 0)}, "
+                   f"inconclusive in {counts.get('inconclusive', 0)} of {len(judged)} split(s)")
+        out.append({"label": label(h.variant), "statement": h.statement, "expected": h.expected,
+                    "overall": overall, "cells": cells})
+    return out
+
+
+def page_context(*, summary: pd.DataFrame, scope: ReportScope, tables: Mapping[str, pd.DataFrame],
+                 table_files: Mapping[str, Path], uris: Mapping[str, str], config: Mapping, cfg: ReportConfig,
+                 provenance: Mapping) -> dict:
+    """The template's whole context (strings, lists and dicts of strings)."""
+    n_seeds = sorted(int(n) for n in summary["n_seeds"].dropna().unique())
+    refs = study.REFERENCES
+    return {
+        "title": "MEDIRL ablation study: results",
+        "headline": scope.headline, "subsets": list(scope.subsets),
+        "panels": [f"{d}/{s}" for d, s in scope.panels],
+        "reference": study.REFERENCE, "anchor": study.ANCHOR,
+        "baselines": [{"name": b, "label": label(b)} for b in study.BASELINES],
+        "variants": _variant_sections(summary, tables["run_times"], scope, config["ablations"], uris),
+        "loss_all_uri": uris["loss_all"], "loss_all_fig": 2 * len(scope.variants) + 1,
+        "diff_uris": [{"ref": label(ref), "uri": uris[f"diff_vs_{ref}"]} for ref in refs if f"diff_vs_{ref}" in uris],
+        "rankings": _rankings(tables["ranking"]),
+        **_reproduction(tables["reproduction"], tables["ranking"]),
+        "stats_tables": [{"subset": s, "metric": m, "rows": _stats_rows(summary, s, m, scope)}
+                         for s in _headline_first(scope) for m in stats.SUMMARY_METRICS],
+        "seed_notes": [stats.seed_count_note(n) for n in n_seeds],
+        **_benchmark(tables["benchmark"], cfg),
+        "hypotheses": _hypotheses(tables["hypotheses"]),
+        "na": [{"dataset": d, "variant": v, "label": label(v), "reason": r}
+               for (d, v), r in scope.not_applicable.items()],
+        "config_yaml": yaml.safe_dump(dict(config), sort_keys=False, default_flow_style=None),
+        "prov": dict(provenance), "table_files": {k: str(p) for k, p in table_files.items()},
+    }
+
+
+def _headline_first(scope: ReportScope) -> list[str]:
+    """The subsets, the headline first (the statistics tables' order)."""
+    return [scope.headline] + [s for s in scope.subsets if s != scope.headline]
+
+
+def render_page(context: Mapping, template: str | os.PathLike | None = None) -> str:
+    """The HTML of ``context`` rendered with the package's template, or with the file ``template``."""
+    loader = (jinja2.PackageLoader("medirl.report", "templates") if template is None
+              else jinja2.FileSystemLoader(str(Path(template).parent)))
+    env = jinja2.Environment(loader=loader, autoescape=jinja2.select_autoescape(["html", "j2"]),
+                             undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True)
+    return env.get_template(TEMPLATE if template is None else Path(template).name).render(**context)

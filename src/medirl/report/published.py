@@ -1,0 +1,75 @@
+"""Published numbers, the paper's hypotheses and the display names the report prints.
+
+Everything here is quoted from a paper, each constant labelled with its source; no
+number of this run lives here. The study vocabulary (which methods are baselines,
+which variant is the reference) is :mod:`medirl.study`'s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from medirl import study
+
+#: Display names of the variants: the paper's wording; a new ablation shows its own name.
+VARIANT_LABELS = {
+    "original": "Original",
+    "no_hidden_layer": "Removed Hidden Layer",
+    "no_state_dim": "Removed State Dimension",
+    "no_discount": "Removed Discount Factor",
+    "leaky_relu": "Leaky ReLU instead of ReLU",
+    "mse_loss": "Mean Squared Error instead of Max Entropy",
+}
+
+
+def label(method: str) -> str:
+    """Display name of a method: a variant's paper wording, a baseline's study label, else the name."""
+    return VARIANT_LABELS.get(method) or study.BASELINE_LABELS.get(method, method)
+
+
+@dataclass(frozen=True)
+class Hypothesis:
+    """One hypothesis of Gupta & Gunukula (2024), judged on the ADE difference to the reference variant."""
+
+    variant: str
+    """Ablation variant the hypothesis is about."""
+    statement: str
+    """The hypothesis in the paper's words (paraphrased)."""
+    expected: str
+    """Predicted sign of ADE(variant) - ADE(reference): 'lower' or 'higher'."""
+
+
+HYPOTHESES = (
+    Hypothesis("no_hidden_layer", "Removing the 2048-unit hidden layer makes the model far less accurate.", "higher"),
+    Hypothesis("no_state_dim", "Removing the height z from the state (3-D to 2-D) improves accuracy.", "lower"),
+    Hypothesis("no_discount", "Removing the discount factor makes the model operate worse.", "higher"),
+    Hypothesis("leaky_relu", "Leaky ReLU makes the activation more robust and the model better.", "lower"),
+    Hypothesis("mse_loss", "Replacing the MaxEnt objective by mean squared error makes the model worse.", "higher"),
+)
+
+#: Fahad, Chen & Guo (IROS 2018): their own data and code (accuracy in %, rest in m).
+FAHAD_2018 = {"accuracy": 96.6, "ade": 0.40, "fde": 0.81, "nl_ade": 0.41}
+#: Gupta & Gunukula (2024) ADE in m: other data, and code that was not MEDIRL.
+REPLICATION_2024 = {
+    "original": 1.12, "no_hidden_layer": 1.14, "no_state_dim": 0.91,
+    "no_discount": 1.13, "leaky_relu": 1.15, "mse_loss": 1.15,
+}
+REPLICATION_2024_RANKING = ("no_state_dim", "original", "no_discount", "no_hidden_layer", "mse_loss", "leaky_relu")
+#: ETH/UCY mean over the five splits (ADE, FDE in m), reported by others.
+PUBLISHED_ETH_UCY = (
+    ("Linear", "0.79", "1.59", "Gupta et al., Social GAN, CVPR 2018, Table 1"),
+    ("Social-LSTM", "0.72", "1.54", "Alahi et al., CVPR 2016, as reported by Gupta et al. 2018"),
+    ("Social-GAN (SGAN-20VP-20), best-of-20", "0.61", "1.21", "Gupta et al., Social GAN, CVPR 2018"),
+    ("Trajectron++, best-of-20, after the velocity-leak fix", "≈0.32", "≈0.55",
+     "Salzmann et al., ECCV 2020 (arXiv:2001.03093), corrected code release"),
+)
+#: The five ETH/UCY leave-one-scene-out splits in the benchmark's order (Social-GAN, CVPR 2018).
+ETH_UCY_SPLITS = ("eth", "hotel", "univ", "zara1", "zara2")
+#: Constant velocity under the exact Social-GAN window protocol on the shared files
+#: (ADE, FDE per split and their mean); a faithful loader reproduces them to +-0.001 m.
+CV_PROTOCOL = {
+    "eth": (0.995, 2.234), "hotel": (0.323, 0.617), "univ": (0.524, 1.165),
+    "zara1": (0.431, 0.960), "zara2": (0.326, 0.728), "mean": (0.520, 1.141),
+}
+#: Largest |ours - CV_PROTOCOL| (m) still counted as a match (the protocol's rounding plus 0.001 m).
+CV_PROTOCOL_TOLERANCE = 0.0015

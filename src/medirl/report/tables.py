@@ -1,0 +1,166 @@
+"""The derived tables of the report, each computed from ``summary.csv``/``metrics.csv`` only.
+
+Ranking, hypotheses, ETH/UCY benchmark, reproduction and run times; each is written
+as a CSV next to the report and printed on the page. Paired differences are the
+``vs_{reference}_*`` columns of :func:`medirl.stats.summary_table`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+
+from medirl import study
+from medirl.report.config import ReportConfig
+from medirl.report.inputs import ReportScope, panels
+from medirl.report.published import ETH_UCY_SPLITS, HYPOTHESES, label
+
+#: Columns of the benchmark table after method and forecast: ADE and FDE per split and of the mean.
+BENCHMARK_CELLS = tuple(f"{s}_{m}" for s in ETH_UCY_SPLITS + ("mean",) for m in ("ade", "fde"))
+
+
+def _ade(summary: pd.DataFrame, subset: str) -> pd.DataFrame:
+    """The ADE rows of one subset of summary.csv."""
+    return summary[(summary["subset"] == subset) & (summary["metric"] == "ade")]
+
+
+def ranking_table(summary: pd.DataFrame, subset: str, variants: Sequence[str]) -> pd.DataFrame:
+    """Variants ranked by mean ADE, lowest first, per (dataset, split) and per dataset.
+
+    A dataset-level row ("mean" split) averages the split means and ranks only variants
+    run on every split of that dataset. Baselines are ranked alongside (``kind``
+    column) so the sentence can place constant velocity, but not counted in ``rank``.
+    """
+    ade = _ade(summary, subset)
+    rows = []
+    for dataset, block in ade.groupby("dataset", sort=True):
+        splits = sorted(block["split"].unique())
+        groups = [(s, block[block["split"] == s]) for s in splits]
+        if len(splits) > 1:
+            wide = block.pivot(index="method", columns="split", values="mean").dropna()
+            groups.append(("mean", wide.mean(axis=1).rename("mean").reset_index()))
+        for split, g in groups:
+            g = g[g["method"].isin(list(variants) + list(study.BASELINES))].sort_values(["mean", "method"])
+            rank = 0
+            for method, value in zip(g["method"], g["mean"]):
+                kind = "baseline" if method in study.BASELINES else "variant"
+                rank += kind == "variant"
+                rows.append({"dataset": dataset, "split": split, "subset": subset, "kind": kind,
+                             "rank": rank if kind == "variant" else pd.NA, "method": method, "ade": value})
+    return pd.DataFrame(rows, columns=["dataset", "split", "subset", "kind", "rank", "method", "ade"])
+
+
+def ranking_sentence(ranking: pd.DataFrame, dataset: str, split: str) -> str:
+    """The paper's ranking sentence for one (dataset, split-or-'mean') from :func:`ranking_table`."""
+    g = ranking[(ranking["dataset"] == dataset) & (ranking["split"] == split)]
+    variants = g[g["kind"] == "variant"]
+    text = "The ranking from lowest displacement to highest displacement is as follows: " + ", ".join(
+        f"{label(m)} ({v:.3f} m)" for m, v in zip(variants["method"], variants["ade"])) + "."
+    anchor = g[g["method"] == study.ANCHOR]
+    if not anchor.empty:
+        value = float(anchor["ade"].iloc[0])
+        beaten = int((variants["ade"] < value).sum())
+        text += (f" {label(study.ANCHOR)} scores {value:.3f} m; "
+                 f"{beaten} of {len(variants)} variant(s) have a lower mean ADE.")
+    return text
+
+
+def hypotheses_table(summary: pd.DataFrame, subset: str, variants: Sequence[str],
+                     not_applicable: Mapping[tuple[str, str], str]) -> pd.DataFrame:
+    """Verdict per (hypothesis, dataset, split) from the CI of ADE(variant) - ADE(reference).
+
+    held: the CI lies wholly on the predicted side of 0; did not hold: wholly on the
+    other side; inconclusive: it includes 0. Also listed: not applicable, not run, and
+    no reference (the variant ran but the reference did not, so there is nothing to pair with).
+    """
+    ade = _ade(summary, subset)
+    ref = f"vs_{study.REFERENCE}_"
+    rows = []
+    for h in HYPOTHESES:
+        for dataset, split in panels(summary):
+            base = {"variant": h.variant, "hypothesis": h.statement, "expected": h.expected,
+                    "dataset": dataset, "split": split, "subset": subset}
+            hit = ade[(ade["dataset"] == dataset) & (ade["split"] == split) & (ade["method"] == h.variant)]
+            if (dataset, h.variant) in not_applicable:
+                rows.append({**base, "verdict": "not applicable"})
+            elif h.variant not in variants or hit.empty:
+                rows.append({**base, "verdict": "not run"})
+            else:
+                r = hit.iloc[0]
+                found = r[ref + "direction"]
+                verdict = ("inconclusive" if found == "inconclusive" else "held" if found == h.expected
+                           else "did not hold" if found in ("lower", "higher") else "no reference")
+                rows.append({**base, "diff": r[ref + "diff"], "diff_lo": r[ref + "diff_lo"],
+                             "diff_hi": r[ref + "diff_hi"], "p_holm": r[ref + "p_holm"], "verdict": verdict})
+    return pd.DataFrame(rows, columns=["variant", "hypothesis", "expected", "dataset", "split", "subset",
+                                       "diff", "diff_lo", "diff_hi", "p_holm", "verdict"])
+
+
+def benchmark_table(summary: pd.DataFrame, cfg: ReportConfig, variants: Sequence[str]) -> pd.DataFrame:
+    """ETH/UCY ADE/FDE (and best-of-20) of this run per split and the mean over the five splits."""
+    sel = summary[(summary["dataset"] == cfg.benchmark_dataset) & (summary["subset"] == cfg.benchmark_subset)]
+
+    def mean(split: str, method: str, metric: str) -> float:
+        hit = sel[(sel["split"] == split) & (sel["method"] == method) & (sel["metric"] == metric)]["mean"]
+        return float(hit.iloc[0]) if len(hit) else math.nan
+
+    rows = []
+    for method in list(study.BASELINES) + list(variants):
+        for kind, (m_ade, m_fde) in (("deterministic", ("ade", "fde")), ("best-of-20", ("ade_best20", "fde_best20"))):
+            row = {"method": method, "forecast": kind}
+            values = []
+            for split in ETH_UCY_SPLITS:
+                a, f = mean(split, method, m_ade), mean(split, method, m_fde)
+                row[f"{split}_ade"], row[f"{split}_fde"] = a, f
+                values.append((a, f))
+            # The benchmark mean is defined over all five splits; partial means are not shown.
+            ok = all(np.isfinite(v).all() for v in values)
+            row["mean_ade"] = float(np.mean([v[0] for v in values])) if ok else math.nan
+            row["mean_fde"] = float(np.mean([v[1] for v in values])) if ok else math.nan
+            if any(np.isfinite(v).any() for v in values):
+                rows.append(row)
+    return pd.DataFrame(rows, columns=["method", "forecast", *BENCHMARK_CELLS])
+
+
+def reproduction_table(summary: pd.DataFrame, metrics: pd.DataFrame, subset: str,
+                       variants: Sequence[str]) -> pd.DataFrame:
+    """This run's ADE, FDE, NL-ADE (+flagged fraction) and accuracy per dataset, per variant.
+
+    ADE/FDE are the summary means; NL-ADE, flagged fraction and accuracy are the seed
+    means of metrics.csv. A dataset with several splits is averaged over its splits.
+    """
+    m = metrics[metrics["subset"] == subset].groupby(["dataset", "split", "method"])[
+        ["nl_ade", "nl_fraction", "accuracy"]].mean().reset_index()
+    s = summary[(summary["subset"] == subset) & summary["metric"].isin(["ade", "fde"])].pivot_table(
+        index=["dataset", "split", "method"], columns="metric", values="mean").reset_index()
+    both = s.merge(m, on=["dataset", "split", "method"], how="left")
+    out = both.groupby(["dataset", "method"])[["ade", "fde", "nl_ade", "nl_fraction", "accuracy"]].mean()
+    out["n_splits"] = both.groupby(["dataset", "method"])["split"].nunique()
+    out = out.reset_index()
+    out = out[out["method"].isin(list(variants) + list(study.BASELINES))]
+    out["subset"] = subset
+    return out[["dataset", "subset", "method", "n_splits", "ade", "fde", "nl_ade", "nl_fraction", "accuracy"]]
+
+
+def run_time_table(runs: pd.DataFrame) -> pd.DataFrame:
+    """Mean epochs and training seconds over seeds per (dataset, split, subset, variant)."""
+    if runs.empty:
+        return pd.DataFrame(columns=["dataset", "split", "subset", "method", "n_seeds", "epochs", "train_seconds"])
+    g = runs.groupby(["dataset", "split", "subset", "method"])
+    return g.agg(n_seeds=("seed", "nunique"), epochs=("epochs", "mean"),
+                 train_seconds=("train_seconds", "mean")).reset_index()
+
+
+def derived_tables(summary: pd.DataFrame, metrics: pd.DataFrame, runs: pd.DataFrame, scope: ReportScope,
+                   cfg: ReportConfig) -> dict[str, pd.DataFrame]:
+    """Every derived table by name (each written as ``{name}.csv``), for the headline subset."""
+    return {
+        "ranking": ranking_table(summary, scope.headline, scope.variants),
+        "hypotheses": hypotheses_table(summary, scope.headline, scope.variants, scope.not_applicable),
+        "benchmark": benchmark_table(summary, cfg, scope.variants),
+        "reproduction": reproduction_table(summary, metrics, scope.headline, scope.variants),
+        "run_times": run_time_table(runs),
+    }
