@@ -13,7 +13,7 @@ from medirl import study
 
 #: Display names of the variants: the paper's wording; a new ablation shows its own name.
 VARIANT_LABELS = {
-    "original": "Original",
+    study.REFERENCE: "Original",
     "no_hidden_layer": "Removed Hidden Layer",
     "no_state_dim": "Removed State Dimension",
     "no_discount": "Removed Discount Factor",
@@ -51,10 +51,10 @@ HYPOTHESES = (
 FAHAD_2018 = {"accuracy": 96.6, "ade": 0.40, "fde": 0.81, "nl_ade": 0.41}
 #: Gupta & Gunukula (2024) ADE in m: other data, and code that was not MEDIRL.
 REPLICATION_2024 = {
-    "original": 1.12, "no_hidden_layer": 1.14, "no_state_dim": 0.91,
+    study.REFERENCE: 1.12, "no_hidden_layer": 1.14, "no_state_dim": 0.91,
     "no_discount": 1.13, "leaky_relu": 1.15, "mse_loss": 1.15,
 }
-REPLICATION_2024_RANKING = ("no_state_dim", "original", "no_discount", "no_hidden_layer", "mse_loss", "leaky_relu")
+REPLICATION_2024_RANKING = ("no_state_dim", study.REFERENCE, "no_discount", "no_hidden_layer", "mse_loss", "leaky_relu")
 #: ETH/UCY mean over the five splits (ADE, FDE in m), reported by others.
 PUBLISHED_ETH_UCY = (
     ("Linear", "0.79", "1.59", "Gupta et al., Social GAN, CVPR 2018, Table 1"),
