@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from factories import make_windows, random_walkers, walker
-from medirl.features import (ACTIONS, HORIZON, FeatureConfig, LatticeConfig, build_lattice, channel_names,
-                             compute_features, expert_states, window_geometry)
+from medirl.features import (ACTIONS, HORIZON, build_lattice, channel_names, compute_features, expert_states,
+                             window_geometry)
+from medirl.settings import FeatureConfig, LatticeConfig
 
 LAT = LatticeConfig(cells_forward=12, cells_back=2, cells_side=4, min_cell_size=0.1)
 

@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 import torch
 
-from medirl.features import LatticeConfig, build_lattice
-from medirl.model import ModelConfig, build_reward_net, pooling_matrix
+from medirl.features import build_lattice
+from medirl.model import build_reward_net, pooling_matrix
+from medirl.settings import LatticeConfig, ModelConfig
 
 LAT = build_lattice(LatticeConfig(cells_forward=6, cells_back=1, cells_side=2))
 

@@ -7,7 +7,8 @@ import torch
 from factories import make_windows, random_walkers, walker
 from medirl.features import build_lattice
 from medirl.model import build_reward_net
-from medirl.predict import TIMINGS, PredictConfig, forecast, retime
+from medirl.predict import forecast, retime
+from medirl.settings import TIMINGS, PredictConfig
 from medirl.train import train_variant
 from medirl.variant import resolve_variant
 

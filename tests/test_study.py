@@ -91,8 +91,9 @@ def test_bad_entries_name_their_config_key(edit, message):
         Study.from_config(config)
 
 
-def test_importing_the_study_needs_no_torch():
-    code = "import sys; import medirl.study; assert 'torch' not in sys.modules, 'torch imported'"
+def test_importing_the_study_and_building_it_needs_no_torch():
+    code = ("import sys; from conftest import load_config; from medirl.study import Study; "
+            "Study.from_config(load_config()); assert 'torch' not in sys.modules, 'torch imported'")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           cwd=str(__import__("conftest").REPO / "tests"))
     assert done.returncode == 0, done.stderr[-2000:]

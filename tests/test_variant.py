@@ -1,12 +1,11 @@
 """Variant routing, validation and round trip (medirl.variant)."""
 
 import json
+import re
 
 import pytest
 
-from medirl.features import FeatureConfig, LatticeConfig
-from medirl.model import ModelConfig
-from medirl.train import TrainConfig
+from medirl.settings import FeatureConfig, LatticeConfig, ModelConfig, TrainConfig
 from medirl.variant import Variant, resolve_variant, not_applicable_reason
 
 BASE = {"state_dims": ["x", "y", "z"], "hidden_sizes": [4096, 2048], "activation": "relu", "loss": "maxent",
@@ -93,3 +92,13 @@ def test_a_bad_base_value_is_reported_under_base():
         resolve_variant({**BASE, "patience": "three"}, {}, "ablations.no_discount")
     with pytest.raises(ValueError, match=r"^ablations\.fast\.learning_rate: expected a finite number"):
         resolve_variant(BASE, {"learning_rate": "fast"}, "ablations.fast")
+
+
+def test_docstring_key_table_lists_every_field_of_every_concept():
+    import dataclasses
+
+    from medirl import variant
+
+    rows = re.findall(r"^``(\w+Config)``\s+(.+)$", variant.__doc__, flags=re.M)
+    table = {name: [k.strip() for k in keys.split(",")] for name, keys in rows}
+    assert table == {c.__name__: [f.name for f in dataclasses.fields(c)] for c in variant.CONCEPTS.values()}

@@ -22,8 +22,8 @@ each other and 2 threads ran 5x slower than 1 in our measurements):
     autograd for the gradient), reported as a ratio.
 (d) training throughput in windows per second of one optimiser step of
     :func:`medirl.train.batch_loss` with the paper-width network
-    (:func:`medirl.model.build_reward_net` with the default :class:`~medirl.model.ModelConfig`,
-    hidden 4096 → 2048) on the default lattice (:class:`~medirl.features.LatticeConfig`),
+    (:func:`medirl.model.build_reward_net` with the default :class:`~medirl.settings.ModelConfig`,
+    hidden 4096 → 2048) on the default lattice (:class:`~medirl.settings.LatticeConfig`),
     random inputs and random feasible expert paths, fused Adam as in training.
 
 ``--quick`` runs tiny sizes (a smoke test in seconds); ``--json`` appends one
@@ -43,11 +43,12 @@ import numpy as np
 import torch
 
 from medirl.configuration import check, parse_config
-from medirl.features import ACTIONS, FeatureConfig, LatticeConfig, build_lattice, channel_names
+from medirl.features import ACTIONS, HORIZON, build_lattice, channel_names
 from medirl.mdp import soft_value_iteration, state_visitation
 from medirl.mdp_reference import soft_value_iteration_loops, state_visitation_loops
-from medirl.model import ModelConfig, build_reward_net
-from medirl.train import HORIZON, TrainConfig, batch_loss
+from medirl.model import build_reward_net
+from medirl.settings import FeatureConfig, LatticeConfig, ModelConfig, TrainConfig
+from medirl.train import batch_loss
 
 __all__ = [
     "BenchConfig",

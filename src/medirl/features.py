@@ -62,7 +62,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import torch
 
-from medirl.configuration import check, parse_config
+from medirl.settings import FeatureConfig, LatticeConfig
 
 if TYPE_CHECKING:
     from medirl.data.windows import Windows
@@ -71,8 +71,6 @@ __all__ = [
     "HORIZON",
     "ACTIONS",
     "STILL_DISPLACEMENT",
-    "LatticeConfig",
-    "FeatureConfig",
     "Lattice",
     "Geometry",
     "build_lattice",
@@ -103,66 +101,7 @@ GAP_CAP = 4.0
 CLOSING_CAP = 3.0
 """m/s to which the closing speed on the neighbour ahead is clipped (two people walking head-on)."""
 
-CHANNEL_GROUPS = ("coords", "sam", "motion", "history")
-STATE_DIMS = ("x", "y", "z")
 
-
-@dataclass(frozen=True)
-class LatticeConfig:
-    """Extent and cell size of the agent-centric lattice."""
-
-    cells_forward: int = 12
-    """Cells ahead of the pedestrian (12 = reachable by 12 forward moves = constant velocity)."""
-    cells_back: int = 2
-    """Cells behind the pedestrian (turning back)."""
-    cells_side: int = 6
-    """Cells to each side of the heading line."""
-    min_cell_size: float = 0.1
-    """Smallest cell edge in metres (cell = cell_scale × observed speed × dt, clamped to this)."""
-    cell_scale: float = 1.0
-    """Cell edge in units of the last observed step length (1 = one forward move is constant velocity)."""
-
-    def __post_init__(self) -> None:
-        check(self.cells_forward >= 1, "cells_forward", f"must be >= 1, got {self.cells_forward}")
-        check(self.cells_back >= 0, "cells_back", f"must be >= 0, got {self.cells_back}")
-        check(self.cells_side >= 0, "cells_side", f"must be >= 0, got {self.cells_side}")
-        check(self.min_cell_size > 0, "min_cell_size", f"must be > 0 metres, got {self.min_cell_size}")
-        check(self.cell_scale > 0, "cell_scale", f"must be > 0, got {self.cell_scale}")
-
-    @classmethod
-    def from_dict(cls, d: dict, where: str = "lattice") -> "LatticeConfig":
-        return parse_config(cls, d, where)
-
-
-@dataclass(frozen=True)
-class FeatureConfig:
-    """Which per-state feature channels the reward network sees."""
-
-    state_dims: tuple[str, ...] = ("x", "y", "z")
-    """State coordinates in the ``coords`` channel: ``[x, y, z]`` or ``[x, y]`` (z = height)."""
-    channels: tuple[str, ...] = ("coords", "sam", "motion")
-    """Channel groups, any of ``coords``, ``sam``, ``motion``, ``history`` (the speed-history
-    group is opt-in: it did not lower the deterministic ADE; module docstring)."""
-    sam_sectors: int = 8
-    """Angular sectors of the Social Affinity Map."""
-    sam_ring_edges: tuple[float, ...] = (0.5, 1.0, 2.0)
-    """Outer radii (m) of the SAM rings; the first ring starts at 0."""
-
-    def __post_init__(self) -> None:
-        check(len(self.state_dims) == len(set(self.state_dims)), "state_dims", f"duplicates in {list(self.state_dims)}")
-        check(set(self.state_dims) <= set(STATE_DIMS), "state_dims", f"allowed {list(STATE_DIMS)}, got {list(self.state_dims)}")
-        check({"x", "y"} <= set(self.state_dims), "state_dims", f"must contain x and y, got {list(self.state_dims)}")
-        check(len(self.channels) > 0, "channels", "must name at least one channel group")
-        check(len(self.channels) == len(set(self.channels)), "channels", f"duplicates in {list(self.channels)}")
-        check(set(self.channels) <= set(CHANNEL_GROUPS), "channels", f"allowed {list(CHANNEL_GROUPS)}, got {list(self.channels)}")
-        check(self.sam_sectors >= 1, "sam_sectors", f"must be >= 1, got {self.sam_sectors}")
-        edges = self.sam_ring_edges
-        check(len(edges) >= 1 and all(e > 0 for e in edges) and all(a < b for a, b in zip(edges, edges[1:])),
-              "sam_ring_edges", f"must be positive and increasing, got {list(edges)}")
-
-    @classmethod
-    def from_dict(cls, d: dict, where: str = "features") -> "FeatureConfig":
-        return parse_config(cls, d, where)
 
 
 @dataclass(frozen=True)

@@ -26,42 +26,17 @@ sum to one commutes with that affine normalisation, so the network pools first
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 import torch
 from torch import nn
 
-from medirl.configuration import check, parse_config
+from medirl.settings import ACTIVATIONS, ModelConfig
 
-__all__ = ["ModelConfig", "RewardNet", "build_reward_net", "pooling_matrix"]
+__all__ = ["RewardNet", "build_reward_net", "pooling_matrix"]
 
-ARCHITECTURES = ("dense", "cellwise")
-ACTIVATIONS = {"relu": nn.ReLU, "leaky_relu": nn.LeakyReLU}
-
-
-@dataclass(frozen=True)
-class ModelConfig:
-    """Reward network architecture."""
-
-    architecture: str = "dense"
-    """``dense`` (paper: features -> hidden -> S rewards) or ``cellwise`` (per-state MLP)."""
-    hidden_sizes: tuple[int, ...] = (4096, 2048)
-    """Hidden layer widths, input side first; empty = linear reward."""
-    activation: str = "relu"
-    """``relu`` or ``leaky_relu`` (negative slope 0.01) after every hidden layer."""
-    dense_pool: int = 3
-    """Dense input only: block edge in cells over which per-state features are averaged."""
-
-    def __post_init__(self) -> None:
-        check(self.architecture in ARCHITECTURES, "architecture", f"allowed {list(ARCHITECTURES)}, got {self.architecture!r}")
-        check(all(h >= 1 for h in self.hidden_sizes), "hidden_sizes", f"widths must be >= 1, got {list(self.hidden_sizes)}")
-        check(self.activation in ACTIVATIONS, "activation", f"allowed {list(ACTIVATIONS)}, got {self.activation!r}")
-        check(self.dense_pool >= 1, "dense_pool", f"must be >= 1, got {self.dense_pool}")
-
-    @classmethod
-    def from_dict(cls, d: dict, where: str = "model") -> "ModelConfig":
-        return parse_config(cls, d, where)
+ACTIVATION_LAYERS = {"relu": nn.ReLU, "leaky_relu": nn.LeakyReLU}
+"""``ModelConfig.activation`` name -> torch layer."""
+assert tuple(ACTIVATION_LAYERS) == ACTIVATIONS, "one torch layer per activation name of medirl.settings"
 
 
 def pooling_matrix(state_coords: np.ndarray, block: int) -> torch.Tensor:
@@ -98,7 +73,7 @@ class RewardNet(nn.Module):
         self.n_channels = n_channels
         self.register_buffer("feature_mean", torch.zeros(n_channels))
         self.register_buffer("feature_std", torch.ones(n_channels))
-        activation = ACTIVATIONS[cfg.activation]
+        activation = ACTIVATION_LAYERS[cfg.activation]
         if cfg.architecture == "dense":
             self.register_buffer("pool", pooling_matrix(state_coords, cfg.dense_pool))
             self.body = _mlp(self.pool.shape[0] * n_channels, cfg.hidden_sizes, self.n_states, activation)

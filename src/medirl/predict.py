@@ -58,20 +58,17 @@ import torch
 
 from medirl.features import ACTIONS, HORIZON, build_lattice, compute_features, expert_states, window_geometry
 from medirl.mdp import sample_paths, soft_value_iteration, state_distribution_per_step
-from medirl.configuration import check, parse_config
+
+from medirl.model import RewardNet
+from medirl.variant import Variant
 
 if TYPE_CHECKING:
     from medirl.data.windows import Windows
-    from medirl.model import RewardNet
-    from medirl.variant import Variant
 
-__all__ = ["PredictConfig", "Forecast", "forecast", "retime", "TIMINGS"]
+__all__ = ["Forecast", "forecast", "retime"]
 
 CHUNK = 512
 """Windows per forward pass."""
-
-TIMINGS = ("expected_moves", "observed_speed", "expected")
-"""Timing models of the deterministic forecast (module docstring)."""
 
 STAY = 0
 """Index of the stay action in :data:`medirl.features.ACTIONS`."""
@@ -79,26 +76,6 @@ assert tuple(ACTIONS[STAY]) == (0, 0), "the stay action must be ACTIONS[0]"
 
 DEGENERATE = 1e-9
 """Segment length (cells) below which a path segment has no direction."""
-
-
-@dataclass(frozen=True)
-class PredictConfig:
-    """Forecasting settings."""
-
-    n_samples: int = 20
-    """Sampled forecasts per window (best-of-K metrics; the benchmark uses K = 20)."""
-    timing: str = "expected_moves"
-    """Timing model of the deterministic forecast along the expected path: ``expected_moves``
-    (arc = observed step × expected number of non-stay moves), ``observed_speed``
-    (arc = t × observed step) or ``expected`` (the raw expected position; module docstring)."""
-
-    def __post_init__(self) -> None:
-        check(self.n_samples >= 1, "n_samples", f"must be >= 1, got {self.n_samples}")
-        check(self.timing in TIMINGS, "timing", f"allowed {list(TIMINGS)}, got {self.timing!r}")
-
-    @classmethod
-    def from_dict(cls, d: dict, where: str = "predict") -> "PredictConfig":
-        return parse_config(cls, d, where)
 
 
 @dataclass(frozen=True)
@@ -161,7 +138,7 @@ def _deterministic(distribution: torch.Tensor, log_policy: torch.Tensor, coords:
     return retime(path, moves * step_cells[:, None])
 
 
-def forecast(net: "RewardNet", variant: "Variant", windows: "Windows", seed: int, device: torch.device) -> Forecast:
+def forecast(net: RewardNet, variant: Variant, windows: "Windows", seed: int, device: torch.device) -> Forecast:
     """Deterministic, sampled and move-accuracy forecasts of ``windows`` (module docstring)."""
     lattice = build_lattice(variant.lattice)
     next_state = lattice.next_state.to(device)

@@ -44,59 +44,19 @@ from medirl.features import (HORIZON, build_lattice, channel_names, compute_feat
 from medirl.fileio import atomic_write
 from medirl.mdp import soft_value_iteration, state_visitation
 from medirl.model import RewardNet, build_reward_net
-from medirl.configuration import check, parse_config
+from medirl.settings import TrainConfig
+from medirl.variant import Variant
 
 if TYPE_CHECKING:
     from medirl.data.windows import Windows
-    from medirl.variant import Variant
 
-__all__ = ["TrainConfig", "TrainResult", "train_variant", "save_checkpoint", "load_checkpoint",
+__all__ = ["TrainResult", "train_variant", "save_checkpoint", "load_checkpoint",
            "prepare_inputs", "batch_loss"]
 
-LOSSES = ("maxent", "mse")
 FEATURE_CHUNK = 2048
 """Windows per feature chunk (bounds the (windows × states × channels) temporaries)."""
 EVAL_CHUNK = 1024
 """Windows per forward pass when computing the validation loss."""
-
-
-@dataclass(frozen=True)
-class TrainConfig:
-    """Objective and optimiser."""
-
-    loss: str = "maxent"
-    """``maxent`` (expert-path NLL; gradient E[mu] - mu_D) or ``mse`` (visitation squared error)."""
-    gamma: float = 0.99
-    """Discount of soft value iteration, in (0, 1]; the ``no_discount`` ablation sets 1.
-
-    Default 0.99, not the replication's assumed 0.01: with gamma = 0.01 the soft
-    policy is ``softmax(0.01 * V_{t+1})``, nearly myopic and nearly uniform unless
-    rewards grow to hundreds, i.e. no longer MaxEnt planning over the 12-step
-    horizon; 0.99 keeps planning (the exact path likelihood is gamma = 1, which
-    gave the lower ADE on zara1 than 0.9) while leaving the ablation a real change."""
-    learning_rate: float = 0.001
-    """Adam step size (paper: 0.001)."""
-    weight_decay: float = 0.0
-    """Adam L2 weight decay (the prior log P(theta) of the MaxEnt objective)."""
-    batch_size: int = 32
-    """Windows per mini-batch (paper appendix: 32)."""
-    epochs: int = 50
-    """Most epochs (paper appendix: 50, with early stopping)."""
-    patience: int = 5
-    """Stop after this many epochs without a lower validation loss."""
-
-    def __post_init__(self) -> None:
-        check(self.loss in LOSSES, "loss", f"allowed {list(LOSSES)}, got {self.loss!r}")
-        check(0.0 < self.gamma <= 1.0, "gamma", f"must lie in (0, 1], got {self.gamma}")
-        check(self.learning_rate > 0, "learning_rate", f"must be > 0, got {self.learning_rate}")
-        check(self.weight_decay >= 0, "weight_decay", f"must be >= 0, got {self.weight_decay}")
-        check(self.batch_size >= 1, "batch_size", f"must be >= 1, got {self.batch_size}")
-        check(self.epochs >= 1, "epochs", f"must be >= 1, got {self.epochs}")
-        check(self.patience >= 1, "patience", f"must be >= 1, got {self.patience}")
-
-    @classmethod
-    def from_dict(cls, d: dict, where: str = "train") -> "TrainConfig":
-        return parse_config(cls, d, where)
 
 
 @dataclass
@@ -111,7 +71,7 @@ class TrainResult:
     """One row per epoch: ``epoch`` (1-based), ``train_loss``, ``val_loss``."""
 
 
-def prepare_inputs(net: RewardNet, windows: "Windows", variant: "Variant") -> tuple[torch.Tensor, list[str]]:
+def prepare_inputs(net: RewardNet, windows: "Windows", variant: Variant) -> tuple[torch.Tensor, list[str]]:
     """Raw (un-normalised) network inputs ``net.reduce(features)`` for all windows, on the CPU.
 
     Features are computed chunk by chunk so the full ``(N, S, C)`` map of a large
@@ -133,7 +93,7 @@ def _channel_stats(reduced: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     return flat.mean(dim=0).float(), flat.std(dim=0, correction=0).float()
 
 
-def _expert(windows: "Windows", variant: "Variant") -> tuple[torch.Tensor, torch.Tensor]:
+def _expert(windows: "Windows", variant: Variant) -> tuple[torch.Tensor, torch.Tensor]:
     lattice = build_lattice(variant.lattice)
     states, actions = expert_states(windows, lattice, window_geometry(windows, variant.lattice))
     return torch.from_numpy(states), torch.from_numpy(actions)
@@ -167,7 +127,7 @@ def _evaluate(net: RewardNet, encoded: torch.Tensor, states: torch.Tensor, actio
     return total / len(encoded)
 
 
-def train_variant(train: "Windows", val: "Windows", variant: "Variant", seed: int, device: torch.device,
+def train_variant(train: "Windows", val: "Windows", variant: Variant, seed: int, device: torch.device,
                   progress: Callable[[str], None] = print) -> TrainResult:
     """Train ``variant``'s reward network on ``train``, early-stopping on ``val``.
 
@@ -255,10 +215,8 @@ def save_checkpoint(result: TrainResult, pt_path: str | Path, json_path: str | P
 
 
 def load_checkpoint(pt_path: str | Path, json_path: str | Path, device: torch.device
-                    ) -> tuple[RewardNet, "Variant", dict]:
+                    ) -> tuple[RewardNet, Variant, dict]:
     """Rebuild the network from the JSON metadata and load the weights with ``weights_only=True``."""
-    from medirl.variant import Variant  # at call time: medirl.variant imports this module's TrainConfig
-
     with open(json_path) as fh:
         metadata = json.load(fh)
     for key in ("variant", "channel_names", "n_states"):

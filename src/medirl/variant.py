@@ -8,61 +8,55 @@ name:
 =====================  ==========================================================
 concept config         keys
 =====================  ==========================================================
-``LatticeConfig``      cells_forward, cells_back, cells_side, min_cell_size
+``LatticeConfig``      cells_forward, cells_back, cells_side, min_cell_size, cell_scale
 ``FeatureConfig``      state_dims, channels, sam_sectors, sam_ring_edges
 ``ModelConfig``        architecture, hidden_sizes, activation, dense_pool
 ``TrainConfig``        loss, gamma, learning_rate, weight_decay, batch_size, epochs, patience
-``PredictConfig``      n_samples
+``PredictConfig``      n_samples, timing
 =====================  ==========================================================
 
-A key no concept owns is an error naming ``where`` and the key, so a typo in an
-ablation can never silently run the base model.
-
-Every concept config is parsed by :func:`medirl.configuration.parse_config`. This
-module imports the concept modules only inside functions, which keeps the import
-graph acyclic (``train`` needs :class:`Variant`, :class:`Variant` needs ``TrainConfig``).
+(the configs, and each key's meaning, are in :mod:`medirl.settings`; the table is
+checked against them by ``tests/test_variant.py``). A key no concept owns is an error
+naming ``where`` and the key, so a typo in an ablation can never silently run the
+base model. Every concept config is parsed by :func:`medirl.configuration.parse_config`.
 """
 
 from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Any, Mapping
 
 from medirl.configuration import parse_config
+from medirl.settings import FeatureConfig, LatticeConfig, ModelConfig, PredictConfig, TrainConfig
 
-__all__ = ["Variant", "resolve_variant", "not_applicable_reason"]
+__all__ = ["Variant", "CONCEPTS", "resolve_variant", "not_applicable_reason"]
 
-def _concepts() -> dict[str, type]:
-    """Concept name -> config class, in routing order (imported here to avoid an import cycle)."""
-    from medirl.features import FeatureConfig, LatticeConfig
-    from medirl.model import ModelConfig
-    from medirl.predict import PredictConfig
-    from medirl.train import TrainConfig
-
-    return {
-        "lattice": LatticeConfig,
-        "features": FeatureConfig,
-        "model": ModelConfig,
-        "train": TrainConfig,
-        "predict": PredictConfig,
-    }
+CONCEPTS: Mapping[str, type] = MappingProxyType({
+    "lattice": LatticeConfig,
+    "features": FeatureConfig,
+    "model": ModelConfig,
+    "train": TrainConfig,
+    "predict": PredictConfig,
+})
+"""Concept (a :class:`Variant` field) -> its config class, in routing order."""
 
 
 @dataclass(frozen=True)
 class Variant:
     """One fully resolved model variant: every setting a training/forecast job needs."""
 
-    lattice: Any
-    """``medirl.features.LatticeConfig``: lattice extent and cell size."""
-    features: Any
-    """``medirl.features.FeatureConfig``: feature channels."""
-    model: Any
-    """``medirl.model.ModelConfig``: reward network."""
-    train: Any
-    """``medirl.train.TrainConfig``: objective and optimiser."""
-    predict: Any
-    """``medirl.predict.PredictConfig``: forecasting."""
+    lattice: LatticeConfig
+    """Lattice extent and cell size (:mod:`medirl.lattice`)."""
+    features: FeatureConfig
+    """Feature channels (:mod:`medirl.features`)."""
+    model: ModelConfig
+    """Reward network (:mod:`medirl.model`)."""
+    train: TrainConfig
+    """Objective and optimiser (:mod:`medirl.train`)."""
+    predict: PredictConfig
+    """Forecasting (:mod:`medirl.predict`)."""
 
     @property
     def requires_z(self) -> bool:
@@ -91,7 +85,7 @@ class Variant:
 
         return {
             concept: {f.name: plain(getattr(getattr(self, concept), f.name)) for f in dataclasses.fields(getattr(self, concept))}
-            for concept in _concepts()
+            for concept in CONCEPTS
         }
 
     @classmethod
@@ -99,11 +93,10 @@ class Variant:
         """Inverse of :meth:`to_dict`; every concept section is validated."""
         if not isinstance(d, Mapping):
             raise ValueError(f"{where}: expected a mapping, got {type(d).__name__}")
-        concepts = _concepts()
-        unknown = sorted(set(d) - set(concepts))
+        unknown = sorted(set(d) - set(CONCEPTS))
         if unknown:
-            raise ValueError(f"{where}: unknown section(s) {unknown}; allowed: {sorted(concepts)}")
-        return cls(**{name: parse_config(c, d.get(name), f"{where}.{name}") for name, c in concepts.items()})
+            raise ValueError(f"{where}: unknown section(s) {unknown}; allowed: {sorted(CONCEPTS)}")
+        return cls(**{name: parse_config(c, d.get(name), f"{where}.{name}") for name, c in CONCEPTS.items()})
 
 
 def resolve_variant(base: Mapping[str, Any], overrides: Mapping[str, Any] | None, where: str) -> Variant:
@@ -129,15 +122,14 @@ def resolve_variant(base: Mapping[str, Any], overrides: Mapping[str, Any] | None
 
 def _route(flat: Mapping[str, Any], where: str) -> Variant:
     """Route every flat key to the concept config owning a field of that name; parse each."""
-    concepts = _concepts()
-    owner = {f.name: concept for concept, c in concepts.items() for f in dataclasses.fields(c)}
-    routed: dict[str, dict[str, Any]] = {concept: {} for concept in concepts}
+    owner = {f.name: concept for concept, c in CONCEPTS.items() for f in dataclasses.fields(c)}
+    routed: dict[str, dict[str, Any]] = {concept: {} for concept in CONCEPTS}
     for key, value in flat.items():
         if key not in owner:
             raise ValueError(f"{where}.{key}: unknown variant setting; known: {sorted(owner)}")
         routed[owner[key]][key] = value
     # Errors name the flat key under ``where`` (the user wrote flat keys, not sections).
-    return Variant(**{concept: parse_config(c, routed[concept], where) for concept, c in concepts.items()})
+    return Variant(**{concept: parse_config(c, routed[concept], where) for concept, c in CONCEPTS.items()})
 
 
 def not_applicable_reason(name: str, variants: Mapping[str, Variant], reference: str, has_z: bool,

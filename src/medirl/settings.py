@@ -1,0 +1,175 @@
+"""Run settings: one small frozen config per concept, below every module that uses them.
+
+A model variant (:class:`medirl.variant.Variant`) is one of each: the lattice
+(:mod:`medirl.lattice`), the feature channels (:mod:`medirl.features`), the reward
+network (:mod:`medirl.model`), the objective and optimiser (:mod:`medirl.train`) and the
+forecast (:mod:`medirl.predict`). The configs and the vocabularies they validate against
+live here, importing neither torch nor the modules that use them, so that
+``variant`` (and with it ``medirl.study``, which the workflow imports to build the DAG)
+sits below ``train`` and ``predict`` with no import cycle. Each field's docstring is
+the reference for the flat variant key of the same name (``docs/DESIGN.md``,
+"Variant settings"); every config is parsed by :func:`medirl.configuration.parse_config`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from medirl.configuration import check, parse_config
+
+__all__ = ["LatticeConfig", "FeatureConfig", "ModelConfig", "TrainConfig", "PredictConfig",
+           "CHANNEL_GROUPS", "STATE_DIMS", "ARCHITECTURES", "ACTIVATIONS", "LOSSES", "TIMINGS"]
+
+CHANNEL_GROUPS = ("coords", "sam", "motion", "history")
+"""Feature channel groups (:mod:`medirl.features` module docstring)."""
+STATE_DIMS = ("x", "y", "z")
+"""State coordinates of the ``coords`` channel group (z = the pedestrian's height)."""
+ARCHITECTURES = ("dense", "cellwise")
+"""Reward network architectures (:mod:`medirl.model` module docstring)."""
+ACTIVATIONS = ("relu", "leaky_relu")
+"""Activations after every hidden layer (``leaky_relu``: negative slope 0.01)."""
+LOSSES = ("maxent", "mse")
+"""Training objectives (:mod:`medirl.train` module docstring)."""
+TIMINGS = ("expected_moves", "observed_speed", "expected")
+"""Timing models of the deterministic forecast (:mod:`medirl.predict` module docstring)."""
+
+
+@dataclass(frozen=True)
+class LatticeConfig:
+    """Extent and cell size of the agent-centric lattice."""
+
+    cells_forward: int = 12
+    """Cells ahead of the pedestrian (12 = reachable by 12 forward moves = constant velocity)."""
+    cells_back: int = 2
+    """Cells behind the pedestrian (turning back)."""
+    cells_side: int = 6
+    """Cells to each side of the heading line."""
+    min_cell_size: float = 0.1
+    """Smallest cell edge in metres (cell = cell_scale × observed speed × dt, clamped to this)."""
+    cell_scale: float = 1.0
+    """Cell edge in units of the last observed step length (1 = one forward move is constant velocity)."""
+
+    def __post_init__(self) -> None:
+        check(self.cells_forward >= 1, "cells_forward", f"must be >= 1, got {self.cells_forward}")
+        check(self.cells_back >= 0, "cells_back", f"must be >= 0, got {self.cells_back}")
+        check(self.cells_side >= 0, "cells_side", f"must be >= 0, got {self.cells_side}")
+        check(self.min_cell_size > 0, "min_cell_size", f"must be > 0 metres, got {self.min_cell_size}")
+        check(self.cell_scale > 0, "cell_scale", f"must be > 0, got {self.cell_scale}")
+
+    @classmethod
+    def from_dict(cls, d: dict, where: str = "lattice") -> "LatticeConfig":
+        return parse_config(cls, d, where)
+
+
+@dataclass(frozen=True)
+class FeatureConfig:
+    """Which per-state feature channels the reward network sees."""
+
+    state_dims: tuple[str, ...] = ("x", "y", "z")
+    """State coordinates in the ``coords`` channel: ``[x, y, z]`` or ``[x, y]`` (z = height)."""
+    channels: tuple[str, ...] = ("coords", "sam", "motion")
+    """Channel groups, any of ``coords``, ``sam``, ``motion``, ``history`` (the speed-history
+    group is opt-in: it did not lower the deterministic ADE; :mod:`medirl.features` module docstring)."""
+    sam_sectors: int = 8
+    """Angular sectors of the Social Affinity Map."""
+    sam_ring_edges: tuple[float, ...] = (0.5, 1.0, 2.0)
+    """Outer radii (m) of the SAM rings; the first ring starts at 0."""
+
+    def __post_init__(self) -> None:
+        check(len(self.state_dims) == len(set(self.state_dims)), "state_dims", f"duplicates in {list(self.state_dims)}")
+        check(set(self.state_dims) <= set(STATE_DIMS), "state_dims", f"allowed {list(STATE_DIMS)}, got {list(self.state_dims)}")
+        check({"x", "y"} <= set(self.state_dims), "state_dims", f"must contain x and y, got {list(self.state_dims)}")
+        check(len(self.channels) > 0, "channels", "must name at least one channel group")
+        check(len(self.channels) == len(set(self.channels)), "channels", f"duplicates in {list(self.channels)}")
+        check(set(self.channels) <= set(CHANNEL_GROUPS), "channels", f"allowed {list(CHANNEL_GROUPS)}, got {list(self.channels)}")
+        check(self.sam_sectors >= 1, "sam_sectors", f"must be >= 1, got {self.sam_sectors}")
+        edges = self.sam_ring_edges
+        check(len(edges) >= 1 and all(e > 0 for e in edges) and all(a < b for a, b in zip(edges, edges[1:])),
+              "sam_ring_edges", f"must be positive and increasing, got {list(edges)}")
+
+    @classmethod
+    def from_dict(cls, d: dict, where: str = "features") -> "FeatureConfig":
+        return parse_config(cls, d, where)
+
+
+@dataclass(frozen=True)
+class ModelConfig:
+    """Reward network architecture."""
+
+    architecture: str = "dense"
+    """``dense`` (paper: features -> hidden -> S rewards) or ``cellwise`` (per-state MLP)."""
+    hidden_sizes: tuple[int, ...] = (4096, 2048)
+    """Hidden layer widths, input side first; empty = linear reward."""
+    activation: str = "relu"
+    """``relu`` or ``leaky_relu`` (negative slope 0.01) after every hidden layer."""
+    dense_pool: int = 3
+    """Dense input only: block edge in cells over which per-state features are averaged."""
+
+    def __post_init__(self) -> None:
+        check(self.architecture in ARCHITECTURES, "architecture", f"allowed {list(ARCHITECTURES)}, got {self.architecture!r}")
+        check(all(h >= 1 for h in self.hidden_sizes), "hidden_sizes", f"widths must be >= 1, got {list(self.hidden_sizes)}")
+        check(self.activation in ACTIVATIONS, "activation", f"allowed {list(ACTIVATIONS)}, got {self.activation!r}")
+        check(self.dense_pool >= 1, "dense_pool", f"must be >= 1, got {self.dense_pool}")
+
+    @classmethod
+    def from_dict(cls, d: dict, where: str = "model") -> "ModelConfig":
+        return parse_config(cls, d, where)
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Objective and optimiser."""
+
+    loss: str = "maxent"
+    """``maxent`` (expert-path NLL; gradient E[mu] - mu_D) or ``mse`` (visitation squared error)."""
+    gamma: float = 0.99
+    """Discount of soft value iteration, in (0, 1]; the ``no_discount`` ablation sets 1.
+
+    Default 0.99, not the replication's assumed 0.01: with gamma = 0.01 the soft
+    policy is ``softmax(0.01 * V_{t+1})``, nearly myopic and nearly uniform unless
+    rewards grow to hundreds, i.e. no longer MaxEnt planning over the 12-step
+    horizon; 0.99 keeps planning (the exact path likelihood is gamma = 1, which
+    gave the lower ADE on zara1 than 0.9) while leaving the ablation a real change."""
+    learning_rate: float = 0.001
+    """Adam step size (paper: 0.001)."""
+    weight_decay: float = 0.0
+    """Adam L2 weight decay (the prior log P(theta) of the MaxEnt objective)."""
+    batch_size: int = 32
+    """Windows per mini-batch (paper appendix: 32)."""
+    epochs: int = 50
+    """Most epochs (paper appendix: 50, with early stopping)."""
+    patience: int = 5
+    """Stop after this many epochs without a lower validation loss."""
+
+    def __post_init__(self) -> None:
+        check(self.loss in LOSSES, "loss", f"allowed {list(LOSSES)}, got {self.loss!r}")
+        check(0.0 < self.gamma <= 1.0, "gamma", f"must lie in (0, 1], got {self.gamma}")
+        check(self.learning_rate > 0, "learning_rate", f"must be > 0, got {self.learning_rate}")
+        check(self.weight_decay >= 0, "weight_decay", f"must be >= 0, got {self.weight_decay}")
+        check(self.batch_size >= 1, "batch_size", f"must be >= 1, got {self.batch_size}")
+        check(self.epochs >= 1, "epochs", f"must be >= 1, got {self.epochs}")
+        check(self.patience >= 1, "patience", f"must be >= 1, got {self.patience}")
+
+    @classmethod
+    def from_dict(cls, d: dict, where: str = "train") -> "TrainConfig":
+        return parse_config(cls, d, where)
+
+
+@dataclass(frozen=True)
+class PredictConfig:
+    """Forecasting settings."""
+
+    n_samples: int = 20
+    """Sampled forecasts per window (best-of-K metrics; the benchmark uses K = 20)."""
+    timing: str = "expected_moves"
+    """Timing model of the deterministic forecast along the expected path: ``expected_moves``
+    (arc = observed step × expected number of non-stay moves), ``observed_speed``
+    (arc = t × observed step) or ``expected`` (the raw expected position; :mod:`medirl.predict` module docstring)."""
+
+    def __post_init__(self) -> None:
+        check(self.n_samples >= 1, "n_samples", f"must be >= 1, got {self.n_samples}")
+        check(self.timing in TIMINGS, "timing", f"allowed {list(TIMINGS)}, got {self.timing!r}")
+
+    @classmethod
+    def from_dict(cls, d: dict, where: str = "predict") -> "PredictConfig":
+        return parse_config(cls, d, where)
