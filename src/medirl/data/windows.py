@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence
+from typing import Iterator, Sequence
 
 import numpy as np
 
@@ -69,6 +69,18 @@ class Windows:
         # Neighbours are packed to the front of the M axis by the loader, so trimming is safe.
         return Windows(obs=self.obs[idx], fut=self.fut[idx], neighbours=nb[:, :m], window_id=self.window_id[idx],
                        scene=self.scene[idx], dt=self.dt, has_z=self.has_z)
+
+    def chunks(self, size: int) -> Iterator[tuple[slice, "Windows"]]:
+        """Consecutive parts of at most ``size`` windows (:meth:`take`), each with its row slice.
+
+        For bounding the per-window temporaries of a large set; the slice indexes any
+        array aligned with these windows (their lattice geometry, an output buffer).
+        """
+        if size < 1:
+            raise ValueError(f"Windows.chunks: size must be >= 1, got {size}")
+        for lo in range(0, len(self), size):
+            rows = slice(lo, min(lo + size, len(self)))
+            yield rows, self.take(np.arange(rows.start, rows.stop))
 
     @staticmethod
     def concat(parts: Sequence["Windows"]) -> "Windows":
