@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import torch
 
-from medirl.features import build_lattice
+from medirl.lattice import build_lattice
 from medirl.model import build_reward_net, pooling_matrix
 from medirl.settings import LatticeConfig, ModelConfig
 

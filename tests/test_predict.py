@@ -5,7 +5,7 @@ import pytest
 import torch
 
 from factories import make_windows, random_walkers, walker
-from medirl.features import build_lattice
+from medirl.lattice import build_lattice
 from medirl.model import build_reward_net
 from medirl.predict import forecast, retime
 from medirl.settings import TIMINGS, PredictConfig

@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from factories import random_walkers
-from medirl.features import HORIZON, build_lattice, expert_states, window_geometry
+from medirl.lattice import HORIZON, build_lattice, expert_states, window_geometry
 from medirl.mdp import soft_value_iteration, state_visitation
 from medirl.train import batch_loss, load_checkpoint, save_checkpoint, train_variant
 from medirl.variant import resolve_variant

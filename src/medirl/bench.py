@@ -43,7 +43,8 @@ import numpy as np
 import torch
 
 from medirl.configuration import check, parse_config
-from medirl.features import ACTIONS, HORIZON, build_lattice, channel_names
+from medirl.features import channel_names
+from medirl.lattice import ACTIONS, HORIZON, build_lattice
 from medirl.mdp import soft_value_iteration, state_visitation
 from medirl.mdp_reference import soft_value_iteration_loops, state_visitation_loops
 from medirl.model import build_reward_net

@@ -1,27 +1,10 @@
-"""Agent-centric lattice MDP and per-state feature channels (``docs/DESIGN.md``, "Lattice").
+"""Per-state feature channels of the reward network (``docs/DESIGN.md``, "Lattice").
 
-Lattice and timing model
-------------------------
-Each window gets its own ground-plane lattice, fixed to the pedestrian:
+The states are those of the agent-centric lattice (:mod:`medirl.lattice`: cell
+coordinates ``(i, j)``, cell edge ``c``, heading frame), placed per window by its
+:class:`~medirl.lattice.Geometry`. All channels are computed from the observed past
+only; ``fut`` is never read here.
 
-* origin at the last observed position ``p_7``;
-* +x along the observed heading = the last observed displacement ``d_7 = p_7 - p_6``
-  (the most recent earlier displacement longer than ``STILL_DISPLACEMENT`` when the
-  pedestrian stood still, +x of the world when there is none), +y to its left;
-* cell size ``c = max(|d_7|, min_cell_size)`` metres, i.e. the observed speed times
-  ``dt``: one forward move per 0.4 s sample is then exactly constant velocity;
-* actions: stay plus the 8 king moves (:data:`ACTIONS`), deterministic, masked
-  (``next_state = -1``) where the successor would leave the lattice;
-* horizon ``H = 12``: the state after ``t`` moves is the position at future sample
-  ``t`` (time-indexed), so "stay" expresses slowing down or stopping and the side
-  moves express turning;
-* cells ``x in [-cells_back, cells_forward]``, ``y in [-cells_side, cells_side]``.
-
-World coordinates of cell ``(i, j)``: ``origin + c * R @ (i, j)`` with
-``R = [[cos h, -sin h], [sin h, cos h]]`` for heading angle ``h``.
-
-Feature channels (all from the observed past only; ``fut`` is never read here)
------------------------------------------------------------------------------
 ``coords``  ``coords_x = i / cells_forward``, ``coords_y = j / cells_side`` (agent frame,
             cell units) and, when ``"z" in state_dims``, ``coords_z`` = the pedestrian's
             last observed height in metres (the "state dimension" of the z ablation).
@@ -56,38 +39,17 @@ Feature channels (all from the observed past only; ``fut`` is never read here)
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-import torch
 
-from medirl.settings import FeatureConfig, LatticeConfig
+from medirl.lattice import HORIZON, STILL_DISPLACEMENT, Geometry, Lattice
+from medirl.settings import FeatureConfig
 
 if TYPE_CHECKING:
     from medirl.data.windows import Windows
 
-__all__ = [
-    "HORIZON",
-    "ACTIONS",
-    "STILL_DISPLACEMENT",
-    "Lattice",
-    "Geometry",
-    "build_lattice",
-    "window_geometry",
-    "channel_names",
-    "compute_features",
-    "expert_states",
-]
-
-HORIZON = 12
-"""Lattice moves per forecast = future samples per window (one move per 0.4 s sample)."""
-
-ACTIONS = np.array([(0, 0), (1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)], dtype=np.int64)
-"""Action index -> cell step (dx, dy): 0 = stay, 1 = forward, then counter-clockwise."""
-
-STILL_DISPLACEMENT = 0.01
-"""Metres per step below which a displacement gives no heading (standing still: 2.5 cm/s)."""
+__all__ = ["channel_names", "compute_features"]
 
 RATIO_CAP = 4.0
 """Upper clip of the ``history`` step-length ratios (a near-still last step would make them explode)."""
@@ -101,105 +63,6 @@ GAP_CAP = 4.0
 CLOSING_CAP = 3.0
 """m/s to which the closing speed on the neighbour ahead is clipped (two people walking head-on)."""
 
-
-
-
-@dataclass(frozen=True)
-class Lattice:
-    """The lattice MDP shared by every window (only its placement in the world differs)."""
-
-    config: LatticeConfig
-    """The extent it was built from."""
-    coords: np.ndarray
-    """int64 (S, 2) cell coordinates (i forward, j left) of each state."""
-    next_state: torch.Tensor
-    """long (S, A) successor of each state under each of :data:`ACTIONS`; -1 = leaves the lattice."""
-    start_index: int
-    """State index of cell (0, 0), where every window starts."""
-    steps_to_reach: np.ndarray
-    """int64 (S,) least number of king moves from the start, clipped to [1, HORIZON] (the SAM time t_s)."""
-
-    @property
-    def n_states(self) -> int:
-        return len(self.coords)
-
-    def index_of(self, cells: np.ndarray) -> np.ndarray:
-        """State index of integer cells ``(..., 2)``; -1 outside the lattice."""
-        cfg = self.config
-        i, j = cells[..., 0], cells[..., 1]
-        inside = (i >= -cfg.cells_back) & (i <= cfg.cells_forward) & (j >= -cfg.cells_side) & (j <= cfg.cells_side)
-        index = (i + cfg.cells_back) * (2 * cfg.cells_side + 1) + (j + cfg.cells_side)
-        return np.where(inside, index, -1)
-
-
-def build_lattice(cfg: LatticeConfig) -> Lattice:
-    """Enumerate the cells row-major in (i, j) and tabulate the masked king-move transitions."""
-    ii, jj = np.meshgrid(np.arange(-cfg.cells_back, cfg.cells_forward + 1),
-                         np.arange(-cfg.cells_side, cfg.cells_side + 1), indexing="ij")
-    coords = np.stack([ii.ravel(), jj.ravel()], axis=1).astype(np.int64)
-    partial = Lattice(config=cfg, coords=coords, next_state=torch.empty(0), start_index=-1,
-                      steps_to_reach=np.empty(0, dtype=np.int64))
-    successors = partial.index_of(coords[:, None, :] + ACTIONS[None, :, :])
-    start = int(partial.index_of(np.zeros(2, dtype=np.int64)))
-    steps = np.clip(np.abs(coords).max(axis=1), 1, HORIZON)
-    return Lattice(config=cfg, coords=coords, next_state=torch.from_numpy(successors), start_index=start,
-                   steps_to_reach=steps)
-
-
-@dataclass(frozen=True)
-class Geometry:
-    """Where each window's lattice lies in the world."""
-
-    origin: np.ndarray
-    """float64 (N, 2) last observed position (world metres)."""
-    rotation: np.ndarray
-    """float64 (N, 2, 2) agent frame -> world rotation; column 0 = heading, column 1 = its left normal."""
-    cell_size: np.ndarray
-    """float64 (N,) cell edge in metres."""
-
-    def _check(self, xy: np.ndarray, name: str) -> int:
-        n = len(self.origin)
-        if xy.shape[0] != n or xy.shape[-1] != 2:
-            raise ValueError(f"{name}: expected shape ({n}, ..., 2) for {n} windows, got {xy.shape}")
-        return n
-
-    def to_world(self, cell_xy: np.ndarray) -> np.ndarray:
-        """Cell coordinates ``(N, ..., 2)`` (may be fractional) -> world metres ``(N, ..., 2)``."""
-        n = self._check(cell_xy, "to_world")
-        flat = cell_xy.reshape(n, -1, 2) * self.cell_size[:, None, None]
-        world = np.einsum("nij,nkj->nki", self.rotation, flat) + self.origin[:, None, :]
-        return world.reshape(cell_xy.shape)
-
-    def to_cells(self, world_xy: np.ndarray) -> np.ndarray:
-        """World metres ``(N, ..., 2)`` -> fractional cell coordinates ``(N, ..., 2)`` (inverse of :meth:`to_world`)."""
-        n = self._check(world_xy, "to_cells")
-        flat = world_xy.reshape(n, -1, 2) - self.origin[:, None, :]
-        local = np.einsum("nji,nkj->nki", self.rotation, flat) / self.cell_size[:, None, None]
-        return local.reshape(world_xy.shape)
-
-
-def _headings(displacements: np.ndarray) -> np.ndarray:
-    """Unit heading per window from ``(N, 7, 2)`` displacements: the latest one of at
-    least :data:`STILL_DISPLACEMENT` metres, +x of the world if none is."""
-    length = np.linalg.norm(displacements, axis=-1)
-    moving = length >= STILL_DISPLACEMENT
-    # Index of the last moving step (argmax over the reversed mask finds the first True).
-    last = displacements.shape[1] - 1 - np.argmax(moving[:, ::-1], axis=1)
-    rows = np.arange(len(displacements))
-    chosen = displacements[rows, last]
-    heading = chosen / np.maximum(length[rows, last], 1e-12)[:, None]
-    heading[~moving.any(axis=1)] = (1.0, 0.0)
-    return heading
-
-
-def window_geometry(windows: "Windows", cfg: LatticeConfig) -> Geometry:
-    """Origin, heading rotation and speed-scaled cell size of each window (module docstring)."""
-    obs = windows.obs[:, :, :2]
-    displacements = np.diff(obs, axis=1)
-    heading = _headings(displacements)
-    rotation = np.stack([heading, np.stack([-heading[:, 1], heading[:, 0]], axis=1)], axis=2)
-    cell = np.maximum(cfg.cell_scale * np.linalg.norm(displacements[:, -1], axis=-1), cfg.min_cell_size)
-    return Geometry(origin=obs[:, -1].copy(), rotation=rotation, cell_size=cell)
 
 
 def channel_names(cfg: FeatureConfig) -> list[str]:
@@ -330,10 +193,12 @@ def _history(windows: "Windows", lattice: Lattice, geometry: Geometry) -> np.nda
                            mean_step_x[..., None]], axis=-1)
 
 
-def compute_features(windows: "Windows", lattice: Lattice, cfg: FeatureConfig,
+def compute_features(windows: "Windows", lattice: Lattice, geometry: Geometry, cfg: FeatureConfig,
                      chunk_size: int = 512) -> tuple[np.ndarray, list[str]]:
     """Per-state features ``float32 (N, S, C)`` and their channel names (module docstring).
 
+    ``geometry`` is the windows' placement (:func:`medirl.lattice.window_geometry`),
+    computed once by the caller and shared with the expert projection and the forecast.
     Reads ``windows.obs`` and ``windows.neighbours`` only — never ``windows.fut`` —
     so no future information can leak into the reward. Computed in chunks of
     ``chunk_size`` windows to bound the ``(windows × neighbours × states)`` temporaries.
@@ -345,14 +210,13 @@ def compute_features(windows: "Windows", lattice: Lattice, cfg: FeatureConfig,
     if wants_z and not windows.has_z:
         raise ValueError("features.state_dims contains 'z' but these windows have no height (has_z is false); "
                          "use state_dims [x, y] for this dataset")
+    if len(geometry) != len(windows):
+        raise ValueError(f"compute_features: geometry of {len(geometry)} windows for {len(windows)} windows")
     names = channel_names(cfg)
-    geometry = window_geometry(windows, lattice.config)
     out = np.empty((len(windows), lattice.n_states, len(names)), dtype=np.float32)
     coords = lattice.coords / np.array([lattice.config.cells_forward, max(lattice.config.cells_side, 1)])
-    for lo in range(0, len(windows), chunk_size):
-        part = windows.take(np.arange(lo, min(lo + chunk_size, len(windows))))
-        geo = Geometry(geometry.origin[lo:lo + len(part)], geometry.rotation[lo:lo + len(part)],
-                       geometry.cell_size[lo:lo + len(part)])
+    for rows, part in windows.chunks(chunk_size):
+        geo = geometry.take(rows)
         blocks = []
         for group in cfg.channels:
             if group == "coords":
@@ -367,34 +231,7 @@ def compute_features(windows: "Windows", lattice: Lattice, cfg: FeatureConfig,
                 blocks.append(_motion(part, lattice, geo))
             else:
                 blocks.append(_history(part, lattice, geo))
-        out[lo:lo + len(part)] = np.concatenate(blocks, axis=-1)
+        out[rows] = np.concatenate(blocks, axis=-1)
     if not np.isfinite(out).all():
         raise ValueError("compute_features: non-finite feature values (NaN in the observed positions?)")
     return out, names
-
-
-def expert_states(windows: "Windows", lattice: Lattice, geometry: Geometry) -> tuple[np.ndarray, np.ndarray]:
-    """Project the demonstrated future onto a feasible lattice path (greedy).
-
-    Starting at the origin cell, each step ``t = 1..H`` takes the available action whose
-    successor is nearest (Euclidean, in cell units of the agent frame) to the true
-    position at future sample ``t``; ties go to the lower action index (stay first).
-
-    Returns:
-        ``states`` int64 (N, H+1) (``states[:, 0]`` = start) and ``actions`` int64 (N, H).
-    """
-    target = geometry.to_cells(windows.fut[:, :, :2])  # (N, H, 2)
-    next_state = lattice.next_state.numpy()
-    n = len(windows)
-    state = np.full(n, lattice.start_index, dtype=np.int64)
-    states, actions = [state], []
-    for t in range(HORIZON):
-        succ = next_state[state]  # (N, A)
-        succ_xy = lattice.coords[np.maximum(succ, 0)].astype(np.float64)
-        dist = np.linalg.norm(succ_xy - target[:, t, None, :], axis=-1)
-        dist[succ < 0] = np.inf
-        action = np.argmin(dist, axis=1)
-        state = succ[np.arange(n), action]
-        states.append(state)
-        actions.append(action)
-    return np.stack(states, axis=1), np.stack(actions, axis=1)

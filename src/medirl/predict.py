@@ -1,6 +1,6 @@
 """Forecasting from the learned reward.
 
-Lattice timing (``medirl.features`` module docstring): one lattice move per 0.4 s
+Lattice timing (``medirl.lattice`` module docstring): one lattice move per 0.4 s
 future sample, cell size = observed speed × dt, so the state after ``t`` moves is the
 position at future sample ``t`` (t = 1..12) and a straight run of forward moves is
 exactly constant velocity.
@@ -56,7 +56,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import torch
 
-from medirl.features import ACTIONS, HORIZON, build_lattice, compute_features, expert_states, window_geometry
+from medirl.features import compute_features
+from medirl.lattice import ACTIONS, HORIZON, build_lattice, expert_states, window_geometry
 from medirl.mdp import sample_paths, soft_value_iteration, state_distribution_per_step
 
 from medirl.model import RewardNet
@@ -71,7 +72,7 @@ CHUNK = 512
 """Windows per forward pass."""
 
 STAY = 0
-"""Index of the stay action in :data:`medirl.features.ACTIONS`."""
+"""Index of the stay action in :data:`medirl.lattice.ACTIONS`."""
 assert tuple(ACTIONS[STAY]) == (0, 0), "the stay action must be ACTIONS[0]"
 
 DEGENERATE = 1e-9
@@ -149,10 +150,9 @@ def forecast(net: RewardNet, variant: Variant, windows: "Windows", seed: int, de
     k = variant.predict.n_samples
     means, samples, accuracy = [], [], []
     net.eval()
-    for lo in range(0, len(windows), CHUNK):
-        part = windows.take(np.arange(lo, min(lo + CHUNK, len(windows))))
-        features, _ = compute_features(part, lattice, variant.features)
-        geometry = window_geometry(part, variant.lattice)
+    for _, part in windows.chunks(CHUNK):
+        geometry = window_geometry(part, variant.lattice)  # once per chunk: features, expert path, world frame
+        features, _ = compute_features(part, lattice, geometry, variant.features)
         # Observed step |p_7 - p_6| in cells (1 / cell_scale unless min_cell_size clamps the cell).
         step_cells = np.linalg.norm(part.obs[:, -1, :2] - part.obs[:, -2, :2], axis=-1) / geometry.cell_size
         with torch.no_grad():

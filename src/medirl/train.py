@@ -2,7 +2,7 @@
 
 Objectives (``TrainConfig.loss``), per window, with ``log pi_t`` from
 :func:`medirl.mdp.soft_value_iteration` on the network's reward and the
-demonstration projected onto the lattice (:func:`medirl.features.expert_states`):
+demonstration projected onto the lattice (:func:`medirl.lattice.expert_states`):
 
 ``maxent``
     expert-path negative log-likelihood ``L = -sum_{t=0..H-1} log pi_t(a_t | s_t)``,
@@ -36,15 +36,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Callable
 
-import numpy as np
 import torch
 
-from medirl.features import (HORIZON, build_lattice, channel_names, compute_features, expert_states,
-                             window_geometry)
+from medirl.features import channel_names, compute_features
 from medirl.fileio import atomic_write
+from medirl.lattice import HORIZON, Geometry, Lattice, build_lattice, expert_states, window_geometry
 from medirl.mdp import soft_value_iteration, state_visitation
 from medirl.model import RewardNet, build_reward_net
-from medirl.settings import TrainConfig
+from medirl.settings import FeatureConfig, TrainConfig
 from medirl.variant import Variant
 
 if TYPE_CHECKING:
@@ -71,20 +70,19 @@ class TrainResult:
     """One row per epoch: ``epoch`` (1-based), ``train_loss``, ``val_loss``."""
 
 
-def prepare_inputs(net: RewardNet, windows: "Windows", variant: Variant) -> tuple[torch.Tensor, list[str]]:
+def prepare_inputs(net: RewardNet, windows: "Windows", lattice: Lattice, geometry: Geometry,
+                   cfg: FeatureConfig) -> torch.Tensor:
     """Raw (un-normalised) network inputs ``net.reduce(features)`` for all windows, on the CPU.
 
     Features are computed chunk by chunk so the full ``(N, S, C)`` map of a large
     split never has to be held at once when the dense network pools it.
     """
-    lattice = build_lattice(variant.lattice)
-    parts, names = [], []
-    for lo in range(0, len(windows), FEATURE_CHUNK):
-        part = windows.take(np.arange(lo, min(lo + FEATURE_CHUNK, len(windows))))
-        features, names = compute_features(part, lattice, variant.features)
+    parts = []
+    for rows, part in windows.chunks(FEATURE_CHUNK):
+        features, _ = compute_features(part, lattice, geometry.take(rows), cfg)
         with torch.no_grad():
             parts.append(net.reduce(torch.from_numpy(features).to(net.feature_mean.device)).cpu())
-    return torch.cat(parts), names
+    return torch.cat(parts)
 
 
 def _channel_stats(reduced: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -93,10 +91,19 @@ def _channel_stats(reduced: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     return flat.mean(dim=0).float(), flat.std(dim=0, correction=0).float()
 
 
-def _expert(windows: "Windows", variant: Variant) -> tuple[torch.Tensor, torch.Tensor]:
-    lattice = build_lattice(variant.lattice)
-    states, actions = expert_states(windows, lattice, window_geometry(windows, variant.lattice))
-    return torch.from_numpy(states), torch.from_numpy(actions)
+def _demonstrations(net: RewardNet, windows: "Windows", lattice: Lattice, variant: Variant, device: torch.device,
+                    fit_normalisation: bool = False) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Normalised network inputs and the projected expert path (states, actions) of a window set, on ``device``.
+
+    The set's geometry is computed once and serves both. ``fit_normalisation``: first set
+    the network's channel statistics from these windows (the training set does).
+    """
+    geometry = window_geometry(windows, variant.lattice)
+    reduced = prepare_inputs(net, windows, lattice, geometry, variant.features)
+    if fit_normalisation:
+        net.set_normalisation(*(t.to(device) for t in _channel_stats(reduced)))
+    states, actions = expert_states(windows, lattice, geometry)
+    return net.normalise(reduced.to(device)), torch.from_numpy(states).to(device), torch.from_numpy(actions).to(device)
 
 
 def batch_loss(net: RewardNet, encoded: torch.Tensor, states: torch.Tensor, actions: torch.Tensor,
@@ -127,6 +134,22 @@ def _evaluate(net: RewardNet, encoded: torch.Tensor, states: torch.Tensor, actio
     return total / len(encoded)
 
 
+def _train_epoch(net: RewardNet, optimiser: torch.optim.Optimizer, data: tuple[torch.Tensor, ...],
+                 order: torch.Tensor, next_state: torch.Tensor, start_index: int, cfg: TrainConfig) -> float:
+    """One pass over the shuffled training windows in mini-batches; returns the window-weighted mean loss."""
+    encoded, states, actions = data
+    net.train()
+    total = 0.0
+    for lo in range(0, len(order), cfg.batch_size):
+        idx = order[lo:lo + cfg.batch_size]
+        loss = batch_loss(net, encoded[idx], states[idx], actions[idx], next_state, start_index, cfg)
+        optimiser.zero_grad(set_to_none=True)
+        loss.backward()
+        optimiser.step()
+        total += float(loss.detach()) * len(idx)
+    return total / len(order)
+
+
 def train_variant(train: "Windows", val: "Windows", variant: Variant, seed: int, device: torch.device,
                   progress: Callable[[str], None] = print) -> TrainResult:
     """Train ``variant``'s reward network on ``train``, early-stopping on ``val``.
@@ -140,20 +163,15 @@ def train_variant(train: "Windows", val: "Windows", variant: Variant, seed: int,
         raise ValueError("train_variant: the variant needs the height z (state_dims has z) but the data has none")
     cfg = variant.train
     started = time.perf_counter()
-    lattice = build_lattice(variant.lattice)
-    n_channels = len(channel_names(variant.features))
+    lattice = build_lattice(variant.lattice)  # once per run: every window set shares it
+    names = channel_names(variant.features)
     with torch.random.fork_rng(devices=[]):
         torch.manual_seed(seed)
-        net = build_reward_net(variant.model, n_channels, lattice.coords)
+        net = build_reward_net(variant.model, len(names), lattice.coords)
     net.to(device)
-    x_train, names = prepare_inputs(net, train, variant)
-    net.set_normalisation(*(t.to(device) for t in _channel_stats(x_train)))
-    x_train = net.normalise(x_train.to(device))
-    s_train, a_train = (t.to(device) for t in _expert(train, variant))
+    train_data = _demonstrations(net, train, lattice, variant, device, fit_normalisation=True)
     has_val = len(val) > 0
-    if has_val:
-        x_val = net.normalise(prepare_inputs(net, val, variant)[0].to(device))
-        s_val, a_val = (t.to(device) for t in _expert(val, variant))
+    val_data = _demonstrations(net, val, lattice, variant, device) if has_val else None
     next_state = lattice.next_state.to(device)
     # The fused kernel is ~4x faster than the per-tensor loop on a 12 M-parameter net
     # (the paper-width layers) and is elementwise, hence just as deterministic.
@@ -163,20 +181,10 @@ def train_variant(train: "Windows", val: "Windows", variant: Variant, seed: int,
     best = (math.inf, 0, copy.deepcopy(net.state_dict()))
     for epoch in range(1, cfg.epochs + 1):
         epoch_start = time.perf_counter()
-        net.train()
-        order = torch.randperm(len(x_train), generator=generator).to(device)
-        total = 0.0
-        for lo in range(0, len(order), cfg.batch_size):
-            idx = order[lo:lo + cfg.batch_size]
-            loss = batch_loss(net, x_train[idx], s_train[idx], a_train[idx], next_state, lattice.start_index, cfg)
-            optimiser.zero_grad(set_to_none=True)
-            loss.backward()
-            optimiser.step()
-            total += float(loss.detach()) * len(idx)
-        train_loss = total / len(order)
+        order = torch.randperm(len(train), generator=generator).to(device)
+        train_loss = _train_epoch(net, optimiser, train_data, order, next_state, lattice.start_index, cfg)
         net.eval()
-        val_loss = (_evaluate(net, x_val, s_val, a_val, next_state, lattice.start_index, cfg)
-                    if has_val else math.nan)
+        val_loss = (_evaluate(net, *val_data, next_state, lattice.start_index, cfg) if has_val else math.nan)
         history.append({"epoch": epoch, "train_loss": train_loss, "val_loss": val_loss})
         monitored = val_loss if has_val else train_loss
         if not math.isfinite(monitored):
@@ -192,7 +200,7 @@ def train_variant(train: "Windows", val: "Windows", variant: Variant, seed: int,
     metadata = {
         "variant": variant.to_dict(),
         "channel_names": names,
-        "n_channels": n_channels,
+        "n_channels": len(names),
         "n_states": lattice.n_states,
         "seed": seed,
         "epochs_run": len(history),

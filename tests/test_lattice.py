@@ -1,0 +1,96 @@
+"""The lattice MDP: states and masked moves, window geometry, expert projection (medirl.lattice)."""
+
+import numpy as np
+import pytest
+
+from factories import make_windows, random_walkers, walker
+from medirl.lattice import ACTIONS, HORIZON, build_lattice, expert_states, window_geometry
+from medirl.settings import LatticeConfig
+
+LAT = LatticeConfig(cells_forward=12, cells_back=2, cells_side=4, min_cell_size=0.1)
+
+
+def test_lattice_size_start_and_border_masking():
+    lat = build_lattice(LAT)
+    assert lat.n_states == 15 * 9 and lat.next_state.shape == (lat.n_states, 9)
+    assert tuple(lat.coords[lat.start_index]) == (0, 0)
+    ns = lat.next_state.numpy()
+    for s, (i, j) in enumerate(lat.coords):
+        for a, (di, dj) in enumerate(ACTIONS):
+            inside = -2 <= i + di <= 12 and -4 <= j + dj <= 4
+            assert (ns[s, a] >= 0) == inside
+            if inside:
+                assert tuple(lat.coords[ns[s, a]]) == (i + di, j + dj)
+    assert (ns[:, 0] == np.arange(lat.n_states)).all()  # stay is always available
+
+
+def test_geometry_heading_cell_size_and_round_trip():
+    w = make_windows([walker(speed=1.0, heading=np.pi / 2), walker(speed=0.05, heading=np.pi)])
+    geo = window_geometry(w, LAT)
+    np.testing.assert_allclose(geo.cell_size, [0.4, 0.1])  # speed × dt, then the clamp
+    np.testing.assert_allclose(geo.rotation[0][:, 0], [0, 1], atol=1e-12)  # +x along the heading (north)
+    np.testing.assert_allclose(geo.rotation[0][:, 1], [-1, 0], atol=1e-12)  # +y to its left
+    np.testing.assert_allclose(geo.origin, w.obs[:, -1, :2])
+    cells = np.random.default_rng(0).normal(size=(2, 5, 2)) * 3
+    np.testing.assert_allclose(geo.to_cells(geo.to_world(cells)), cells, atol=1e-12)
+    # Constant velocity is exactly one forward cell per step.
+    np.testing.assert_allclose(geo.to_cells(w.fut[:, :, :2])[0], np.stack([np.arange(1, 13), np.zeros(12)], 1),
+                               atol=1e-9)
+    with pytest.raises(ValueError, match="expected shape"):
+        geo.to_cells(w.fut[:1, :, :2])
+
+
+def test_heading_falls_back_when_standing_still():
+    track = walker(speed=1.0, heading=np.pi / 2)
+    track[7] = track[6]  # stood still in the last step
+    geo = window_geometry(make_windows([track]), LAT)
+    np.testing.assert_allclose(geo.rotation[0][:, 0], [0, 1], atol=1e-12)
+    assert geo.cell_size[0] == LAT.min_cell_size
+
+
+def test_expert_projection_straight_and_turning():
+    lat = build_lattice(LatticeConfig(cells_forward=12, cells_back=2, cells_side=12))
+    straight = make_windows([walker(speed=1.2)])
+    states, actions = expert_states(straight, lat, window_geometry(straight, lat.config))
+    assert states.shape == (1, HORIZON + 1) and actions.shape == (1, HORIZON)
+    assert (actions == 1).all() and [tuple(lat.coords[s]) for s in states[0]] == [(t, 0) for t in range(13)]
+    # Left turn starting at the first future step: the projected path drifts to +y.
+    track = walker(speed=1.2)
+    track[8:] = track[7] + np.cumsum(1.2 * 0.4 * np.stack([np.cos(0.15 * np.arange(1, 13)),
+                                                             np.sin(0.15 * np.arange(1, 13))], 1), 0)
+    turning = make_windows([track])
+    geo = window_geometry(turning, lat.config)
+    states, actions = expert_states(turning, lat, geo)
+    cells = lat.coords[states[0]]
+    truth = geo.to_cells(turning.fut[:, :, :2])[0]
+    assert cells[-1, 1] >= 8 and (np.diff(cells[:, 1]) >= 0).all()
+    # Greedy projection stays within about one cell of the truth.
+    assert np.abs(cells[1:] - truth).max() <= 1.0
+    # Each recorded action leads from state t to state t+1.
+    ns = lat.next_state.numpy()
+    assert (ns[states[0, :-1], actions[0]] == states[0, 1:]).all()
+
+
+def test_expert_stops_at_the_border():
+    lat = build_lattice(LatticeConfig(cells_forward=5, cells_back=1, cells_side=1))
+    w = make_windows([walker(speed=1.0)])
+    states, _ = expert_states(w, lat, window_geometry(w, lat.config))
+    assert [lat.coords[s][0] for s in states[0]] == [0, 1, 2, 3, 4, 5] + [5] * 7
+
+
+def test_geometry_take_and_window_chunks_line_up():
+    w = random_walkers(5, seed=2)
+    geo = window_geometry(w, LAT)
+    chunks = list(w.chunks(2))
+    assert [(rows.start, rows.stop, len(part)) for rows, part in chunks] == [(0, 2, 2), (2, 4, 2), (4, 5, 1)]
+    for rows, part in chunks:
+        np.testing.assert_array_equal(part.obs, w.obs[rows])
+        sub = geo.take(rows)
+        assert len(sub) == len(part)
+        # The geometry of a part is the part's own geometry.
+        own = window_geometry(part, LAT)
+        for field in ("origin", "rotation", "cell_size"):
+            np.testing.assert_array_equal(getattr(sub, field), getattr(own, field))
+    with pytest.raises(ValueError, match="size must be >= 1"):
+        next(w.chunks(0))
+
