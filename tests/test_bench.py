@@ -10,13 +10,9 @@ import sys
 import pytest
 import torch
 
-from medirl.bench import (
-    BenchConfig,
-    lattice_next_state,
-    plain_soft_value_iteration,
-    plain_state_visitation,
-)
+from medirl.bench import BenchConfig, lattice_next_state
 from medirl.mdp import soft_value_iteration, state_visitation, validate_transitions
+from medirl.mdp_reference import plain_soft_value_iteration, plain_state_visitation
 
 
 def test_quick_run_prints_report_and_json():

@@ -8,7 +8,7 @@ each other and 2 threads ran 5x slower than 1 in our measurements):
 
 (a) ``medirl.mdp``: :func:`~medirl.mdp.soft_value_iteration` followed by
     :func:`~medirl.mdp.state_visitation` on an ``side`` × ``side`` lattice with
-    the project's 9 actions (8 king moves plus stay, :data:`medirl.features.ACTIONS`;
+    the project's 9 actions (8 king moves plus stay, :data:`medirl.lattice.ACTIONS`;
     moves off the border unavailable), horizon H, a batch of B reward maps, float32.
     Throughput is in *state–action updates per second*: one update is one
     ``(t, s, a)`` term of either recursion, so one call does ``2 · B · H · S · A``.
@@ -16,10 +16,11 @@ each other and 2 threads ran 5x slower than 1 in our measurements):
     the visitation ("training": the gradient flows through both recursions).
 (b) the per-state Python-loop oracle (:mod:`medirl.mdp_reference`) on a smaller
     batch and horizon, normalised per update, reported as a ratio.
-(c) a plain vectorised reference written the obvious way (:func:`plain_soft_value_iteration`:
-    one ``value[..., next_state]`` gather plus ``torch.logsumexp`` per step;
-    :func:`plain_state_visitation`: one gather over the predecessor table per step;
-    autograd for the gradient), reported as a ratio.
+(c) the plain vectorised reference written the obvious way
+    (:func:`~medirl.mdp_reference.plain_soft_value_iteration`: one ``value[..., next_state]``
+    gather plus ``torch.logsumexp`` per step; :func:`~medirl.mdp_reference.plain_state_visitation`:
+    one gather over the predecessor table per step; autograd for the gradient), reported
+    as a ratio.
 (d) training throughput in windows per second of one optimiser step of
     :func:`medirl.train.batch_loss` with the paper-width network
     (:func:`medirl.model.build_reward_net` with the default :class:`~medirl.settings.ModelConfig`,
@@ -46,19 +47,13 @@ from medirl.configuration import check, parse_config
 from medirl.features import channel_names
 from medirl.lattice import ACTIONS, HORIZON, build_lattice
 from medirl.mdp import soft_value_iteration, state_visitation
-from medirl.mdp_reference import soft_value_iteration_loops, state_visitation_loops
+from medirl.mdp_reference import (plain_soft_value_iteration, plain_state_visitation, soft_value_iteration_loops,
+                                  state_visitation_loops)
 from medirl.model import build_reward_net
 from medirl.settings import FeatureConfig, LatticeConfig, ModelConfig, TrainConfig
 from medirl.train import batch_loss
 
-__all__ = [
-    "BenchConfig",
-    "lattice_next_state",
-    "plain_soft_value_iteration",
-    "plain_state_visitation",
-    "run",
-    "main",
-]
+__all__ = ["BenchConfig", "lattice_next_state", "run", "main"]
 
 
 @dataclass(frozen=True)
@@ -102,7 +97,7 @@ QUICK = BenchConfig(side=6, horizon=5, batch=4, oracle_batch=1, oracle_horizon=2
 
 
 def lattice_next_state(side: int) -> torch.Tensor:
-    """``(side², 9)`` table of the square lattice, actions :data:`medirl.features.ACTIONS`, -1 off the border.
+    """``(side², 9)`` table of the square lattice, actions :data:`medirl.lattice.ACTIONS`, -1 off the border.
 
     State ``i * side + j`` is cell ``(i, j)``; every action is a shift, so each
     maps distinct states to distinct successors.
@@ -113,48 +108,6 @@ def lattice_next_state(side: int) -> torch.Tensor:
     inside = ((target >= 0) & (target < side)).all(axis=-1)
     index = target[..., 0] * side + target[..., 1]
     return torch.from_numpy(np.where(inside, index, -1))
-
-
-def plain_soft_value_iteration(
-    reward: torch.Tensor, next_state: torch.Tensor, horizon: int, gamma: float
-) -> torch.Tensor:
-    """Reference (c): the recursion of :func:`medirl.mdp.soft_value_iteration` written plainly.
-
-    Unavailable actions gather a ``-inf`` appended to the values; ``torch.logsumexp``
-    normalises; autograd differentiates.
-    """
-    n_states = next_state.shape[0]
-    index = torch.where(next_state < 0, n_states, next_state)
-    minus_inf = reward.new_full((*reward.shape[:-1], 1), -math.inf)
-    value, steps = reward, []
-    for _ in range(horizon):
-        continuation = gamma * torch.cat([value, minus_inf], dim=-1)[..., index]
-        log_normaliser = torch.logsumexp(continuation, dim=-1, keepdim=True)
-        steps.append(continuation - log_normaliser)
-        value = reward + log_normaliser.squeeze(-1)
-    steps.reverse()
-    return torch.stack(steps, dim=-3)
-
-
-def plain_state_visitation(log_policy: torch.Tensor, next_state: torch.Tensor, start: torch.Tensor) -> torch.Tensor:
-    """Reference (c): expected visits via one gather over the predecessor table per step.
-
-    ``prev[s', a]`` is the state that action ``a`` moves to ``s'`` (requires every
-    action to map distinct states to distinct successors, as on a lattice).
-    """
-    n_states, n_actions = next_state.shape
-    source, action = (next_state >= 0).nonzero(as_tuple=True)
-    flat_prev = torch.full((n_states, n_actions), n_states * n_actions, dtype=torch.long)
-    flat_prev[next_state[source, action], action] = source * n_actions + action
-    policy = log_policy.exp()
-    distribution = start.expand(*log_policy.shape[:-3], n_states)
-    zero = policy.new_zeros((*log_policy.shape[:-3], 1))
-    visits = distribution
-    for t in range(log_policy.shape[-3]):
-        flow = (distribution.unsqueeze(-1) * policy[..., t, :, :]).flatten(-2)
-        distribution = torch.cat([flow, zero], dim=-1)[..., flat_prev].sum(dim=-1)
-        visits = visits + distribution
-    return visits
 
 
 def _best_seconds(fn: Callable[[], object], repeats: int) -> float:

@@ -1,10 +1,14 @@
-"""Plain per-state Python-loop reference of the MaxEnt recursions in :mod:`medirl.mdp`.
+"""Reference implementations of the MaxEnt recursions in :mod:`medirl.mdp` (tests and benchmark only).
 
-This is the oracle: a literal transcription of the equations, one state and one
-action at a time, in Python floats (double precision). The test suite compares
-the vectorised implementation against it, and ``python -m medirl.bench`` times
-it as the "straightforward implementation" baseline. It is deliberately not
-vectorised; do not use it for real work.
+Two references, each deliberately simple; do not use them for real work:
+
+* the **oracle** (``*_loops``): a literal transcription of the equations, one state
+  and one action at a time, in Python floats (double precision). The test suite
+  compares the vectorised implementation against it, and ``python -m medirl.bench``
+  times it as the "straightforward implementation" baseline (b);
+* the **plain vectorised** reference (``plain_*``): the same recursions written the
+  obvious way in torch (one gather plus ``torch.logsumexp`` per step, autograd for the
+  gradient), which ``python -m medirl.bench`` times against :mod:`medirl.mdp` (c).
 
 Conventions are those of :mod:`medirl.mdp` (``next_state[s][a] = -1`` marks an
 unavailable action)::
@@ -21,10 +25,14 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+import torch
+
 __all__ = [
     "soft_value_iteration_loops",
     "state_distribution_per_step_loops",
     "state_visitation_loops",
+    "plain_soft_value_iteration",
+    "plain_state_visitation",
 ]
 
 
@@ -89,3 +97,45 @@ def state_visitation_loops(
     """Expected visits ``sum_{t=0..H} D_t(s)`` for one start distribution."""
     steps = state_distribution_per_step_loops(log_policy, next_state, start)
     return [sum(step[s] for step in steps) for s in range(len(start))]
+
+
+def plain_soft_value_iteration(
+    reward: torch.Tensor, next_state: torch.Tensor, horizon: int, gamma: float
+) -> torch.Tensor:
+    """The recursion of :func:`medirl.mdp.soft_value_iteration` written plainly.
+
+    Unavailable actions gather a ``-inf`` appended to the values; ``torch.logsumexp``
+    normalises; autograd differentiates.
+    """
+    n_states = next_state.shape[0]
+    index = torch.where(next_state < 0, n_states, next_state)
+    minus_inf = reward.new_full((*reward.shape[:-1], 1), -math.inf)
+    value, steps = reward, []
+    for _ in range(horizon):
+        continuation = gamma * torch.cat([value, minus_inf], dim=-1)[..., index]
+        log_normaliser = torch.logsumexp(continuation, dim=-1, keepdim=True)
+        steps.append(continuation - log_normaliser)
+        value = reward + log_normaliser.squeeze(-1)
+    steps.reverse()
+    return torch.stack(steps, dim=-3)
+
+
+def plain_state_visitation(log_policy: torch.Tensor, next_state: torch.Tensor, start: torch.Tensor) -> torch.Tensor:
+    """Expected visits via one gather over the predecessor table per step.
+
+    ``prev[s', a]`` is the state that action ``a`` moves to ``s'`` (requires every
+    action to map distinct states to distinct successors, as on a lattice).
+    """
+    n_states, n_actions = next_state.shape
+    source, action = (next_state >= 0).nonzero(as_tuple=True)
+    flat_prev = torch.full((n_states, n_actions), n_states * n_actions, dtype=torch.long)
+    flat_prev[next_state[source, action], action] = source * n_actions + action
+    policy = log_policy.exp()
+    distribution = start.expand(*log_policy.shape[:-3], n_states)
+    zero = policy.new_zeros((*log_policy.shape[:-3], 1))
+    visits = distribution
+    for t in range(log_policy.shape[-3]):
+        flow = (distribution.unsqueeze(-1) * policy[..., t, :, :]).flatten(-2)
+        distribution = torch.cat([flow, zero], dim=-1)[..., flat_prev].sum(dim=-1)
+        visits = visits + distribution
+    return visits
