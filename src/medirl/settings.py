@@ -34,6 +34,13 @@ TIMINGS = ("expected_moves", "observed_speed", "expected")
 """Timing models of the deterministic forecast (:mod:`medirl.predict` module docstring)."""
 
 
+def _at_least(config: object, **bounds: float) -> None:
+    """:func:`~medirl.configuration.check` that each named field of ``config`` is >= its bound."""
+    for name, least in bounds.items():
+        value = getattr(config, name)
+        check(value >= least, name, f"must be >= {least}, got {value}")
+
+
 @dataclass(frozen=True)
 class LatticeConfig:
     """Extent and cell size of the agent-centric lattice."""
@@ -50,9 +57,7 @@ class LatticeConfig:
     """Cell edge in units of the last observed step length (1 = one forward move is constant velocity)."""
 
     def __post_init__(self) -> None:
-        check(self.cells_forward >= 1, "cells_forward", f"must be >= 1, got {self.cells_forward}")
-        check(self.cells_back >= 0, "cells_back", f"must be >= 0, got {self.cells_back}")
-        check(self.cells_side >= 0, "cells_side", f"must be >= 0, got {self.cells_side}")
+        _at_least(self, cells_forward=1, cells_back=0, cells_side=0)
         check(self.min_cell_size > 0, "min_cell_size", f"must be > 0 metres, got {self.min_cell_size}")
         check(self.cell_scale > 0, "cell_scale", f"must be > 0, got {self.cell_scale}")
 
@@ -82,7 +87,7 @@ class FeatureConfig:
         check(len(self.channels) > 0, "channels", "must name at least one channel group")
         check(len(self.channels) == len(set(self.channels)), "channels", f"duplicates in {list(self.channels)}")
         check(set(self.channels) <= set(CHANNEL_GROUPS), "channels", f"allowed {list(CHANNEL_GROUPS)}, got {list(self.channels)}")
-        check(self.sam_sectors >= 1, "sam_sectors", f"must be >= 1, got {self.sam_sectors}")
+        _at_least(self, sam_sectors=1)
         edges = self.sam_ring_edges
         check(len(edges) >= 1 and all(e > 0 for e in edges) and all(a < b for a, b in zip(edges, edges[1:])),
               "sam_ring_edges", f"must be positive and increasing, got {list(edges)}")
@@ -109,7 +114,7 @@ class ModelConfig:
         check(self.architecture in ARCHITECTURES, "architecture", f"allowed {list(ARCHITECTURES)}, got {self.architecture!r}")
         check(all(h >= 1 for h in self.hidden_sizes), "hidden_sizes", f"widths must be >= 1, got {list(self.hidden_sizes)}")
         check(self.activation in ACTIVATIONS, "activation", f"allowed {list(ACTIVATIONS)}, got {self.activation!r}")
-        check(self.dense_pool >= 1, "dense_pool", f"must be >= 1, got {self.dense_pool}")
+        _at_least(self, dense_pool=1)
 
     @classmethod
     def from_dict(cls, d: dict, where: str = "model") -> "ModelConfig":
@@ -145,10 +150,7 @@ class TrainConfig:
         check(self.loss in LOSSES, "loss", f"allowed {list(LOSSES)}, got {self.loss!r}")
         check(0.0 < self.gamma <= 1.0, "gamma", f"must lie in (0, 1], got {self.gamma}")
         check(self.learning_rate > 0, "learning_rate", f"must be > 0, got {self.learning_rate}")
-        check(self.weight_decay >= 0, "weight_decay", f"must be >= 0, got {self.weight_decay}")
-        check(self.batch_size >= 1, "batch_size", f"must be >= 1, got {self.batch_size}")
-        check(self.epochs >= 1, "epochs", f"must be >= 1, got {self.epochs}")
-        check(self.patience >= 1, "patience", f"must be >= 1, got {self.patience}")
+        _at_least(self, weight_decay=0, batch_size=1, epochs=1, patience=1)
 
     @classmethod
     def from_dict(cls, d: dict, where: str = "train") -> "TrainConfig":
@@ -167,7 +169,7 @@ class PredictConfig:
     (arc = t × observed step) or ``expected`` (the raw expected position; :mod:`medirl.predict` module docstring)."""
 
     def __post_init__(self) -> None:
-        check(self.n_samples >= 1, "n_samples", f"must be >= 1, got {self.n_samples}")
+        _at_least(self, n_samples=1)
         check(self.timing in TIMINGS, "timing", f"allowed {list(TIMINGS)}, got {self.timing!r}")
 
     @classmethod

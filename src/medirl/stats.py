@@ -373,6 +373,64 @@ def _block_matrices(block: pd.DataFrame, where: str) -> tuple[list[int], list[st
     return seeds, methods, per_metric
 
 
+def _block_rows(key: tuple, block: pd.DataFrame, block_idx: int, cfg: StatsConfig) -> list[dict]:
+    """The ``summary.csv`` rows of one block (:func:`summary_table`); ``block_idx`` seeds its stream."""
+    where = "/".join(str(k) for k in key)
+    seeds, methods, per_metric = _block_matrices(block, where)
+    # A stream per block (derived from the block's position) keeps results
+    # independent of how many other blocks there are before it in the data.
+    rng = np.random.default_rng([cfg.rng_seed, block_idx])
+    # Bootstrap every (metric, method) column with the same draws, so paired
+    # differences are column differences of the replicates.
+    stacked = [np.concatenate([per_metric[m][i] for m in SUMMARY_METRICS], axis=1) for i in range(len(seeds))]
+    present = np.all([np.isfinite(g).all(axis=0) for g in stacked], axis=0)
+    safe = [np.where(present, g, 0.0) for g in stacked]
+    reps = hierarchical_bootstrap(safe, cfg.n_boot, rng)
+    point = seed_mean(safe)
+    lo, hi = percentile_ci(reps, cfg.ci_level)
+    pooled = np.concatenate(safe, axis=0)  # (total windows, columns), seeds stacked
+    n_windows = pooled.shape[0]
+    col = {(metric, meth): i * len(methods) + j for i, metric in enumerate(SUMMARY_METRICS) for j, meth in enumerate(methods)}
+
+    block_rows = {}
+    for (metric, meth), c in col.items():
+        row = dict(zip(BLOCK, key), method=meth, metric=metric, n_seeds=len(seeds), n_windows=n_windows)
+        ok = bool(present[c])
+        row.update(mean=point[c] if ok else math.nan, ci_lo=lo[c] if ok else math.nan, ci_hi=hi[c] if ok else math.nan)
+        block_rows[(metric, meth)] = row
+
+    # Every (reference, metric, method) comparison of the block; one sign-flip matrix
+    # serves all of them (the permutation draws dominate the cost on big splits).
+    comparisons = [(ref, metric, meth) for ref in cfg.references if ref in methods
+                   for metric in SUMMARY_METRICS for meth in methods
+                   if meth != ref and present[col[(metric, meth)]] and present[col[(metric, ref)]]]
+    diffs = np.stack([pooled[:, col[(metric, meth)]] - pooled[:, col[(metric, ref)]]
+                      for ref, metric, meth in comparisons], axis=1) if comparisons else np.zeros((n_windows, 0))
+    p_perm = sign_flip_p(diffs, cfg.n_perm, rng)
+    for k, (ref, metric, meth) in enumerate(comparisons):
+        c, r = col[(metric, meth)], col[(metric, ref)]
+        d_lo, d_hi = percentile_ci(reps[:, c] - reps[:, r], cfg.ci_level)
+        d = diffs[:, k]
+        block_rows[(metric, meth)].update({
+            f"vs_{ref}_diff": point[c] - point[r],
+            f"vs_{ref}_diff_lo": float(d_lo),
+            f"vs_{ref}_diff_hi": float(d_hi),
+            f"vs_{ref}_p_wilcoxon": wilcoxon_p(d),
+            f"vs_{ref}_p_perm": float(p_perm[k]),
+            f"vs_{ref}_dz": cohens_dz(d),
+            f"vs_{ref}_rank_biserial": rank_biserial(d),
+            f"vs_{ref}_n_pairs": int(d.size),
+            f"vs_{ref}_direction": direction(float(d_lo), float(d_hi)),
+        })
+    # Holm family: every method compared with the same reference, per metric.
+    for ref in cfg.references:
+        for metric in SUMMARY_METRICS:
+            fam = [block_rows[(metric, meth)] for r, m_, meth in comparisons if r == ref and m_ == metric]
+            for row, adj in zip(fam, holm([row[f"vs_{ref}_p_wilcoxon"] for row in fam])):
+                row[f"vs_{ref}_p_holm"] = float(adj)
+    return list(block_rows.values())
+
+
 def summary_table(
     per_window: pd.DataFrame,
     cfg: StatsConfig | None = None,
@@ -394,60 +452,7 @@ def summary_table(
     cfg = cfg or StatsConfig()
     rows = []
     for block_idx, (key, block) in enumerate(per_window.groupby(list(BLOCK), sort=True)):
-        where = "/".join(str(k) for k in key)
-        seeds, methods, per_metric = _block_matrices(block, where)
-        # A stream per block (derived from the block's position) keeps results
-        # independent of how many other blocks there are before it in the data.
-        rng = np.random.default_rng([cfg.rng_seed, block_idx])
-        # Bootstrap every (metric, method) column with the same draws, so paired
-        # differences are column differences of the replicates.
-        stacked = [np.concatenate([per_metric[m][i] for m in SUMMARY_METRICS], axis=1) for i in range(len(seeds))]
-        present = np.all([np.isfinite(g).all(axis=0) for g in stacked], axis=0)
-        safe = [np.where(present, g, 0.0) for g in stacked]
-        reps = hierarchical_bootstrap(safe, cfg.n_boot, rng)
-        point = seed_mean(safe)
-        lo, hi = percentile_ci(reps, cfg.ci_level)
-        pooled = np.concatenate(safe, axis=0)  # (total windows, columns), seeds stacked
-        n_windows = pooled.shape[0]
-        col = {(metric, meth): i * len(methods) + j for i, metric in enumerate(SUMMARY_METRICS) for j, meth in enumerate(methods)}
-
-        block_rows = {}
-        for (metric, meth), c in col.items():
-            row = dict(zip(BLOCK, key), method=meth, metric=metric, n_seeds=len(seeds), n_windows=n_windows)
-            ok = bool(present[c])
-            row.update(mean=point[c] if ok else math.nan, ci_lo=lo[c] if ok else math.nan, ci_hi=hi[c] if ok else math.nan)
-            block_rows[(metric, meth)] = row
-
-        # Every (reference, metric, method) comparison of the block; one sign-flip matrix
-        # serves all of them (the permutation draws dominate the cost on big splits).
-        comparisons = [(ref, metric, meth) for ref in cfg.references if ref in methods
-                       for metric in SUMMARY_METRICS for meth in methods
-                       if meth != ref and present[col[(metric, meth)]] and present[col[(metric, ref)]]]
-        diffs = np.stack([pooled[:, col[(metric, meth)]] - pooled[:, col[(metric, ref)]]
-                          for ref, metric, meth in comparisons], axis=1) if comparisons else np.zeros((n_windows, 0))
-        p_perm = sign_flip_p(diffs, cfg.n_perm, rng)
-        for k, (ref, metric, meth) in enumerate(comparisons):
-            c, r = col[(metric, meth)], col[(metric, ref)]
-            d_lo, d_hi = percentile_ci(reps[:, c] - reps[:, r], cfg.ci_level)
-            d = diffs[:, k]
-            block_rows[(metric, meth)].update({
-                f"vs_{ref}_diff": point[c] - point[r],
-                f"vs_{ref}_diff_lo": float(d_lo),
-                f"vs_{ref}_diff_hi": float(d_hi),
-                f"vs_{ref}_p_wilcoxon": wilcoxon_p(d),
-                f"vs_{ref}_p_perm": float(p_perm[k]),
-                f"vs_{ref}_dz": cohens_dz(d),
-                f"vs_{ref}_rank_biserial": rank_biserial(d),
-                f"vs_{ref}_n_pairs": int(d.size),
-                f"vs_{ref}_direction": direction(float(d_lo), float(d_hi)),
-            })
-        # Holm family: every method compared with the same reference, per metric.
-        for ref in cfg.references:
-            for metric in SUMMARY_METRICS:
-                fam = [block_rows[(metric, meth)] for r, m_, meth in comparisons if r == ref and m_ == metric]
-                for row, adj in zip(fam, holm([row[f"vs_{ref}_p_wilcoxon"] for row in fam])):
-                    row[f"vs_{ref}_p_holm"] = float(adj)
-        rows.extend(block_rows.values())
+        rows.extend(_block_rows(key, block, block_idx, cfg))
 
     columns = list(BLOCK) + ["method", "metric", "n_seeds", "n_windows", "mean", "ci_lo", "ci_hi"]
     for ref in cfg.references:
