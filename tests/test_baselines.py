@@ -50,6 +50,6 @@ def test_linear_fit_matches_polyfit(obs):
 
 
 def test_registry_and_shape_errors():
-    assert dict(BASELINES) == {"cv": constant_velocity, "linear": linear_fit}
+    assert {name: b.forecast for name, b in BASELINES.items()} == {"cv": constant_velocity, "linear": linear_fit}
     with pytest.raises(ValueError, match="obs must be"):
         constant_velocity(np.zeros((8, 2)))

@@ -64,7 +64,7 @@ def cmd_baseline(args: argparse.Namespace) -> int:
         test = load_part(ds, args.split, "test", args.data_dir, log=log)
     else:  # the whole split, cached for the workflow's later jobs
         test = load_split(ds, args.split, args.data_dir, cache_dir=args.cache_dir, log=log).test
-    pred = BASELINES[args.method](test.obs, horizon=test.fut.shape[1])
+    pred = BASELINES[args.method].forecast(test.obs, horizon=test.fut.shape[1])
     summary = summarise(per_window_errors(pred, test.fut, window_id=test.window_id))
     result = {"dataset": args.dataset, "split": args.split, "method": args.method,
               **{k: summary[k] for k in ("n_windows", "ade", "fde", "nl_ade", "nl_fraction")}}

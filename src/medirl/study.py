@@ -11,10 +11,11 @@ Vocabulary
     the variant every ablation is compared with (``original``: the paper's model),
     and against which an ablation can be void (:func:`medirl.variant.not_applicable_reason`).
 :data:`BASELINES`
-    baseline method name -> forecaster ``f(obs, horizon) -> (N, horizon, 2)``; each is
-    scored on the very test windows the models of its cell are scored on. **Adding a
-    baseline is one entry here** (its forecaster in :mod:`medirl.baselines`): the rule
-    ``baseline`` writes one file per entry, and the grid, tables and report follow.
+    baseline method name -> :class:`Baseline` (forecaster ``f(obs, horizon) -> (N, horizon, 2)``
+    and display label); each is scored on the very test windows the models of its cell
+    are scored on. **Adding a baseline is one entry here** (its forecaster in
+    :mod:`medirl.baselines`): the rule ``baseline`` writes one file per entry, and the
+    grid, tables and report follow.
 :data:`ANCHOR`
     the baseline every method is also compared with (constant velocity).
 :data:`REFERENCES`
@@ -50,7 +51,7 @@ from medirl.baselines import constant_velocity, linear_fit
 from medirl.data.config import DatasetConfig, load_datasets
 from medirl.variant import Variant, not_applicable_reason, resolve_variant
 
-__all__ = ["REFERENCE", "ANCHOR", "BASELINES", "BASELINE_LABELS", "REFERENCES", "RUN_PATH", "CELL_PATH", "RUN_FIELDS",
+__all__ = ["REFERENCE", "ANCHOR", "Baseline", "BASELINES", "BASELINE_LABELS", "REFERENCES", "RUN_PATH", "CELL_PATH", "RUN_FIELDS",
            "Cell", "RunKey", "Study", "variant_order"]
 
 REFERENCE = "original"
@@ -59,14 +60,27 @@ REFERENCE = "original"
 ANCHOR = "cv"
 """The baseline every method is also compared with: constant velocity."""
 
-BASELINES: Mapping[str, Callable] = MappingProxyType({
-    ANCHOR: constant_velocity,
-    "linear": linear_fit,
-})
-"""Baseline method name (the ``{method}`` of its result paths) -> forecaster, in report order."""
 
-BASELINE_LABELS: Mapping[str, str] = MappingProxyType({ANCHOR: "Constant velocity", "linear": "Linear extrapolation"})
-"""Display name of each baseline (the report's wording); the same keys as :data:`BASELINES`."""
+
+@dataclass(frozen=True)
+class Baseline:
+    """A baseline method: how it forecasts and what the report calls it."""
+
+    forecast: Callable
+    """``forecast(obs (N, T_obs, D), horizon) -> (N, horizon, 2)`` world metres (:mod:`medirl.baselines`)."""
+    label: str
+    """Display name in the report."""
+
+
+BASELINES: Mapping[str, Baseline] = MappingProxyType({
+    ANCHOR: Baseline(constant_velocity, "Constant velocity"),
+    "linear": Baseline(linear_fit, "Linear extrapolation"),
+})
+"""Baseline method name (the ``{method}`` of its result paths) -> :class:`Baseline`, in report order.
+Adding a baseline is one entry here."""
+
+BASELINE_LABELS: Mapping[str, str] = MappingProxyType({name: b.label for name, b in BASELINES.items()})
+"""Display name of each baseline (the report's wording)."""
 
 REFERENCES: tuple[str, ...] = (REFERENCE, ANCHOR)
 """Methods every other method is compared with, paired (default of ``StatsConfig.references``)."""

@@ -19,7 +19,7 @@ with job_logging(snakemake):
     test = subset_draw(snakemake).test
     # Forecasts and metrics are on the ground plane (x, y); z is never forecast.
     obs, fut = test.obs[..., :2], test.fut[..., :2]
-    for method, predict in BASELINES.items():
-        errors = per_window_errors(predict(obs, horizon=fut.shape[1]), fut, window_id=test.window_id)
+    for method, baseline in BASELINES.items():
+        errors = per_window_errors(baseline.forecast(obs, horizon=fut.shape[1]), fut, window_id=test.window_id)
         errors.to_csv(snakemake.output[method], index=False)
         print(f"{method}: {len(errors)} windows, ADE {errors['ade'].mean():.3f} m, FDE {errors['fde'].mean():.3f} m")
