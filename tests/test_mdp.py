@@ -445,3 +445,97 @@ def test_argument_checks():
         soft_value_iteration(torch.zeros(4, device="meta"), table, 2, 1.0)
     with pytest.raises(ValueError, match="start is on meta"):
         state_visitation(log_policy, table, torch.zeros(4, device="meta"))
+
+
+# --- action rewards r(a): Q_t(s, a) = R(s) + r(a) + gamma V_{t+1}(s') -----------------------------
+
+
+def enumerate_paths_with_action_reward(reward, action_reward, table, s0, horizon):
+    """All feasible sequences from s0, P ∝ exp(sum_t R(s_t) + sum_t r(a_t)) (gamma = 1)."""
+    paths = []
+    for actions in itertools.product(range(table.shape[1]), repeat=horizon):
+        states = [s0]
+        for a in actions:
+            nxt = table[states[-1], a]
+            if nxt < 0:
+                break
+            states.append(int(nxt))
+        else:
+            score = sum(reward[s] for s in states) + sum(action_reward[a] for a in actions)
+            paths.append((actions, states, score))
+    top = max(score for _, _, score in paths)
+    z = sum(math.exp(score - top) for _, _, score in paths)
+    return [(actions, states, math.exp(score - top) / z) for actions, states, score in paths]
+
+
+@pytest.mark.parametrize(("n_states", "n_actions", "horizon"), [(2, 2, 3), (4, 3, 2), (5, 3, 3), (6, 4, 3)])
+@pytest.mark.parametrize("seed", [0, 1])
+def test_action_reward_matches_enumeration(n_states, n_actions, horizon, seed):
+    rng = np.random.default_rng(seed)
+    table = random_table(rng, n_states, n_actions)
+    reward = rng.normal(scale=2.0, size=n_states)
+    action_reward = rng.normal(scale=2.0, size=n_actions)
+    log_policy = soft_value_iteration(torch.tensor(reward), table, horizon, 1.0, torch.tensor(action_reward))
+    for s0 in range(n_states):
+        for actions, states, prob in enumerate_paths_with_action_reward(reward, action_reward, table.numpy(), s0,
+                                                                        horizon):
+            path_log_prob = sum(float(log_policy[t, states[t], a]) for t, a in enumerate(actions))
+            assert math.exp(path_log_prob) == pytest.approx(prob, rel=1e-9, abs=1e-12)
+
+
+@pytest.mark.parametrize("gamma", [0.5, 1.0])
+def test_action_reward_matches_loops_and_zero_is_no_action_reward(gamma):
+    rng = np.random.default_rng(11)
+    table = lattice_table(4)
+    reward = rng.normal(scale=2.0, size=(3, table.shape[0]))
+    action_reward = rng.normal(scale=2.0, size=(3, table.shape[1]))
+    log_policy = soft_value_iteration(torch.tensor(reward), table, 4, gamma, torch.tensor(action_reward))
+    for row in range(3):
+        expected = np.array(soft_value_iteration_loops(reward[row].tolist(), table.tolist(), 4, gamma,
+                                                       action_reward[row].tolist()))
+        available = ~np.isneginf(expected)
+        np.testing.assert_array_equal(np.isneginf(log_policy[row].numpy()), ~available)
+        np.testing.assert_allclose(log_policy[row].numpy()[available], expected[available], rtol=1e-10, atol=1e-12)
+    zero = soft_value_iteration(torch.tensor(reward), table, 4, gamma, torch.zeros(3, table.shape[1], dtype=DOUBLE))
+    torch.testing.assert_close(zero, soft_value_iteration(torch.tensor(reward), table, 4, gamma))
+
+
+def test_action_reward_gradient_is_expected_minus_demonstrated_action_counts():
+    """d/dr of the path NLL = expected minus demonstrated counts of each action (gamma = 1)."""
+    rng = np.random.default_rng(5)
+    table = lattice_table(3)
+    n_states, n_actions, horizon, s0 = table.shape[0], table.shape[1], 3, 4
+    reward = torch.tensor(rng.normal(size=n_states))
+    action_reward = torch.tensor(rng.normal(size=n_actions), requires_grad=True)
+    actions = [1, 3, 5]
+    states = [s0]
+    for a in actions:
+        states.append(int(table[states[-1], a]))
+    assert min(states) >= 0
+    log_policy = soft_value_iteration(reward, table, horizon, 1.0, action_reward)
+    nll = -sum(log_policy[t, states[t], a] for t, a in enumerate(actions))
+    (gradient,) = torch.autograd.grad(nll, action_reward)
+    expected = torch.zeros(n_actions, dtype=DOUBLE)
+    for path_actions, _, prob in enumerate_paths_with_action_reward(
+            reward.numpy(), action_reward.detach().numpy(), table.numpy(), s0, horizon):
+        for a in path_actions:
+            expected[a] += prob
+    for a in actions:
+        expected[a] -= 1.0
+    torch.testing.assert_close(gradient, expected, rtol=1e-9, atol=1e-12)
+
+
+def test_action_reward_gradcheck_and_shape_error():
+    table = random_table(np.random.default_rng(8), 5, 3)
+    start = torch.full((5,), 0.2, dtype=DOUBLE)
+    weights = torch.linspace(-1.0, 1.0, 5, dtype=DOUBLE)
+
+    def objective(reward, action_reward):
+        log_policy = soft_value_iteration(reward, table, 3, 0.8, action_reward)
+        return (state_visitation(log_policy, table, start) * weights).sum()
+
+    reward = torch.tensor(np.random.default_rng(9).normal(size=(2, 5)), requires_grad=True)
+    action_reward = torch.tensor(np.random.default_rng(10).normal(size=(2, 3)), requires_grad=True)
+    assert torch.autograd.gradcheck(objective, (reward, action_reward))
+    with pytest.raises(ValueError, match="action_reward must have shape"):
+        soft_value_iteration(reward.detach(), table, 3, 0.8, torch.zeros(2, 4, dtype=DOUBLE))

@@ -71,6 +71,9 @@ class FixedReward(torch.nn.Module):
     def forward(self, features):
         return self.reward.expand(len(features), -1)
 
+    def rewards(self, features):
+        return self.forward(features), None
+
 
 def test_retime_walks_the_arc_length_of_a_hand_built_curve():
     # L-shaped path (0,0) -> (3,0) -> (3,4), with a repeated vertex (a "stay") at the end.

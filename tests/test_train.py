@@ -60,6 +60,9 @@ def test_maxent_gradient_is_expected_minus_demonstrated_visitation(data):
         def reward_from_encoded(self, encoded):
             return reward
 
+        def action_reward_from_encoded(self, encoded):
+            return None
+
     loss = batch_loss(Fixed(), None, states, actions, lattice.next_state, lattice.start_index, v.train)
     (grad,) = torch.autograd.grad(loss, reward)
     start = torch.zeros(lattice.n_states, dtype=torch.float64)

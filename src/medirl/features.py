@@ -10,7 +10,7 @@ only; ``fut`` is never read here.
             last observed height in metres (the "state dimension" of the z ablation).
 ``sam``     Social Affinity Map: every neighbour is extrapolated with its own constant
             velocity to the time the pedestrian would reach the state (``t_s`` = the
-            least number of king moves from the origin, at least 1) and counted in a
+            steps a walk at the observed speed needs, ``Lattice.steps_to_reach``) and counted in a
             polar histogram around the state — ``sam_sectors`` sectors (sector 0 centred
             on the pedestrian's heading, counter-clockwise) × rings between the
             ``sam_ring_edges`` (metres; first ring from 0). Channels ``sam_r{ring}_s{sector}``.
@@ -20,7 +20,8 @@ only; ``fut`` is never read here.
             of steps 1–3 and of steps 5–7); ``motion_align`` per state, cosine between
             the state's direction from the origin and the heading (0 at the origin);
             ``motion_turn_dist`` per state, distance in cells from the state to the
-            constant-speed constant-turn-rate extrapolation at step ``t_s``.
+            constant-speed constant-turn-rate extrapolation at step ``t_s`` (one observed
+            step per sample = ``1 / cell_scale`` cells).
 ``history`` speed history (opt-in; ``d_k`` the k-th observed displacement, k = 1..7):
             ``history_ratio_k`` = ``|d_k| / |d_7|`` for k = 1..6 and ``history_min_ratio``,
             ``history_max_ratio`` over k = 1..7 (``|d_7|`` floored at ``STILL_DISPLACEMENT``,
@@ -35,19 +36,25 @@ only; ``fut`` is never read here.
             than constant velocity" from the recent speed trend. Measured (zara1/zara2/hotel,
             dense [256, 128], 2000 windows × 3 epochs): lower validation NLL, deterministic ADE
             unchanged within ±0.005, hence not in the default ``channels``.
+``scene``   walkable area at the state (:mod:`medirl.scene`): ``scene_walkable``,
+            ``scene_distance`` (signed metres to the walkable boundary), ``scene_known``
+            (0 where the window's scene has no map: "unknown"). Needs the dataset's scene
+            maps (``compute_features(..., scene_maps=...)``).
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Mapping
 
 import numpy as np
 
 from medirl.lattice import HORIZON, STILL_DISPLACEMENT, Geometry, Lattice
+from medirl.scene import SCENE_CHANNELS, scene_channels
 from medirl.settings import FeatureConfig
 
 if TYPE_CHECKING:
     from medirl.data.windows import Windows
+    from medirl.scene import SceneMap
 
 __all__ = ["channel_names", "compute_features"]
 
@@ -75,6 +82,8 @@ def channel_names(cfg: FeatureConfig) -> list[str]:
             names += [f"sam_r{r}_s{s}" for r in range(len(cfg.sam_ring_edges)) for s in range(cfg.sam_sectors)]
         elif group == "motion":
             names += ["motion_speed", "motion_speed_change", "motion_turn", "motion_align", "motion_turn_dist"]
+        elif group == "scene":
+            names += list(SCENE_CHANNELS)
         else:
             names += [f"history_ratio_{k}" for k in range(1, 7)]
             names += ["history_min_ratio", "history_max_ratio", "history_stopped", "history_heading_change",
@@ -133,10 +142,10 @@ def _motion(windows: "Windows", lattice: Lattice, geometry: Geometry) -> np.ndar
     coords = lattice.coords.astype(np.float64)
     radius = np.linalg.norm(coords, axis=1)
     align = np.divide(coords[:, 0], radius, out=np.zeros(s), where=radius > 0)
-    # Constant speed (one cell per step) and constant turn rate: point k = sum_{j=1..k} (cos jw, sin jw).
+    # Constant speed (one observed step per sample) and constant turn rate: point k = sum_{j=1..k} (cos jw, sin jw).
     k = np.arange(1, HORIZON + 1)
     steps = np.stack([np.cos(k[None, :] * turn[:, None]), np.sin(k[None, :] * turn[:, None])], axis=-1)
-    path = np.cumsum(steps, axis=1)  # (N, H, 2), path[:, k-1] = position after k moves
+    path = np.cumsum(steps, axis=1) / lattice.config.cell_scale  # (N, H, 2) cells, path[:, k-1] = after k steps
     target = path[:, lattice.steps_to_reach - 1]  # (N, S, 2)
     turn_dist = np.linalg.norm(coords[None] - target, axis=-1)
     per_window = np.stack([speed, speed_change, turn], axis=1)[:, None, :].repeat(s, axis=1)
@@ -194,7 +203,8 @@ def _history(windows: "Windows", lattice: Lattice, geometry: Geometry) -> np.nda
 
 
 def compute_features(windows: "Windows", lattice: Lattice, geometry: Geometry, cfg: FeatureConfig,
-                     chunk_size: int = 512) -> tuple[np.ndarray, list[str]]:
+                     chunk_size: int = 512, scene_maps: "Mapping[str, SceneMap | None] | None" = None,
+                     ) -> tuple[np.ndarray, list[str]]:
     """Per-state features ``float32 (N, S, C)`` and their channel names (module docstring).
 
     ``geometry`` is the windows' placement (:func:`medirl.lattice.window_geometry`),
@@ -203,13 +213,20 @@ def compute_features(windows: "Windows", lattice: Lattice, geometry: Geometry, c
     so no future information can leak into the reward. Computed in chunks of
     ``chunk_size`` windows to bound the ``(windows × neighbours × states)`` temporaries.
 
+    ``scene_maps`` (scene -> map or None; :func:`medirl.scene.load_scene_maps`) is needed by
+    the ``scene`` channels only.
+
     Raises:
-        ValueError: when ``coords`` with ``z`` is requested on windows without height.
+        ValueError: when ``coords`` with ``z`` is requested on windows without height, or
+        ``scene`` without ``scene_maps``.
     """
     wants_z = "coords" in cfg.channels and "z" in cfg.state_dims
     if wants_z and not windows.has_z:
         raise ValueError("features.state_dims contains 'z' but these windows have no height (has_z is false); "
                          "use state_dims [x, y] for this dataset")
+    if "scene" in cfg.channels and scene_maps is None:
+        raise ValueError("features.channels contains 'scene' but no scene maps were given: the dataset "
+                         "needs a scene_maps entry (config/datasets.yaml)")
     if len(geometry) != len(windows):
         raise ValueError(f"compute_features: geometry of {len(geometry)} windows for {len(windows)} windows")
     names = channel_names(cfg)
@@ -229,6 +246,9 @@ def compute_features(windows: "Windows", lattice: Lattice, geometry: Geometry, c
                 blocks.append(_sam(part, lattice, geo, cfg))
             elif group == "motion":
                 blocks.append(_motion(part, lattice, geo))
+            elif group == "scene":
+                world = geo.to_world(np.broadcast_to(lattice.coords.astype(np.float64), (len(part), lattice.n_states, 2)))
+                blocks.append(scene_channels(world, part.scene, scene_maps))
             else:
                 blocks.append(_history(part, lattice, geo))
         out[rows] = np.concatenate(blocks, axis=-1)

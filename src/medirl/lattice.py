@@ -11,7 +11,13 @@ Each window gets its own ground-plane lattice, fixed to the pedestrian:
   ``cell_scale = 1``) the observed speed times ``dt``: one forward move per 0.4 s sample
   is then exactly constant velocity;
 * actions: stay plus the 8 king moves (:data:`ACTIONS`), deterministic, masked
-  (``next_state = -1``) where the successor would leave the lattice;
+  (``next_state = -1``) where the successor would leave the lattice; with
+  ``forward_moves``/``side_moves`` > 1 every move ``(dx, dy)`` with
+  ``-1 <= dx <= forward_moves``, ``|dy| <= side_moves`` (the king moves first, in the
+  order of :data:`ACTIONS`): on a finer lattice (``cell_scale`` < 1) several step
+  lengths per 0.4 s are then moves, so walking faster, slower and stopping are all
+  expressible and the timing follows from the MDP (the state after ``t`` moves *is*
+  the position at sample ``t``);
 * horizon ``H = 12``: the state after ``t`` moves is the position at future sample
   ``t`` (time-indexed), so "stay" expresses slowing down or stopping and the side
   moves express turning;
@@ -39,7 +45,7 @@ from medirl.settings import LatticeConfig
 if TYPE_CHECKING:
     from medirl.data.windows import Windows
 
-__all__ = ["HORIZON", "ACTIONS", "STILL_DISPLACEMENT", "Lattice", "Geometry", "build_lattice", "window_geometry",
+__all__ = ["HORIZON", "ACTIONS", "lattice_actions", "STILL_DISPLACEMENT", "Lattice", "Geometry", "build_lattice", "window_geometry",
            "expert_states"]
 
 HORIZON = 12
@@ -65,7 +71,11 @@ class Lattice:
     start_index: int
     """State index of cell (0, 0), where every window starts."""
     steps_to_reach: np.ndarray
-    """int64 (S,) least number of king moves from the start, clipped to [1, HORIZON] (the SAM time t_s)."""
+    """int64 (S,) steps a walk at the observed speed needs from the start, ``ceil(cell_scale ×
+    max(|i|, |j|))`` clipped to [1, HORIZON] (the SAM time t_s; = the least number of king
+    moves at ``cell_scale = 1``)."""
+    actions: np.ndarray
+    """int64 (A, 2) cell step (dx, dy) of each action; index 0 = stay."""
 
     @property
     def n_states(self) -> int:
@@ -80,18 +90,27 @@ class Lattice:
         return np.where(inside, index, -1)
 
 
+def lattice_actions(cfg: LatticeConfig) -> np.ndarray:
+    """The moves ``(A, 2)``: :data:`ACTIONS`, then the longer moves of the box in (dx, dy) order."""
+    longer = [(dx, dy) for dx in range(-1, cfg.forward_moves + 1) for dy in range(-cfg.side_moves, cfg.side_moves + 1)
+              if max(abs(dx), abs(dy)) > 1]
+    return np.concatenate([ACTIONS, np.array(longer, dtype=np.int64).reshape(-1, 2)])
+
+
 def build_lattice(cfg: LatticeConfig) -> Lattice:
-    """Enumerate the cells row-major in (i, j) and tabulate the masked king-move transitions."""
+    """Enumerate the cells row-major in (i, j) and tabulate the masked move transitions."""
     ii, jj = np.meshgrid(np.arange(-cfg.cells_back, cfg.cells_forward + 1),
                          np.arange(-cfg.cells_side, cfg.cells_side + 1), indexing="ij")
     coords = np.stack([ii.ravel(), jj.ravel()], axis=1).astype(np.int64)
+    actions = lattice_actions(cfg)
     partial = Lattice(config=cfg, coords=coords, next_state=torch.empty(0), start_index=-1,
-                      steps_to_reach=np.empty(0, dtype=np.int64))
-    successors = partial.index_of(coords[:, None, :] + ACTIONS[None, :, :])
+                      steps_to_reach=np.empty(0, dtype=np.int64), actions=actions)
+    successors = partial.index_of(coords[:, None, :] + actions[None, :, :])
     start = int(partial.index_of(np.zeros(2, dtype=np.int64)))
-    steps = np.clip(np.abs(coords).max(axis=1), 1, HORIZON)
+    # The small tolerance keeps exact multiples (cell_scale 0.5 x 2 cells = 1 step) from rounding up.
+    steps = np.clip(np.ceil(cfg.cell_scale * np.abs(coords).max(axis=1) - 1e-9), 1, HORIZON).astype(np.int64)
     return Lattice(config=cfg, coords=coords, next_state=torch.from_numpy(successors), start_index=start,
-                   steps_to_reach=steps)
+                   steps_to_reach=steps, actions=actions)
 
 
 @dataclass(frozen=True)

@@ -210,7 +210,7 @@ class _SoftValueIteration(torch.autograd.Function):
     """
 
     @staticmethod
-    def forward(ctx, reward, transitions, horizon, gamma):
+    def forward(ctx, reward, action_reward, transitions, horizon, gamma):
         n_rows, n_states = reward.shape
         n_actions = transitions.n_actions
         # Action-major storage; the caller gets the (N, H, S, A) view of it.
@@ -226,6 +226,8 @@ class _SoftValueIteration(torch.autograd.Function):
                 continuation = transitions.pull(
                     value if gamma == 1.0 else gamma * value, float("-inf"), out=continuation_buffer[:n]
                 )
+                if action_reward is not None:  # -inf + r stays -inf where unavailable
+                    continuation.add_(action_reward[rows].unsqueeze(-1))
                 # R(s) is common to every action of s, so it cancels in Q_t - V_t: the
                 # policy is the softmax of the continuation values alone. Shifting by
                 # the row maximum before exponentiating makes the shifted values exact
@@ -240,6 +242,7 @@ class _SoftValueIteration(torch.autograd.Function):
         log_policy = storage.transpose(-1, -2)
         ctx.save_for_backward(log_policy)
         ctx.transitions, ctx.gamma = transitions, gamma
+        ctx.has_action_reward = action_reward is not None
         return log_policy
 
     @staticmethod
@@ -251,6 +254,7 @@ class _SoftValueIteration(torch.autograd.Function):
         # (N, H, A, S) views: contiguous for tensors in this module's layout.
         log_policy, grad_log_policy = log_policy.transpose(-1, -2), grad_log_policy.transpose(-1, -2)
         grad_reward = log_policy.new_zeros(n_rows, n_states)
+        grad_action = log_policy.new_zeros(n_rows, n_actions) if ctx.has_action_reward else None
         chunks, size = _row_chunks(n_rows, transitions)
         push_buffer = transitions.push_buffer(size, log_policy)
         policy_buffer = log_policy.new_empty(size, n_actions, n_states)
@@ -266,11 +270,13 @@ class _SoftValueIteration(torch.autograd.Function):
                 _clamped_exp(log_policy[rows, t], out=policy)
                 coefficient = grad_continuation.sum(dim=-2, keepdim=True).sub_(grad_value.unsqueeze(-2))
                 grad_continuation.sub_(policy.mul_(coefficient))
+                if grad_action is not None:  # c_t(s, a) = r(a) + gamma V_{t+1}(s'): dL/dr(a) = sum_{t,s} dL/dc_t
+                    grad_action[rows] += grad_continuation.sum(dim=-1)
                 grad_value = transitions.push(buffer, scratch)
                 if gamma != 1.0:
                     grad_value.mul_(gamma)
             grad_reward[rows] += grad_value  # V_H = R
-        return grad_reward, None, None, None
+        return grad_reward, grad_action, None, None, None
 
 
 class _StateDistributionPerStep(torch.autograd.Function):
@@ -342,26 +348,32 @@ class _StateDistributionPerStep(torch.autograd.Function):
 
 
 def soft_value_iteration(
-    reward: torch.Tensor, next_state: torch.Tensor, horizon: int, gamma: float
+    reward: torch.Tensor, next_state: torch.Tensor, horizon: int, gamma: float,
+    action_reward: torch.Tensor | None = None,
 ) -> torch.Tensor:
     """Finite-horizon soft (MaxEnt) value iteration; returns the time-indexed log-policy.
 
     Recursion (Ziebart 2008, Alg. 1, in log space; Wulfmeier 2015, Alg. 2)::
 
         V_H(s)    = R(s)
-        Q_t(s, a) = R(s) + gamma * V_{t+1}(next_state[s, a])
+        Q_t(s, a) = R(s) + r(a) + gamma * V_{t+1}(next_state[s, a])
         V_t(s)    = logsumexp_a Q_t(s, a)            (available actions only)
         log pi_t(a | s) = Q_t(s, a) - V_t(s)          t = 0 .. H-1
 
-    With ``gamma = 1`` this is exactly the MaxEnt distribution over action
-    sequences from a start state, ``P(a_0..a_{H-1}) ∝ exp(sum_{t=0..H} R(s_t))``.
-    Differentiable with respect to ``reward`` (first-order gradients only).
+    ``r(a)`` is an optional per-row action reward (0 when ``action_reward`` is None): a
+    preference for a move, whatever the state, e.g. for a step length on a lattice with
+    several (:mod:`medirl.lattice`). With ``gamma = 1`` this is exactly the MaxEnt
+    distribution over action sequences from a start state,
+    ``P(a_0..a_{H-1}) ∝ exp(sum_{t=0..H} R(s_t) + sum_{t=0..H-1} r(a_t))`` (Ziebart 2008's
+    reward on state-action features). Differentiable with respect to ``reward`` and
+    ``action_reward`` (first-order gradients only).
 
     Args:
         reward: ``(..., S)`` reward per state.
         next_state: ``(S, A)`` long tensor, ``-1`` for unavailable actions.
         horizon: number of moves H >= 1.
         gamma: discount in (0, 1].
+        action_reward: optional ``(..., A)`` reward per action, same leading shape as ``reward``.
 
     Returns:
         ``(..., H, S, A)`` log-policy; ``-inf`` for unavailable actions. It is a
@@ -381,7 +393,14 @@ def soft_value_iteration(
     _check_device(reward, "reward", next_state)
     batch_shape = reward.shape[:-1]
     flat = reward.reshape(-1, transitions.n_states)
-    log_policy = _SoftValueIteration.apply(flat, transitions, int(horizon), float(gamma))
+    flat_action = None
+    if action_reward is not None:
+        if tuple(action_reward.shape) != (*batch_shape, transitions.n_actions):
+            raise ValueError(f"action_reward must have shape {(*batch_shape, transitions.n_actions)}, "
+                             f"got {tuple(action_reward.shape)}")
+        _check_device(action_reward, "action_reward", next_state)
+        flat_action = action_reward.reshape(-1, transitions.n_actions).to(reward.dtype)
+    log_policy = _SoftValueIteration.apply(flat, flat_action, transitions, int(horizon), float(gamma))
     return log_policy.view(*batch_shape, horizon, transitions.n_states, transitions.n_actions)
 
 

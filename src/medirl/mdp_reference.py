@@ -43,12 +43,16 @@ def _logsumexp(values: list[float]) -> float:
 
 
 def soft_value_iteration_loops(
-    reward: Sequence[float], next_state: Sequence[Sequence[int]], horizon: int, gamma: float
+    reward: Sequence[float], next_state: Sequence[Sequence[int]], horizon: int, gamma: float,
+    action_reward: Sequence[float] | None = None,
 ) -> list[list[list[float]]]:
     """Soft value iteration for one reward vector; returns ``log_policy[t][s][a]``.
 
+    ``Q_t(s, a) = R(s) + r(a) + gamma * V_{t+1}(s')`` with ``r = action_reward`` (0 when None).
     Unavailable actions get ``-inf``. Every state must have an available action.
     """
+    n_actions = len(next_state[0]) if next_state else 0
+    bonus = [0.0] * n_actions if action_reward is None else [float(r) for r in action_reward]
     n_states = len(reward)
     value = [float(r) for r in reward]  # V_H = R
     log_policy_reversed = []
@@ -57,8 +61,8 @@ def soft_value_iteration_loops(
         new_value = []
         for s in range(n_states):
             q = [
-                reward[s] + gamma * value[s_next] if s_next >= 0 else -math.inf
-                for s_next in next_state[s]
+                reward[s] + bonus[a] + gamma * value[s_next] if s_next >= 0 else -math.inf
+                for a, s_next in enumerate(next_state[s])
             ]
             v = _logsumexp([q_a for q_a in q if q_a != -math.inf])
             new_value.append(v)

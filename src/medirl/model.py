@@ -54,19 +54,26 @@ def pooling_matrix(state_coords: np.ndarray, block: int) -> torch.Tensor:
     return torch.from_numpy(member / member.sum(axis=1, keepdims=True))
 
 
-def _mlp(n_in: int, hidden: tuple[int, ...], n_out: int, activation: type[nn.Module]) -> nn.Sequential:
+def _mlp(n_in: int, hidden: tuple[int, ...], n_out: int, activation: type[nn.Module],
+         dropout: float = 0.0) -> nn.Sequential:
     layers: list[nn.Module] = []
     for width in hidden:
         layers += [nn.Linear(n_in, width), activation()]
+        if dropout > 0:  # no layer at 0, so the paper's network keeps its state-dict keys
+            layers.append(nn.Dropout(dropout))
         n_in = width
     layers.append(nn.Linear(n_in, n_out))
     return nn.Sequential(*layers)
 
 
+ACTION_HEAD_WIDTH = 32
+"""Hidden width of the move-reward head (``ModelConfig.action_reward``)."""
+
+
 class RewardNet(nn.Module):
     """Per-window reward over the lattice states from per-state features (module docstring)."""
 
-    def __init__(self, cfg: ModelConfig, n_channels: int, state_coords: np.ndarray) -> None:
+    def __init__(self, cfg: ModelConfig, n_channels: int, state_coords: np.ndarray, n_actions: int | None) -> None:
         super().__init__()
         self.architecture = cfg.architecture
         self.n_states = len(state_coords)
@@ -74,12 +81,27 @@ class RewardNet(nn.Module):
         self.register_buffer("feature_mean", torch.zeros(n_channels))
         self.register_buffer("feature_std", torch.ones(n_channels))
         activation = ACTIVATION_LAYERS[cfg.activation]
+        start = np.flatnonzero((np.asarray(state_coords) == 0).all(axis=1))
+        if len(start) != 1:
+            raise ValueError("state_coords must contain the start cell (0, 0) exactly once")
         if cfg.architecture == "dense":
             self.register_buffer("pool", pooling_matrix(state_coords, cfg.dense_pool))
-            self.body = _mlp(self.pool.shape[0] * n_channels, cfg.hidden_sizes, self.n_states, activation)
+            self.body = _mlp(self.pool.shape[0] * n_channels, cfg.hidden_sizes, self.n_states, activation, cfg.dropout)
+            # The block that holds the start cell: the head reads the start's (pooled) input.
+            self.start_row = int(self.pool[:, int(start[0])].argmax())
         else:
             self.register_buffer("pool", None)
-            self.body = _mlp(n_channels, cfg.hidden_sizes, 1, activation)
+            self.body = _mlp(n_channels, cfg.hidden_sizes, 1, activation, cfg.dropout)
+            self.start_row = int(start[0])
+        self.action_head: nn.Sequential | None = None
+        if cfg.action_reward:
+            if n_actions is None:
+                raise ValueError("action_reward needs the lattice's number of moves (n_actions)")
+            # Built after the body, so the body's initialisation does not depend on this option.
+            self.action_head = _mlp(n_channels, (ACTION_HEAD_WIDTH,), n_actions, activation)
+            # Zero last layer: training starts from no move preference (the state reward alone).
+            nn.init.zeros_(self.action_head[-1].weight)
+            nn.init.zeros_(self.action_head[-1].bias)
 
     def set_normalisation(self, mean: torch.Tensor, std: torch.Tensor) -> None:
         """Store training-set channel statistics; a constant channel (std 0) is only centred."""
@@ -105,17 +127,33 @@ class RewardNet(nn.Module):
             return self.body(encoded).squeeze(-1)
         return self.body(encoded.flatten(1))
 
+    def action_reward_from_encoded(self, encoded: torch.Tensor) -> torch.Tensor | None:
+        """``normalise(reduce(features))`` -> per-window move reward ``(N, A)``, None without a head.
+
+        Read from the start state's input: the per-window channels (speed, its change, the
+        speed history) are broadcast over the states, so the start row carries them all."""
+        if self.action_head is None:
+            return None
+        return self.action_head(encoded[:, self.start_row])
+
     def forward(self, features: torch.Tensor) -> torch.Tensor:
-        """Features ``(N, S, C)`` -> reward ``(N, S)``."""
+        """Features ``(N, S, C)`` -> state reward ``(N, S)``."""
         return self.reward_from_encoded(self.normalise(self.reduce(features)))
 
+    def rewards(self, features: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """Features ``(N, S, C)`` -> state reward ``(N, S)`` and move reward ``(N, A)`` (None without a head)."""
+        encoded = self.normalise(self.reduce(features))
+        return self.reward_from_encoded(encoded), self.action_reward_from_encoded(encoded)
 
-def build_reward_net(model_cfg: ModelConfig, n_channels: int, state_coords: np.ndarray) -> RewardNet:
-    """The reward network for ``n_channels`` features over the states at ``state_coords`` (S, 2).
+
+def build_reward_net(model_cfg: ModelConfig, n_channels: int, state_coords: np.ndarray,
+                     n_actions: int | None = None) -> RewardNet:
+    """The reward network for ``n_channels`` features over the states at ``state_coords`` (S, 2)
+    of a lattice with ``n_actions`` moves (used by the move-reward head only).
 
     Parameters are initialised from torch's global generator: seed it first
     (``torch.manual_seed``) for a reproducible initialisation.
     """
     if n_channels < 1:
         raise ValueError(f"n_channels must be >= 1, got {n_channels}")
-    return RewardNet(model_cfg, n_channels, np.asarray(state_coords))
+    return RewardNet(model_cfg, n_channels, np.asarray(state_coords), n_actions)

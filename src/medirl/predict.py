@@ -27,6 +27,17 @@ decides *where along that path* the pedestrian is at future sample ``t``:
     (the MISSION's "mean of policy rollouts mapped to time with the observed speed").
 ``expected``
     ``m_t`` itself, no re-timing (the raw expectation, which lags).
+``median``
+    per step ``t``, the geometric median of the ``oversample`` rollouts' positions
+    (Weiszfeld iterations from their mean): the point with the least expected distance
+    to the pedestrian under the policy, i.e. the forecast that minimises the expected
+    displacement error at every step (the mean minimises the *squared* error, and a
+    spread of rollouts that fans out sideways pulls it short); seeded like the samples.
+``expected_arc``
+    arc length ``ell_t = sum_{tau < t} sum_s D_tau(s) sum_a pi_tau(a | s) |a|`` (cells): the
+    policy's own expected distance walked by step ``t``, on any move set — the timing
+    follows from the MDP, which on a lattice with several step lengths
+    (:mod:`medirl.lattice`, ``forward_moves``) is the learned speed.
 
 Re-timing (:func:`retime`) walks the polyline ``m_0 .. m_12`` and extrapolates past its
 end along the direction of its last non-degenerate segment (the heading +x when the
@@ -36,9 +47,10 @@ under every timing model.
 
 Other outputs
 -------------
-* K sampled forecasts (``n_samples``, default 20): raw policy rollouts from
+* K sampled forecasts (``n_samples``, default 20): ``oversample`` policy rollouts from
   :func:`medirl.mdp.sample_paths` with a generator seeded by ``seed``, one lattice move
-  per sample (for best-of-K metrics; re-timing individual zig-zag rollouts with the
+  per sample, reduced to K by :func:`medirl.sampling.reduce_samples` (``reduction``:
+  ``none`` keeps the first K raw rollouts; re-timing individual zig-zag rollouts with the
   observed speed shortens them and was worse: zara1 best-of-20 FDE 0.70 vs 0.48).
 * ``move_accuracy`` per window (evaluation only, it reads the future): the fraction
   of the 12 steps at which the most probable action ``argmax_a pi_t(a | s_t)`` in the
@@ -57,19 +69,21 @@ import numpy as np
 import torch
 
 from medirl.features import compute_features
-from medirl.lattice import ACTIONS, HORIZON, build_lattice, expert_states, window_geometry
+from medirl.lattice import ACTIONS, HORIZON, Lattice, build_lattice, expert_states, window_geometry
 from medirl.mdp import sample_paths, soft_value_iteration, state_distribution_per_step
+from medirl.sampling import reduce_samples
 
 from medirl.model import RewardNet
 from medirl.variant import Variant
 
 if TYPE_CHECKING:
     from medirl.data.windows import Windows
+    from medirl.scene import SceneMaps
 
 __all__ = ["Forecast", "forecast", "retime"]
 
 CHUNK = 512
-"""Windows per forward pass."""
+"""Windows per forward pass (a chunk's oversampled rollouts are held at once: 512 × 500 × 12 points)."""
 
 STAY = 0
 """Index of the stay action in :data:`medirl.lattice.ACTIONS`."""
@@ -125,12 +139,16 @@ def retime(curve: np.ndarray, arc: np.ndarray) -> np.ndarray:
     return np.where((arc <= cum[:, -1:])[..., None], on_curve, beyond)
 
 
-def _deterministic(distribution: torch.Tensor, log_policy: torch.Tensor, coords: torch.Tensor,
+def _deterministic(distribution: torch.Tensor, log_policy: torch.Tensor, lattice: Lattice, coords: torch.Tensor,
                    step_cells: np.ndarray, timing: str) -> np.ndarray:
     """Deterministic forecast in cell coordinates ``(n, H, 2)`` (module docstring)."""
     path = (distribution.double() @ coords).cpu().numpy()  # (n, H+1, 2), path[:, 0] = origin
     if timing == "expected":
         return path[:, 1:]
+    if timing == "expected_arc":
+        move_length = torch.from_numpy(np.linalg.norm(lattice.actions, axis=1)).to(log_policy.device)
+        step = (distribution[:, :-1].double() * (log_policy.double().exp() @ move_length)).sum(dim=-1)  # (n, H)
+        return retime(path, torch.cumsum(step, dim=1).clamp_min(0.0).cpu().numpy())
     if timing == "observed_speed":
         moves = np.broadcast_to(np.arange(1.0, HORIZON + 1), (len(path), HORIZON))
     else:
@@ -139,37 +157,60 @@ def _deterministic(distribution: torch.Tensor, log_policy: torch.Tensor, coords:
     return retime(path, moves * step_cells[:, None])
 
 
-def forecast(net: RewardNet, variant: Variant, windows: "Windows", seed: int, device: torch.device) -> Forecast:
-    """Deterministic, sampled and move-accuracy forecasts of ``windows`` (module docstring)."""
+WEISZFELD_ITERATIONS = 20
+"""Weiszfeld steps of :func:`geometric_median` (from the mean; 20 move the median by < 1e-3 cells)."""
+
+
+def geometric_median(points: np.ndarray) -> np.ndarray:
+    """Geometric median over axis 1 of ``(N, M, ..., 2)`` points -> ``(N, ..., 2)`` (Weiszfeld 1937).
+
+    ``y <- sum_m x_m / |x_m - y| / sum_m 1 / |x_m - y|``, started from the mean; the
+    distances are floored at 1e-9 so a median that lands on a draw stays finite.
+    """
+    median = points.mean(axis=1)
+    for _ in range(WEISZFELD_ITERATIONS):
+        weight = 1.0 / np.maximum(np.linalg.norm(points - median[:, None], axis=-1), 1e-9)  # (N, M, ...)
+        median = (points * weight[..., None]).sum(axis=1) / weight.sum(axis=1)[..., None]
+    return median
+
+
+def forecast(net: RewardNet, variant: Variant, windows: "Windows", seed: int, device: torch.device,
+             scene_maps: "SceneMaps | None" = None) -> Forecast:
+    """Deterministic, sampled and move-accuracy forecasts of ``windows`` (module docstring).
+
+    ``scene_maps`` (:func:`medirl.scene.load_scene_maps`) feeds the ``scene`` channels."""
     lattice = build_lattice(variant.lattice)
     next_state = lattice.next_state.to(device)
     coords = torch.from_numpy(lattice.coords.astype(np.float64)).to(device)
     start = torch.zeros(lattice.n_states, device=device)
     start[lattice.start_index] = 1.0
     generator = torch.Generator(device=device).manual_seed(seed)
-    k = variant.predict.n_samples
+    cfg = variant.predict
+    k = cfg.n_samples
     means, samples, accuracy = [], [], []
     net.eval()
     for _, part in windows.chunks(CHUNK):
         geometry = window_geometry(part, variant.lattice)  # once per chunk: features, expert path, world frame
-        features, _ = compute_features(part, lattice, geometry, variant.features)
+        features, _ = compute_features(part, lattice, geometry, variant.features, scene_maps=scene_maps)
         # Observed step |p_7 - p_6| in cells (1 / cell_scale unless min_cell_size clamps the cell).
         step_cells = np.linalg.norm(part.obs[:, -1, :2] - part.obs[:, -2, :2], axis=-1) / geometry.cell_size
         with torch.no_grad():
-            reward = net(torch.from_numpy(features).to(device))
-            log_policy = soft_value_iteration(reward, next_state, HORIZON, variant.train.gamma)
+            reward, action_reward = net.rewards(torch.from_numpy(features).to(device))
+            log_policy = soft_value_iteration(reward, next_state, HORIZON, variant.train.gamma, action_reward)
             distribution = state_distribution_per_step(log_policy, next_state, start)  # (n, H+1, S)
-            mean_cells = _deterministic(distribution, log_policy, coords, step_cells, variant.predict.timing)
             start_state = torch.full((len(part),), lattice.start_index, dtype=torch.long, device=device)
-            paths = sample_paths(log_policy, next_state, start_state, k, generator)[:, :, 1:]  # (n, K, H)
-            path_cells = coords[paths].cpu().numpy()  # (n, K, H, 2)
+            paths = sample_paths(log_policy, next_state, start_state, cfg.draws, generator)[:, :, 1:]  # (n, M, H)
+            path_cells = coords[paths].cpu().numpy()  # (n, M, H, 2)
+            mean_cells = (geometric_median(path_cells) if cfg.timing == "median" else
+                          _deterministic(distribution, log_policy, lattice, coords, step_cells, cfg.timing))
             states, actions = (torch.from_numpy(a).to(device) for a in expert_states(part, lattice, geometry))
             rows = torch.arange(len(part), device=device)[:, None]
             steps = torch.arange(HORIZON, device=device)[None, :]
             best_action = log_policy[rows, steps, states[:, :HORIZON]].argmax(dim=-1)  # (n, H)
             accuracy.append((best_action == actions).double().mean(dim=1).cpu().numpy())
-        means.append(geometry.to_world(mean_cells))
-        samples.append(geometry.to_world(path_cells))
+        mean_world = geometry.to_world(mean_cells)
+        means.append(mean_world)
+        samples.append(reduce_samples(geometry.to_world(path_cells), mean_world, k, cfg.reduction))
     if not means:
         return Forecast(np.zeros((0, HORIZON, 2)), np.zeros((0, k, HORIZON, 2)), np.zeros(0))
     return Forecast(mean=np.concatenate(means), samples=np.concatenate(samples), move_accuracy=np.concatenate(accuracy))

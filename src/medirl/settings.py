@@ -18,9 +18,10 @@ from dataclasses import dataclass
 from medirl.configuration import check, parse_config
 
 __all__ = ["LatticeConfig", "FeatureConfig", "ModelConfig", "TrainConfig", "PredictConfig",
-           "CHANNEL_GROUPS", "STATE_DIMS", "ARCHITECTURES", "ACTIVATIONS", "LOSSES", "TIMINGS"]
+           "CHANNEL_GROUPS", "STATE_DIMS", "ARCHITECTURES", "ACTIVATIONS", "LOSSES", "TIMINGS",
+           "REDUCTIONS"]
 
-CHANNEL_GROUPS = ("coords", "sam", "motion", "history")
+CHANNEL_GROUPS = ("coords", "sam", "motion", "history", "scene")
 """Feature channel groups (:mod:`medirl.features` module docstring)."""
 STATE_DIMS = ("x", "y", "z")
 """State coordinates of the ``coords`` channel group (z = the pedestrian's height)."""
@@ -30,8 +31,10 @@ ACTIVATIONS = ("relu", "leaky_relu")
 """Activations after every hidden layer (``leaky_relu``: negative slope 0.01)."""
 LOSSES = ("maxent", "mse")
 """Training objectives (:mod:`medirl.train` module docstring)."""
-TIMINGS = ("expected_moves", "observed_speed", "expected")
+TIMINGS = ("expected_moves", "observed_speed", "expected", "expected_arc", "median")
 """Timing models of the deterministic forecast (:mod:`medirl.predict` module docstring)."""
+REDUCTIONS = ("none", "kmeans", "farthest")
+"""Reductions of oversampled trajectories to the K forecasts (:mod:`medirl.sampling`)."""
 
 
 def _at_least(config: object, **bounds: float) -> None:
@@ -55,9 +58,16 @@ class LatticeConfig:
     """Smallest cell edge in metres (cell = cell_scale × observed speed × dt, clamped to this)."""
     cell_scale: float = 1.0
     """Cell edge in units of the last observed step length (1 = one forward move is constant velocity)."""
+    forward_moves: int = 1
+    """Longest forward move per 0.4 s step, in cells: the moves are every (dx, dy) with
+    ``-1 <= dx <= forward_moves`` and ``|dy| <= side_moves`` (1, 1 = stay + the 8 king moves).
+    With ``cell_scale = 0.5`` and ``forward_moves = 3``, constant velocity is 2 cells per step
+    and the lattice expresses stopping, half, normal and 1.5 × the observed speed."""
+    side_moves: int = 1
+    """Longest sideways move per step, in cells (see ``forward_moves``)."""
 
     def __post_init__(self) -> None:
-        _at_least(self, cells_forward=1, cells_back=0, cells_side=0)
+        _at_least(self, cells_forward=1, cells_back=0, cells_side=0, forward_moves=1, side_moves=1)
         check(self.min_cell_size > 0, "min_cell_size", f"must be > 0 metres, got {self.min_cell_size}")
         check(self.cell_scale > 0, "cell_scale", f"must be > 0, got {self.cell_scale}")
 
@@ -73,7 +83,8 @@ class FeatureConfig:
     state_dims: tuple[str, ...] = ("x", "y", "z")
     """State coordinates in the ``coords`` channel: ``[x, y, z]`` or ``[x, y]`` (z = height)."""
     channels: tuple[str, ...] = ("coords", "sam", "motion")
-    """Channel groups, any of ``coords``, ``sam``, ``motion``, ``history`` (the speed-history
+    """Channel groups, any of ``coords``, ``sam``, ``motion``, ``history``, ``scene`` (walkable area,
+    :mod:`medirl.scene`; needs the dataset's scene maps) (the speed-history
     group is opt-in: it did not lower the deterministic ADE; :mod:`medirl.features` module docstring)."""
     sam_sectors: int = 8
     """Angular sectors of the Social Affinity Map."""
@@ -109,8 +120,15 @@ class ModelConfig:
     """``relu`` or ``leaky_relu`` (negative slope 0.01) after every hidden layer."""
     dense_pool: int = 3
     """Dense input only: block edge in cells over which per-state features are averaged."""
+    action_reward: bool = False
+    """Also learn a per-window reward r(a) for each move (a linear head on the start state's
+    network input), so that a preferred step length — speeding up, slowing down — is
+    expressible (:func:`medirl.mdp.soft_value_iteration`); False = the paper's state reward only."""
+    dropout: float = 0.0
+    """Dropout probability after every hidden activation during training (0 = none, the paper's)."""
 
     def __post_init__(self) -> None:
+        check(0.0 <= self.dropout < 1.0, "dropout", f"must lie in [0, 1), got {self.dropout}")
         check(self.architecture in ARCHITECTURES, "architecture", f"allowed {list(ARCHITECTURES)}, got {self.architecture!r}")
         check(all(h >= 1 for h in self.hidden_sizes), "hidden_sizes", f"widths must be >= 1, got {list(self.hidden_sizes)}")
         check(self.activation in ACTIVATIONS, "activation", f"allowed {list(ACTIVATIONS)}, got {self.activation!r}")
@@ -168,9 +186,27 @@ class PredictConfig:
     (arc = observed step × expected number of non-stay moves), ``observed_speed``
     (arc = t × observed step) or ``expected`` (the raw expected position; :mod:`medirl.predict` module docstring)."""
 
+    oversample: int | None = None
+    """Trajectories drawn per window before the reduction to ``n_samples`` (>= n_samples,
+    None = n_samples: no oversampling; :attr:`draws` reads it;
+    :mod:`medirl.sampling`). Set in ``base`` so that every variant and the ``cv_sampled``
+    baseline share one sampler."""
+    reduction: str = "none"
+    """How the draws become the K forecasts: ``none`` (the first K draws, raw rollouts),
+    ``kmeans`` or ``farthest`` (K - 1 representatives of the endpoints plus the
+    deterministic forecast; :mod:`medirl.sampling`)."""
+
     def __post_init__(self) -> None:
         _at_least(self, n_samples=1)
         check(self.timing in TIMINGS, "timing", f"allowed {list(TIMINGS)}, got {self.timing!r}")
+        check(self.oversample is None or self.oversample >= self.n_samples, "oversample",
+              f"must be >= n_samples ({self.n_samples}), got {self.oversample}")
+        check(self.reduction in REDUCTIONS, "reduction", f"allowed {list(REDUCTIONS)}, got {self.reduction!r}")
+
+    @property
+    def draws(self) -> int:
+        """Trajectories drawn per window: ``oversample``, or ``n_samples`` when it is None."""
+        return self.n_samples if self.oversample is None else self.oversample
 
     @classmethod
     def from_dict(cls, d: dict, where: str = "predict") -> "PredictConfig":

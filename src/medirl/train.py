@@ -47,6 +47,7 @@ from medirl.settings import FeatureConfig, TrainConfig
 from medirl.variant import Variant
 
 if TYPE_CHECKING:
+    from medirl.scene import SceneMaps
     from medirl.data.windows import Windows
 
 __all__ = ["TrainResult", "train_variant", "save_checkpoint", "load_checkpoint",
@@ -71,7 +72,7 @@ class TrainResult:
 
 
 def prepare_inputs(net: RewardNet, windows: "Windows", lattice: Lattice, geometry: Geometry,
-                   cfg: FeatureConfig) -> torch.Tensor:
+                   cfg: FeatureConfig, scene_maps: "SceneMaps | None" = None) -> torch.Tensor:
     """Raw (un-normalised) network inputs ``net.reduce(features)`` for all windows, on the CPU.
 
     Features are computed chunk by chunk so the full ``(N, S, C)`` map of a large
@@ -79,7 +80,7 @@ def prepare_inputs(net: RewardNet, windows: "Windows", lattice: Lattice, geometr
     """
     parts = []
     for rows, part in windows.chunks(FEATURE_CHUNK):
-        features, _ = compute_features(part, lattice, geometry.take(rows), cfg)
+        features, _ = compute_features(part, lattice, geometry.take(rows), cfg, scene_maps=scene_maps)
         with torch.no_grad():
             parts.append(net.reduce(torch.from_numpy(features).to(net.feature_mean.device)).cpu())
     return torch.cat(parts)
@@ -92,14 +93,14 @@ def _channel_stats(reduced: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
 
 
 def _demonstrations(net: RewardNet, windows: "Windows", lattice: Lattice, variant: Variant, device: torch.device,
-                    fit_normalisation: bool = False) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+                    scene_maps: "SceneMaps | None", fit_normalisation: bool = False) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """Normalised network inputs and the projected expert path (states, actions) of a window set, on ``device``.
 
     The set's geometry is computed once and serves both. ``fit_normalisation``: first set
     the network's channel statistics from these windows (the training set does).
     """
     geometry = window_geometry(windows, variant.lattice)
-    reduced = prepare_inputs(net, windows, lattice, geometry, variant.features)
+    reduced = prepare_inputs(net, windows, lattice, geometry, variant.features, scene_maps)
     if fit_normalisation:
         net.set_normalisation(*(t.to(device) for t in _channel_stats(reduced)))
     states, actions = expert_states(windows, lattice, geometry)
@@ -110,7 +111,8 @@ def batch_loss(net: RewardNet, encoded: torch.Tensor, states: torch.Tensor, acti
                next_state: torch.Tensor, start_index: int, cfg: TrainConfig) -> torch.Tensor:
     """Mean objective over a batch (module docstring); ``states`` (B, H+1), ``actions`` (B, H)."""
     reward = net.reward_from_encoded(encoded)
-    log_policy = soft_value_iteration(reward, next_state, HORIZON, cfg.gamma)  # (B, H, S, A)
+    log_policy = soft_value_iteration(reward, next_state, HORIZON, cfg.gamma,
+                                      net.action_reward_from_encoded(encoded))  # (B, H, S, A)
     batch = torch.arange(len(states), device=states.device)[:, None]
     if cfg.loss == "maxent":
         steps = torch.arange(HORIZON, device=states.device)[None, :]
@@ -151,8 +153,10 @@ def _train_epoch(net: RewardNet, optimiser: torch.optim.Optimizer, data: tuple[t
 
 
 def train_variant(train: "Windows", val: "Windows", variant: Variant, seed: int, device: torch.device,
-                  progress: Callable[[str], None] = print) -> TrainResult:
+                  progress: Callable[[str], None] = print, scene_maps: "SceneMaps | None" = None) -> TrainResult:
     """Train ``variant``'s reward network on ``train``, early-stopping on ``val``.
+
+    ``scene_maps`` (:func:`medirl.scene.load_scene_maps`) feeds the ``scene`` channels.
 
     Returns the best-validation weights (training loss decides when ``val`` is empty),
     the metadata for ``model.json`` and the per-epoch history.
@@ -167,11 +171,11 @@ def train_variant(train: "Windows", val: "Windows", variant: Variant, seed: int,
     names = channel_names(variant.features)
     with torch.random.fork_rng(devices=[]):
         torch.manual_seed(seed)
-        net = build_reward_net(variant.model, len(names), lattice.coords)
+        net = build_reward_net(variant.model, len(names), lattice.coords, len(lattice.actions))
     net.to(device)
-    train_data = _demonstrations(net, train, lattice, variant, device, fit_normalisation=True)
+    train_data = _demonstrations(net, train, lattice, variant, device, scene_maps, fit_normalisation=True)
     has_val = len(val) > 0
-    val_data = _demonstrations(net, val, lattice, variant, device) if has_val else None
+    val_data = _demonstrations(net, val, lattice, variant, device, scene_maps) if has_val else None
     next_state = lattice.next_state.to(device)
     # The fused kernel is ~4x faster than the per-tensor loop on a 12 M-parameter net
     # (the paper-width layers) and is elementwise, hence just as deterministic.
@@ -235,7 +239,7 @@ def load_checkpoint(pt_path: str | Path, json_path: str | Path, device: torch.de
     if lattice.n_states != metadata["n_states"]:
         raise ValueError(f"{json_path}: n_states {metadata['n_states']} does not match the lattice "
                          f"of its variant ({lattice.n_states})")
-    net = build_reward_net(variant.model, len(metadata["channel_names"]), lattice.coords)
+    net = build_reward_net(variant.model, len(metadata["channel_names"]), lattice.coords, len(lattice.actions))
     state_dict = torch.load(pt_path, map_location="cpu", weights_only=True)
     net.load_state_dict(state_dict)
     return net.to(device).eval(), variant, metadata
