@@ -23,7 +23,7 @@ def test_run_paths_format_and_parse_back():
     assert RunKey.from_eval_csv("/any/root/" + RUN.eval_csv()) == RUN
     assert RunKey.from_train_file(RUN.train_dir() + "/losses.csv", "losses.csv") == RUN
     assert RUN.as_dict() == dict(zip(RUN_FIELDS, ("eth_ucy", "zara1", "tiny", "no_discount", 3)))
-    assert RUN.cell == Cell("eth_ucy", "zara1", "tiny", 3) and RUN.cell.run("no_discount") == RUN
+    assert Cell("eth_ucy", "zara1", "tiny", 3).run("no_discount") == RUN
 
 
 @pytest.mark.parametrize("path", ["a/b/c/seed1.csv", "r/d/s/sub/m/seed1.txt", "r/d/s/sub/m/seedx.csv",
@@ -69,7 +69,6 @@ def test_quick_study_grid():
     assert study.method_order == variant_order(config["ablations"]) + list(BASELINES)
     assert study.method_order[0] == REFERENCE
     assert study.references == list(REFERENCES) == [REFERENCE, ANCHOR]
-    assert study.methods({"linear", "mse_loss", "unknown", REFERENCE}) == [REFERENCE, "mse_loss", "linear"]
 
 
 def test_variant_order_puts_the_reference_first():

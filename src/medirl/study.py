@@ -158,10 +158,6 @@ class RunKey(_Layout):
     method: str
     seed: int
 
-    @property
-    def cell(self) -> Cell:
-        return Cell(self.dataset, self.split, self.subset, self.seed)
-
     def as_dict(self) -> dict[str, Any]:
         """``{dataset, split, subset, method, seed}``."""
         return asdict(self)
@@ -325,8 +321,3 @@ class Study:
         """Of :data:`REFERENCES`, those with runs in this study."""
         present = set(self.run_variants) | set(self.baselines)
         return [r for r in REFERENCES if r in present]
-
-    def methods(self, present: Iterable[str]) -> list[str]:
-        """The methods of :attr:`method_order` that are in ``present`` (e.g. those with results)."""
-        present = set(present)
-        return [m for m in self.method_order if m in present]
