@@ -50,6 +50,7 @@ from medirl.mdp import soft_value_iteration, state_visitation
 from medirl.mdp_reference import (plain_soft_value_iteration, plain_state_visitation, soft_value_iteration_loops,
                                   state_visitation_loops)
 from medirl.model import build_reward_net
+from medirl.optim import FusedAdam
 from medirl.settings import FeatureConfig, LatticeConfig, ModelConfig, TrainConfig
 from medirl.train import batch_loss
 
@@ -178,7 +179,7 @@ def _training_throughput(cfg: BenchConfig, generator: torch.Generator) -> dict[s
     with torch.no_grad():
         encoded = net.normalise(net.reduce(features))
     states, actions = _random_expert_paths(lattice.next_state, lattice.start_index, cfg.train_batch, generator)
-    optimiser = torch.optim.Adam(net.parameters(), lr=1e-3, fused=True)
+    optimiser = FusedAdam(net.parameters(), lr=1e-3)
     result = {
         "train_states": lattice.n_states,
         "train_parameters": sum(p.numel() for p in net.parameters()),
@@ -190,7 +191,7 @@ def _training_throughput(cfg: BenchConfig, generator: torch.Generator) -> dict[s
         def steps() -> None:
             for _ in range(cfg.train_steps):
                 loss = batch_loss(net, encoded, states, actions, lattice.next_state, lattice.start_index, train_cfg)
-                optimiser.zero_grad(set_to_none=True)
+                optimiser.zero_grad()
                 loss.backward()
                 optimiser.step()
 

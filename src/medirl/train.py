@@ -43,6 +43,7 @@ from medirl.fileio import atomic_write
 from medirl.lattice import HORIZON, Geometry, Lattice, build_lattice, expert_states, window_geometry
 from medirl.mdp import soft_value_iteration, state_visitation
 from medirl.model import RewardNet, build_reward_net
+from medirl.optim import FusedAdam
 from medirl.settings import FeatureConfig, TrainConfig
 from medirl.variant import Variant
 
@@ -65,7 +66,8 @@ class TrainResult:
     state_dict: dict[str, torch.Tensor]
     """Best weights (and normalisation buffers), on the CPU."""
     metadata: dict
-    """JSON-able: variant, channel_names, n_states, seed, epochs_run, best_epoch, train_seconds, ..."""
+    """JSON-able: variant, channel_names, n_states, seed, epochs_run, best_epoch, train_seconds,
+    epoch_seconds (wall seconds of each epoch: its training pass and validation loss), ..."""
     history: list[dict]
     """One row per epoch: ``epoch`` (1-based), ``train_loss``, ``val_loss``."""
 
@@ -134,7 +136,7 @@ def _evaluate(net: RewardNet, encoded: torch.Tensor, states: torch.Tensor, actio
     return total / len(encoded)
 
 
-def _train_epoch(net: RewardNet, optimiser: torch.optim.Optimizer, data: tuple[torch.Tensor, ...],
+def _train_epoch(net: RewardNet, optimiser: FusedAdam, data: tuple[torch.Tensor, ...],
                  order: torch.Tensor, next_state: torch.Tensor, start_index: int, cfg: TrainConfig) -> float:
     """One pass over the shuffled training windows in mini-batches; returns the window-weighted mean loss."""
     encoded, states, actions = data
@@ -143,7 +145,7 @@ def _train_epoch(net: RewardNet, optimiser: torch.optim.Optimizer, data: tuple[t
     for lo in range(0, len(order), cfg.batch_size):
         idx = order[lo:lo + cfg.batch_size]
         loss = batch_loss(net, encoded[idx], states[idx], actions[idx], next_state, start_index, cfg)
-        optimiser.zero_grad(set_to_none=True)
+        optimiser.zero_grad()
         loss.backward()
         optimiser.step()
         total += float(loss.detach()) * len(idx)
@@ -174,10 +176,12 @@ def train_variant(train: "Windows", val: "Windows", variant: Variant, seed: int,
     val_data = _demonstrations(net, val, lattice, variant, device) if has_val else None
     next_state = lattice.next_state.to(device)
     # The fused kernel is ~4x faster than the per-tensor loop on a 12 M-parameter net
-    # (the paper-width layers) and is elementwise, hence just as deterministic.
-    optimiser = torch.optim.Adam(net.parameters(), lr=cfg.learning_rate, weight_decay=cfg.weight_decay, fused=True)
+    # (the paper-width layers) and is elementwise, hence just as deterministic;
+    # FusedAdam runs it without torch.optim's 1.3 s compiler-stack import (medirl.optim).
+    optimiser = FusedAdam(net.parameters(), lr=cfg.learning_rate, weight_decay=cfg.weight_decay)
     generator = torch.Generator().manual_seed(seed)
     history: list[dict] = []
+    epoch_seconds: list[float] = []
     best = (math.inf, 0, copy.deepcopy(net.state_dict()))
     for epoch in range(1, cfg.epochs + 1):
         epoch_start = time.perf_counter()
@@ -191,8 +195,9 @@ def train_variant(train: "Windows", val: "Windows", variant: Variant, seed: int,
             raise FloatingPointError(f"train_variant: non-finite loss at epoch {epoch} ({monitored})")
         if monitored < best[0]:
             best = (monitored, epoch, copy.deepcopy(net.state_dict()))
+        epoch_seconds.append(time.perf_counter() - epoch_start)
         progress(f"epoch {epoch}/{cfg.epochs} train_loss {train_loss:.4f} val_loss {val_loss:.4f} "
-                 f"best_epoch {best[1]} ({time.perf_counter() - epoch_start:.1f} s)")
+                 f"best_epoch {best[1]} ({epoch_seconds[-1]:.1f} s)")
         if epoch - best[1] >= cfg.patience:
             progress(f"early stop: no lower {'validation' if has_val else 'training'} loss for {cfg.patience} epochs")
             break
@@ -210,6 +215,7 @@ def train_variant(train: "Windows", val: "Windows", variant: Variant, seed: int,
         "n_train": len(train),
         "n_val": len(val),
         "train_seconds": time.perf_counter() - started,
+        "epoch_seconds": epoch_seconds,
         "torch_version": torch.__version__,
         "device": str(device),
     }
