@@ -42,6 +42,10 @@ base:
   epochs: 50                   # the paper's 50, with early stopping on the validation loss
   patience: 3                  # (the best epoch is typically 2-3 at these sizes)
   n_samples: 20                # sampled forecasts for best-of-20
+  # One best-of-K sampler for every variant and the cv_sampled baseline (medirl.sampling):
+  # 200 draws per window, reduced to the deterministic forecast + 19 K-means representatives.
+  oversample: 200
+  reduction: kmeans
   gamma: 0.9                   # discount of soft value iteration (no_discount sets 1.0)
 
 # Ablations: name -> overrides of base.  Exactly these variants run.  Adding an
@@ -53,6 +57,26 @@ ablations:
   no_discount: {gamma: 1.0}                    # (3) no discounting in soft value iteration
   leaky_relu: {activation: leaky_relu}         # (4) Leaky ReLU instead of ReLU
   mse_loss: {loss: mse}                        # (5) mean-squared error instead of MaxEnt
+  # This project's extension (not the paper's model; reported beside it): a lattice with
+  # several step lengths (half-step cells, moves of up to 1.5 x the observed step, so
+  # speeding up, slowing down and stopping are moves), a learned reward per move, the
+  # scene's walkable area and the speed history as features, a per-cell reward net
+  # (shared weights: less overfitting than the dense net), the exact path likelihood
+  # (gamma 1), and the deterministic forecast timed by the policy's expected distance.
+  extended:
+    cell_scale: 0.5
+    forward_moves: 3
+    side_moves: 2
+    cells_forward: 36
+    cells_side: 10
+    min_cell_size: 0.05
+    architecture: cellwise
+    hidden_sizes: [64, 32]
+    action_reward: true
+    channels: [coords, sam, motion, history, scene]
+    gamma: 1.0
+    timing: expected_arc
+    epochs: 20
 
 # Statistics of results/tables/summary.csv (medirl.stats.StatsConfig; defaults when empty).
 stats: {}

@@ -111,6 +111,79 @@ datasets:
       univ: {kind: leave_out, test_scenes: [students001, students003]}
       zara1: {kind: leave_out, test_scenes: [crowds_zara01]}
       zara2: {kind: leave_out, test_scenes: [crowds_zara02]}
+    # Walkable-area masks and homographies of the five benchmark scenes (scene channels,
+    # medirl.scene), fetched and verified like the trajectories. Masks: Neural Social
+    # Physics (BSD-2-style notice of the University of Leeds, kept in masks/README);
+    # homographies and reference frames: OpenTraj (MIT) and TrajCoordAE.
+    scene_context:
+      root: eth_ucy_scenes
+      files:
+        - path: masks/README_Neural-Social-Physics.md
+          url: https://raw.githubusercontent.com/realcrane/Human-Trajectory-Prediction-via-Neural-Social-Physics/8e94386dd47af3ea63d36944380d6574d4d8a147/README.md
+          sha256: 4c96d310900c00f19f995521b65f3b55ff03ed85615d2f22319539e4b8931c40
+        - path: masks/eth.png
+          url: https://raw.githubusercontent.com/realcrane/Human-Trajectory-Prediction-via-Neural-Social-Physics/8e94386dd47af3ea63d36944380d6574d4d8a147/data/ETH/eth/oracle.png
+          sha256: b9f19289e6c2ad9180ca082dd53a6589ece8c7d5ce3d162accdaaa12a43035a9
+        - path: masks/hotel.png
+          url: https://raw.githubusercontent.com/realcrane/Human-Trajectory-Prediction-via-Neural-Social-Physics/8e94386dd47af3ea63d36944380d6574d4d8a147/data/ETH/hotel/oracle.png
+          sha256: ffc48bbbff1a1ead1e4bb050b15e365b163fe111362d9236ec67184b15dbdada
+        - path: masks/univ.png
+          url: https://raw.githubusercontent.com/realcrane/Human-Trajectory-Prediction-via-Neural-Social-Physics/8e94386dd47af3ea63d36944380d6574d4d8a147/data/UCY/univ/oracle.png
+          sha256: 30b76b164ae3c00e3a90948230e2df7aea97a27783580adb5163c8c230e6dc5e
+        - path: masks/zara1.png
+          url: https://raw.githubusercontent.com/realcrane/Human-Trajectory-Prediction-via-Neural-Social-Physics/8e94386dd47af3ea63d36944380d6574d4d8a147/data/UCY/zara1/oracle.png
+          sha256: 2b69405f54e858efb6558190b7c1571eb848ff7be2b9bba9eadf2d5f24701c72
+        - path: masks/zara2.png
+          url: https://raw.githubusercontent.com/realcrane/Human-Trajectory-Prediction-via-Neural-Social-Physics/8e94386dd47af3ea63d36944380d6574d4d8a147/data/UCY/zara2/oracle.png
+          sha256: 40c0103f40ea5e2240b51da08c5f1077e6ecc5477103f95fa2f776b1a28822fa
+        - path: homography/eth.txt
+          url: https://raw.githubusercontent.com/crowdbotp/OpenTraj/97ec1d5e1b579f26febeaa9083705952deac338a/datasets/ETH/seq_eth/H.txt
+          sha256: b6b116c0e1ff9d2b26019d7a43341d6f2518163f6c74545f55a10fd66d523020
+        - path: homography/hotel.txt
+          url: https://raw.githubusercontent.com/crowdbotp/OpenTraj/97ec1d5e1b579f26febeaa9083705952deac338a/datasets/ETH/seq_hotel/H.txt
+          sha256: b62940ea5f69c89990673f91f88724937ed41387a39d8d68ad5bbc6d5ee5c8b7
+        - path: homography/zara1.txt
+          url: https://raw.githubusercontent.com/ycchen218/TrajCoordAE/a47abffa5247a255535dd309629c2a33410ff4a2/data/eth_ucy/zara1_H.txt
+          sha256: e7d80505e070739d0ddca640fefd88e983373d11321f2621066c364efdd03a7c
+        - path: homography/zara2.txt
+          url: https://raw.githubusercontent.com/ycchen218/TrajCoordAE/a47abffa5247a255535dd309629c2a33410ff4a2/data/eth_ucy/zara2_H.txt
+          sha256: 09be19bdec31149c78ae0a78ad290c00cd796b3047a65d02e9697dea45b2ac41
+        - path: homography/univ.txt
+          url: https://raw.githubusercontent.com/ycchen218/TrajCoordAE/a47abffa5247a255535dd309629c2a33410ff4a2/data/eth_ucy/students003_H.txt
+          sha256: 9fa453ae62d0b3b5e84fb147004c78f3219a9f201ed62acc46c99b7c00fd09b8
+        - path: reference/LICENSE_OpenTraj.txt
+          url: https://raw.githubusercontent.com/crowdbotp/OpenTraj/97ec1d5e1b579f26febeaa9083705952deac338a/LICENSE
+          sha256: 58b818c2b9857b7409b2ae049ed44fc08a9dca1c27409f20f515da3f16265dea
+        - path: reference/eth.png
+          url: https://raw.githubusercontent.com/crowdbotp/OpenTraj/97ec1d5e1b579f26febeaa9083705952deac338a/datasets/ETH/seq_eth/reference.png
+          sha256: e668dd532dfb77acc49699fac2cbe13bd6ac8f97b27bbad3a21e137a9f3327d5
+        - path: reference/hotel.png
+          url: https://raw.githubusercontent.com/crowdbotp/OpenTraj/97ec1d5e1b579f26febeaa9083705952deac338a/datasets/ETH/seq_hotel/reference.png
+          sha256: 4ba7e0b4616dd6a8d7afdafd1b7e73bc4958a45696a6aa475f789d042d733684
+        - path: reference/univ.png
+          url: https://raw.githubusercontent.com/crowdbotp/OpenTraj/97ec1d5e1b579f26febeaa9083705952deac338a/datasets/UCY/students03/reference.png
+          sha256: 53986e97a375d2d51531f2efe3c3d275fd60a44624698b2e6fe0cdc24e61f99f
+        - path: reference/zara1.png
+          url: https://raw.githubusercontent.com/crowdbotp/OpenTraj/97ec1d5e1b579f26febeaa9083705952deac338a/datasets/UCY/zara01/reference.png
+          sha256: 072154f4b57dde61c59c42019fd199380622b520e9824cb5b6566587a27b9394
+        - path: reference/zara2.png
+          url: https://raw.githubusercontent.com/crowdbotp/OpenTraj/97ec1d5e1b579f26febeaa9083705952deac338a/datasets/UCY/zara02/reference.png
+          sha256: 4da7849a82acc40f0c288b903054d020735c14ce720c36c2c26bc2a4ef1f41c5
+      maps:
+        eth: {mask: masks/eth.png, homography: homography/eth.txt, pixel_order: row_col, reference: reference/eth.png}
+        hotel: {mask: masks/hotel.png, homography: homography/hotel.txt, pixel_order: row_col, reference: reference/hotel.png}
+        univ: {mask: masks/univ.png, homography: homography/univ.txt, pixel_order: col_row, reference: reference/univ.png}
+        zara1: {mask: masks/zara1.png, homography: homography/zara1.txt, pixel_order: col_row, reference: reference/zara1.png}
+        zara2: {mask: masks/zara2.png, homography: homography/zara2.txt, pixel_order: col_row, reference: reference/zara2.png}
+      scene_of:  # SGAN file -> map (shared/data/README: zara03 lands 0.989 on zara2's mask; uni_examples is another view)
+        biwi_eth: eth
+        biwi_hotel: hotel
+        students001: univ
+        students003: univ
+        crowds_zara01: zara1
+        crowds_zara02: zara2
+        crowds_zara03: zara2
+        uni_examples: null
   thor_magni:
     description: >-
       THÖR-MAGNI Scenario 5 (Schreiter et al., IJRR 2024, doi:10.1177/02783649241274794),

@@ -22,9 +22,11 @@ base:
   epochs: 2
   patience: 1
   batch_size: 8
+  oversample: 40
 
 ablations:
   no_hidden_layer: {hidden_sizes: [64]}   # the ablation's point at quick width: one layer
+  extended: {epochs: 2, cells_forward: 24, cells_side: 6, hidden_sizes: [16]}   # a smaller lattice for seconds-long jobs
 
 stats:
   n_boot: 200

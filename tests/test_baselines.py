@@ -8,7 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from medirl.baselines import constant_velocity, linear_fit
+from factories import make_windows
+from medirl.baselines import constant_velocity, cv_sampled, fit_cv_noise, linear_fit
 from medirl.study import BASELINES
 
 
@@ -50,6 +51,46 @@ def test_linear_fit_matches_polyfit(obs):
 
 
 def test_registry_and_shape_errors():
-    assert {name: b.forecast for name, b in BASELINES.items()} == {"cv": constant_velocity, "linear": linear_fit}
+    assert {name: b.forecast for name, b in BASELINES.items()} == {
+        "cv": constant_velocity, "linear": linear_fit, "cv_sampled": constant_velocity}
+    assert [name for name, b in BASELINES.items() if b.sample is not None] == ["cv_sampled"]
     with pytest.raises(ValueError, match="obs must be"):
         constant_velocity(np.zeros((8, 2)))
+
+
+def _straight_walkers(rng, n, heading_sd, speed_sd):
+    """Windows walking straight at 1 m/step along +x, whose futures turn by a N(0, heading_sd)
+    angle and change speed by a log-normal(speed_sd) factor: cv_sampled's own model."""
+    obs = np.stack([np.arange(8.0), np.zeros(8)], axis=-1)[None].repeat(n, axis=0)
+    theta = rng.normal(0, heading_sd, n)
+    factor = np.exp(rng.normal(0, speed_sd, n))
+    t = np.arange(1, 13)
+    step = np.stack([np.cos(theta), np.sin(theta)], axis=-1) * factor[:, None]
+    fut = obs[:, -1, None, :] + t[None, :, None] * step[:, None, :]
+    return obs, fut
+
+
+def test_fit_cv_noise_recovers_the_generating_noise_levels():
+    obs, fut = _straight_walkers(np.random.default_rng(0), 4000, np.deg2rad(15), 0.25)
+    noise = fit_cv_noise(obs, fut)
+    assert np.rad2deg(noise.heading_sd) == pytest.approx(15, rel=0.05)
+    assert noise.speed_sd == pytest.approx(0.25, rel=0.05)
+    with pytest.raises(ValueError, match="moving training windows"):
+        fit_cv_noise(np.zeros((3, 8, 2)), np.zeros((3, 12, 2)))
+
+
+def test_cv_sampled_is_fitted_on_the_training_windows_only_and_seeded():
+    rng = np.random.default_rng(1)
+    calm = make_windows(list(np.concatenate(_straight_walkers(rng, 300, np.deg2rad(5), 0.05), axis=1)))
+    wild = make_windows(list(np.concatenate(_straight_walkers(rng, 300, np.deg2rad(40), 0.5), axis=1)))
+    samples, noise = cv_sampled(calm, wild, n_samples=5, draws=50, reduction="kmeans", seed=3)
+    assert samples.shape == (300, 5, 12, 2)
+    # The noise comes from the training set (calm), whatever the test set (wild) looks like.
+    assert noise == fit_cv_noise(calm.obs, calm.fut)
+    assert np.rad2deg(noise.heading_sd) < 8
+    again, _ = cv_sampled(calm, wild, n_samples=5, draws=50, reduction="kmeans", seed=3)
+    np.testing.assert_array_equal(samples, again)
+    other, _ = cv_sampled(calm, wild, n_samples=5, draws=50, reduction="kmeans", seed=4)
+    assert not np.array_equal(samples, other)
+    # The first of the K is the deterministic forecast: constant velocity.
+    np.testing.assert_allclose(samples[:, 0], constant_velocity(wild.obs))

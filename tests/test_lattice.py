@@ -94,3 +94,61 @@ def test_geometry_take_and_window_chunks_line_up():
     with pytest.raises(ValueError, match="size must be >= 1"):
         next(w.chunks(0))
 
+
+
+def test_speed_lattice_moves_transitions_and_maxent_paths_by_enumeration():
+    """Several step lengths (forward_moves, side_moves): the move set, its transitions, and the
+    MaxEnt path distribution with move rewards against brute-force enumeration (gamma = 1)."""
+    import itertools
+    import math
+
+    import torch
+
+    from medirl.lattice import lattice_actions
+    from medirl.mdp import soft_value_iteration, state_distribution_per_step
+    from medirl.settings import LatticeConfig
+
+    cfg = LatticeConfig(cells_forward=5, cells_back=1, cells_side=2, cell_scale=0.5, forward_moves=3, side_moves=2)
+    moves = lattice_actions(cfg)
+    assert len(moves) == 5 * 5 and len({tuple(m) for m in moves}) == 25
+    np.testing.assert_array_equal(moves[:9], ACTIONS)  # the king moves keep their indices
+    lattice = build_lattice(cfg)
+    table = lattice.next_state.numpy()
+    for s, cell in enumerate(lattice.coords):
+        for a, move in enumerate(moves):
+            target = lattice.index_of(cell + move)
+            assert table[s, a] == target
+    # Each move is a shift: distinct states go to distinct successors (predecessor gather applies).
+    for a in range(len(moves)):
+        successors = table[:, a][table[:, a] >= 0]
+        assert len(successors) == len(set(successors))
+    # SAM time: steps at the observed speed (2 cells per step at cell_scale 0.5).
+    i = lattice.index_of(np.array([4, 0]))
+    assert lattice.steps_to_reach[i] == 2
+
+    rng = np.random.default_rng(0)
+    reward = rng.normal(size=lattice.n_states)
+    move_reward = rng.normal(size=len(moves))
+    horizon = 2
+    log_policy = soft_value_iteration(torch.tensor(reward), lattice.next_state, horizon, 1.0, torch.tensor(move_reward))
+    start = lattice.start_index
+    paths = []
+    for actions in itertools.product(range(len(moves)), repeat=horizon):
+        states = [start]
+        for a in actions:
+            states.append(int(table[states[-1], a]))
+            if states[-1] < 0:
+                break
+        else:
+            paths.append((actions, states, sum(reward[s] for s in states) + sum(move_reward[a] for a in actions)))
+    z = sum(math.exp(score) for *_, score in paths)
+    expected = np.zeros((horizon + 1, lattice.n_states))
+    for actions, states, score in paths:
+        p = math.exp(score) / z
+        assert math.exp(sum(float(log_policy[t, states[t], a]) for t, a in enumerate(actions))) == pytest.approx(p)
+        for t, s in enumerate(states):
+            expected[t, s] += p
+    one_hot = torch.zeros(lattice.n_states, dtype=torch.float64)
+    one_hot[start] = 1.0
+    steps = state_distribution_per_step(log_policy, lattice.next_state, one_hot)
+    np.testing.assert_allclose(steps.numpy(), expected, rtol=1e-9, atol=1e-12)

@@ -7,8 +7,12 @@ names (and the list of baselines a study runs) are :data:`medirl.study.BASELINES
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from medirl.data.windows import Windows
 
 
 def constant_velocity(obs: np.ndarray, horizon: int = 12) -> np.ndarray:
@@ -112,3 +116,22 @@ def cv_sampled_draws(obs: np.ndarray, noise: CVNoise, n_draws: int, seed: int, h
     velocity = np.stack([cos * v[:, None, 0] - sin * v[:, None, 1], sin * v[:, None, 0] + cos * v[:, None, 1]], axis=-1)
     t = np.arange(1, horizon + 1, dtype=np.float64)
     return xy[:, -1, None, None, :] + t[None, None, :, None] * velocity[:, :, None, :]
+
+
+def cv_sampled(train: "Windows", test: "Windows", n_samples: int, draws: int, reduction: str,
+               seed: int) -> tuple[np.ndarray, CVNoise]:
+    """Best-of-K samples ``(N, n_samples, H, 2)`` of the stochastic constant-velocity baseline.
+
+    The noise levels are fitted on ``train`` only (:func:`fit_cv_noise`); ``draws`` noisy CV
+    trajectories per test window go through the same reduction as the MEDIRL variants'
+    rollouts (:func:`medirl.sampling.reduce_samples`, with constant velocity as the
+    deterministic forecast), so a best-of-K comparison compares models, not samplers.
+    """
+    # Imported here, not at the top: medirl.study imports this module to build the DAG and
+    # must not pay for torch (which medirl.sampling uses) on every Snakemake start.
+    from medirl.sampling import reduce_samples
+
+    noise = fit_cv_noise(train.obs, train.fut)
+    horizon = test.fut.shape[1]
+    trajectories = cv_sampled_draws(test.obs, noise, draws, seed, horizon)
+    return reduce_samples(trajectories, constant_velocity(test.obs, horizon), n_samples, reduction), noise

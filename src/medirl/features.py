@@ -213,20 +213,17 @@ def compute_features(windows: "Windows", lattice: Lattice, geometry: Geometry, c
     so no future information can leak into the reward. Computed in chunks of
     ``chunk_size`` windows to bound the ``(windows × neighbours × states)`` temporaries.
 
-    ``scene_maps`` (scene -> map or None; :func:`medirl.scene.load_scene_maps`) is needed by
-    the ``scene`` channels only.
+    ``scene_maps`` (scene -> map or None; :func:`medirl.scene.load_scene_maps`) feeds the
+    ``scene`` channels; None (a dataset without a ``scene_context``) makes every window's
+    scene "unknown" (all three channels 0), which the job scripts report in their logs.
 
     Raises:
-        ValueError: when ``coords`` with ``z`` is requested on windows without height, or
-        ``scene`` without ``scene_maps``.
+        ValueError: when ``coords`` with ``z`` is requested on windows without height.
     """
     wants_z = "coords" in cfg.channels and "z" in cfg.state_dims
     if wants_z and not windows.has_z:
         raise ValueError("features.state_dims contains 'z' but these windows have no height (has_z is false); "
                          "use state_dims [x, y] for this dataset")
-    if "scene" in cfg.channels and scene_maps is None:
-        raise ValueError("features.channels contains 'scene' but no scene maps were given: the dataset "
-                         "needs a scene_maps entry (config/datasets.yaml)")
     if len(geometry) != len(windows):
         raise ValueError(f"compute_features: geometry of {len(geometry)} windows for {len(windows)} windows")
     names = channel_names(cfg)
@@ -248,7 +245,8 @@ def compute_features(windows: "Windows", lattice: Lattice, geometry: Geometry, c
                 blocks.append(_motion(part, lattice, geo))
             elif group == "scene":
                 world = geo.to_world(np.broadcast_to(lattice.coords.astype(np.float64), (len(part), lattice.n_states, 2)))
-                blocks.append(scene_channels(world, part.scene, scene_maps))
+                blocks.append(scene_channels(world, part.scene, scene_maps) if scene_maps is not None
+                              else np.zeros((len(part), lattice.n_states, len(SCENE_CHANNELS))))
             else:
                 blocks.append(_history(part, lattice, geo))
         out[rows] = np.concatenate(blocks, axis=-1)

@@ -4,7 +4,9 @@ A scene map is a binary walkable mask in a video frame's pixels (value 1 =
 walkable) and a 3 × 3 homography ``H`` from pixels to world metres.  A world
 point ``(x, y)`` of the trajectory files lands on the mask at
 ``p = H^-1 @ [x, y, 1]``, ``p = p[:2] / p[2]``, read as ``(row, col)`` or as
-``(col, row)`` of the mask depending on the source (``SceneMapConfig.pixel_order``;
+``(col, row)`` of the mask depending on the source (``SceneMapConfig.pixel_order`` in
+:mod:`medirl.data.config`; the maps are part of a dataset's config entry,
+``scene_context``, fetched and checksum-verified like its trajectories;
 ``/work/shared/data/README.md``, "eth_ucy_scenes": eth and hotel give
 ``(row, col)``, zara1, zara2 and univ give ``(col, row)``).
 
@@ -32,36 +34,13 @@ from typing import Mapping, Optional
 
 import numpy as np
 
-from medirl.configuration import check, parse_config
+from medirl.data.config import DatasetConfig, SceneMapConfig
 
-__all__ = ["SceneMaps", "PIXEL_ORDERS", "DISTANCE_CAP", "SCENE_CHANNELS", "SceneMapConfig", "SceneMap", "load_scene_map",
+__all__ = ["SceneMaps", "DISTANCE_CAP", "SCENE_CHANNELS", "SceneMap", "load_scene_map", "load_scene_maps",
            "scene_channels", "walkable_fraction"]
-
-PIXEL_ORDERS = ("row_col", "col_row")
 DISTANCE_CAP = 3.0
 """Metres to which the signed boundary distance is clipped (farther walls do not steer a 4.8 s walk)."""
 SCENE_CHANNELS = ("scene_walkable", "scene_distance", "scene_known")
-
-
-@dataclass(frozen=True)
-class SceneMapConfig:
-    """One scene's map files (paths relative to the dataset root, fetched like its trajectories)."""
-
-    mask: str
-    """8-bit grey PNG, value 1 (or any non-zero) = walkable, 0 = not walkable."""
-    homography: str
-    """Text file with the 3 × 3 pixel -> world matrix (whitespace-separated rows)."""
-    pixel_order: str
-    """How ``H^-1 @ [x, y, 1]`` reads on the mask: ``row_col`` or ``col_row``."""
-    reference: str | None = None
-    """Optional RGB frame of the scene, for figures (its pixel size may differ from the mask's)."""
-
-    def __post_init__(self) -> None:
-        check(self.pixel_order in PIXEL_ORDERS, "pixel_order", f"allowed {list(PIXEL_ORDERS)}, got {self.pixel_order!r}")
-
-    @classmethod
-    def from_dict(cls, d: dict, where: str = "scene_map") -> "SceneMapConfig":
-        return parse_config(cls, d, where)
 
 
 @dataclass(frozen=True)
@@ -182,3 +161,15 @@ def scene_channels(world_xy: np.ndarray, scenes: np.ndarray, maps: Mapping[str, 
 
 SceneMaps = Mapping[str, Optional[SceneMap]]
 """Scene (trajectory file stem) -> its map, or None for a scene without one."""
+
+
+def load_scene_maps(dataset: DatasetConfig, data_dir: str | Path) -> SceneMaps | None:
+    """Every scene of ``dataset`` -> its loaded map (None where it has none); None when the
+    dataset has no ``scene_context``. Each map is read once however many scenes share it."""
+    context = dataset.scene_context
+    if context is None:
+        return None
+    root = Path(data_dir) / context.root
+    loaded = {name: load_scene_map(cfg, root) for name, cfg in context.maps.items()
+              if name in set(context.scene_of.values())}
+    return {scene: (None if name is None else loaded[name]) for scene, name in context.scene_of.items()}

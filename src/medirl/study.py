@@ -47,7 +47,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
-from medirl.baselines import constant_velocity, linear_fit
+from medirl.baselines import constant_velocity, cv_sampled, linear_fit
 from medirl.data.config import DatasetConfig, load_datasets
 from medirl.variant import Variant, not_applicable_reason, resolve_variant
 
@@ -70,11 +70,15 @@ class Baseline:
     """``forecast(obs (N, T_obs, D), horizon) -> (N, horizon, 2)`` world metres (:mod:`medirl.baselines`)."""
     label: str
     """Display name in the report."""
+    sample: Callable | None = None
+    """Best-of-K samples ``sample(train, test, n_samples, draws, reduction, seed) -> (samples, fitted)``
+    (fitted on the training windows; the shared sampler's settings), or None for a deterministic baseline."""
 
 
 BASELINES: Mapping[str, Baseline] = MappingProxyType({
     ANCHOR: Baseline(constant_velocity, "Constant velocity"),
     "linear": Baseline(linear_fit, "Linear extrapolation"),
+    "cv_sampled": Baseline(constant_velocity, "Stochastic constant velocity", sample=cv_sampled),
 })
 """Baseline method name (the ``{method}`` of its result paths) -> :class:`Baseline`, in report order.
 Adding a baseline is one entry here."""
@@ -255,6 +259,14 @@ class Study:
             variants={name: resolve_variant(base, o, where=f"ablations.{name}") for name, o in ablations.items()},
             settings={name: {**base, **(o or {})} for name, o in ablations.items()},
         )
+
+    @property
+    def sampler(self) -> dict[str, Any]:
+        """The best-of-K sampler of the reference variant (``n_samples``, ``draws``, ``reduction``),
+        which the stochastic baselines share: set it in ``base`` so every variant shares it too."""
+        variant = self.variants.get(self.reference) or next(iter(self.variants.values()))
+        predict = variant.predict
+        return {"n_samples": predict.n_samples, "draws": predict.draws, "reduction": predict.reduction}
 
     # ------------------------------------------------------------------ grid
 

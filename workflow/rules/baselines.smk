@@ -10,6 +10,7 @@ rule baseline:
         **{method: CELL.run(method).eval_csv() for method in STUDY.baselines},
     params:
         subset=subset_sizes,
+        sampler=lambda w: STUDY.sampler,
     log:
         CELL.log("baseline"),
     benchmark:

@@ -25,7 +25,11 @@ def dataset_entry(dataset):
 def dataset_files(dataset):
     """Path -> SHA-256 of a dataset's published files (root-relative, under its root)."""
     entry = config["datasets"][dataset]
-    return {f"{entry['root']}/{f['path']}": f["sha256"] for f in entry["files"]}
+    files = {f"{entry['root']}/{f['path']}": f["sha256"] for f in entry["files"]}
+    context = entry.get("scene_context")
+    if context:  # the scene maps are fetched and verified with the dataset
+        files |= {f"{context['root']}/{f['path']}": f["sha256"] for f in context["files"]}
+    return files
 
 
 def _alternatives(names):

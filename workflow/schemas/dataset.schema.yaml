@@ -29,6 +29,30 @@ properties:
     type: array
     minItems: 1
     items: {type: string, minLength: 1}
+  scene_context:
+    type: object
+    description: walkable-area maps of the scenes (medirl.data.config.SceneContextConfig)
+    additionalProperties: false
+    required: [root, files, maps, scene_of]
+    properties:
+      root: {type: string, minLength: 1, description: folder of the scene files in the data dir and the mirror}
+      files: {$ref: "#/properties/files"}
+      maps:
+        type: object
+        minProperties: 1
+        additionalProperties:
+          type: object
+          additionalProperties: false
+          required: [mask, homography, pixel_order]
+          properties:
+            mask: {type: string, minLength: 1}
+            homography: {type: string, minLength: 1}
+            pixel_order: {enum: [row_col, col_row]}
+            reference: {type: string, minLength: 1}
+      scene_of:
+        type: object
+        description: scene -> map name, or null for a scene without a map
+        additionalProperties: {type: [string, "null"]}
   parts:
     type: object
     minProperties: 1

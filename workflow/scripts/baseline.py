@@ -16,10 +16,18 @@ if "snakemake" not in globals():
     )
 
 with job_logging(snakemake):
-    test = subset_draw(snakemake).test
+    data = subset_draw(snakemake)
+    test = data.test
     # Forecasts and metrics are on the ground plane (x, y); z is never forecast.
     obs, fut = test.obs[..., :2], test.fut[..., :2]
+    sampler = snakemake.params.sampler  # the reference variant's: every method shares one sampler
     for method, baseline in BASELINES.items():
-        errors = per_window_errors(baseline.forecast(obs, horizon=fut.shape[1]), fut, window_id=test.window_id)
+        samples = None
+        if baseline.sample is not None:  # fitted on this draw's training windows only
+            samples, fitted = baseline.sample(data.train, test, sampler["n_samples"], sampler["draws"],
+                                              sampler["reduction"], int(snakemake.wildcards.seed))
+            print(f"{method}: fitted on {len(data.train)} training windows: {fitted}")
+        errors = per_window_errors(baseline.forecast(obs, horizon=fut.shape[1]), fut, samples=samples,
+                                   window_id=test.window_id)
         errors.to_csv(snakemake.output[method], index=False)
         print(f"{method}: {len(errors)} windows, ADE {errors['ade'].mean():.3f} m, FDE {errors['fde'].mean():.3f} m")

@@ -19,6 +19,6 @@ with job_logging(snakemake):
     print(f"{dataset.name}: source {mirror or 'public URLs'}")
     checksums = fetch_dataset(dataset, snakemake.params.data_dir, mirror=mirror)
     # sha256sum format, paths relative to the data dir: `sha256sum -c` re-checks it there.
-    lines = [f"{sha}  {dataset.root}/{path}\n" for path, sha in sorted(checksums.items())]
+    lines = [f"{sha}  {path}\n" for path, sha in sorted(checksums.items())]
     Path(snakemake.output.checksums).write_text("".join(lines))
     print(f"{dataset.name}: {len(lines)} file(s) verified")

@@ -158,6 +158,58 @@ class FileEntry:
         object.__setattr__(self, "sha256", self.sha256.lower())  # checksums compare as text
 
 
+PIXEL_ORDERS = ("row_col", "col_row")
+"""How ``H^-1 @ [x, y, 1]`` reads on a scene mask (:mod:`medirl.scene`)."""
+
+
+@dataclass(frozen=True)
+class SceneMapConfig:
+    """One scene's map: files under the scene context's ``root``."""
+
+    mask: str
+    """8-bit grey PNG, non-zero = walkable, 0 = not walkable."""
+    homography: str
+    """Text file with the 3 × 3 pixel -> world matrix (whitespace-separated rows)."""
+    pixel_order: str
+    """How ``H^-1 @ [x, y, 1]`` reads on the mask: ``row_col`` or ``col_row``."""
+    reference: str | None = None
+    """Optional RGB frame of the scene, for figures (its pixel size may differ from the mask's)."""
+
+    def __post_init__(self) -> None:
+        check(self.pixel_order in PIXEL_ORDERS, "pixel_order", f"allowed {list(PIXEL_ORDERS)}, got {self.pixel_order!r}")
+
+    def paths(self) -> dict[str, str]:
+        """Field -> file path of every file this map names."""
+        named = {"mask": self.mask, "homography": self.homography, "reference": self.reference}
+        return {k: v for k, v in named.items() if v is not None}
+
+
+@dataclass(frozen=True)
+class SceneContextConfig:
+    """Scene maps of a dataset (``datasets.<name>.scene_context``): fetched and verified like
+    its trajectories, from their own folder ``root`` of the data dir and the mirror."""
+
+    root: str
+    """Folder of the scene files inside the data dir and inside the mirror."""
+    files: tuple[FileEntry, ...]
+    """Every published scene file (paths relative to ``root``) with URL and SHA-256."""
+    maps: dict[str, SceneMapConfig]
+    """Map name -> its files."""
+    scene_of: dict[str, str | None]
+    """Every scene of the dataset (trajectory file stem) -> its map name, or null for a scene
+    without a map (its windows get the "unknown" scene channels)."""
+
+    def __post_init__(self) -> None:
+        _check_nonempty(self, "root", "files", "maps")
+        paths = {f.path for f in self.files}
+        for name, scene_map in self.maps.items():
+            for field, path in scene_map.paths().items():
+                check(path in paths, f"maps.{name}.{field}", f"file {path!r} is not listed in files")
+        for scene, name in self.scene_of.items():
+            check(name is None or name in self.maps, f"scene_of.{scene}",
+                  f"no map named {name!r} (maps: {sorted(self.maps)})")
+
+
 @dataclass(frozen=True)
 class LeaveOutSplit:
     """``kind: leave_out``: the test scenes' ``test_part`` is the test set; every other
@@ -257,11 +309,18 @@ class DatasetConfig:
     """``sliding``: a sequence counts when more than this many pedestrians are present in all 20 frames."""
     neighbours: Literal["same_time", "thor_recordings"] = "same_time"
     """``same_time``: every other track of the file at the same grid step; ``thor_recordings``: only tracks of the same recording."""
+    scene_context: SceneContextConfig | None = None
+    """Scene maps (walkable area) for the ``scene`` feature channels; None = the dataset has none."""
     description: str = ""
     """Free text (citation, licence)."""
 
     def __post_init__(self) -> None:
         _check_nonempty(self, "name", "root", "files", "scenes", "parts", "splits")
+        if self.scene_context is not None:
+            missing = sorted(set(self.scenes) - set(self.scene_context.scene_of))
+            unknown = sorted(set(self.scene_context.scene_of) - set(self.scenes))
+            check(not missing, "scene_context.scene_of", f"scenes without an entry (map name or null): {missing}")
+            check(not unknown, "scene_context.scene_of", f"not scenes of this dataset: {unknown}")
         paths = [f.path for f in self.files]
         check(len(set(paths)) == len(paths), "files", "duplicate paths")
         for part, pattern in self.parts.items():

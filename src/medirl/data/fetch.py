@@ -68,24 +68,20 @@ def _write_verified(dest: Path, entry: FileEntry, fill: Callable[[object], None]
     atomic_write(dest, write)
 
 
-def fetch_dataset(entry: DatasetConfig, data_dir: str | Path, mirror: str | Path | None = None,
-                  log: Callable[[str], None] = print, timeout: float = 60.0) -> dict[str, str]:
-    """Make every file of ``entry`` present and verified under ``<data_dir>/<root>/``.
-
-    Files already present with the right checksum are left alone; otherwise they
-    are copied from ``mirror`` (when given) or downloaded from their URL.
-    Returns ``{path relative to root: sha256}``.
-    """
-    root = Path(data_dir) / entry.root
+def _fetch_files(name: str, root_name: str, files, data_dir: str | Path, mirror: str | Path | None,
+                 log: Callable[[str], None], timeout: float) -> dict[str, str]:
+    """Make every one of ``files`` present and verified under ``<data_dir>/<root_name>/``;
+    returns ``{path relative to the data dir: sha256}``."""
+    root = Path(data_dir) / root_name
     fetched = 0
-    for f in entry.files:
+    for f in files:
         dest = root / f.path
         if dest.is_file():
             if sha256_file(dest) == f.sha256:
                 continue
             log(f"{dest}: checksum differs from the dataset config, fetching it again")
         if mirror is not None:
-            src = Path(mirror) / entry.root / f.path
+            src = Path(mirror) / root_name / f.path
             if not src.is_file():
                 raise DataFetchError(f"{src} not found in the data mirror {mirror}; {_HOW_TO_FIX}")
 
@@ -101,14 +97,31 @@ def fetch_dataset(entry: DatasetConfig, data_dir: str | Path, mirror: str | Path
                         shutil.copyfileobj(resp, fh)
                 except (urllib.error.URLError, OSError) as exc:
                     raise DataFetchError(
-                        f"could not download {entry.name}/{f.path} from {url} ({exc}); "
+                        f"could not download {name}/{f.path} from {url} ({exc}); "
                         f"without network access, {_HOW_TO_FIX}") from exc
 
             _write_verified(dest, f, download, f.url)
         fetched += 1
     if fetched:
-        log(f"{entry.name}: fetched and verified {fetched} file(s) into {root}")
-    return {f.path: f.sha256 for f in entry.files}
+        log(f"{name}: fetched and verified {fetched} file(s) into {root}")
+    return {f"{root_name}/{f.path}": f.sha256 for f in files}
+
+
+def fetch_dataset(entry: DatasetConfig, data_dir: str | Path, mirror: str | Path | None = None,
+                  log: Callable[[str], None] = print, timeout: float = 60.0) -> dict[str, str]:
+    """Make every file of ``entry`` present and verified under ``<data_dir>/<root>/`` (and its
+    scene context's files under ``<data_dir>/<scene_context.root>/``).
+
+    Files already present with the right checksum are left alone; otherwise they
+    are copied from ``mirror`` (when given) or downloaded from their URL.
+    Returns ``{path relative to the data dir: sha256}``.
+    """
+    checksums = _fetch_files(entry.name, entry.root, entry.files, data_dir, mirror, log, timeout)
+    if entry.scene_context is not None:
+        context = entry.scene_context
+        checksums |= _fetch_files(f"{entry.name} scene maps", context.root, context.files, data_dir, mirror, log,
+                                  timeout)
+    return checksums
 
 
 def verify_present(entry: DatasetConfig, data_dir: str | Path, paths: list[str]) -> None:

@@ -1,0 +1,50 @@
+"""The best-of-K reduction (medirl.sampling) on hand-built draws."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from medirl.sampling import reduce_samples
+
+
+def _two_bundles(n_each=30):
+    """Straight trajectories ending near (10, 0) or near (0, 10), with small jitter."""
+    rng = np.random.default_rng(0)
+    t = np.arange(1, 13)[:, None] / 12.0
+    ends = np.concatenate([np.array([10.0, 0.0]) + rng.normal(0, 0.1, (n_each, 2)),
+                           np.array([0.0, 10.0]) + rng.normal(0, 0.1, (n_each, 2))])
+    return (t[None] * ends[:, None, :])[None]  # (1, 2 n_each, 12, 2)
+
+
+def test_kmeans_finds_both_modes_and_keeps_the_deterministic_forecast_first():
+    draws = _two_bundles()
+    deterministic = np.zeros((1, 12, 2))
+    out = reduce_samples(draws, deterministic, n_samples=3, reduction="kmeans")
+    assert out.shape == (1, 3, 12, 2)
+    np.testing.assert_array_equal(out[0, 0], deterministic[0])
+    ends = sorted(map(tuple, np.round(out[0, 1:, -1])))
+    assert ends == [(0.0, 10.0), (10.0, 0.0)]  # the two cluster means, one per mode
+
+
+def test_farthest_and_none_reductions():
+    draws = _two_bundles()
+    out = reduce_samples(draws, np.zeros((1, 12, 2)), n_samples=3, reduction="farthest")
+    assert {tuple(np.round(e)) for e in out[0, 1:, -1]} == {(10.0, 0.0), (0.0, 10.0)}
+    for row in out[0, 1:]:  # farthest keeps trajectories as drawn
+        assert any(np.array_equal(row, d) for d in draws[0])
+    raw = reduce_samples(draws, np.zeros((1, 12, 2)), n_samples=4, reduction="none")
+    np.testing.assert_array_equal(raw, draws[:, :4])
+
+
+def test_reduction_is_deterministic_given_the_draws_and_checks_its_input():
+    rng = np.random.default_rng(5)
+    draws = rng.normal(size=(300, 40, 12, 2)).cumsum(axis=2)  # spans two REDUCE_CHUNKs
+    mean = draws.mean(axis=1)
+    a = reduce_samples(draws, mean, 20, "kmeans")
+    np.testing.assert_array_equal(a, reduce_samples(draws, mean, 20, "kmeans"))
+    assert np.isfinite(a).all()
+    with pytest.raises(ValueError, match="need at least n_samples"):
+        reduce_samples(draws[:, :5], mean, 20, "kmeans")
+    with pytest.raises(ValueError, match="reduction must be one of"):
+        reduce_samples(draws, mean, 20, "median")
