@@ -19,9 +19,10 @@ configfile: "config/datasets.yaml"
 configfile: "config/config.yaml"
 
 
-# Overlays are deep-merged, so an overlay removes an inherited subset or
-# ablation by setting it to null (config/quick.yaml does this for subsets).
-for _section in ("subsets", "ablations"):
+# Overlays are deep-merged, so an overlay removes an inherited subset,
+# ablation or subset_variants entry by setting it to null (config/quick.yaml
+# does this for subsets).
+for _section in ("subsets", "ablations", "subset_variants"):
     config[_section] = {
         name: entry
         for name, entry in (config.get(_section) or {}).items()

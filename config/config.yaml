@@ -23,9 +23,26 @@ splits:
 # Named data subsets, drawn reproducibly from the run seed (null count = every window).
 subsets:
   seed_scale: {train: 100, val: 40, test: 40}    # the replication's 100 training / 40 test windows
-  # The larger subset, sized so the whole default study stays within 30 min on
-  # 2 cores (measured: ~9 s to train 500 windows at paper width on 1 thread).
-  medium: {train: 500, val: 100, test: 500}
+  # The larger subset: 2000 training windows (the paper-width net overfits 500 after
+  # two epochs) and EVERY test window, as the published ETH/UCY numbers are scored
+  # (181, 1053, 24334, 2253, 5833 windows); only the benchmark table's variants run
+  # on it (subset_variants), so the 24k univ windows are forecast twice per seed.
+  benchmark: {train: 2000, val: 500, test: null}
+
+# Subset -> the variants run on it (a subset not listed runs every variant; the
+# baselines run in every cell).  The ablation grid is the seed_scale subset.
+subset_variants:
+  benchmark: [original]
+
+# Which model runs keep their checkpoint (model.pt, 46 MB at paper width), as a
+# product of lists: a run is kept when its variant, seed and subset are each
+# listed (a list left out = any; `keep_models: null` keeps none).  The others
+# keep what the tables read: per-window errors, losses.csv and model.json.  A kept
+# model is re-forecast with `python -m medirl forecast` (README, "Kept models").
+keep_models:
+  variants: [original]
+  seeds: [0]
+  subsets: [benchmark]
 
 seeds: [0, 1, 2]
 
@@ -60,6 +77,7 @@ stats: {}
 # The HTML report (medirl.report.ReportConfig; defaults when empty): e.g.
 # headline_subset (the subset drawn in the figures), dpi.
 report:
-  # The ETH/UCY benchmark table of the default study is scored on the medium
-  # subset's test windows (config/full.yaml scores every window).
-  benchmark_subset: medium
+  # The ETH/UCY benchmark table on every test window (subset benchmark); the
+  # figures and the ablation tables on the seed_scale grid, where every variant ran.
+  benchmark_subset: benchmark
+  headline_subset: seed_scale

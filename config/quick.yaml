@@ -10,8 +10,20 @@ splits:
 
 subsets:
   seed_scale: null
-  medium: null
+  benchmark: null
   tiny: {train: 24, val: 8, test: 12}
+  tiny_all: {train: 24, val: 8, test: null}   # every test window (zara1: 2253), as the benchmark subset
+
+subset_variants:
+  benchmark: null
+  tiny_all: [original]
+
+keep_models:          # variants [original] and seeds [0] inherited
+  subsets: [tiny]
+
+report:
+  benchmark_subset: tiny_all
+  headline_subset: tiny
 
 seeds: [0]
 

@@ -31,13 +31,13 @@ QUICK_TIMEOUT_S = 900
 
 def load_config(*overlays: str) -> dict:
     """The config Snakemake builds: datasets.yaml, config.yaml, then each overlay,
-    deep-merged by Snakemake's own ``update_config``; null subsets/ablations removed
+    deep-merged by Snakemake's own ``update_config``; null subsets/ablations/subset_variants removed
     (the overlay convention documented in config/quick.yaml)."""
     config: dict = {}
     for name in ("config/datasets.yaml", "config/config.yaml", *overlays):
         update_config(config, yaml.safe_load((REPO / name).read_text()))
-    for section in ("subsets", "ablations"):
-        config[section] = {k: v for k, v in config[section].items() if v is not None}
+    for section in ("subsets", "ablations", "subset_variants"):
+        config[section] = {k: v for k, v in (config.get(section) or {}).items() if v is not None}
     return config
 
 

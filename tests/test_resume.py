@@ -26,13 +26,13 @@ from conftest import QUICK_TIMEOUT_S, copy_workflow, snakemake
 QUICK = ("--configfile", "config/quick.yaml")
 METRICS = Path("results/tables/metrics.csv")
 #: Benchmark folders of the jobs that come before any model is trained.
-UPSTREAM_RULES = {"fetch_data", "prepare_windows", "baseline"}
+UPSTREAM_RULES = {"fetch_data", "prepare_windows", "draw", "baseline"}
 #: Model jobs finished before the kill (the quick study has a dozen and more).
 KILL_AFTER_MODEL_JOBS = 3
 
 
 def finished_model_jobs(workdir: Path) -> int:
-    """Model jobs (training, evaluation) Snakemake has finished: each writes its benchmark file last."""
+    """Model jobs (rules model, model_kept) Snakemake has finished: each writes its benchmark file last."""
     bench = workdir / "benchmarks"
     if not bench.is_dir():
         return 0

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import re
 import subprocess
 import sys
 
@@ -24,6 +25,8 @@ def test_run_paths_format_and_parse_back():
     assert RunKey.from_train_file(RUN.train_dir() + "/losses.csv", "losses.csv") == RUN
     assert RUN.as_dict() == dict(zip(RUN_FIELDS, ("eth_ucy", "zara1", "tiny", "no_discount", 3)))
     assert Cell("eth_ucy", "zara1", "tiny", 3).run("no_discount") == RUN
+    assert Cell("eth_ucy", "zara1", "tiny", 3).draw_npz() == "resources/draws/eth_ucy/zara1/tiny/seed3.npz"
+    assert RunKey.from_run_file("benchmarks/model/" + RUN.path() + ".tsv", ".tsv") == RUN
 
 
 @pytest.mark.parametrize("path", ["a/b/c/seed1.csv", "r/d/s/sub/m/seed1.txt", "r/d/s/sub/m/seedx.csv",
@@ -54,14 +57,22 @@ def test_quick_study_grid():
     config = load_config("config/quick.yaml")
     study = Study.from_config(config)
     assert study.splits == (("thor_magni", "scenario5"), ("eth_ucy", "zara1"))
-    assert list(study.subsets) == ["tiny"] and study.seeds == (0,)
+    assert list(study.subsets) == ["tiny", "tiny_all"] and study.seeds == (0,)
     assert list(study.variants) == list(config["ablations"])
-    assert study.cells() == [Cell("thor_magni", "scenario5", "tiny", 0), Cell("eth_ucy", "zara1", "tiny", 0)]
+    assert study.cells() == [Cell("thor_magni", "scenario5", "tiny", 0), Cell("thor_magni", "scenario5", "tiny_all", 0),
+                             Cell("eth_ucy", "zara1", "tiny", 0), Cell("eth_ucy", "zara1", "tiny_all", 0)]
     # Without z, removing z is the original model itself: left out on eth_ucy only.
     assert [(e["dataset"], e["variant"]) for e in study.not_applicable] == [("eth_ucy", "no_state_dim")]
     runs = study.model_runs()
-    assert len(runs) == 2 * len(config["ablations"]) - 1
+    # Every variant on tiny; subset_variants gives tiny_all the original only.
+    assert dict(study.subset_variants) == {"tiny": tuple(config["ablations"]), "tiny_all": (REFERENCE,)}
+    assert len(runs) == 2 * len(config["ablations"]) - 1 + 2
+    assert [r for r in runs if r.subset == "tiny_all"] == [RunKey("thor_magni", "scenario5", "tiny_all", REFERENCE, 0),
+                                                           RunKey("eth_ucy", "zara1", "tiny_all", REFERENCE, 0)]
     assert RunKey("eth_ucy", "zara1", "tiny", "no_state_dim", 0) not in runs
+    # keep_models: original, seed 0, subset tiny.
+    assert study.kept_runs() == [RunKey("thor_magni", "scenario5", "tiny", REFERENCE, 0),
+                                 RunKey("eth_ucy", "zara1", "tiny", REFERENCE, 0)]
     assert study.baseline_runs() == [c.run(b) for c in study.cells() for b in BASELINES]
     assert study.runs() == study.baseline_runs() + runs
     assert study.run_variants == list(config["ablations"])
@@ -82,11 +93,17 @@ def test_variant_order_puts_the_reference_first():
     (lambda c: c.update(splits={"eth_ucy": [], "thor_magni": []}), "splits: the study selects no dataset split"),
     (lambda c: c["ablations"].update({ANCHOR: {}}), f"ablations.{ANCHOR}: the name is taken by a baseline"),
     (lambda c: c["ablations"].update(typo={"gama": 1.0}), "ablations.typo.gama: unknown variant setting"),
+    (lambda c: c["subset_variants"].update(nosuch=[REFERENCE]), "subset_variants.nosuch: no such subset"),
+    (lambda c: c["subset_variants"].update(tiny=["extnded"]), "subset_variants.tiny: ['extnded'] are not variants"),
+    (lambda c: c["subset_variants"].update(tiny=[]), "subset_variants.tiny: empty"),
+    (lambda c: c["keep_models"].update(seeds=[7]), "keep_models.seeds: [7] not in the study's seeds"),
+    (lambda c: c["keep_models"].update(subsets=["medium"]), "keep_models.subsets: ['medium'] not in"),
+    (lambda c: c["keep_models"].update(variant=[REFERENCE]), "keep_models.variant: unknown key"),
 ])
 def test_bad_entries_name_their_config_key(edit, message):
     config = copy.deepcopy(load_config("config/quick.yaml"))
     edit(config)
-    with pytest.raises(ValueError, match=message.replace(".", r"\.")):
+    with pytest.raises(ValueError, match=re.escape(message)):
         Study.from_config(config)
 
 
@@ -96,3 +113,24 @@ def test_importing_the_study_and_building_it_needs_no_torch():
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           cwd=str(__import__("conftest").REPO / "tests"))
     assert done.returncode == 0, done.stderr[-2000:]
+
+
+def test_keep_models_is_a_product_of_lists_and_null_keeps_none():
+    config = copy.deepcopy(load_config())
+    study = Study.from_config(config)
+    assert {(r.method, r.seed, r.subset) for r in study.kept_runs()} == {(REFERENCE, 0, "benchmark")}
+    config["keep_models"] = {"seeds": [1]}  # every variant and subset, seed 1
+    kept = Study.from_config(config).kept_runs()
+    assert kept == [r for r in study.model_runs() if r.seed == 1]
+    config["keep_models"] = None
+    assert Study.from_config(config).kept_runs() == []
+
+
+def test_default_study_scores_the_benchmark_subset_on_every_test_window():
+    config = load_config()
+    study = Study.from_config(config)
+    assert config["subsets"]["benchmark"]["test"] is None and config["subsets"]["benchmark"]["train"] >= 2000
+    assert config["report"]["benchmark_subset"] == "benchmark"
+    # Only the benchmark table's variants run there; the ablation grid is on seed_scale.
+    assert set(study.subset_variants["benchmark"]) < set(study.variants)
+    assert study.subset_variants["seed_scale"] == tuple(study.variants)

@@ -10,8 +10,10 @@ with every expected row and finite numbers, the HTML report, Snakemake's own
 from __future__ import annotations
 
 import copy
+import json
 import math
 import re
+import subprocess
 import sys
 import zipfile
 from dataclasses import astuple
@@ -23,7 +25,8 @@ from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
 from conftest import REPO, copy_workflow, load_config, snakemake
-from medirl.study import BASELINES, Study
+from medirl.data.windows import SplitData
+from medirl.study import BASELINES, Cell, Study
 
 SCHEMA = REPO / "workflow" / "schemas" / "config.schema.yaml"
 METRICS_COLUMNS = ["dataset", "split", "subset", "method", "seed", "n_windows", "ade", "fde", "nl_ade",
@@ -33,17 +36,20 @@ METRICS_COLUMNS = ["dataset", "split", "subset", "method", "seed", "n_windows", 
 def expected_grid(config: dict) -> dict[str, list[tuple]]:
     """Every job the config should produce, per rule, as its sorted wildcard values (from ``Study``)."""
     study = Study.from_config(config)
-    runs = sorted((r.dataset, r.split, r.subset, r.method, str(r.seed)) for r in study.model_runs())
-    return {
+    kept = set(study.kept_runs())
+    cells = sorted((c.dataset, c.split, c.subset, str(c.seed)) for c in study.cells())
+    grid = {
         "fetch_data": [(d,) for d in sorted(study.dataset_names)],
         "prepare_windows": sorted(study.splits),
-        "baseline": sorted((c.dataset, c.split, c.subset, str(c.seed)) for c in study.cells()),
-        "train": runs,
-        "evaluate": runs,
+        "draw": cells,
+        "baseline": cells,
+        "model": sorted(astuple(r)[:4] + (str(r.seed),) for r in study.model_runs() if r not in kept),
+        "model_kept": sorted(astuple(r)[:4] + (str(r.seed),) for r in kept),
         "aggregate": [()],
         "report": [()],
         "all": [()],
     }
+    return {rule: jobs for rule, jobs in grid.items() if jobs}
 
 
 def planned_jobs(output: str) -> dict[str, list[tuple]]:
@@ -142,8 +148,9 @@ def test_a_baseline_name_as_ablation_stops_the_dry_run(workdir):
 
 def test_default_study_leaves_out_only_the_void_ablation_on_eth_ucy():
     grid = expected_grid(load_config())
-    eth_variants = {v for d, _, _, v, _ in grid["train"] if d == "eth_ucy"}
-    thor_variants = {v for d, _, _, v, _ in grid["train"] if d == "thor_magni"}
+    runs = grid["model"] + grid["model_kept"]
+    eth_variants = {v for d, _, _, v, _ in runs if d == "eth_ucy"}
+    thor_variants = {v for d, _, _, v, _ in runs if d == "thor_magni"}
     assert thor_variants == set(load_config()["ablations"])
     # Without z, removing z gives the original model itself: not applicable there.
     assert eth_variants == set(load_config()["ablations"]) - {"no_state_dim"}
@@ -157,16 +164,24 @@ def test_mock_snakemake_gives_the_rule_its_job(tmp_path, monkeypatch):
     finally:
         sys.path.pop(0)
     wd = copy_workflow(tmp_path / "wd")
-    job = mock_snakemake("train", configfiles=[str(wd / "config/quick.yaml")], workdir=wd,
+    quick = [str(wd / "config/quick.yaml")]
+    job = mock_snakemake("model", configfiles=quick, workdir=wd,
                          dataset="thor_magni", split="scenario5", subset="tiny", variant="no_discount", seed=0)
     run = wd / "results/train/thor_magni/scenario5/tiny/no_discount/seed0"
-    assert [Path(p) for p in job.output] == [run / "model.pt", run / "model.json", run / "losses.csv"]
-    assert Path(job.input.windows) == wd / "resources/windows/thor_magni/scenario5.npz"
+    errors = wd / "results/eval/thor_magni/scenario5/tiny/no_discount/seed0.csv"
+    assert [Path(p) for p in job.output] == [errors, run / "losses.csv", run / "model.json"]
+    assert Path(job.input.draw) == wd / "resources/draws/thor_magni/scenario5/tiny/seed0.npz"
     config = load_config("config/quick.yaml")
     assert job.params.settings == {**config["base"], "gamma": 1.0}
-    assert job.params.subset == config["subsets"]["tiny"]
+    kept = mock_snakemake("model_kept", configfiles=quick, workdir=wd,
+                          dataset="thor_magni", split="scenario5", subset="tiny", variant="original", seed=0)
+    assert Path(kept.output.model) == wd / "results/train/thor_magni/scenario5/tiny/original/seed0/model.pt"
+    draw = mock_snakemake("draw", configfiles=quick, workdir=wd, dataset="eth_ucy", split="zara1", subset="tiny",
+                          seed=0)
+    assert Path(draw.input.windows) == wd / "resources/windows/eth_ucy/zara1.npz"
+    assert draw.params.subset == config["subsets"]["tiny"]
     with pytest.raises(ValueError, match="takes wildcards"):
-        mock_snakemake("train", workdir=wd, dataset="thor_magni")
+        mock_snakemake("model", workdir=wd, dataset="thor_magni")
 
 
 # ------------------------------------------------------------- quick study, e2e
@@ -187,8 +202,16 @@ def test_quick_study_tables_have_every_row_with_finite_numbers(quick_study):
     assert len(keys) == len(metrics)
     always = ["n_windows", "ade", "fde", "nl_fraction"]
     assert metrics[always].map(math.isfinite).all().all(), metrics[always]
-    test_size = config["subsets"]["tiny"]["test"]
-    assert (metrics["n_windows"] == test_size).all()  # both quick splits have more test windows
+    # tiny draws 12 test windows; tiny_all (test: null) scores every test window of the split.
+    sizes = metrics.groupby(["dataset", "split", "subset"])["n_windows"].unique().map(list).to_dict()
+    full = {s: len(SplitData.load(quick_study.workdir / f"resources/windows/{d}/{s}.npz").test)
+            for d, s in Study.from_config(config).splits}
+    assert sizes == {(d, s, sub): [config["subsets"]["tiny"]["test"] if sub == "tiny" else full[s]]
+                     for d, s, sub in sizes}
+    assert {sub for _, _, sub in sizes} == {"tiny", "tiny_all"} and full["zara1"] == 2253
+    # subset_variants: only the listed variants run on tiny_all (the baselines everywhere).
+    on_all = set(metrics.loc[metrics["subset"] == "tiny_all", "method"])
+    assert on_all == set(config["subset_variants"]["tiny_all"]) | set(BASELINES)
     models = metrics[~metrics["method"].isin(BASELINES)]
     learned = ["ade_best20", "fde_best20", "accuracy"]
     assert models[learned].map(math.isfinite).all().all(), models[learned]
@@ -225,8 +248,8 @@ def test_rerun_does_nothing_and_a_new_ablation_adds_only_its_jobs(quick_study):
     done = snakemake(wd, "-n", "--quiet", "rules", "--configfile", "config/quick.yaml", str(extra), timeout=120)
     assert done.returncode == 0, done.stderr[-3000:]
     n_splits = sum(len(v) for v in load_config("config/quick.yaml")["splits"].values())
-    assert job_counts(done.stdout) == {"train": n_splits, "evaluate": n_splits, "aggregate": 1, "report": 1,
-                                       "all": 1}
+    # The new variant runs on tiny only: subset_variants lists the variants of tiny_all.
+    assert job_counts(done.stdout) == {"model": n_splits, "aggregate": 1, "report": 1, "all": 1}
 
 
 @pytest.mark.e2e
@@ -237,3 +260,36 @@ def test_snakemake_report_bundles_the_registered_outputs(quick_study):
     assert done.returncode == 0, done.stderr[-3000:]
     names = {Path(n).name for n in zipfile.ZipFile(zpath).namelist()}
     assert {"metrics.csv", "summary.csv", "report.html", "loss_all.png", "diff_vs_cv.png"} <= names
+
+
+@pytest.mark.e2e
+def test_only_kept_runs_have_a_checkpoint_and_it_re_forecasts_the_same_errors(quick_study):
+    wd = quick_study.workdir
+    study = Study.from_config(load_config("config/quick.yaml"))
+    kept = study.kept_runs()
+    assert kept and set(kept) < set(study.model_runs())
+    assert sorted(wd.glob("results/train/**/model.pt")) == sorted(wd / r.train_dir() / "model.pt" for r in kept)
+    for run in study.model_runs():  # every run keeps what the tables read, and its timings
+        meta = json.loads((wd / run.train_dir() / "model.json").read_text())
+        assert len(meta["epoch_seconds"]) == meta["epochs_run"] and meta["forecast_seconds"] > 0
+    run = kept[0]
+    out = wd / "reforecast.csv"
+    done = subprocess.run([sys.executable, "-m", "medirl", "forecast", "--model", run.train_dir() + "/model.pt",
+                           "--windows", Cell(run.dataset, run.split, run.subset, run.seed).draw_npz(),
+                           "--out", str(out)], cwd=wd, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert out.read_bytes() == (wd / run.eval_csv()).read_bytes()
+
+
+@pytest.mark.e2e
+def test_bench_overhead_reads_the_finished_study(quick_study):
+    done = subprocess.run([sys.executable, "-m", "medirl.bench", "overhead", "--study-dir", str(quick_study.workdir),
+                           "--json"], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-3000:]
+    result = json.loads(done.stdout.strip().splitlines()[-1])
+    config = load_config("config/quick.yaml")
+    tiny = [r for r in Study.from_config(config).model_runs() if r.subset == "tiny"]
+    assert result["subset"] == "tiny" and result["jobs"] == len(tiny)  # the subset with fewest training windows
+    assert result["overhead_s"] == pytest.approx(result["wall_s"] - result["epoch_s"] - result["forecast_s"])
+    assert 0 < result["overhead_s"] < result["wall_s"]
+    assert "per-job overhead" in done.stdout and "model" in done.stdout

@@ -29,6 +29,10 @@ each other and 2 threads ran 5x slower than 1 in our measurements):
 
 ``--quick`` runs tiny sizes (a smoke test in seconds); ``--json`` appends one
 machine-readable line with every number.
+
+``python -m medirl.bench overhead [--study-dir DIR] [--subset NAME] [--json]`` instead
+reads a finished study's ``benchmarks/`` and ``model.json`` files and reports the
+per-job overhead of its model jobs and the seconds per job type (:mod:`medirl.jobtimes`).
 """
 
 from __future__ import annotations
@@ -36,14 +40,16 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, fields
+from dataclasses import asdict, dataclass, fields
 
 import numpy as np
 import torch
 
 from medirl.configuration import check, parse_config
+from medirl import jobtimes
 from medirl.features import channel_names
 from medirl.lattice import ACTIONS, HORIZON, build_lattice
 from medirl.mdp import soft_value_iteration, state_visitation
@@ -274,8 +280,33 @@ def _report_lines(r: dict) -> list[str]:
     ]
 
 
+def overhead_main(argv: list[str]) -> int:
+    """``python -m medirl.bench overhead``: :mod:`medirl.jobtimes` on a finished study."""
+    parser = argparse.ArgumentParser(prog="python -m medirl.bench overhead",
+                                     description=jobtimes.__doc__.split("\n", 1)[0])
+    parser.add_argument("--study-dir", default=".", help="the study's working folder (with benchmarks/, results/)")
+    parser.add_argument("--subset", default=None, help="subset measured (default: the one with the fewest "
+                                                       "training windows)")
+    parser.add_argument("--json", action="store_true", help="append one JSON line with the overhead numbers")
+    args = parser.parse_args(argv)
+    try:
+        times = jobtimes.job_times(args.study_dir)
+        summary = jobtimes.model_overhead(args.study_dir, args.subset, times=times)
+    except ValueError as exc:
+        parser.exit(2, f"error: {exc}\n")
+    for line in jobtimes.report_lines(summary, jobtimes.job_type_table(times)):
+        print(line)
+    if args.json:
+        print(json.dumps(asdict(summary), sort_keys=True))
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m medirl.bench", description=__doc__.split("\n", 1)[0])
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["overhead"]:
+        return overhead_main(argv[1:])
+    parser = argparse.ArgumentParser(prog="python -m medirl.bench", description=__doc__.split("\n", 1)[0],
+                                     epilog="python -m medirl.bench overhead --help: a finished study's job overhead")
     parser.add_argument("--quick", action="store_true", help="tiny sizes: a smoke test that finishes in seconds")
     parser.add_argument("--json", action="store_true", help="append one JSON line with every number")
     parser.add_argument("--threads", type=int, default=None,

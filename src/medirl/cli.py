@@ -11,6 +11,16 @@ Subcommands are registered in ``build_parser`` (argparse sub-parsers), each with
 It fetches (mirror or public URL, checksum-verified) into ``--data-dir``, loads
 the split (cached under ``--cache-dir``), and prints the summary; with ``--json``
 the last line is one JSON object with ``n_windows, ade, fde, nl_ade, nl_fraction``.
+
+``forecast``: re-forecast a kept model (config ``keep_models``) on a windows file::
+
+    python -m medirl forecast --model results/train/eth_ucy/univ/benchmark/original/seed0/model.pt \
+        --windows resources/draws/eth_ucy/univ/benchmark/seed0.npz --out errors.csv
+
+``--windows`` is a cell's draw (the run's own test windows: the study's per-window
+errors again) or a split's cache ``resources/windows/{dataset}/{split}.npz``;
+``--metadata`` defaults to the ``model.json`` beside the model, ``--seed`` (the
+sampled forecasts' generator) to the model's seed.
 """
 
 from __future__ import annotations
@@ -79,6 +89,33 @@ def cmd_baseline(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_forecast(args: argparse.Namespace) -> int:
+    # Lazy: torch only for this subcommand (``baseline`` runs without it).
+    from .data.windows import SplitData
+    from .fileio import atomic_write
+    from .metrics import forecast_errors
+    from .predict import forecast
+    from .runtime import RuntimeConfig
+    from .train import load_checkpoint
+
+    metadata_path = args.metadata or str(Path(args.model).with_name("model.json"))
+    for path in (args.model, metadata_path, args.windows):
+        if not Path(path).is_file():
+            raise SystemExit(f"error: {path}: no such file")
+    windows = getattr(SplitData.load(args.windows), args.part)
+    with open(metadata_path) as fh:
+        seed = args.seed if args.seed is not None else int(json.load(fh)["seed"])
+    device = RuntimeConfig(device=args.device).setup(threads=args.threads, seed=seed, where="--device")
+    net, variant, _ = load_checkpoint(args.model, metadata_path, device)
+    errors = forecast_errors(forecast(net, variant, windows, seed, device), windows)
+    if args.out:
+        atomic_write(args.out, lambda tmp: errors.to_csv(tmp, index=False))
+    summary = summarise(errors)
+    print(json.dumps({"model": args.model, "windows": args.windows, "part": args.part, "seed": seed,
+                      **{k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in summary.items()}}))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m medirl", description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -96,6 +133,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-cache", action="store_true", help="do not read or write the window cache")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object on the last line")
     p.set_defaults(func=cmd_baseline)
+
+    p = sub.add_parser("forecast", help="re-forecast a kept model (model.pt + model.json) on a windows file")
+    p.add_argument("--model", required=True, help="the state dict, results/train/<run>/model.pt")
+    p.add_argument("--metadata", default=None, help="its model.json (default: beside --model)")
+    p.add_argument("--windows", required=True,
+                   help="windows npz: a cell's draw resources/draws/<cell>.npz or a split resources/windows/<d>/<s>.npz")
+    p.add_argument("--part", choices=("train", "val", "test"), default="test", help="which part to forecast")
+    p.add_argument("--seed", type=int, default=None, help="sampling seed (default: the model's seed)")
+    p.add_argument("--device", default="cpu", help="auto, cpu, cuda or cuda:N (default: cpu)")
+    p.add_argument("--threads", type=int, default=1,
+                   help="torch threads (default 1, as the workflow's jobs: the same numbers as the study)")
+    p.add_argument("--out", default=None, help="write the per-window errors CSV here")
+    p.set_defaults(func=cmd_forecast)
     return parser
 
 

@@ -20,8 +20,14 @@ Definitions (reported in the HTML report):
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import pandas as pd
+
+if TYPE_CHECKING:
+    from medirl.data.windows import Windows
+    from medirl.predict import Forecast
 
 NONLINEAR_THRESHOLD = 0.002
 """Social-GAN threshold on the summed quadratic-fit residuals (m²)."""
@@ -104,6 +110,13 @@ def per_window_errors(pred_mean: np.ndarray, fut: np.ndarray, samples: np.ndarra
         raise ValueError(f"per_window_errors: window_id must be ({n},), got {ids.shape}")
     return pd.DataFrame({"window_id": ids, "ade": ade(pred, f), "fde": fde(pred, f), "nonlinear": nonlinear(f),
                          "ade_best20": ade_b, "fde_best20": fde_b, "accuracy": acc}, columns=COLUMNS)
+
+
+def forecast_errors(forecast: "Forecast", windows: "Windows") -> pd.DataFrame:
+    """:func:`per_window_errors` of a model's forecast of ``windows`` (:func:`medirl.predict.forecast`):
+    the deterministic forecast, best-of-K over its samples, and its move accuracy."""
+    return per_window_errors(forecast.mean, windows.fut, samples=forecast.samples,
+                             move_accuracy=forecast.move_accuracy, window_id=windows.window_id)
 
 
 def summarise(per_window_df: pd.DataFrame) -> dict:

@@ -25,16 +25,23 @@ Grid
 ----
 A study is dataset splits × subsets × seeds (a **cell**, :class:`Cell`: every method of a
 cell is scored on the same windows) × methods (the baselines and the variants
-``ablations`` of the config, minus the variants not applicable to a dataset).
+``ablations`` of the config, minus the variants not applicable to a dataset). Config
+``subset_variants`` narrows the variants of a subset (``benchmark: [original, extended]``:
+a subset that scores every test window only for the models of the benchmark table);
+the baselines run in every cell. Config ``keep_models`` (:class:`KeepModels`) says which
+model runs keep their checkpoint ``model.pt``; the others keep only what the tables
+read (per-window errors, losses, ``model.json``).
 
 Result-path layout
 ------------------
 One run (:class:`RunKey`) is ``{dataset}/{split}/{subset}/{method}/seed{seed}``, under
-``results/train/`` (a folder: ``model.pt``, ``model.json``, ``losses.csv``),
-``results/eval/`` (``.csv``: per-window errors), ``logs/{rule}/`` (``.log``) and
-``benchmarks/{rule}/`` (``.tsv``). A job that serves a whole cell (rule ``baseline``)
-uses the cell path ``{dataset}/{split}/{subset}/seed{seed}``. :class:`RunKey` both
-formats these paths (also as Snakemake wildcard patterns) and parses them back.
+``results/train/`` (a folder: ``model.json``, ``losses.csv``, and ``model.pt`` where
+``keep_models`` asks), ``results/eval/`` (``.csv``: per-window errors), ``logs/{rule}/``
+(``.log``) and ``benchmarks/{rule}/`` (``.tsv``). A job that serves a whole cell (rules
+``draw`` and ``baseline``) uses the cell path ``{dataset}/{split}/{subset}/seed{seed}``;
+the cell's windows are ``resources/draws/<cell path>.npz`` (:meth:`Cell.draw_npz`).
+:class:`RunKey` both formats these paths (also as Snakemake wildcard patterns) and
+parses them back.
 """
 
 from __future__ import annotations
@@ -42,7 +49,7 @@ from __future__ import annotations
 import os
 import re
 from collections.abc import Callable, Iterable, Mapping
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
@@ -52,7 +59,7 @@ from medirl.data.config import DatasetConfig, load_datasets
 from medirl.variant import Variant, not_applicable_reason, resolve_variant
 
 __all__ = ["REFERENCE", "ANCHOR", "Baseline", "BASELINES", "BASELINE_LABELS", "REFERENCES", "RUN_PATH", "CELL_PATH", "RUN_FIELDS",
-           "Cell", "RunKey", "Study", "variant_order"]
+           "Cell", "RunKey", "KeepModels", "Study", "variant_order"]
 
 REFERENCE = "original"
 """The variant every ablation is compared with (the paper's network and objective)."""
@@ -126,6 +133,7 @@ class Cell(_Layout):
     """
 
     TEMPLATE = CELL_PATH
+    DRAW_ROOT = "resources/draws"
 
     dataset: str
     split: str
@@ -136,6 +144,10 @@ class Cell(_Layout):
         """The run of ``method`` in this cell."""
         return RunKey(self.dataset, self.split, self.subset, method, self.seed)
 
+    def draw_npz(self) -> str:
+        """The cell's windows (its subset's draw for its seed, ``SplitData`` npz): every method reads them."""
+        return f"{self.DRAW_ROOT}/{self.path()}.npz"
+
 
 @dataclass(frozen=True, order=True)
 class RunKey(_Layout):
@@ -144,7 +156,7 @@ class RunKey(_Layout):
     ``method`` is a variant name (trained model) or a baseline name. Formatting:
     :meth:`path`, :meth:`train_dir`, :meth:`eval_csv`, :meth:`log`, :meth:`benchmark`;
     the Snakemake patterns are the same methods on :meth:`wildcards`. Parsing
-    (root-agnostic: only the trailing components are read): :meth:`from_eval_csv`,
+    (root-agnostic: only the trailing components are read): :meth:`from_eval_csv`, :meth:`from_run_file`,
     :meth:`from_train_file`.
     """
 
@@ -163,7 +175,7 @@ class RunKey(_Layout):
         return asdict(self)
 
     def train_dir(self) -> str:
-        """Folder of a trained model: ``model.pt``, ``model.json``, ``losses.csv``."""
+        """Folder of a trained model: ``model.json``, ``losses.csv`` and, where kept, ``model.pt``."""
         return f"{self.TRAIN_ROOT}/{self.path()}"
 
     def eval_csv(self) -> str:
@@ -173,11 +185,17 @@ class RunKey(_Layout):
     @classmethod
     def from_eval_csv(cls, path: str | os.PathLike) -> "RunKey":
         """Parse ``.../{dataset}/{split}/{subset}/{method}/seed{seed}.csv``."""
+        return cls.from_run_file(path, ".csv", "an eval file")
+
+    @classmethod
+    def from_run_file(cls, path: str | os.PathLike, suffix: str, what: str = "a run file") -> "RunKey":
+        """Parse ``.../{dataset}/{split}/{subset}/{method}/seed{seed}<suffix>`` (an eval
+        ``.csv``, a ``logs/`` ``.log``, a ``benchmarks/`` ``.tsv``)."""
         p = Path(path)
         match = _SEED.fullmatch(p.stem)
-        if len(p.parts) < 5 or p.suffix != ".csv" or match is None:
-            raise ValueError(f"{path}: not an eval file path "
-                             "'.../{dataset}/{split}/{subset}/{method}/seed{N}.csv'")
+        if len(p.parts) < 5 or p.suffix != suffix or match is None:
+            raise ValueError(f"{path}: not {what} path "
+                             f"'.../{{dataset}}/{{split}}/{{subset}}/{{method}}/seed{{N}}{suffix}'")
         return cls(*p.parts[-5:-1], seed=int(match.group(1)))
 
     @classmethod
@@ -193,6 +211,47 @@ class RunKey(_Layout):
 
 #: Field names of a run, in path order (the key columns of ``metrics.csv``).
 RUN_FIELDS: tuple[str, ...] = tuple(f.name for f in fields(RunKey))
+
+
+@dataclass(frozen=True)
+class KeepModels:
+    """Which model runs keep their checkpoint (config ``keep_models``).
+
+    A run keeps ``model.pt`` when its variant, its seed and its subset are each listed;
+    a list left out (None) matches any. The config value ``null`` keeps none
+    (:meth:`from_config`). A product of lists, so the Snakemake rule that writes the
+    checkpoint can be told apart by wildcard constraints alone.
+    """
+
+    variants: tuple[str, ...] | None = None
+    """Variant names whose runs are kept (None: every variant)."""
+    seeds: tuple[int, ...] | None = None
+    """Seeds kept (None: every seed)."""
+    subsets: tuple[str, ...] | None = None
+    """Subsets kept (None: every subset)."""
+    enabled: bool = True
+    """False: no run keeps its checkpoint."""
+
+    @classmethod
+    def from_config(cls, value: Mapping[str, Any] | None, variants: Iterable[str], seeds: Iterable[int],
+                    subsets: Iterable[str]) -> "KeepModels":
+        """Parse ``keep_models`` (``null``: none); a name the study does not have is an error naming it."""
+        if value is None:
+            return cls(enabled=False)
+        known = {"variants": list(variants), "seeds": list(seeds), "subsets": list(subsets)}
+        for key, names in value.items():
+            if key not in known:
+                raise ValueError(f"keep_models.{key}: unknown key; expected {sorted(known)}")
+            unknown = [n for n in names if n not in known[key]]
+            if unknown:
+                raise ValueError(f"keep_models.{key}: {unknown} not in the study's {key} {known[key]}")
+        return cls(**{k: tuple(v) for k, v in value.items()})
+
+    def keeps(self, run: "RunKey") -> bool:
+        """True when ``run`` keeps its ``model.pt``."""
+        return self.enabled and all(
+            allowed is None or value in allowed
+            for allowed, value in ((self.variants, run.method), (self.seeds, run.seed), (self.subsets, run.subset)))
 
 
 def variant_order(names: Iterable[str]) -> list[str]:
@@ -222,6 +281,10 @@ class Study:
     """Variant name -> resolved variant (``base`` + its ``ablations`` entry), in config order."""
     settings: Mapping[str, Mapping[str, Any]]
     """Variant name -> its flat settings (``base`` merged with its overrides), as the train job gets them."""
+    subset_variants: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
+    """Subset name -> the variants run on it (config ``subset_variants``; every variant where not given)."""
+    keep_models: KeepModels = KeepModels(enabled=False)
+    """Which model runs keep their checkpoint (config ``keep_models``)."""
     baselines: tuple[str, ...] = tuple(BASELINES)
     """Baseline method names (:data:`BASELINES`)."""
     reference: str = REFERENCE
@@ -247,13 +310,16 @@ class Study:
             if name in BASELINES:
                 raise ValueError(f"ablations.{name}: the name is taken by a baseline method ({list(BASELINES)})")
         base = config["base"]
+        subsets = dict(config["subsets"])
         return cls(
             datasets=datasets,
             splits=tuple(splits),
-            subsets=dict(config["subsets"]),
+            subsets=subsets,
             seeds=tuple(config["seeds"]),
             variants={name: resolve_variant(base, o, where=f"ablations.{name}") for name, o in ablations.items()},
             settings={name: {**base, **(o or {})} for name, o in ablations.items()},
+            subset_variants=_subset_variants(config.get("subset_variants") or {}, subsets, ablations),
+            keep_models=KeepModels.from_config(config.get("keep_models"), ablations, config["seeds"], subsets),
         )
 
     # ------------------------------------------------------------------ grid
@@ -288,7 +354,12 @@ class Study:
 
     def model_runs(self) -> list[RunKey]:
         """Every (dataset, split, subset, variant, seed) that is trained and evaluated."""
-        return [cell.run(v) for cell in self.cells() for v in self.variants if self.applies(cell.dataset, v)]
+        return [cell.run(v) for cell in self.cells() for v in self.subset_variants.get(cell.subset, self.variants)
+                if self.applies(cell.dataset, v)]
+
+    def kept_runs(self) -> list[RunKey]:
+        """The model runs that keep their checkpoint ``model.pt`` (:class:`KeepModels`)."""
+        return [run for run in self.model_runs() if self.keep_models.keeps(run)]
 
     def baseline_runs(self) -> list[RunKey]:
         """Every baseline run: each baseline in each cell."""
@@ -321,3 +392,17 @@ class Study:
         """Of :data:`REFERENCES`, those with runs in this study."""
         present = set(self.run_variants) | set(self.baselines)
         return [r for r in REFERENCES if r in present]
+
+
+def _subset_variants(value: Mapping[str, Iterable[str]], subsets: Mapping[str, Any],
+                     ablations: Mapping[str, Any]) -> dict[str, tuple[str, ...]]:
+    """Config ``subset_variants`` completed: every subset -> its variants in config order (all where not given)."""
+    for subset, names in value.items():
+        if subset not in subsets:
+            raise ValueError(f"subset_variants.{subset}: no such subset; subsets: {list(subsets)}")
+        unknown = [n for n in names if n not in ablations]
+        if unknown:
+            raise ValueError(f"subset_variants.{subset}: {unknown} are not variants (ablations: {list(ablations)})")
+        if not names:
+            raise ValueError(f"subset_variants.{subset}: empty; remove the subset instead")
+    return {subset: tuple(v for v in ablations if subset not in value or v in value[subset]) for subset in subsets}

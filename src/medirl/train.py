@@ -50,7 +50,7 @@ from medirl.variant import Variant
 if TYPE_CHECKING:
     from medirl.data.windows import Windows
 
-__all__ = ["TrainResult", "train_variant", "save_checkpoint", "load_checkpoint",
+__all__ = ["TrainResult", "train_variant", "save_checkpoint", "load_checkpoint", "restore_network",
            "prepare_inputs", "batch_loss"]
 
 FEATURE_CHUNK = 2048
@@ -222,10 +222,27 @@ def train_variant(train: "Windows", val: "Windows", variant: Variant, seed: int,
     return TrainResult(state_dict=state_dict, metadata=metadata, history=history)
 
 
-def save_checkpoint(result: TrainResult, pt_path: str | Path, json_path: str | Path) -> None:
-    """Write the state dict (``torch.save``) and the metadata (JSON), each atomically."""
-    atomic_write(pt_path, lambda tmp: torch.save(result.state_dict, tmp))
+def save_checkpoint(result: TrainResult, pt_path: str | Path | None, json_path: str | Path) -> None:
+    """Write the state dict (``torch.save``; skipped when ``pt_path`` is None) and the metadata (JSON), each atomically."""
+    if pt_path is not None:
+        atomic_write(pt_path, lambda tmp: torch.save(result.state_dict, tmp))
     atomic_write(json_path, lambda tmp: tmp.write_text(json.dumps(result.metadata, indent=2, sort_keys=True)))
+
+
+def restore_network(variant: Variant, metadata: dict, state_dict: dict[str, torch.Tensor], device: torch.device,
+                    where: str = "metadata") -> RewardNet:
+    """The trained network of ``variant`` with ``state_dict`` loaded, in eval mode on ``device``.
+
+    ``metadata`` is a :class:`TrainResult`'s (``channel_names``, ``n_states``); ``where``
+    names it in errors.
+    """
+    lattice = build_lattice(variant.lattice)
+    if lattice.n_states != metadata["n_states"]:
+        raise ValueError(f"{where}: n_states {metadata['n_states']} does not match the lattice "
+                         f"of its variant ({lattice.n_states})")
+    net = build_reward_net(variant.model, len(metadata["channel_names"]), lattice.coords)
+    net.load_state_dict(state_dict)
+    return net.to(device).eval()
 
 
 def load_checkpoint(pt_path: str | Path, json_path: str | Path, device: torch.device
@@ -237,11 +254,5 @@ def load_checkpoint(pt_path: str | Path, json_path: str | Path, device: torch.de
         if key not in metadata:
             raise ValueError(f"{json_path}: checkpoint metadata lacks {key!r}")
     variant = Variant.from_dict(metadata["variant"], where=f"{json_path}:variant")
-    lattice = build_lattice(variant.lattice)
-    if lattice.n_states != metadata["n_states"]:
-        raise ValueError(f"{json_path}: n_states {metadata['n_states']} does not match the lattice "
-                         f"of its variant ({lattice.n_states})")
-    net = build_reward_net(variant.model, len(metadata["channel_names"]), lattice.coords)
     state_dict = torch.load(pt_path, map_location="cpu", weights_only=True)
-    net.load_state_dict(state_dict)
-    return net.to(device).eval(), variant, metadata
+    return restore_network(variant, metadata, state_dict, device, where=str(json_path)), variant, metadata

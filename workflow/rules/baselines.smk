@@ -2,14 +2,12 @@
 
 
 rule baseline:
-    """Score every baseline on the subset's test windows, one file each (the subset
-    depends on the seed, so every seed has its own baseline rows to pair with)."""
+    """Score every baseline on the cell's test windows (rule draw), one file each (the
+    draw depends on the seed, so every seed has its own baseline rows to pair with)."""
     input:
-        windows="resources/windows/{dataset}/{split}.npz",
+        draw=CELL.draw_npz(),
     output:
         **{method: CELL.run(method).eval_csv() for method in STUDY.baselines},
-    params:
-        subset=subset_sizes,
     log:
         CELL.log("baseline"),
     benchmark:

@@ -47,6 +47,16 @@ def subset_sizes(wildcards):
     return STUDY.subsets[wildcards.subset]
 
 
+def kept_constraints():
+    """Wildcard constraints matching exactly the runs whose checkpoint is kept (config keep_models)."""
+    keep = STUDY.keep_models
+    return {
+        "variant": _alternatives(keep.variants or STUDY.variants),
+        "subset": _alternatives(keep.subsets or STUDY.subsets),
+        "seed": _alternatives(map(str, keep.seeds or STUDY.seeds)),
+    }
+
+
 def eval_tables():
     """Per-window error tables of every method run in the study (models and baselines)."""
     return [run.eval_csv() for run in STUDY.runs()]
@@ -61,6 +71,6 @@ def upstream_benchmarks():
     """Benchmark TSVs of every job the report summarises (run times in its provenance)."""
     out = expand(rules.fetch_data.benchmark, dataset=sorted(STUDY.dataset_names))
     out += [rules.prepare_windows.benchmark.format(dataset=d, split=s) for d, s in STUDY.splits]
-    out += [cell.benchmark("baseline") for cell in STUDY.cells()]
-    out += [run.benchmark(rule) for rule in ("train", "evaluate") for run in STUDY.model_runs()]
+    out += [cell.benchmark(rule) for rule in ("draw", "baseline") for cell in STUDY.cells()]
+    out += [run.benchmark("model") for run in STUDY.model_runs()]
     return out + [rules.aggregate.benchmark]

@@ -1,4 +1,4 @@
-"""Data: fetch and verify the published files, then cut and cache the windows."""
+"""Data: fetch and verify the published files, cut and cache the windows, draw each cell's subset."""
 
 
 # Runs where the network is (the submit host on a cluster).
@@ -52,3 +52,26 @@ rule prepare_windows:
         "../../envs/medirl.yaml"
     script:
         "../scripts/prepare_windows.py"
+
+
+rule draw:
+    """Draw one cell's windows: the subset's train/val/test counts, reproducibly from
+    the seed (medirl.data.select_subset). Every method of the cell reads this file."""
+    input:
+        windows="resources/windows/{dataset}/{split}.npz",
+    output:
+        draw=CELL.draw_npz(),
+    params:
+        subset=subset_sizes,
+    log:
+        CELL.log("draw"),
+    benchmark:
+        CELL.benchmark("draw")
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=15,
+    conda:
+        "../../envs/medirl.yaml"
+    script:
+        "../scripts/draw.py"

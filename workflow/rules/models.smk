@@ -1,23 +1,29 @@
-"""MEDIRL models: train one variant on one subset and seed, then evaluate it."""
+"""MEDIRL models: one job per run trains one variant on its cell's windows, then scores it."""
+
+#: What every model job writes (paths from medirl.study.RunKey); model.pt only where kept.
+MODEL_OUTPUTS = {
+    "errors": MODEL_RUN.eval_csv(),
+    "losses": f"{MODEL_RUN.train_dir()}/losses.csv",
+    "metadata": f"{MODEL_RUN.train_dir()}/model.json",
+}
 
 
-rule train:
-    """Train the reward network of one variant (MaxEnt deep IRL or the mse ablation)."""
+rule model:
+    """Train the reward network of one variant (MaxEnt deep IRL or the mse ablation) on
+    the cell's train/val windows, then forecast the cell's test windows: per-window
+    errors, losses and metadata. No checkpoint (see rule model_kept)."""
     input:
-        windows="resources/windows/{dataset}/{split}.npz",
+        draw=CELL.draw_npz(),
     output:
-        model=f"{MODEL_RUN.train_dir()}/model.pt",
-        metadata=f"{MODEL_RUN.train_dir()}/model.json",
-        losses=f"{MODEL_RUN.train_dir()}/losses.csv",
+        **MODEL_OUTPUTS,
     params:
         # Only this variant's resolved flat settings, so adding or editing another
         # ablation entry leaves this job's results valid.
         settings=lambda w: STUDY.settings[w.variant],
-        subset=subset_sizes,
     log:
-        MODEL_RUN.log("train"),
+        MODEL_RUN.log("model"),
     benchmark:
-        MODEL_RUN.benchmark("train")
+        MODEL_RUN.benchmark("model")
     threads: 1
     resources:
         mem_mb=4000,
@@ -25,28 +31,19 @@ rule train:
     conda:
         "../../envs/medirl.yaml"
     script:
-        "../scripts/train.py"
+        "../scripts/model.py"
 
 
-rule evaluate:
-    """Forecast the subset's test windows from the learned reward; per-window errors."""
-    input:
-        windows="resources/windows/{dataset}/{split}.npz",
-        model=rules.train.output.model,
-        metadata=rules.train.output.metadata,
-    output:
-        errors=MODEL_RUN.eval_csv(),
-    params:
-        subset=subset_sizes,
-    log:
-        MODEL_RUN.log("evaluate"),
-    benchmark:
-        MODEL_RUN.benchmark("evaluate")
-    threads: 1
-    resources:
-        mem_mb=4000,
-        runtime=30,
-    conda:
-        "../../envs/medirl.yaml"
-    script:
-        "../scripts/evaluate.py"
+# The runs config keep_models names also keep their state dict (model.pt); the
+# wildcard constraints select exactly those (medirl.study.KeepModels is a product
+# of lists), and the ruleorder gives them this rule rather than rule model.
+if STUDY.kept_runs():
+
+    use rule model as model_kept with:
+        output:
+            **MODEL_OUTPUTS,
+            model=f"{MODEL_RUN.train_dir()}/model.pt",
+        wildcard_constraints:
+            **kept_constraints(),
+
+    ruleorder: model_kept > model

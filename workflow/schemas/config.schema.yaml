@@ -51,6 +51,33 @@ properties:
     minProperties: 1
     propertyNames: {$ref: "#/$defs/name"}
     additionalProperties: {$ref: "#/$defs/subset"}
+  subset_variants:
+    description: >
+      Subset name -> the variants (ablations entries) run on it; a subset not listed
+      runs every variant, and the baselines run in every cell. An overlay removes an
+      inherited entry by setting it to null. Names are checked against subsets and
+      ablations when the grid is built (medirl.study.Study).
+    type: object
+    default: {}
+    propertyNames: {$ref: "#/$defs/name"}
+    additionalProperties:
+      type: array
+      minItems: 1
+      uniqueItems: true
+      items: {$ref: "#/$defs/name"}
+  keep_models:
+    description: >
+      Which model runs keep their checkpoint model.pt (medirl.study.KeepModels): a run
+      is kept when its variant, seed and subset are each listed; a list left out
+      matches any; null keeps none. Every run keeps its per-window errors, losses.csv
+      and model.json.
+    type: [object, "null"]
+    default: null
+    additionalProperties: false
+    properties:
+      variants: {type: array, uniqueItems: true, items: {$ref: "#/$defs/name"}, description: Variants kept.}
+      seeds: {type: array, uniqueItems: true, items: {type: integer, minimum: 0}, description: Seeds kept.}
+      subsets: {type: array, uniqueItems: true, items: {$ref: "#/$defs/name"}, description: Subsets kept.}
   seeds:
     description: Run seeds (data subset draw, network initialisation, sampling).
     type: array

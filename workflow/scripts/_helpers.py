@@ -4,14 +4,13 @@
   with the same inputs, outputs, params, log and config that the rule would give
   it::
 
-      .venv/bin/python workflow/scripts/train.py           # uses the defaults in the script
+      .venv/bin/python workflow/scripts/model.py           # uses the defaults in the script
       # or, in a Python session at the repository root:
-      snakemake = mock_snakemake("train", dataset="thor_magni", split="scenario5",
+      snakemake = mock_snakemake("model", dataset="thor_magni", split="scenario5",
                                  subset="seed_scale", variant="original", seed="0")
 
 * :func:`job_logging` sends a job's output (progress lines, warnings, a
   traceback) into the rule's ``log:`` file.
-* :func:`subset_draw` gives a job its (subset, seed) draw of the split's windows.
 * :func:`job_device` sets up torch for a job (device, threads, seed).
 """
 
@@ -116,20 +115,6 @@ def job_logging(snakemake):
                     raise
         finally:
             root.removeHandler(handler)
-
-
-def subset_draw(snakemake):
-    """The job's ``{subset}`` draw for ``{seed}`` from its split's cached windows.
-
-    Baselines, training and evaluation of one (split, subset, seed) cell all take
-    their windows from here, so every method of a cell sees the same test windows.
-    """
-    from medirl.data.subsets import SubsetConfig, select_subset
-    from medirl.data.windows import SplitData
-
-    w = snakemake.wildcards
-    subset = SubsetConfig.from_dict(snakemake.params.subset, where=f"subsets.{w.subset}")
-    return select_subset(SplitData.load(snakemake.input.windows), subset, int(w.seed))
 
 
 def job_device(snakemake):

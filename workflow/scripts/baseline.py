@@ -1,12 +1,13 @@
 """Job script of rule baseline: every baseline (``medirl.study.BASELINES``) on one subset draw.
 
 The baselines see exactly the test windows the models of the same subset and
-seed are scored on (same ``select_subset`` draw).
+seed are scored on (the cell's draw, rule draw).
 
 Debug outside Snakemake: ``.venv/bin/python workflow/scripts/baseline.py``.
 """
 
-from _helpers import job_logging, mock_snakemake, subset_draw
+from _helpers import job_logging, mock_snakemake
+from medirl.data.windows import SplitData
 from medirl.metrics import per_window_errors
 from medirl.study import BASELINES
 
@@ -16,7 +17,7 @@ if "snakemake" not in globals():
     )
 
 with job_logging(snakemake):
-    test = subset_draw(snakemake).test
+    test = SplitData.load(snakemake.input.draw).test
     # Forecasts and metrics are on the ground plane (x, y); z is never forecast.
     obs, fut = test.obs[..., :2], test.fut[..., :2]
     for method, baseline in BASELINES.items():

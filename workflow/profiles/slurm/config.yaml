@@ -10,7 +10,7 @@
 #
 # Any key can be overridden on the command line, e.g.
 #   --default-resources slurm_partition=gpu mem_mb=4000   (replaces the whole key)
-#   --set-resources train:mem_mb=8000                      (one rule, one resource)
+#   --set-resources model:mem_mb=8000                      (one rule, one resource)
 
 # Submit through the SLURM executor plugin instead of running jobs locally.
 executor: slurm
@@ -37,18 +37,15 @@ rerun-incomplete: true
 keep-going: true
 show-failed-logs: true
 
-# One SLURM job per model run instead of two: `evaluate` needs exactly the model
-# its `train` job just wrote, so both run back to back in one allocation (one
-# queue wait, one Snakemake start-up on the node). Likewise a split's windows
-# and the baselines scored on them. Such a group job asks for the largest
-# threads and mem_mb of its members (they run one after the other). Do not pack
-# several runs into one job (--group-components): their CPUs add up, and a job
-# asking for more CPUs than a node has pends forever.
+# One SLURM job per cell for its windows' draw and the baselines scored on them
+# (one queue wait, one Snakemake start-up on the node); a model run is one job
+# already (rule model trains and forecasts). Such a group job asks for the
+# largest threads and mem_mb of its members (they run one after the other). Do
+# not pack several runs into one job (--group-components): their CPUs add up,
+# and a job asking for more CPUs than a node has pends forever.
 groups:
-  - train=model_run
-  - evaluate=model_run
-  - prepare_windows=split_data
-  - baseline=split_data
+  - draw=cell_data
+  - baseline=cell_data
 
 # Resources every job gets unless its rule or set-resources below says otherwise.
 default-resources:
@@ -73,9 +70,10 @@ default-resources:
 set-threads:
   fetch_data: 1       # file copy + SHA-256, I/O bound (runs on the submit host)
   prepare_windows: 1  # windowing one split, numpy, seconds
+  draw: 1             # one cell's subset of a split's windows, numpy
   baseline: 1         # constant velocity / linear fit, milliseconds per window
-  train: 1            # MaxEnt training: the expensive job; raise for `full`, see above
-  evaluate: 1         # forecasting + 20 samples per test window
+  model: 1            # MaxEnt training + forecasting: the expensive job; raise for `full`, see above
+  model_kept: 1       # the same, for the runs that keep their checkpoint (config keep_models)
   aggregate: 1        # concatenating per-window CSVs into the tables
   report: 1           # figures + HTML (runs on the submit host)
 
@@ -88,23 +86,25 @@ set-resources:
   prepare_windows:
     mem_mb: 2000      # univ has ~24k windows with their neighbours
     runtime: 15
+  draw:
+    mem_mb: 2000      # the split's windows are read whole, then drawn
+    runtime: 10
   baseline:
     mem_mb: 1000
     runtime: 10
-  train:
+  model:
     mem_mb: 4000      # network 4096 -> 2048 hidden units + lattice features of a batch
-    runtime: 120      # the `full` subset trains for longer; the quick study takes seconds
-    # A GPU per training job: set `device: cuda` (or auto) in the config and
-    # uncomment one of these, as your site asks for GPUs (sbatch --gres / --gpus),
-    # plus the GPU partition:
+    runtime: 150      # the `full` subset trains for longer; the quick study takes seconds
+    # A GPU per model job (training and forecasting run on the device of
+    # `device:`): set `device: cuda` (or auto) in the config and uncomment one
+    # of these, as your site asks for GPUs (sbatch --gres / --gpus), plus the
+    # GPU partition (and the same under model_kept):
     # gres: "gpu:1"
     # gpu: 1
     # slurm_partition: gpu
-  evaluate:
-    mem_mb: 2000
-    runtime: 30
-    # gres: "gpu:1"   # forecasting also runs on the device of `device:`
-    # slurm_partition: gpu
+  model_kept:
+    mem_mb: 4000
+    runtime: 150
   aggregate:
     mem_mb: 2000
     runtime: 15
