@@ -156,6 +156,9 @@ $defs:
       cells_back: {type: integer, minimum: 0, description: Lattice cells behind the pedestrian.}
       cells_side: {type: integer, minimum: 0, description: Lattice cells to each side.}
       min_cell_size: {type: number, exclusiveMinimum: 0, description: Smallest lattice cell (m).}
+      cell_scale: {type: number, exclusiveMinimum: 0, description: Cell edge in units of the last observed step.}
+      forward_moves: {type: integer, minimum: 1, description: Longest forward move per step (cells).}
+      side_moves: {type: integer, minimum: 1, description: Longest sideways move per step (cells).}
       state_dims:
         description: State coordinates in the coords channel ([x, y, z] or [x, y]; z = height).
         type: array
@@ -169,7 +172,7 @@ $defs:
         type: array
         uniqueItems: true
         minItems: 1
-        items: {enum: [coords, sam, motion]}
+        items: {enum: [coords, sam, motion, history, scene]}
       sam_sectors: {type: integer, minimum: 1, description: Social Affinity Map angular sectors.}
       sam_ring_edges:
         description: Outer radii (m) of the Social Affinity Map rings, increasing; the first ring starts at 0.
@@ -183,6 +186,8 @@ $defs:
         items: {type: integer, minimum: 1}
       activation: {enum: [relu, leaky_relu], description: Hidden layer activation.}
       dense_pool: {type: integer, minimum: 1, description: "Dense input only: block edge (cells) over which per-state features are averaged."}
+      action_reward: {type: boolean, description: Also learn a per-window reward for each move.}
+      dropout: {type: number, minimum: 0, exclusiveMaximum: 1, description: Dropout after every hidden activation.}
       loss: {enum: [maxent, mse], description: Training objective.}
       gamma: {type: number, exclusiveMinimum: 0, maximum: 1, description: Discount factor of soft value iteration.}
       learning_rate: {type: number, exclusiveMinimum: 0, description: Adam learning rate.}
@@ -191,3 +196,6 @@ $defs:
       epochs: {type: integer, minimum: 1, description: Maximum training epochs.}
       patience: {type: integer, minimum: 1, description: Stop after this many epochs without a lower validation loss.}
       n_samples: {type: integer, minimum: 1, description: Sampled forecasts for best-of-K metrics.}
+      timing: {enum: [expected_moves, observed_speed, expected, expected_arc, median], description: Timing of the deterministic forecast.}
+      oversample: {type: integer, minimum: 1, description: Draws per window before the reduction to n_samples.}
+      reduction: {enum: [none, kmeans, farthest], description: How the draws become the n_samples forecasts.}
