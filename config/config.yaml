@@ -32,7 +32,7 @@ subsets:
 # Subset -> the variants run on it (a subset not listed runs every variant; the
 # baselines run in every cell).  The ablation grid is the seed_scale subset.
 subset_variants:
-  benchmark: [original]
+  benchmark: [original, extended]
 
 # Which model runs keep their checkpoint (model.pt, 46 MB at paper width), as a
 # product of lists: a run is kept when its variant, seed and subset are each
@@ -40,7 +40,7 @@ subset_variants:
 # keep what the tables read: per-window errors, losses.csv and model.json.  A kept
 # model is re-forecast with `python -m medirl forecast` (README, "Kept models").
 keep_models:
-  variants: [original]
+  variants: [original, extended]
   seeds: [0]
   subsets: [benchmark]
 
