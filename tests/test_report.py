@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import base64
+import html as htmllib
 import json
 import re
 from html.parser import HTMLParser
@@ -14,13 +15,16 @@ import pandas as pd
 import pytest
 
 from medirl import report, stats, study
+from medirl.report.published import BEST_OF_20, EXTENSION_NOTE, SAMPLED_BASELINES
 
-VARIANTS = ("original", "no_hidden_layer", "no_state_dim", "mse_loss")
+VARIANTS = ("original", "no_hidden_layer", "no_state_dim", "mse_loss", "extended")
 PANELS = (("eth_ucy", "eth"), ("eth_ucy", "hotel"), ("thor_magni", "scenario5"))
 SUBSETS = ("seed_scale", "full")
 SEEDS = (0, 1)
 # Per-method mean shift of the ADE (m) relative to the original variant.
-SHIFT = {"original": 0.0, "no_hidden_layer": 0.15, "no_state_dim": -0.15, "mse_loss": 0.0, "cv": 0.05, "linear": 0.3}
+# extended (this project's extension) is the lowest of all, but is not ranked with the paper's variants.
+SHIFT = {"original": 0.0, "no_hidden_layer": 0.15, "no_state_dim": -0.15, "mse_loss": 0.0, "extended": -0.2,
+         "cv": 0.05, "linear": 0.3, **{b: 0.05 for b in SAMPLED_BASELINES}}
 
 
 def make_study(root: Path, n_windows: int = 30, not_applicable=(("eth_ucy", "no_state_dim"),)) -> dict:
@@ -44,9 +48,10 @@ def make_study(root: Path, n_windows: int = 30, not_applicable=(("eth_ucy", "no_
                         continue
                     ade = np.abs(base + shift + rng.normal(0, 0.02, n))
                     model = method not in study.BASELINES
+                    sampled = model or method in SAMPLED_BASELINES  # has best-of-20 columns
                     df = pd.DataFrame({
                         "window_id": ids, "ade": ade, "fde": 2.1 * ade, "nonlinear": nonlinear.astype(int),
-                        "ade_best20": 0.7 * ade if model else np.nan, "fde_best20": 1.3 * ade if model else np.nan,
+                        "ade_best20": 0.7 * ade if sampled else np.nan, "fde_best20": 1.3 * ade if sampled else np.nan,
                         "accuracy": rng.random(n) if model else np.nan,
                     })
                     path = root / "eval" / dataset / split / subset / method / f"seed{seed}.csv"
@@ -71,7 +76,8 @@ def make_study(root: Path, n_windows: int = 30, not_applicable=(("eth_ucy", "no_
         "seeds": list(SEEDS),
         "subsets": {"seed_scale": {"train": 100, "val": 30, "test": 40}, "full": {"train": None, "val": None, "test": None}},
         "ablations": {"original": {}, "no_hidden_layer": {"hidden_sizes": [4096]},
-                      "no_state_dim": {"state_dims": ["x", "y"]}, "mse_loss": {"loss": "mse"}},
+                      "no_state_dim": {"state_dims": ["x", "y"]}, "mse_loss": {"loss": "mse"},
+                      "extended": {"architecture": "cellwise"}},
         "stats": {"n_boot": 200, "n_perm": 200},
     }
     checksums = root / "eth_ucy.sha256"
@@ -106,7 +112,7 @@ def rendered(tmp_path_factory):
 
 def test_report_has_every_section(rendered):
     kwargs, out = rendered
-    html = out.html.read_text(encoding="utf-8")
+    html = htmllib.unescape(out.html.read_text(encoding="utf-8"))  # labels hold apostrophes
     for heading in ("Results per variant", "Training curves of all variants", "Ranking",
                     "Results reproducing original paper", "Statistics", "ETH/UCY benchmark",
                     "Which hypotheses held", "Not applicable variants", "Metric definitions", "Provenance",
@@ -147,7 +153,7 @@ def test_report_is_self_contained(rendered):
 
 def test_numbers_come_from_the_tables(rendered):
     kwargs, out = rendered
-    html = out.html.read_text(encoding="utf-8")
+    html = htmllib.unescape(out.html.read_text(encoding="utf-8"))
     summary = pd.read_csv(kwargs["summary_csv"])
     row = summary[(summary.dataset == "thor_magni") & (summary.subset == "full") & (summary.metric == "ade")
                   & (summary.method == "no_state_dim")].iloc[0]
@@ -279,3 +285,45 @@ def test_every_baseline_has_a_label():
     assert set(study.BASELINE_LABELS) == set(study.BASELINES)
     assert report.label(study.ANCHOR) == study.BASELINE_LABELS[study.ANCHOR]
     assert report.label(study.REFERENCE) == "Original" and report.label("new_ablation") == "new_ablation"
+
+
+def test_best_of_20_is_labelled_per_agent(rendered):
+    """This run's best-of-20 is the per-agent minimum, beside the sampled baseline; Social-GAN's is per scene."""
+    _, out = rendered
+    assert SAMPLED_BASELINES, "medirl.study.BASELINES has no sampled baseline for the best-of-20 rows"
+    html = htmllib.unescape(out.html.read_text(encoding="utf-8"))
+    bench = pd.read_csv(out.tables["benchmark"])
+    best = bench[bench.forecast == "best-of-20"]
+    # Every sampled baseline and every variant that ran has a best-of-20 row; the deterministic baselines do not.
+    ran_on_eth_ucy = [v for v in VARIANTS if v != "no_state_dim"]  # no_state_dim: not applicable there
+    assert list(best["method"]) == list(SAMPLED_BASELINES) + ran_on_eth_ucy
+    assert (bench.forecast == "best-of-20").to_numpy().argmax() == (bench.forecast == "deterministic").sum()
+    for b in SAMPLED_BASELINES:
+        assert np.isfinite(best[best.method == b]["eth_ade"]).all()
+        assert f"this run: {report.label(b)} ({BEST_OF_20})" in html
+    assert "per-agent minimum over K = 20 samples, Trajectron++ convention" in BEST_OF_20
+    assert f"this run: {report.label(study.REFERENCE)} ({BEST_OF_20})" in html
+    # The statistics tables of the best-of-20 metrics say so in their heading.
+    assert f"<h3>ADE, {BEST_OF_20}, subset full</h3>" in html
+    # The published Social-GAN row says it is a joint-sample minimum over a scene.
+    assert ("reported by others: Social-GAN (SGAN-20VP-20), best-of-20: minimum over a whole scene's joint sample, "
+            "not comparable with per-agent numbers") in html
+
+
+def test_extension_is_labelled_and_not_ranked_with_the_paper(rendered):
+    _, out = rendered
+    html = htmllib.unescape(out.html.read_text(encoding="utf-8"))
+    assert report.label("extended") == f"Extended: {EXTENSION_NOTE}"
+    assert EXTENSION_NOTE == "this project's extension (not the paper's model)"
+    assert f'<h3>{report.label("extended")} <small>(<code>extended</code>' in html  # its section heading
+    ranking = pd.read_csv(out.tables["ranking"])
+    ext = ranking[ranking.method == "extended"]
+    assert set(ext["kind"]) == {"extension"} and ext["rank"].isna().all()
+    thor = ranking[(ranking.dataset == "thor_magni") & (ranking.kind != "baseline")]
+    assert thor.sort_values("ade")["method"].iloc[0] == "extended"  # lowest ADE, yet not rank 1
+    sentence = report.ranking_sentence(ranking, "thor_magni", "scenario5")
+    ranked, _, rest = sentence.partition("Not ranked with the paper's variants:")
+    assert report.label("extended") not in ranked and rest.startswith(f" {report.label('extended')} scores")
+    assert "below constant velocity" in rest
+    # Nor is it among the paper's hypotheses.
+    assert "extended" not in set(pd.read_csv(out.tables["hypotheses"])["variant"])

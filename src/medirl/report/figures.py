@@ -25,7 +25,7 @@ import seaborn as sns  # noqa: E402
 
 from medirl import study  # noqa: E402
 from medirl.report.inputs import ReportScope  # noqa: E402
-from medirl.report.published import label  # noqa: E402
+from medirl.report.published import EXTENSION_MARK, EXTENSION_NOTE, EXTENSIONS, label, tag  # noqa: E402
 
 #: Grey of the anchor baseline and of the other baselines (variants get tab10 colours).
 ANCHOR_GREY, BASELINE_GREY = (0.35, 0.35, 0.35), (0.65, 0.65, 0.65)
@@ -115,7 +115,7 @@ def _ade_stairs(ax, values: dict[str, np.ndarray], variant: str, palette) -> Non
     for m, v in values.items():
         density, _ = np.histogram(np.minimum(v, hi), bins=edges, density=True)
         ax.stairs(density, edges, color=palette[m], fill=m == variant, alpha=0.35 if m == variant else 1.0,
-                  lw=1.2, label=m)
+                  lw=1.2, label=tag(m))
 
 
 def fig_variant_ade(per_window: pd.DataFrame, summary: pd.DataFrame, variant: str, subset: str, panels,
@@ -177,7 +177,7 @@ def fig_all_losses(hist: pd.DataFrame, variants: Sequence[str], panels, palette)
             b = _seed_band(hv.assign(relative=rel), "relative")
             ax.plot(b["epoch"], b["mean"], color=palette[v], lw=1.3)
     # One legend for the figure: panels can lack variants (not applicable there).
-    handles = [Line2D([], [], color=palette[v], label=v) for v in variants]
+    handles = [Line2D([], [], color=palette[v], label=tag(v)) for v in variants]
     fig.suptitle("Training curves of all variants", fontsize=11)
     fig.legend(handles=handles, loc="center right", fontsize=8, title="variant")
     return fig
@@ -197,11 +197,18 @@ def fig_differences(summary: pd.DataFrame, subset: str, reference: str, methods:
         for i, m in enumerate(shown):
             d, lo, hi = g.loc[m, [col, col + "_lo", col + "_hi"]].astype(float)
             ax.errorbar(d, i, xerr=[[d - lo], [hi - d]], fmt="o", color=palette[m], capsize=3)
-        ax.set_yticks(range(len(shown)), [m for m in shown], fontsize=8)
+        ax.set_yticks(range(len(shown)), [tag(m) for m in shown], fontsize=8)
         ax.invert_yaxis()
         ax.set_title(f"{dataset}/{split}", fontsize=9)
         ax.set_xlabel(f"ADE difference to {reference} (m)")
     fig.suptitle(f"Paired ADE difference to {label(reference)} ({subset}; {ci_level:.0%} CI)", fontsize=11)
+    return fig
+
+
+def _mark_extensions(fig: plt.Figure, methods: Sequence[str]) -> plt.Figure:
+    """Footnote what :data:`EXTENSION_MARK` means when the figure names an extension."""
+    if any(m in EXTENSIONS for m in methods):
+        fig.text(0.01, 0.005, f"{EXTENSION_MARK} {EXTENSION_NOTE}", fontsize=7, va="bottom")
     return fig
 
 
@@ -234,10 +241,11 @@ def draw_figures(scope: ReportScope, summary: pd.DataFrame, per_window: pd.DataF
     with plt.rc_context({**sns.axes_style("whitegrid"), **sns.plotting_context("paper")}):
         for v in scope.variants:
             add(f"loss_{v}", fig_variant_loss(hist, v, panels, na, colours[v]))
-            add(f"ade_{v}", fig_variant_ade(per_window, summary, v, scope.headline, panels, na, colours))
-        add("loss_all", fig_all_losses(hist, scope.variants, panels, colours))
+            add(f"ade_{v}", _mark_extensions(fig_variant_ade(per_window, summary, v, scope.headline, panels, na,
+                                                             colours), [v]))
+        add("loss_all", _mark_extensions(fig_all_losses(hist, scope.variants, panels, colours), scope.variants))
         for ref in study.REFERENCES:
             if ref in scope.present:
-                add(f"diff_vs_{ref}", fig_differences(summary, scope.headline, ref, scope.methods, panels, colours,
-                                                      ci_level))
+                add(f"diff_vs_{ref}", _mark_extensions(fig_differences(summary, scope.headline, ref, scope.methods,
+                                                                       panels, colours, ci_level), scope.methods))
     return figures, uris

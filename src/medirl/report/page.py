@@ -20,8 +20,9 @@ import yaml
 from medirl import stats, study
 from medirl.report.config import ReportConfig
 from medirl.report.inputs import ReportScope
-from medirl.report.published import (CV_PROTOCOL, CV_PROTOCOL_TOLERANCE, ETH_UCY_SPLITS, FAHAD_2018, HYPOTHESES,
-                                     PUBLISHED_ETH_UCY, REPLICATION_2024, REPLICATION_2024_RANKING, label)
+from medirl.report.published import (BEST_OF_20, BEST_OF_K, CV_PROTOCOL, CV_PROTOCOL_TOLERANCE, ETH_UCY_SPLITS,
+                                     EXTENSION_NOTE, EXTENSIONS, FAHAD_2018, HYPOTHESES, PUBLISHED_ETH_UCY,
+                                     REPLICATION_2024, REPLICATION_2024_RANKING, SAMPLED_BASELINES, label)
 from medirl.report.tables import ranking_sentence
 
 #: The report template inside this package (``templates/``).
@@ -29,6 +30,8 @@ TEMPLATE = "report.html.j2"
 #: Verdicts that judge a hypothesis (the others say why it was not judged).
 JUDGED = ("held", "did not hold", "inconclusive")
 DASH = "—"
+#: Heading of each statistics table's metric (:data:`medirl.stats.SUMMARY_METRICS`).
+METRIC_TITLES = {"ade": "ADE", "fde": "FDE", "ade_best20": f"ADE, {BEST_OF_20}", "fde_best20": f"FDE, {BEST_OF_20}"}
 
 
 def fmt(value, digits: int = 3) -> str:
@@ -162,7 +165,7 @@ def _cv_check(bench: pd.DataFrame) -> list[dict] | None:
 
 def _benchmark(bench: pd.DataFrame, cfg: ReportConfig) -> dict:
     """The ETH/UCY benchmark rows ('ADE / FDE' per split), the published numbers and the anchor check."""
-    rows = [{"label": label(r["method"]) + (" (best-of-20)" if r["forecast"] == "best-of-20" else ""),
+    rows = [{"label": label(r["method"]) + (f" ({BEST_OF_20})" if r["forecast"] == "best-of-20" else ""),
              "cells": [f"{fmt(r[f'{s}_ade'])} / {fmt(r[f'{s}_fde'])}" for s in ETH_UCY_SPLITS + ("mean",)]}
             for r in bench.to_dict("records")]
     return {"bench_rows": rows, "bench_splits": list(ETH_UCY_SPLITS) + ["mean"],
@@ -200,12 +203,16 @@ def page_context(*, summary: pd.DataFrame, scope: ReportScope, tables: Mapping[s
         "panels": [f"{d}/{s}" for d, s in scope.panels],
         "reference": study.REFERENCE, "anchor": study.ANCHOR,
         "baselines": [{"name": b, "label": label(b)} for b in study.BASELINES],
+        "sampled_baselines": [{"name": b, "label": label(b)} for b in SAMPLED_BASELINES],
+        "best_of_k": BEST_OF_K, "best_of_20": BEST_OF_20, "extension_note": EXTENSION_NOTE,
+        "extensions": [{"name": v, "label": label(v)} for v in scope.variants if v in EXTENSIONS],
         "variants": _variant_sections(summary, tables["run_times"], scope, config["ablations"], uris),
         "loss_all_uri": uris["loss_all"], "loss_all_fig": 2 * len(scope.variants) + 1,
         "diff_uris": [{"ref": label(ref), "uri": uris[f"diff_vs_{ref}"]} for ref in refs if f"diff_vs_{ref}" in uris],
         "rankings": _rankings(tables["ranking"]),
         **_reproduction(tables["reproduction"], tables["ranking"]),
-        "stats_tables": [{"subset": s, "metric": m, "rows": _stats_rows(summary, s, m, scope)}
+        "stats_tables": [{"subset": s, "metric": m, "title": METRIC_TITLES[m],
+                          "rows": _stats_rows(summary, s, m, scope)}
                          for s in _headline_first(scope) for m in stats.SUMMARY_METRICS],
         "seed_notes": [stats.seed_count_note(n) for n in n_seeds],
         **_benchmark(tables["benchmark"], cfg),

@@ -19,12 +19,34 @@ VARIANT_LABELS = {
     "no_discount": "Removed Discount Factor",
     "leaky_relu": "Leaky ReLU instead of ReLU",
     "mse_loss": "Mean Squared Error instead of Max Entropy",
+    "extended": "Extended: this project's extension (not the paper's model)",
 }
+
+#: Variants that are this project's extensions, not ablations of the paper's model: the
+#: report labels them so and keeps them out of the paper's ranking and hypotheses.
+EXTENSIONS = ("extended",)
+#: How an extension is labelled, and the mark after its name where only the name fits
+#: (figure legends and axis ticks, which then carry the note as a footnote).
+EXTENSION_NOTE = "this project's extension (not the paper's model)"
+EXTENSION_MARK = "†"
+
+#: Baselines with sampled forecasts (a best-of-K score), in :data:`medirl.study.BASELINES` order.
+SAMPLED_BASELINES = tuple(name for name, b in study.BASELINES.items() if b.sample is not None)
+
+#: K of the best-of-K scores (the ``*_best20`` columns of :mod:`medirl.metrics`).
+BEST_OF_K = 20
+#: How a best-of-20 number of this run is labelled: a minimum per agent (Trajectron++ convention).
+BEST_OF_20 = f"best-of-{BEST_OF_K}: per-agent minimum over K = {BEST_OF_K} samples, Trajectron++ convention"
 
 
 def label(method: str) -> str:
     """Display name of a method: a variant's paper wording, a baseline's study label, else the name."""
     return VARIANT_LABELS.get(method) or study.BASELINE_LABELS.get(method, method)
+
+
+def tag(method: str) -> str:
+    """A method's name where only a name fits; an extension's ends in :data:`EXTENSION_MARK`."""
+    return method + EXTENSION_MARK if method in EXTENSIONS else method
 
 
 @dataclass(frozen=True)
@@ -59,8 +81,12 @@ REPLICATION_2024_RANKING = ("no_state_dim", study.REFERENCE, "no_discount", "no_
 PUBLISHED_ETH_UCY = (
     ("Linear", "0.79", "1.59", "Gupta et al., Social GAN, CVPR 2018, Table 1"),
     ("Social-LSTM", "0.72", "1.54", "Alahi et al., CVPR 2016, as reported by Gupta et al. 2018"),
-    ("Social-GAN (SGAN-20VP-20), best-of-20", "0.61", "1.21", "Gupta et al., Social GAN, CVPR 2018"),
-    ("Trajectron++, best-of-20, after the velocity-leak fix", "≈0.32", "≈0.55",
+    # Social-GAN's best-of-20 takes the minimum over a whole scene's joint sample (one of 20
+    # samples for all agents together), not per agent as this run's best-of-20.
+    ("Social-GAN (SGAN-20VP-20), best-of-20: minimum over a whole scene's joint sample, "
+     "not comparable with per-agent numbers", "0.61", "1.21", "Gupta et al., Social GAN, CVPR 2018"),
+    ("Trajectron++, best-of-20 (per-agent minimum over K = 20 samples), after the velocity-leak fix",
+     "≈0.32", "≈0.55",
      "Salzmann et al., ECCV 2020 (arXiv:2001.03093), corrected code release"),
 )
 #: The five ETH/UCY leave-one-scene-out splits in the benchmark's order (Social-GAN, CVPR 2018).

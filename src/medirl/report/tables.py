@@ -16,7 +16,7 @@ import pandas as pd
 from medirl import study
 from medirl.report.config import ReportConfig
 from medirl.report.inputs import ReportScope, panels
-from medirl.report.published import ETH_UCY_SPLITS, HYPOTHESES, label
+from medirl.report.published import ETH_UCY_SPLITS, EXTENSIONS, HYPOTHESES, SAMPLED_BASELINES, label
 
 #: Columns of the benchmark table after method and forecast: ADE and FDE per split and of the mean.
 BENCHMARK_CELLS = tuple(f"{s}_{m}" for s in ETH_UCY_SPLITS + ("mean",) for m in ("ade", "fde"))
@@ -31,8 +31,10 @@ def ranking_table(summary: pd.DataFrame, subset: str, variants: Sequence[str]) -
     """Variants ranked by mean ADE, lowest first, per (dataset, split) and per dataset.
 
     A dataset-level row ("mean" split) averages the split means and ranks only variants
-    run on every split of that dataset. Baselines are ranked alongside (``kind``
-    column) so the sentence can place constant velocity, but not counted in ``rank``.
+    run on every split of that dataset. Baselines and this project's extensions
+    (:data:`~medirl.report.published.EXTENSIONS`) are listed alongside (``kind``
+    ``baseline`` / ``extension``) so the sentence can place them, but only the paper's
+    variants are counted in ``rank``.
     """
     ade = _ade(summary, subset)
     rows = []
@@ -46,25 +48,37 @@ def ranking_table(summary: pd.DataFrame, subset: str, variants: Sequence[str]) -
             g = g[g["method"].isin(list(variants) + list(study.BASELINES))].sort_values(["mean", "method"])
             rank = 0
             for method, value in zip(g["method"], g["mean"]):
-                kind = "baseline" if method in study.BASELINES else "variant"
+                kind = _kind(method)
                 rank += kind == "variant"
                 rows.append({"dataset": dataset, "split": split, "subset": subset, "kind": kind,
                              "rank": rank if kind == "variant" else pd.NA, "method": method, "ade": value})
     return pd.DataFrame(rows, columns=["dataset", "split", "subset", "kind", "rank", "method", "ade"])
 
 
+def _kind(method: str) -> str:
+    """``baseline``, ``extension`` (this project's, not the paper's) or ``variant`` (the paper's ablations)."""
+    return "baseline" if method in study.BASELINES else "extension" if method in EXTENSIONS else "variant"
+
+
 def ranking_sentence(ranking: pd.DataFrame, dataset: str, split: str) -> str:
-    """The paper's ranking sentence for one (dataset, split-or-'mean') from :func:`ranking_table`."""
+    """The paper's ranking sentence for one (dataset, split-or-'mean') from :func:`ranking_table`.
+
+    It ranks the paper's variants only; an extension is named after it, marked as one.
+    """
     g = ranking[(ranking["dataset"] == dataset) & (ranking["split"] == split)]
     variants = g[g["kind"] == "variant"]
     text = "The ranking from lowest displacement to highest displacement is as follows: " + ", ".join(
         f"{label(m)} ({v:.3f} m)" for m, v in zip(variants["method"], variants["ade"])) + "."
     anchor = g[g["method"] == study.ANCHOR]
+    value = float(anchor["ade"].iloc[0]) if not anchor.empty else math.nan
     if not anchor.empty:
-        value = float(anchor["ade"].iloc[0])
         beaten = int((variants["ade"] < value).sum())
         text += (f" {label(study.ANCHOR)} scores {value:.3f} m; "
                  f"{beaten} of {len(variants)} variant(s) have a lower mean ADE.")
+    extensions = g[g["kind"] == "extension"]
+    for m, v in zip(extensions["method"], extensions["ade"]):
+        versus = "" if anchor.empty else f", {'below' if v < value else 'not below'} {label(study.ANCHOR).lower()}"
+        text += f" Not ranked with the paper's variants: {label(m)} scores {v:.3f} m{versus}."
     return text
 
 
@@ -100,7 +114,13 @@ def hypotheses_table(summary: pd.DataFrame, subset: str, variants: Sequence[str]
 
 
 def benchmark_table(summary: pd.DataFrame, cfg: ReportConfig, variants: Sequence[str]) -> pd.DataFrame:
-    """ETH/UCY ADE/FDE (and best-of-20) of this run per split and the mean over the five splits."""
+    """ETH/UCY ADE/FDE of this run per split and the mean over the five splits.
+
+    First the deterministic forecasts (baselines, then variants), then the best-of-20
+    rows (per-agent minimum over K = 20 samples): the sampled baselines
+    (:data:`~medirl.report.published.SAMPLED_BASELINES`), then the variants, so each
+    best-of-20 number sits beside the stochastic baseline it must beat.
+    """
     sel = summary[(summary["dataset"] == cfg.benchmark_dataset) & (summary["subset"] == cfg.benchmark_subset)]
 
     def mean(split: str, method: str, metric: str) -> float:
@@ -108,8 +128,10 @@ def benchmark_table(summary: pd.DataFrame, cfg: ReportConfig, variants: Sequence
         return float(hit.iloc[0]) if len(hit) else math.nan
 
     rows = []
-    for method in list(study.BASELINES) + list(variants):
-        for kind, (m_ade, m_fde) in (("deterministic", ("ade", "fde")), ("best-of-20", ("ade_best20", "fde_best20"))):
+    for kind, (m_ade, m_fde), methods in (
+            ("deterministic", ("ade", "fde"), list(study.BASELINES) + list(variants)),
+            ("best-of-20", ("ade_best20", "fde_best20"), list(SAMPLED_BASELINES) + list(variants))):
+        for method in methods:
             row = {"method": method, "forecast": kind}
             values = []
             for split in ETH_UCY_SPLITS:
