@@ -84,7 +84,10 @@ def test_killed_quick_study_unlocks_resumes_and_matches_a_clean_run(quick_study,
     assert list((workdir / ".snakemake" / "locks").iterdir())
     refused = snakemake(workdir, "--cores", "2", *QUICK, env=study_env, timeout=300)
     assert refused.returncode != 0
-    assert "Directory cannot be locked" in refused.stdout + refused.stderr
+    # Snakemake checks for incomplete outputs before the lock: a job cut off after
+    # writing all its outputs (but before Snakemake recorded it) is reported first.
+    said = refused.stdout + refused.stderr
+    assert "Directory cannot be locked" in said or "seem to be incomplete" in said, said[-3000:]
 
     # The README's recipe: unlock with the same config, then the same command.
     unlocked = snakemake(workdir, "--unlock", *QUICK, env=study_env, timeout=300)
