@@ -105,3 +105,7 @@ report:
   # figures and the ablation tables on the seed_scale grid, where every variant ran.
   benchmark_subset: benchmark
   headline_subset: seed_scale
+  # Forecasts over the scene and a reward map (medirl.report.scene_figures): a few zara1
+  # test windows of the model keep_models keeps there (extended, seed 0, benchmark).
+  scene_figure_split: zara1
+  scene_figure_variant: extended

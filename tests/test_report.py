@@ -327,3 +327,24 @@ def test_extension_is_labelled_and_not_ranked_with_the_paper(rendered):
     assert "below constant velocity" in rest
     # Nor is it among the paper's hypotheses.
     assert "extended" not in set(pd.read_csv(out.tables["hypotheses"])["variant"])
+
+
+def test_scene_figures_are_embedded_with_their_captions(rendered, tmp_path):
+    kwargs, out = rendered
+    pngs = []
+    for name in report.config.SCENE_FIGURES:  # any PNG stands in for the drawn figure
+        pngs.append(tmp_path / f"{name}.png")
+        pngs[-1].write_bytes(out.figures["loss_all"].read_bytes())
+    html_path = tmp_path / "with_scene.html"
+    again = report.render_report(**{**kwargs, "out_html": html_path, "assets_dir": tmp_path / "assets"},
+                                 report_cfg=report.ReportConfig(scene_figure_split="zara1"), scene_figures=pngs)
+    html = htmllib.unescape(again.html.read_text(encoding="utf-8"))
+    for caption in report.config.SCENE_FIGURES.values():
+        assert f"<figcaption>{caption}</figcaption>" in html
+    assert html.count("<img ") == out.html.read_text(encoding="utf-8").count("<img ") + len(pngs)
+    assert "Not drawn: set <code>report.scene_figure_split</code>" in out.html.read_text(encoding="utf-8")
+    stray = tmp_path / "other.png"
+    stray.write_bytes(pngs[0].read_bytes())
+    with pytest.raises(ValueError, match="other.png: not a scene figure"):
+        report.render_report(**{**kwargs, "out_html": html_path, "assets_dir": tmp_path / "assets"},
+                             scene_figures=[stray])

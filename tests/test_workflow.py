@@ -46,6 +46,9 @@ def expected_grid(config: dict) -> dict[str, list[tuple]]:
         "model": sorted(astuple(r)[:4] + (str(r.seed),) for r in study.model_runs() if r not in kept),
         "model_kept": sorted(astuple(r)[:4] + (str(r.seed),) for r in kept),
         "aggregate": [()],
+        "scene_figures": [()] * any(r.split == config["report"].get("scene_figure_split")
+                                    and r.method == (config["report"].get("scene_figure_variant") or study.reference)
+                                    for r in kept),
         "report": [()],
         "all": [()],
     }
@@ -232,6 +235,7 @@ def test_quick_study_writes_the_html_report(quick_study):
     html = (quick_study.workdir / "results/report.html").read_text(encoding="utf-8")
     assert html.lstrip().lower().startswith("<!doctype html")
     assert "data:image/png;base64," in html  # figures embedded: one self-contained file
+    assert ">Forecasts over the scene</h2>" in html and "reference frame" in html  # the scene figures, drawn
     for variant in load_config("config/quick.yaml")["ablations"]:
         assert variant in html or variant.replace("_", " ") in html.lower(), variant
 
@@ -259,7 +263,8 @@ def test_snakemake_report_bundles_the_registered_outputs(quick_study):
     done = snakemake(wd, "--configfile", "config/quick.yaml", "--report", str(zpath), timeout=300)
     assert done.returncode == 0, done.stderr[-3000:]
     names = {Path(n).name for n in zipfile.ZipFile(zpath).namelist()}
-    assert {"metrics.csv", "summary.csv", "report.html", "loss_all.png", "diff_vs_cv.png"} <= names
+    assert {"metrics.csv", "summary.csv", "report.html", "loss_all.png", "diff_vs_cv.png", "scene_forecasts.png",
+            "scene_reward.png"} <= names
 
 
 @pytest.mark.e2e

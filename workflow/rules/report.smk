@@ -53,6 +53,8 @@ rule report:
         errors=eval_tables(),
         losses=loss_tables(),
         checksums=expand(rules.fetch_data.output.checksums, dataset=sorted(STUDY.dataset_names)),
+        # The scene figures (workflow/rules/figures.smk), embedded in the page; none without a kept model.
+        scene=lambda w: scene_figures(),
     output:
         html=report(
             "results/report.html",

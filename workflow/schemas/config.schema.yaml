@@ -123,6 +123,15 @@ properties:
       benchmark_subset: {type: string, description: Subset of the ETH/UCY benchmark table.}
       benchmark_dataset: {type: string, description: Dataset name of the ETH/UCY benchmark.}
       dpi: {type: integer, minimum: 30, maximum: 300, description: Resolution of the PNG figures.}
+      scene_figure_split:
+        description: >
+          Split whose test windows the scene figures draw over the scene's reference frame, from
+          the model kept there (keep_models); null = no scene figures.
+        type: [string, "null"]
+      scene_figure_variant:
+        description: Variant of the kept model the scene figures draw (null = the reference variant).
+        type: [string, "null"]
+      scene_figure_windows: {type: integer, minimum: 1, maximum: 12, description: Test windows drawn over the scene.}
 $defs:
   name:
     description: A name used in file paths and wildcards.

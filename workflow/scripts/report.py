@@ -32,5 +32,6 @@ with job_logging(snakemake):
         not_applicable=snakemake.params.not_applicable,
         provenance=provenance,
         report_cfg=ReportConfig.from_dict(snakemake.params.report, where="report"),
+        scene_figures=snakemake.input.scene,
     )
     print(f"{artifacts.html}: {len(artifacts.figures)} figures, {len(artifacts.tables)} tables")

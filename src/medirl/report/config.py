@@ -9,6 +9,18 @@ from pathlib import Path
 from medirl.configuration import check, parse_config
 
 
+#: The scene figures (PNG file stems; :mod:`medirl.report.scene_figures` draws them) and their captions.
+SCENE_FIGURES = {
+    "scene_forecasts": ("Test windows over the scene's reference frame: observed path (black), truth (green), "
+                        "deterministic forecast (blue, dashed) and the K = 20 samples (orange). Each panel gives the "
+                        "window's ADE / FDE and its best-of-20, the per-agent minimum over its own K = 20 samples, "
+                        "beside that of the stochastic baseline(s) fitted on the same cell's training windows."),
+    "scene_reward": ("The learned state reward R(s) of one of those windows over the lattice cells, in the agent "
+                     "frame (metres along the observed heading and to its left), with its observed path, truth and "
+                     "deterministic forecast."),
+}
+
+
 @dataclass(frozen=True)
 class ReportConfig:
     """Settings of the HTML report (config key ``report``)."""
@@ -21,9 +33,18 @@ class ReportConfig:
     """Dataset name of the ETH/UCY leave-one-scene-out benchmark."""
     dpi: int = 80
     """Resolution of the PNG figures."""
+    scene_figure_split: str | None = None
+    """Split whose test windows the scene figures draw (:mod:`medirl.report.scene_figures`), from a
+    model kept there (config ``keep_models``); None = no scene figures."""
+    scene_figure_variant: str | None = None
+    """Variant of the kept model drawn; None = the reference variant (``medirl.study.REFERENCE``)."""
+    scene_figure_windows: int = 4
+    """Test windows drawn over the scene."""
 
     def __post_init__(self) -> None:
         check(30 <= self.dpi <= 300, "dpi", f"must lie in [30, 300], got {self.dpi}")
+        check(1 <= self.scene_figure_windows <= 12, "scene_figure_windows",
+              f"must lie in [1, 12], got {self.scene_figure_windows}")
 
     @classmethod
     def from_dict(cls, d: Mapping | None, where: str = "report") -> "ReportConfig":

@@ -7,9 +7,10 @@ here, so the template stays free of logic; the template ships with the package
 
 from __future__ import annotations
 
+import base64
 import math
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import jinja2
@@ -18,7 +19,7 @@ import pandas as pd
 import yaml
 
 from medirl import stats, study
-from medirl.report.config import ReportConfig
+from medirl.report.config import SCENE_FIGURES, ReportConfig
 from medirl.report.inputs import ReportScope
 from medirl.report.published import (BEST_OF_20, BEST_OF_K, CV_PROTOCOL, CV_PROTOCOL_TOLERANCE, ETH_UCY_SPLITS,
                                      EXTENSION_NOTE, EXTENSIONS, FAHAD_2018, HYPOTHESES, PUBLISHED_ETH_UCY,
@@ -191,10 +192,21 @@ def _hypotheses(hypotheses: pd.DataFrame) -> list[dict]:
     return out
 
 
+def scene_section(pngs: Sequence[str | os.PathLike], cfg: ReportConfig) -> dict:
+    """The scene figures' section: each PNG (named by its :data:`SCENE_FIGURES` stem) as a data URI with its caption."""
+    figures = []
+    for png in map(Path, pngs):
+        if png.stem not in SCENE_FIGURES:
+            raise ValueError(f"{png}: not a scene figure (expected one of {sorted(SCENE_FIGURES)})")
+        figures.append({"uri": "data:image/png;base64," + base64.b64encode(png.read_bytes()).decode("ascii"),
+                        "caption": SCENE_FIGURES[png.stem]})
+    return {"split": cfg.scene_figure_split, "figures": figures}
+
+
 def page_context(*, summary: pd.DataFrame, scope: ReportScope, tables: Mapping[str, pd.DataFrame],
                  table_files: Mapping[str, Path], uris: Mapping[str, str], config: Mapping, cfg: ReportConfig,
-                 provenance: Mapping) -> dict:
-    """The template's whole context (strings, lists and dicts of strings)."""
+                 provenance: Mapping, scene: Mapping | None = None) -> dict:
+    """The template's whole context (strings, lists and dicts of strings); ``scene`` is :func:`scene_section`'s."""
     n_seeds = sorted(int(n) for n in summary["n_seeds"].dropna().unique())
     refs = study.REFERENCES
     return {
@@ -220,6 +232,7 @@ def page_context(*, summary: pd.DataFrame, scope: ReportScope, tables: Mapping[s
         "na": [{"dataset": d, "variant": v, "label": label(v), "reason": r}
                for (d, v), r in scope.not_applicable.items()],
         "config_yaml": yaml.safe_dump(dict(config), sort_keys=False, default_flow_style=None),
+        "scene": dict(scene or scene_section((), cfg)),
         "prov": dict(provenance), "table_files": {k: str(p) for k, p in table_files.items()},
     }
 

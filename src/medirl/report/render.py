@@ -11,7 +11,7 @@ from medirl.fileio import atomic_write
 from medirl.report.config import ReportArtifacts, ReportConfig
 from medirl.report.figures import draw_figures
 from medirl.report.inputs import load_histories, read_tables, report_scope
-from medirl.report.page import page_context, render_page
+from medirl.report.page import page_context, render_page, scene_section
 from medirl.report.provenance import collect_provenance
 from medirl.report.tables import derived_tables
 
@@ -29,6 +29,7 @@ def render_report(
     provenance: Mapping | None = None,
     report_cfg: ReportConfig | None = None,
     template: str | os.PathLike | None = None,
+    scene_figures: Sequence[str | os.PathLike] = (),
 ) -> ReportArtifacts:
     """Render the report; returns the HTML path and the PNG/CSV files written to ``assets_dir``.
 
@@ -37,6 +38,8 @@ def render_report(
     variant) pairs skipped, as dicts ``{dataset, variant, reason}`` or tuples.
     ``provenance`` is :func:`collect_provenance`'s dict (None = collected here
     without checksums or run times). ``template`` replaces the packaged template.
+    ``scene_figures`` are the PNGs of rule scene_figures (:mod:`medirl.report.scene_figures`;
+    file stems from :data:`~medirl.report.config.SCENE_FIGURES`), embedded as they are.
     """
     cfg = report_cfg or ReportConfig()
     # The level summary.csv was computed with (same config key the aggregate job read).
@@ -58,7 +61,7 @@ def render_report(
         stats._write_csv(df, table_files[name])
 
     context = page_context(summary=summary, scope=scope, tables=tables, table_files=table_files, uris=uris,
-                           config=config, cfg=cfg,
+                           config=config, cfg=cfg, scene=scene_section(scene_figures, cfg),
                            provenance=collect_provenance(config) if provenance is None else provenance)
     html = render_page(context, template)
     atomic_write(out_html, lambda tmp: tmp.write_text(html, encoding="utf-8"))

@@ -1,0 +1,69 @@
+"""The report's scene figures: a kept model's forecasts over the scene's reference frame
+and one window's learned reward over the lattice (medirl.report.scene_figures).
+
+They train nothing: they draw the checkpoint a model job kept (config keep_models) of
+config report.scene_figure_variant (default: the reference variant) on split
+report.scene_figure_split. Without such a kept run there is no job, and the report
+says why.
+"""
+
+
+def scene_figure_run():
+    """The kept run the scene figures draw, or None: the configured variant on the configured
+    split, in the first subset (config order) and lowest seed that keep its checkpoint."""
+    report_cfg = config["report"]
+    split = report_cfg.get("scene_figure_split")
+    variant = report_cfg.get("scene_figure_variant") or STUDY.reference
+    order = list(STUDY.subsets)
+    runs = [r for r in STUDY.kept_runs() if r.split == split and r.method == variant]
+    return min(runs, key=lambda r: (order.index(r.subset), r.seed, r.dataset), default=None)
+
+
+SCENE_RUN = scene_figure_run()
+
+
+def scene_figures():
+    """The scene figures' PNGs (rule report embeds them); none without a kept run to draw."""
+    return list(rules.scene_figures.output) if SCENE_RUN is not None else []
+
+
+if SCENE_RUN is not None:
+
+    rule scene_figures:
+        """Draw a few test windows of the kept run over the scene (observed, truth,
+        deterministic forecast, the K samples) and one window's reward map."""
+        input:
+            model=f"{SCENE_RUN.train_dir()}/model.pt",
+            metadata=f"{SCENE_RUN.train_dir()}/model.json",
+            draw=Cell(SCENE_RUN.dataset, SCENE_RUN.split, SCENE_RUN.subset, SCENE_RUN.seed).draw_npz(),
+            # The scene maps and reference frames are fetched and verified with the dataset.
+            checksums=expand(rules.fetch_data.output.checksums, dataset=SCENE_RUN.dataset),
+        output:
+            forecasts=report(
+                f"{REPORT_ASSETS}/scene_forecasts.png",
+                category="Forecasts over the scene",
+                labels={"figure": "forecasts", "run": SCENE_RUN.path()},
+                caption=f"{CAPTIONS}/scene_forecasts.rst",
+            ),
+            reward=report(
+                f"{REPORT_ASSETS}/scene_reward.png",
+                category="Forecasts over the scene",
+                labels={"figure": "reward", "run": SCENE_RUN.path()},
+                caption=f"{CAPTIONS}/scene_reward.rst",
+            ),
+        params:
+            run=SCENE_RUN.as_dict(),
+            report=config["report"],
+            data_dir=config["data_dir"],
+        log:
+            "logs/scene_figures.log",
+        benchmark:
+            "benchmarks/scene_figures.tsv"
+        threads: 1
+        resources:
+            mem_mb=4000,
+            runtime=15,
+        conda:
+            "../../envs/medirl.yaml"
+        script:
+            "../scripts/scene_figures.py"
