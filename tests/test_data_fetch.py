@@ -46,7 +46,7 @@ def test_fetch_from_mirror_verifies_and_skips_present(tmp_path):
     sums = fetch_dataset(entry(), tmp_path / "data", mirror=mirror, log=logs.append)
     for p, b in CONTENT.items():
         assert (tmp_path / "data" / "ds" / p).read_bytes() == b
-        assert sums[p] == hashlib.sha256(b).hexdigest()
+        assert sums[f"ds/{p}"] == hashlib.sha256(b).hexdigest()  # keyed by the path in the data dir
     assert "fetched and verified 2 file(s)" in logs[-1]
     # already present and verified: nothing is copied (the mirror may even be gone)
     for p in CONTENT:
