@@ -70,9 +70,11 @@ def test_quick_study_grid():
     assert [r for r in runs if r.subset == "tiny_all"] == [RunKey("thor_magni", "scenario5", "tiny_all", REFERENCE, 0),
                                                            RunKey("eth_ucy", "zara1", "tiny_all", REFERENCE, 0)]
     assert RunKey("eth_ucy", "zara1", "tiny", "no_state_dim", 0) not in runs
-    # keep_models: original, seed 0, subset tiny.
-    assert study.kept_runs() == [RunKey("thor_magni", "scenario5", "tiny", REFERENCE, 0),
-                                 RunKey("eth_ucy", "zara1", "tiny", REFERENCE, 0)]
+    # keep_models: the inherited variants (the reference among them) and seed 0, on subset tiny only.
+    kept_variants = config["keep_models"]["variants"]
+    assert REFERENCE in kept_variants and config["keep_models"]["subsets"] == ["tiny"]
+    assert study.kept_runs() == [r for r in runs if r.subset == "tiny" and r.method in kept_variants]
+    assert RunKey("eth_ucy", "zara1", "tiny", REFERENCE, 0) in study.kept_runs()
     assert study.baseline_runs() == [c.run(b) for c in study.cells() for b in BASELINES]
     assert study.runs() == study.baseline_runs() + runs
     assert study.run_variants == list(config["ablations"])
@@ -118,7 +120,10 @@ def test_importing_the_study_and_building_it_needs_no_torch():
 def test_keep_models_is_a_product_of_lists_and_null_keeps_none():
     config = copy.deepcopy(load_config())
     study = Study.from_config(config)
-    assert {(r.method, r.seed, r.subset) for r in study.kept_runs()} == {(REFERENCE, 0, "benchmark")}
+    keep = config["keep_models"]
+    assert {(r.method, r.seed, r.subset) for r in study.kept_runs()} == {
+        (v, s, sub) for v in keep["variants"] for s in keep["seeds"] for sub in keep["subsets"]}
+    assert (REFERENCE, 0, "benchmark") in {(r.method, r.seed, r.subset) for r in study.kept_runs()}
     config["keep_models"] = {"seeds": [1]}  # every variant and subset, seed 1
     kept = Study.from_config(config).kept_runs()
     assert kept == [r for r in study.model_runs() if r.seed == 1]
