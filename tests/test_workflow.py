@@ -218,7 +218,15 @@ def test_quick_study_tables_have_every_row_with_finite_numbers(quick_study):
     models = metrics[~metrics["method"].isin(BASELINES)]
     learned = ["ade_best20", "fde_best20", "accuracy"]
     assert models[learned].map(math.isfinite).all().all(), models[learned]
-    assert metrics[metrics["method"].isin(BASELINES)][learned].isna().all().all()
+    # Deterministic baselines have no samples and no lattice; sampled ones (cv_sampled) have
+    # best-of-K columns but no move accuracy.
+    sampled = [name for name, b in BASELINES.items() if b.sample is not None]
+    deterministic = metrics[metrics["method"].isin(set(BASELINES) - set(sampled))]
+    assert deterministic[learned].isna().all().all()
+    stochastic = metrics[metrics["method"].isin(sampled)]
+    assert len(stochastic) and stochastic[["ade_best20", "fde_best20"]].map(math.isfinite).all().all()
+    assert stochastic["accuracy"].isna().all()
+    assert (stochastic["ade_best20"] <= stochastic["ade"] + 1e-12).all()  # CV itself is one of the K
     # Baselines anchor every (split, subset, seed) that has a model row.
     for (d, s, sub, seed), block in metrics.groupby(["dataset", "split", "subset", "seed"]):
         assert set(BASELINES) <= set(block["method"]), (d, s, sub, seed)
