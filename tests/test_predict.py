@@ -127,3 +127,21 @@ def test_deterministic_forecast_is_reproducible():
     # The re-timed forecast starts next to the last observed position, at most one observed step away.
     step = np.linalg.norm(windows.obs[:, -1, :2] - windows.obs[:, -2, :2], axis=-1)
     assert (np.linalg.norm(a.mean[:, 0] - windows.obs[:, -1, :2], axis=-1) <= step + 1e-9).all()
+
+
+def test_geometric_median_is_the_l1_optimal_point():
+    from medirl.predict import geometric_median
+
+    # Collinear points: the geometric median is the ordinary median, however far the outlier.
+    points = np.array([[[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [3.0, 0.0], [100.0, 0.0]]])
+    np.testing.assert_allclose(geometric_median(points), [[2.0, 0.0]], atol=0.05)
+    # Four corners of a square: the centre; batched over a trailing time axis as in predict.
+    square = np.array([[0.0, 0.0], [2.0, 0.0], [0.0, 2.0], [2.0, 2.0]])
+    batch = np.stack([square, square + 5.0], axis=1)[None]  # (1, M=4, T=2, 2)
+    np.testing.assert_allclose(geometric_median(batch), [[[1.0, 1.0], [6.0, 6.0]]], atol=1e-6)
+    rng = np.random.default_rng(0)
+    cloud = rng.normal(size=(1, 200, 2)) * [3.0, 1.0]
+    median = geometric_median(cloud)
+    total = lambda y: np.linalg.norm(cloud[0] - y, axis=-1).sum()
+    for shift in ([0.05, 0], [0, 0.05], [-0.05, 0], [0, -0.05]):
+        assert total(median[0]) <= total(median[0] + np.array(shift))
