@@ -79,20 +79,21 @@ ablations:
   # speeding up, slowing down and stopping are moves), a learned reward per move, the
   # scene's walkable area and the speed history as features, a per-cell reward net
   # (shared weights: less overfitting than the dense net), the exact path likelihood
-  # (gamma 1), and the deterministic forecast timed by the policy's expected distance.
+  # (gamma 1), and as deterministic forecast the point of least expected distance to the
+  # pedestrian at each step under the policy (geometric median of its rollouts).
   extended:
     cell_scale: 0.5
     forward_moves: 3
     side_moves: 2
     cells_forward: 36
     cells_side: 10
-    min_cell_size: 0.05
+    min_cell_size: 0.01    # a standing pedestrian stays put (0.05 m cells made half of zara2's windows drift)
     architecture: cellwise
     hidden_sizes: [64, 32]
     action_reward: true
     channels: [coords, sam, motion, history, scene]
     gamma: 1.0
-    timing: expected_arc
+    timing: median         # per-step geometric median of the 200 rollouts (hotel 0.300 vs expected_arc 0.309)
     epochs: 20
 
 # Statistics of results/tables/summary.csv (medirl.stats.StatsConfig; defaults when empty).
