@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 import weakref
 
+import numpy as np
 import torch
 
 __all__ = [
@@ -433,7 +434,8 @@ def state_distribution_per_step(
     _check_device(log_policy, "log_policy", next_state)
     _check_device(start, "start", next_state)
     horizon = log_policy.shape[-3]
-    batch_shape = torch.broadcast_shapes(log_policy.shape[:-3], start.shape[:-1])
+    # numpy's rule is the same; torch.broadcast_shapes imports sympy on first use (0.4 s a job).
+    batch_shape = torch.Size(np.broadcast_shapes(tuple(log_policy.shape[:-3]), tuple(start.shape[:-1])))
     dtype = torch.promote_types(log_policy.dtype, start.dtype)
     # expand + reshape is a view whenever the policy already has the full batch
     # shape (the usual case); it copies only when ``start`` adds batch axes.
