@@ -38,7 +38,7 @@ subset_variants:
 # product of lists: a run is kept when its variant, seed and subset are each
 # listed (a list left out = any; `keep_models: null` keeps none).  The others
 # keep what the tables read: per-window errors, losses.csv and model.json.  A kept
-# model is re-forecast with `python -m medirl forecast` (README, "Kept models").
+# model is re-forecast with `python -m medirl forecast` (README, "Configurations").
 keep_models:
   variants: [original, extended]
   seeds: [0]
