@@ -56,8 +56,10 @@ def lattice_table(side: int) -> torch.Tensor:
     return table
 
 
-def enumerate_paths(reward: np.ndarray, table: np.ndarray, s0: int, horizon: int):
-    """All feasible action sequences from s0 with their MaxEnt probability (gamma = 1)."""
+def enumerate_paths(reward: np.ndarray, table: np.ndarray, s0: int, horizon: int, action_reward=None):
+    """All feasible action sequences from s0 with their MaxEnt probability (gamma = 1):
+    P ∝ exp(sum_t R(s_t) + sum_t r(a_t)), r = ``action_reward`` (0 when None)."""
+    bonus = np.zeros(table.shape[1]) if action_reward is None else np.asarray(action_reward)
     paths = []
     for actions in itertools.product(range(table.shape[1]), repeat=horizon):
         states = [s0]
@@ -67,7 +69,7 @@ def enumerate_paths(reward: np.ndarray, table: np.ndarray, s0: int, horizon: int
                 break
             states.append(int(nxt))
         else:
-            paths.append((actions, states, sum(reward[s] for s in states)))
+            paths.append((actions, states, sum(reward[s] for s in states) + sum(bonus[a] for a in actions)))
     top = max(score for _, _, score in paths)
     z = sum(math.exp(score - top) for _, _, score in paths)
     return [(actions, states, math.exp(score - top) / z) for actions, states, score in paths]
@@ -450,24 +452,6 @@ def test_argument_checks():
 # --- action rewards r(a): Q_t(s, a) = R(s) + r(a) + gamma V_{t+1}(s') -----------------------------
 
 
-def enumerate_paths_with_action_reward(reward, action_reward, table, s0, horizon):
-    """All feasible sequences from s0, P ∝ exp(sum_t R(s_t) + sum_t r(a_t)) (gamma = 1)."""
-    paths = []
-    for actions in itertools.product(range(table.shape[1]), repeat=horizon):
-        states = [s0]
-        for a in actions:
-            nxt = table[states[-1], a]
-            if nxt < 0:
-                break
-            states.append(int(nxt))
-        else:
-            score = sum(reward[s] for s in states) + sum(action_reward[a] for a in actions)
-            paths.append((actions, states, score))
-    top = max(score for _, _, score in paths)
-    z = sum(math.exp(score - top) for _, _, score in paths)
-    return [(actions, states, math.exp(score - top) / z) for actions, states, score in paths]
-
-
 @pytest.mark.parametrize(("n_states", "n_actions", "horizon"), [(2, 2, 3), (4, 3, 2), (5, 3, 3), (6, 4, 3)])
 @pytest.mark.parametrize("seed", [0, 1])
 def test_action_reward_matches_enumeration(n_states, n_actions, horizon, seed):
@@ -477,8 +461,7 @@ def test_action_reward_matches_enumeration(n_states, n_actions, horizon, seed):
     action_reward = rng.normal(scale=2.0, size=n_actions)
     log_policy = soft_value_iteration(torch.tensor(reward), table, horizon, 1.0, torch.tensor(action_reward))
     for s0 in range(n_states):
-        for actions, states, prob in enumerate_paths_with_action_reward(reward, action_reward, table.numpy(), s0,
-                                                                        horizon):
+        for actions, states, prob in enumerate_paths(reward, table.numpy(), s0, horizon, action_reward):
             path_log_prob = sum(float(log_policy[t, states[t], a]) for t, a in enumerate(actions))
             assert math.exp(path_log_prob) == pytest.approx(prob, rel=1e-9, abs=1e-12)
 
@@ -516,8 +499,8 @@ def test_action_reward_gradient_is_expected_minus_demonstrated_action_counts():
     nll = -sum(log_policy[t, states[t], a] for t, a in enumerate(actions))
     (gradient,) = torch.autograd.grad(nll, action_reward)
     expected = torch.zeros(n_actions, dtype=DOUBLE)
-    for path_actions, _, prob in enumerate_paths_with_action_reward(
-            reward.numpy(), action_reward.detach().numpy(), table.numpy(), s0, horizon):
+    for path_actions, _, prob in enumerate_paths(reward.numpy(), table.numpy(), s0, horizon,
+                                                 action_reward.detach().numpy()):
         for a in path_actions:
             expected[a] += prob
     for a in actions:
