@@ -12,3 +12,5 @@ ablations:
   no_discount: null
   leaky_relu: null
   mse_loss: null
+report:
+  headline_subset: benchmark   # the only subset here (config.yaml's headline is seed_scale)
