@@ -69,7 +69,7 @@ import numpy as np
 import torch
 
 from medirl.features import compute_features
-from medirl.lattice import ACTIONS, HORIZON, Lattice, build_lattice, expert_states, window_geometry
+from medirl.lattice import ACTIONS, HORIZON, build_lattice, expert_states, window_geometry
 from medirl.mdp import sample_paths, soft_value_iteration, state_distribution_per_step
 from medirl.sampling import reduce_samples
 
@@ -139,14 +139,15 @@ def retime(curve: np.ndarray, arc: np.ndarray) -> np.ndarray:
     return np.where((arc <= cum[:, -1:])[..., None], on_curve, beyond)
 
 
-def _deterministic(distribution: torch.Tensor, log_policy: torch.Tensor, lattice: Lattice, coords: torch.Tensor,
-                   step_cells: np.ndarray, timing: str) -> np.ndarray:
-    """Deterministic forecast in cell coordinates ``(n, H, 2)`` (module docstring)."""
+def _deterministic(distribution: torch.Tensor, log_policy: torch.Tensor, move_length: torch.Tensor,
+                   coords: torch.Tensor, step_cells: np.ndarray, timing: str) -> np.ndarray:
+    """Deterministic forecast in cell coordinates ``(n, H, 2)`` from the per-step state
+    distribution (every timing but ``median``; module docstring). ``move_length`` (A,) is
+    the length in cells of each move."""
     path = (distribution.double() @ coords).cpu().numpy()  # (n, H+1, 2), path[:, 0] = origin
     if timing == "expected":
         return path[:, 1:]
     if timing == "expected_arc":
-        move_length = torch.from_numpy(np.linalg.norm(lattice.actions, axis=1)).to(log_policy.device)
         step = (distribution[:, :-1].double() * (log_policy.double().exp() @ move_length)).sum(dim=-1)  # (n, H)
         return retime(path, torch.cumsum(step, dim=1).clamp_min(0.0).cpu().numpy())
     if timing == "observed_speed":
@@ -182,6 +183,7 @@ def forecast(net: RewardNet, variant: Variant, windows: "Windows", seed: int, de
     lattice = build_lattice(variant.lattice)
     next_state = lattice.next_state.to(device)
     coords = torch.from_numpy(lattice.coords.astype(np.float64)).to(device)
+    move_length = torch.from_numpy(np.linalg.norm(lattice.actions, axis=1)).to(device)
     start = torch.zeros(lattice.n_states, device=device)
     start[lattice.start_index] = 1.0
     generator = torch.Generator(device=device).manual_seed(seed)
@@ -197,12 +199,14 @@ def forecast(net: RewardNet, variant: Variant, windows: "Windows", seed: int, de
         with torch.no_grad():
             reward, action_reward = net.rewards(torch.from_numpy(features).to(device))
             log_policy = soft_value_iteration(reward, next_state, HORIZON, variant.train.gamma, action_reward)
-            distribution = state_distribution_per_step(log_policy, next_state, start)  # (n, H+1, S)
             start_state = torch.full((len(part),), lattice.start_index, dtype=torch.long, device=device)
             paths = sample_paths(log_policy, next_state, start_state, cfg.draws, generator)[:, :, 1:]  # (n, M, H)
             path_cells = coords[paths].cpu().numpy()  # (n, M, H, 2)
-            mean_cells = (geometric_median(path_cells) if cfg.timing == "median" else
-                          _deterministic(distribution, log_policy, lattice, coords, step_cells, cfg.timing))
+            if cfg.timing == "median":  # from the rollouts alone: no forward pass needed
+                mean_cells = geometric_median(path_cells)
+            else:
+                distribution = state_distribution_per_step(log_policy, next_state, start)  # (n, H+1, S)
+                mean_cells = _deterministic(distribution, log_policy, move_length, coords, step_cells, cfg.timing)
             states, actions = (torch.from_numpy(a).to(device) for a in expert_states(part, lattice, geometry))
             rows = torch.arange(len(part), device=device)[:, None]
             steps = torch.arange(HORIZON, device=device)[None, :]
