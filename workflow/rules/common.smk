@@ -23,13 +23,8 @@ def dataset_entry(dataset):
 
 
 def dataset_files(dataset):
-    """Path -> SHA-256 of a dataset's published files (root-relative, under its root)."""
-    entry = config["datasets"][dataset]
-    files = {f"{entry['root']}/{f['path']}": f["sha256"] for f in entry["files"]}
-    context = entry.get("scene_context")
-    if context:  # the scene maps are fetched and verified with the dataset
-        files |= {f"{context['root']}/{f['path']}": f["sha256"] for f in context["files"]}
-    return files
+    """Path (relative to the data dir) -> SHA-256 of a dataset's published files, scene maps included."""
+    return STUDY.datasets[dataset].checksums()
 
 
 def _alternatives(names):

@@ -352,6 +352,18 @@ class DatasetConfig:
     def has_z(self) -> bool:
         return self.format.columns.z is not None
 
+    def file_sets(self) -> list[tuple[str, tuple[FileEntry, ...]]]:
+        """``(folder in the data dir, files)`` of every published file set: the trajectories
+        under ``root``, then the scene maps under ``scene_context.root`` (when there are any)."""
+        sets = [(self.root, self.files)]
+        if self.scene_context is not None:
+            sets.append((self.scene_context.root, self.scene_context.files))
+        return sets
+
+    def checksums(self) -> dict[str, str]:
+        """Path relative to the data dir -> SHA-256 of every published file (:meth:`file_sets`)."""
+        return {f"{root}/{f.path}": f.sha256 for root, files in self.file_sets() for f in files}
+
     def file_entry(self, path: str) -> FileEntry:
         for entry in self.files:
             if entry.path == path:

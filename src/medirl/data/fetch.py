@@ -69,9 +69,8 @@ def _write_verified(dest: Path, entry: FileEntry, fill: Callable[[object], None]
 
 
 def _fetch_files(name: str, root_name: str, files, data_dir: str | Path, mirror: str | Path | None,
-                 log: Callable[[str], None], timeout: float) -> dict[str, str]:
-    """Make every one of ``files`` present and verified under ``<data_dir>/<root_name>/``;
-    returns ``{path relative to the data dir: sha256}``."""
+                 log: Callable[[str], None], timeout: float) -> None:
+    """Make every one of ``files`` present and verified under ``<data_dir>/<root_name>/``."""
     root = Path(data_dir) / root_name
     fetched = 0
     for f in files:
@@ -104,7 +103,6 @@ def _fetch_files(name: str, root_name: str, files, data_dir: str | Path, mirror:
         fetched += 1
     if fetched:
         log(f"{name}: fetched and verified {fetched} file(s) into {root}")
-    return {f"{root_name}/{f.path}": f.sha256 for f in files}
 
 
 def fetch_dataset(entry: DatasetConfig, data_dir: str | Path, mirror: str | Path | None = None,
@@ -114,14 +112,11 @@ def fetch_dataset(entry: DatasetConfig, data_dir: str | Path, mirror: str | Path
 
     Files already present with the right checksum are left alone; otherwise they
     are copied from ``mirror`` (when given) or downloaded from their URL.
-    Returns ``{path relative to the data dir: sha256}``.
+    Returns ``{path relative to the data dir: sha256}`` (:meth:`DatasetConfig.checksums`).
     """
-    checksums = _fetch_files(entry.name, entry.root, entry.files, data_dir, mirror, log, timeout)
-    if entry.scene_context is not None:
-        context = entry.scene_context
-        checksums |= _fetch_files(f"{entry.name} scene maps", context.root, context.files, data_dir, mirror, log,
-                                  timeout)
-    return checksums
+    for root, files in entry.file_sets():
+        _fetch_files(entry.name, root, files, data_dir, mirror, log, timeout)
+    return entry.checksums()
 
 
 def verify_present(entry: DatasetConfig, data_dir: str | Path, paths: list[str]) -> None:
