@@ -6,15 +6,15 @@ Debug outside Snakemake: ``.venv/bin/python workflow/scripts/fetch_data.py``.
 from pathlib import Path
 
 from _helpers import job_logging, mock_snakemake
-from medirl.data.config import DatasetConfig
 from medirl.data.fetch import fetch_dataset, resolve_mirror
+from medirl.study import Study
 
 if "snakemake" not in globals():
     snakemake = mock_snakemake("fetch_data", dataset="thor_magni")
 
 with job_logging(snakemake):
     name = snakemake.wildcards.dataset
-    dataset = DatasetConfig.from_dict(snakemake.config["datasets"][name], where=f"datasets.{name}", name=name)
+    dataset = Study.dataset_config(snakemake.config, name)
     mirror = resolve_mirror(snakemake.config.get("data_mirror"))
     print(f"{dataset.name}: source {mirror or 'public URLs'}")
     checksums = fetch_dataset(dataset, snakemake.params.data_dir, mirror=mirror)
