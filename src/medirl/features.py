@@ -103,30 +103,50 @@ def _turn_rate(displacements: np.ndarray) -> np.ndarray:
 
 
 def _sam(windows: "Windows", lattice: Lattice, geometry: Geometry, cfg: FeatureConfig) -> np.ndarray:
-    """Social Affinity Map counts ``(N, S, rings * sectors)`` (module docstring)."""
+    """Social Affinity Map counts ``(N, S, rings * sectors)`` (module docstring).
+
+    Works on the (window, neighbour) pairs that are present at the last observed time,
+    not on the NaN-padded neighbour axis (in univ most of that axis is padding), and
+    takes the angle only of the (pair, state) entries inside the outer ring (most are
+    beyond it). Rotation is linear, so each pair is put in the agent frame once:
+    position ``R^T (p - o)`` and velocity ``R^T v``; at state ``s`` the neighbour is at
+    ``R^T (p - o) + t_s R^T v``.
+    """
     n, s = len(windows), lattice.n_states
-    n_rings, n_sectors = len(cfg.sam_ring_edges), cfg.sam_sectors
+    edges = np.asarray(cfg.sam_ring_edges, dtype=np.float64)
+    n_rings, n_sectors = len(edges), cfg.sam_sectors
     n_bins = n_rings * n_sectors
     nb = windows.neighbours[..., :2]  # (N, M, 8, 2)
+    counts = np.zeros(n * s * n_bins, dtype=np.int64)
     if nb.shape[1] == 0:
-        return np.zeros((n, s, n_bins))
+        return counts.reshape(n, s, n_bins).astype(np.float64)
     last, prev = nb[:, :, -1], nb[:, :, -2]
+    win, col = np.nonzero(~np.isnan(last).any(axis=-1))
+    p_last, p_prev = last[win, col], prev[win, col]
     # A neighbour seen only at the last time gets zero velocity rather than being dropped.
-    velocity = np.where(np.isnan(prev), 0.0, last - prev)
-    # Neighbours in the agent frame (metres) at the SAM times of the states: (N, M, S, 2).
-    t = lattice.steps_to_reach.astype(np.float64)
-    world = last[:, :, None, :] + t[None, None, :, None] * velocity[:, :, None, :]
-    local = np.einsum("nji,nmsj->nmsi", geometry.rotation, world - geometry.origin[:, None, None, :])
-    state_pos = lattice.coords[None, :, :] * geometry.cell_size[:, None, None]  # (N, S, 2) metres
-    rel = local - state_pos[:, None, :, :]
-    dist = np.hypot(rel[..., 0], rel[..., 1])
-    valid = ~np.isnan(dist)
-    angle = np.where(valid, np.arctan2(rel[..., 1], rel[..., 0]), 0.0)  # absent neighbours: any finite value
-    sector = np.floor((angle + np.pi / n_sectors) / (2 * np.pi / n_sectors)).astype(np.int64) % n_sectors
-    ring = np.searchsorted(np.asarray(cfg.sam_ring_edges), dist, side="left")  # d <= edge_k -> ring k
-    valid &= ring < n_rings
-    flat = (np.arange(n)[:, None, None] * s + np.arange(s)[None, None, :]) * n_bins + ring * n_sectors + sector
-    counts = np.bincount(flat[valid], minlength=n * s * n_bins)
+    velocity = np.where(np.isnan(p_prev), 0.0, p_last - p_prev)
+    rotation = geometry.rotation[win]
+    pos = np.einsum("pji,pj->pi", rotation, p_last - geometry.origin[win])  # agent frame, metres
+    vel = np.einsum("pji,pj->pi", rotation, velocity)
+    t = lattice.steps_to_reach.astype(np.float64)  # SAM time of each state
+    cell = lattice.coords.astype(np.float64)
+    # The squared-distance prefilter is slightly wider than the outer ring, so that the
+    # ring itself is decided on the exact distance (d <= edge_k -> ring k) below.
+    reach2 = (edges[-1] * (1 + 1e-9)) ** 2
+    pairs_per_chunk = max(1, (1 << 21) // s)  # bounds the (pairs x states) temporaries
+    for lo in range(0, len(win), pairs_per_chunk):
+        c = slice(lo, lo + pairs_per_chunk)
+        size = geometry.cell_size[win[c], None]
+        rel_x = pos[c, 0, None] + t[None, :] * vel[c, 0, None] - cell[None, :, 0] * size
+        rel_y = pos[c, 1, None] + t[None, :] * vel[c, 1, None] - cell[None, :, 1] * size
+        pair, state = np.nonzero(rel_x * rel_x + rel_y * rel_y <= reach2)
+        rx, ry = rel_x[pair, state], rel_y[pair, state]
+        ring = np.searchsorted(edges, np.hypot(rx, ry), side="left")
+        inside = ring < n_rings
+        pair, state, ring, rx, ry = pair[inside], state[inside], ring[inside], rx[inside], ry[inside]
+        sector = np.floor((np.arctan2(ry, rx) + np.pi / n_sectors) / (2 * np.pi / n_sectors)).astype(np.int64) % n_sectors
+        flat = (win[c][pair] * s + state) * n_bins + ring * n_sectors + sector
+        counts += np.bincount(flat, minlength=n * s * n_bins)
     return counts.reshape(n, s, n_bins).astype(np.float64)
 
 
