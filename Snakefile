@@ -9,6 +9,8 @@ method logic in the ``medirl`` package.
 
 from snakemake.utils import min_version, validate
 
+from medirl.study import drop_removed_entries
+
 min_version("9.0")
 
 
@@ -20,14 +22,9 @@ configfile: "config/config.yaml"
 
 
 # Overlays are deep-merged, so an overlay removes an inherited subset,
-# ablation or subset_variants entry by setting it to null (config/quick.yaml
-# does this for subsets).
-for _section in ("subsets", "ablations", "subset_variants"):
-    config[_section] = {
-        name: entry
-        for name, entry in (config.get(_section) or {}).items()
-        if entry is not None
-    }
+# ablation, subset_variants or subset_seeds entry by setting it to null
+# (config/quick.yaml does this for subsets).
+drop_removed_entries(config)
 
 # Unknown keys and typos anywhere in the config are errors
 # (additionalProperties: false throughout the schema).

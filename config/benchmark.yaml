@@ -6,6 +6,8 @@
 # (about an hour on 2 cores, most of it forecasting univ's 24 334 windows.)
 subsets:
   seed_scale: null
+subset_seeds:
+  benchmark: [0, 1, 2]   # config.yaml runs the benchmark on seed 0 only
 ablations:
   no_hidden_layer: null
   no_state_dim: null

@@ -46,6 +46,13 @@ keep_models:
 
 seeds: [0, 1, 2]
 
+# Subset -> its own seeds (a subset not listed runs every seed above).  The ablation
+# grid (seed_scale) runs three seeds; the full-test-set benchmark one, which keeps the
+# default study within 15 min on 2 cores: its comparisons are paired over 33 654
+# ETH/UCY test windows.  config/benchmark.yaml runs the benchmark on all three.
+subset_seeds:
+  benchmark: [0]
+
 # The base ("original") variant: the paper's network and objective.  Flat keys,
 # each routed by medirl.variant.resolve_variant to the config that owns it
 # (docs/DESIGN.md, "Variant settings"); keys not given take the code defaults.

@@ -18,6 +18,9 @@ subset_variants:
   benchmark: null
   tiny_all: [original]
 
+subset_seeds:
+  benchmark: null
+
 keep_models:          # variants [original] and seeds [0] inherited
   subsets: [tiny]
 

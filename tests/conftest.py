@@ -18,6 +18,7 @@ from pathlib import Path
 import pytest
 import yaml
 from snakemake.utils import update_config
+from medirl.study import drop_removed_entries
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -31,14 +32,12 @@ QUICK_TIMEOUT_S = 900
 
 def load_config(*overlays: str) -> dict:
     """The config Snakemake builds: datasets.yaml, config.yaml, then each overlay,
-    deep-merged by Snakemake's own ``update_config``; null subsets/ablations/subset_variants removed
+    deep-merged by Snakemake's own ``update_config``; null entries of the removable sections dropped
     (the overlay convention documented in config/quick.yaml)."""
     config: dict = {}
     for name in ("config/datasets.yaml", "config/config.yaml", *overlays):
         update_config(config, yaml.safe_load((REPO / name).read_text()))
-    for section in ("subsets", "ablations", "subset_variants"):
-        config[section] = {k: v for k, v in (config.get(section) or {}).items() if v is not None}
-    return config
+    return drop_removed_entries(config)
 
 
 def copy_workflow(dest: Path) -> Path:

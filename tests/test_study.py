@@ -98,6 +98,8 @@ def test_variant_order_puts_the_reference_first():
     (lambda c: c["subset_variants"].update(nosuch=[REFERENCE]), "subset_variants.nosuch: no such subset"),
     (lambda c: c["subset_variants"].update(tiny=["extnded"]), "subset_variants.tiny: ['extnded'] are not variants"),
     (lambda c: c["subset_variants"].update(tiny=[]), "subset_variants.tiny: empty"),
+    (lambda c: c["subset_seeds"].update(nosuch=[0]), "subset_seeds.nosuch: no such subset"),
+    (lambda c: c["subset_seeds"].update(tiny=[]), "subset_seeds.tiny: empty"),
     (lambda c: c["keep_models"].update(seeds=[7]), "keep_models.seeds: [7] not in the study's seeds"),
     (lambda c: c["keep_models"].update(subsets=["medium"]), "keep_models.subsets: ['medium'] not in"),
     (lambda c: c["keep_models"].update(variant=[REFERENCE]), "keep_models.variant: unknown key"),
@@ -129,6 +131,18 @@ def test_keep_models_is_a_product_of_lists_and_null_keeps_none():
     assert kept == [r for r in study.model_runs() if r.seed == 1]
     config["keep_models"] = None
     assert Study.from_config(config).kept_runs() == []
+
+
+def test_subset_seeds_give_a_subset_its_own_seeds():
+    config = copy.deepcopy(load_config("config/quick.yaml"))
+    config.update(seeds=[0, 1], subset_seeds={"tiny_all": [3]})
+    study = Study.from_config(config)
+    seeds = {(c.subset, c.seed) for c in study.cells()}
+    assert seeds == {("tiny", 0), ("tiny", 1), ("tiny_all", 3)}
+    assert {(r.subset, r.seed) for r in study.model_runs()} <= seeds
+    assert study.every_seed == [0, 1, 3]
+    config["keep_models"] = {"seeds": [3]}  # a seed of one subset only is a known seed
+    assert {(r.subset, r.seed) for r in Study.from_config(config).kept_runs()} == {("tiny_all", 3)}
 
 
 def test_default_study_scores_the_benchmark_subset_on_every_test_window():

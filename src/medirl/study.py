@@ -28,7 +28,8 @@ cell is scored on the same windows) × methods (the baselines and the variants
 ``ablations`` of the config, minus the variants not applicable to a dataset). Config
 ``subset_variants`` narrows the variants of a subset (``benchmark: [original, extended]``:
 a subset that scores every test window only for the models of the benchmark table);
-the baselines run in every cell. Config ``keep_models`` (:class:`KeepModels`) says which
+the baselines run in every cell; config ``subset_seeds`` gives a subset its own seeds
+(``benchmark: [0]``: the full-test-set cells on one seed). Config ``keep_models`` (:class:`KeepModels`) says which
 model runs keep their checkpoint ``model.pt``; the others keep only what the tables
 read (per-window errors, losses, ``model.json``).
 
@@ -58,7 +59,7 @@ from medirl.baselines import constant_velocity, cv_sampled, linear_fit
 from medirl.data.config import DatasetConfig, load_datasets
 from medirl.variant import Variant, not_applicable_reason, resolve_variant
 
-__all__ = ["REFERENCE", "ANCHOR", "Baseline", "BASELINES", "BASELINE_LABELS", "REFERENCES", "RUN_PATH", "CELL_PATH", "RUN_FIELDS",
+__all__ = ["REFERENCE", "ANCHOR", "REMOVABLE_SECTIONS", "drop_removed_entries", "Baseline", "BASELINES", "BASELINE_LABELS", "REFERENCES", "RUN_PATH", "CELL_PATH", "RUN_FIELDS",
            "Cell", "RunKey", "KeepModels", "Study", "variant_order"]
 
 REFERENCE = "original"
@@ -258,6 +259,22 @@ class KeepModels:
             for allowed, value in ((self.variants, run.method), (self.seeds, run.seed), (self.subsets, run.subset)))
 
 
+REMOVABLE_SECTIONS = ("subsets", "ablations", "subset_variants", "subset_seeds")
+"""Config sections whose entries an overlay removes by setting them to null."""
+
+
+def drop_removed_entries(config: dict) -> dict:
+    """Remove the null entries of :data:`REMOVABLE_SECTIONS` from a merged config (in place; returned).
+
+    The overlay convention (config/quick.yaml): lists replace, mappings merge, and an
+    inherited subset, ablation or per-subset entry set to null is removed. The Snakefile
+    applies it before validating the config; the tests build their configs with it.
+    """
+    for section in REMOVABLE_SECTIONS:
+        config[section] = {name: entry for name, entry in (config.get(section) or {}).items() if entry is not None}
+    return config
+
+
 def variant_order(names: Iterable[str]) -> list[str]:
     """Variant names in config order with :data:`REFERENCE` first (when present)."""
     names = list(names)
@@ -287,6 +304,8 @@ class Study:
     """Variant name -> its flat settings (``base`` merged with its overrides), as the train job gets them."""
     subset_variants: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
     """Subset name -> the variants run on it (config ``subset_variants``; every variant where not given)."""
+    subset_seeds: Mapping[str, tuple[int, ...]] = field(default_factory=dict)
+    """Subset name -> the seeds its cells run (config ``subset_seeds``; :attr:`seeds` where not given)."""
     keep_models: KeepModels = KeepModels(enabled=False)
     """Which model runs keep their checkpoint (config ``keep_models``)."""
     baselines: tuple[str, ...] = tuple(BASELINES)
@@ -315,6 +334,8 @@ class Study:
                 raise ValueError(f"ablations.{name}: the name is taken by a baseline method ({list(BASELINES)})")
         base = config["base"]
         subsets = dict(config["subsets"])
+        subset_seeds = _subset_seeds(config.get("subset_seeds") or {}, subsets, tuple(config["seeds"]))
+        every_seed = sorted({seed for seeds in subset_seeds.values() for seed in seeds})
         return cls(
             datasets=datasets,
             splits=tuple(splits),
@@ -323,7 +344,8 @@ class Study:
             variants={name: resolve_variant(base, o, where=f"ablations.{name}") for name, o in ablations.items()},
             settings={name: {**base, **(o or {})} for name, o in ablations.items()},
             subset_variants=_subset_variants(config.get("subset_variants") or {}, subsets, ablations),
-            keep_models=KeepModels.from_config(config.get("keep_models"), ablations, config["seeds"], subsets),
+            subset_seeds=subset_seeds,
+            keep_models=KeepModels.from_config(config.get("keep_models"), ablations, every_seed, subsets),
         )
 
     @staticmethod
@@ -366,8 +388,18 @@ class Study:
                 for d in self.dataset_names for v in self.variants if not self.applies(d, v)]
 
     def cells(self) -> list[Cell]:
-        """Every (dataset, split, subset, seed) of the grid: splits, then subsets, then seeds."""
-        return [Cell(d, s, subset, seed) for d, s in self.splits for subset in self.subsets for seed in self.seeds]
+        """Every (dataset, split, subset, seed) of the grid: splits, then subsets, then the subset's seeds."""
+        return [Cell(d, s, subset, seed) for d, s in self.splits for subset in self.subsets
+                for seed in self.seeds_of(subset)]
+
+    def seeds_of(self, subset: str) -> tuple[int, ...]:
+        """The seeds the cells of ``subset`` run (config ``subset_seeds``, else ``seeds``)."""
+        return self.subset_seeds.get(subset, self.seeds)
+
+    @property
+    def every_seed(self) -> list[int]:
+        """Every seed some subset runs, ascending."""
+        return sorted({seed for subset in self.subsets for seed in self.seeds_of(subset)})
 
     def model_runs(self) -> list[RunKey]:
         """Every (dataset, split, subset, variant, seed) that is trained and evaluated."""
@@ -409,6 +441,17 @@ class Study:
         """Of :data:`REFERENCES`, those with runs in this study."""
         present = set(self.run_variants) | set(self.baselines)
         return [r for r in REFERENCES if r in present]
+
+
+def _subset_seeds(value: Mapping[str, Iterable[int]], subsets: Mapping[str, Any],
+                  seeds: tuple[int, ...]) -> dict[str, tuple[int, ...]]:
+    """Config ``subset_seeds`` completed: every subset -> its seeds (``seeds`` where not given)."""
+    for subset, listed in value.items():
+        if subset not in subsets:
+            raise ValueError(f"subset_seeds.{subset}: no such subset; subsets: {list(subsets)}")
+        if not listed:
+            raise ValueError(f"subset_seeds.{subset}: empty; remove the subset instead")
+    return {subset: tuple(value.get(subset, seeds)) for subset in subsets}
 
 
 def _subset_variants(value: Mapping[str, Iterable[str]], subsets: Mapping[str, Any],

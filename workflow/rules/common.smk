@@ -52,7 +52,7 @@ def kept_constraints():
     return {
         "variant": _alternatives(keep.variants or STUDY.variants),
         "subset": _alternatives(keep.subsets or STUDY.subsets),
-        "seed": _alternatives(map(str, keep.seeds or STUDY.seeds)),
+        "seed": _alternatives(map(str, keep.seeds or STUDY.every_seed)),
     }
 
 

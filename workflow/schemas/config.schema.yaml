@@ -65,6 +65,20 @@ properties:
       minItems: 1
       uniqueItems: true
       items: {$ref: "#/$defs/name"}
+  subset_seeds:
+    description: >
+      Subset name -> the seeds its cells run (a subset not listed runs every seed of
+      `seeds`). The default study runs its full-test-set benchmark subset on one seed
+      and the ablation grid on three (config/benchmark.yaml: three on the benchmark).
+      An overlay removes an inherited entry by setting it to null.
+    type: object
+    default: {}
+    propertyNames: {$ref: "#/$defs/name"}
+    additionalProperties:
+      type: array
+      minItems: 1
+      uniqueItems: true
+      items: {type: integer, minimum: 0}
   keep_models:
     description: >
       Which model runs keep their checkpoint model.pt (medirl.study.KeepModels): a run
