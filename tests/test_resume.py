@@ -32,7 +32,7 @@ KILL_AFTER_MODEL_JOBS = 3
 
 
 def finished_model_jobs(workdir: Path) -> int:
-    """Model jobs (rules model, model_kept) Snakemake has finished: each writes its benchmark file last."""
+    """Model jobs (rule model) Snakemake has finished: each writes its benchmark file last."""
     bench = workdir / "benchmarks"
     if not bench.is_dir():
         return 0

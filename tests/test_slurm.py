@@ -56,7 +56,7 @@ TEST_CLUSTER_ARGS = (
 
 #: Rules whose jobs must have gone through SLURM (fetch_data and report are
 #: localrules: they run on the submit host by design).
-SUBMITTED_RULES = ("prepare_windows", "draw", "baseline", "model", "model_kept", "aggregate")
+SUBMITTED_RULES = ("prepare_windows", "draw", "baseline", "model", "aggregate")
 
 #: A job header in Snakemake's output ("rule model:", "localrule model:" inside a job).
 _RULE_LINE = re.compile(r"^\s*(?:local)?rule (\w+):", re.MULTILINE)

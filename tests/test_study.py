@@ -10,7 +10,8 @@ import sys
 import pytest
 
 from conftest import load_config
-from medirl.study import ANCHOR, BASELINES, REFERENCE, REFERENCES, RUN_FIELDS, Cell, RunKey, Study, variant_order
+from medirl.study import (ANCHOR, BASELINES, REFERENCE, REFERENCES, RUN_FIELDS, Cell, ModelJob, RunKey, Study,
+                          variant_order)
 
 RUN = RunKey("eth_ucy", "zara1", "tiny", "no_discount", 3)
 
@@ -51,6 +52,30 @@ def test_wildcard_patterns_are_the_same_layout():
     assert Cell.wildcards().benchmark("baseline") == "benchmarks/baseline/{dataset}/{split}/{subset}/seed{seed}.tsv"
     # A pattern filled in is the concrete path.
     assert model.eval_csv().format(**{**RUN.as_dict(), "variant": RUN.method}) == RUN.eval_csv()
+
+
+def test_model_job_paths_hold_its_runs_paths():
+    job = RUN.job()
+    assert job == ModelJob("eth_ucy", "zara1", "tiny", "no_discount") and job.run(3) == RUN and RUN.cell().run(RUN.method) == RUN
+    # The job's output folders contain exactly its runs' files.
+    assert RUN.eval_csv().startswith(job.eval_dir() + "/") and RUN.train_dir().startswith(job.train_dir() + "/")
+    assert job.log("model") == "logs/model/eth_ucy/zara1/tiny/no_discount.log"
+    assert ModelJob.from_benchmark("/root/" + job.benchmark("model")) == job
+    assert ModelJob.wildcards().eval_dir() == "results/eval/{dataset}/{split}/{subset}/{variant}"
+    for bad in ("benchmarks/model/d/s/sub/seed0.tsv", "d/s/sub/v.csv", "s/v.tsv"):
+        with pytest.raises(ValueError, match="not a model job benchmark path"):
+            ModelJob.from_benchmark(bad)
+
+
+def test_model_jobs_cover_the_model_runs_once():
+    config = copy.deepcopy(load_config("config/quick.yaml"))
+    config["seeds"] = [0, 1]
+    study = Study.from_config(config)
+    jobs = study.model_jobs()
+    assert len(set(jobs)) == len(jobs)
+    assert sorted(r for job in jobs for r in study.job_runs(job)) == sorted(study.model_runs())
+    kept = {r for job in jobs for r in map(job.run, study.kept_seeds(job))}
+    assert kept == set(study.kept_runs()) and kept
 
 
 def test_quick_study_grid():

@@ -34,6 +34,11 @@ def test_same_seed_same_history_and_weights(data):
     assert all(torch.equal(a.state_dict[k], b.state_dict[k]) for k in a.state_dict)
     c = train_variant(*data, v, seed=4, device=CPU, progress=quiet)
     assert c.history != a.history
+    # A model job trains its seeds one after another in one process: an earlier run
+    # (and anything else that moved the global generators) must not change a later one.
+    torch.rand(5), np.random.rand(5)
+    d = train_variant(*data, v, seed=3, device=CPU, progress=quiet)
+    assert d.history == a.history and all(torch.equal(a.state_dict[k], d.state_dict[k]) for k in a.state_dict)
     assert [row["epoch"] for row in a.history] == [1, 2, 3]
 
 

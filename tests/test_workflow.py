@@ -43,8 +43,7 @@ def expected_grid(config: dict) -> dict[str, list[tuple]]:
         "prepare_windows": sorted(study.splits),
         "draw": cells,
         "baseline": cells,
-        "model": sorted(astuple(r)[:4] + (str(r.seed),) for r in study.model_runs() if r not in kept),
-        "model_kept": sorted(astuple(r)[:4] + (str(r.seed),) for r in kept),
+        "model": sorted(astuple(job) for job in study.model_jobs()),
         "aggregate": [()],
         "scene_figures": [()] * any(r.split == config["report"].get("scene_figure_split")
                                     and r.method == (config["report"].get("scene_figure_variant") or study.reference)
@@ -150,10 +149,9 @@ def test_a_baseline_name_as_ablation_stops_the_dry_run(workdir):
 
 
 def test_default_study_leaves_out_only_the_void_ablation_on_eth_ucy():
-    grid = expected_grid(load_config())
-    runs = grid["model"] + grid["model_kept"]
-    eth_variants = {v for d, _, _, v, _ in runs if d == "eth_ucy"}
-    thor_variants = {v for d, _, _, v, _ in runs if d == "thor_magni"}
+    jobs = expected_grid(load_config())["model"]
+    eth_variants = {v for d, _, _, v in jobs if d == "eth_ucy"}
+    thor_variants = {v for d, _, _, v in jobs if d == "thor_magni"}
     assert thor_variants == set(load_config()["ablations"])
     # Without z, removing z gives the original model itself: not applicable there.
     assert eth_variants == set(load_config()["ablations"]) - {"no_state_dim"}
@@ -169,16 +167,17 @@ def test_mock_snakemake_gives_the_rule_its_job(tmp_path, monkeypatch):
     wd = copy_workflow(tmp_path / "wd")
     quick = [str(wd / "config/quick.yaml")]
     job = mock_snakemake("model", configfiles=quick, workdir=wd,
-                         dataset="thor_magni", split="scenario5", subset="tiny", variant="no_discount", seed=0)
-    run = wd / "results/train/thor_magni/scenario5/tiny/no_discount/seed0"
-    errors = wd / "results/eval/thor_magni/scenario5/tiny/no_discount/seed0.csv"
-    assert [Path(p) for p in job.output] == [errors, run / "losses.csv", run / "model.json"]
-    assert Path(job.input.draw) == wd / "resources/draws/thor_magni/scenario5/tiny/seed0.npz"
+                         dataset="thor_magni", split="scenario5", subset="tiny", variant="no_discount")
+    # A model job's outputs are its two folders; its runs' files (RunKey paths) are inside.
+    assert [Path(p) for p in job.output] == [wd / "results/eval/thor_magni/scenario5/tiny/no_discount",
+                                             wd / "results/train/thor_magni/scenario5/tiny/no_discount"]
+    assert [Path(p) for p in job.input.draws] == [wd / "resources/draws/thor_magni/scenario5/tiny/seed0.npz"]
     config = load_config("config/quick.yaml")
     assert job.params.settings == {**config["base"], "gamma": 1.0}
-    kept = mock_snakemake("model_kept", configfiles=quick, workdir=wd,
-                          dataset="thor_magni", split="scenario5", subset="tiny", variant="original", seed=0)
-    assert Path(kept.output.model) == wd / "results/train/thor_magni/scenario5/tiny/original/seed0/model.pt"
+    assert job.params.seeds == [0] and job.params.keep == []
+    kept = mock_snakemake("model", configfiles=quick, workdir=wd,
+                          dataset="thor_magni", split="scenario5", subset="tiny", variant="original")
+    assert kept.params.keep == [0]  # keep_models: original, seed 0, subset tiny
     draw = mock_snakemake("draw", configfiles=quick, workdir=wd, dataset="eth_ucy", split="zara1", subset="tiny",
                           seed=0)
     assert Path(draw.input.windows) == wd / "resources/windows/eth_ucy/zara1.npz"
@@ -301,8 +300,11 @@ def test_bench_overhead_reads_the_finished_study(quick_study):
     assert done.returncode == 0, done.stderr[-3000:]
     result = json.loads(done.stdout.strip().splitlines()[-1])
     config = load_config("config/quick.yaml")
-    tiny = [r for r in Study.from_config(config).model_runs() if r.subset == "tiny"]
+    study = Study.from_config(config)
+    tiny = [job for job in study.model_jobs() if job.subset == "tiny"]
     assert result["subset"] == "tiny" and result["jobs"] == len(tiny)  # the subset with fewest training windows
+    assert result["runs"] == len(study.seeds_of("tiny"))
     assert result["overhead_s"] == pytest.approx(result["wall_s"] - result["epoch_s"] - result["forecast_s"])
+    assert result["overhead_per_run_s"] == pytest.approx(result["overhead_s"] / result["runs"])
     assert 0 < result["overhead_s"] < result["wall_s"]
-    assert "per-job overhead" in done.stdout and "model" in done.stdout
+    assert "per-job overhead" in done.stdout and "per-run overhead" in done.stdout

@@ -7,17 +7,19 @@ each model run's ``results/train/<run>/model.json`` (``epoch_seconds``, the wall
 seconds of each training epoch, and ``forecast_seconds``, forecasting and scoring
 the test windows; ``n_train``).
 
-Overhead of a model job (rule ``model`` / ``model_kept``, one run each)::
+Overhead of a model job (rule ``model``: one variant, every seed of its subset, in
+one process; :class:`medirl.study.ModelJob`)::
 
-    overhead = s - sum(epoch_seconds) - forecast_seconds
+    overhead = s - sum over its runs (sum(epoch_seconds) + forecast_seconds)
+    overhead per run = overhead / runs
 
 i.e. everything the job spends on neither learning nor forecasting: the interpreter
-and Snakemake's script preamble, imports (torch is about 1 s of it), reading the
-cell's windows, building the lattice, the features and the network, writing the
-outputs. The report is the mean over the model jobs of the smallest subset (the
-subset whose runs have the fewest training windows), where that start-up
-dominates. On a machine shared with other work the wall seconds, and so the
-overhead, grow with the load; ``cpu_time`` is shown beside it.
+and Snakemake's script preamble, imports (torch is about 1.5 s of it, once per job),
+reading the cells' windows, building the lattice, the features and the networks,
+writing the outputs. The report is the mean over the model jobs of the smallest
+subset (the subset whose runs have the fewest training windows), where that
+start-up dominates. On a machine shared with other work the wall seconds, and so
+the overhead, grow with the load; ``cpu_time`` is shown beside it.
 
 ``python -m medirl.bench overhead [--study-dir DIR] [--subset NAME] [--json]``.
 """
@@ -30,18 +32,19 @@ from pathlib import Path
 
 import pandas as pd
 
-from medirl.study import Cell, RunKey
+from medirl.study import Cell, ModelJob
 
 __all__ = ["MODEL_RULES", "OverheadSummary", "job_times", "model_overhead", "job_type_table", "report_lines"]
 
-MODEL_RULES = ("model", "model_kept")
-"""Rules whose jobs are one model run (their benchmarks share ``benchmarks/model/``)."""
+MODEL_RULES = ("model",)
+"""Rules whose jobs are model jobs (:class:`medirl.study.ModelJob`, benchmarks in ``benchmarks/model/``)."""
 
 
 def _key(rule: str, rel: Path) -> dict:
-    """Run or cell fields of a benchmark path below ``benchmarks/{rule}/`` (empty for whole-study jobs)."""
-    if len(rel.parts) == 5:
-        return RunKey.from_run_file(rel, ".tsv", f"a {rule} benchmark").as_dict()
+    """Model-job or cell fields of a benchmark path below ``benchmarks/{rule}/`` (empty for whole-study jobs)."""
+    if rule in MODEL_RULES:
+        job = ModelJob.from_benchmark(rel)
+        return {"dataset": job.dataset, "split": job.split, "subset": job.subset, "method": job.variant}
     if len(rel.parts) == 4:
         seed = rel.stem.removeprefix("seed")
         if not seed.isdigit():
@@ -77,16 +80,24 @@ def _model_rows(study_dir: Path, times: pd.DataFrame) -> pd.DataFrame:
         raise ValueError(f"{study_dir / 'benchmarks'}: no model job benchmarks (rules {MODEL_RULES})")
     extra = []
     for row in models.itertuples(index=False):
-        run = RunKey(row.dataset, row.split, row.subset, row.method, int(row.seed))
-        path = study_dir / run.train_dir() / "model.json"
-        try:
-            meta = json.loads(path.read_text())
-            extra.append({"n_train": int(meta["n_train"]), "epoch_s": float(sum(meta["epoch_seconds"])),
-                          "forecast_s": float(meta["forecast_seconds"])})
-        except (OSError, ValueError, KeyError, TypeError) as exc:
-            raise ValueError(f"{path}: needs n_train, epoch_seconds and forecast_seconds ({exc!r})") from None
+        job_dir = study_dir / ModelJob(row.dataset, row.split, row.subset, row.method).train_dir()
+        runs = sorted(job_dir.glob("seed*/model.json"))
+        if not runs:
+            raise ValueError(f"{job_dir}: no seed*/model.json (the model job's runs)")
+        n_train, epoch_s, forecast_s = [], 0.0, 0.0
+        for path in runs:
+            try:
+                meta = json.loads(path.read_text())
+                n_train.append(int(meta["n_train"]))
+                epoch_s += float(sum(meta["epoch_seconds"]))
+                forecast_s += float(meta["forecast_seconds"])
+            except (OSError, ValueError, KeyError, TypeError) as exc:
+                raise ValueError(f"{path}: needs n_train, epoch_seconds and forecast_seconds ({exc!r})") from None
+        extra.append({"runs": len(runs), "n_train": sum(n_train) / len(runs), "epoch_s": epoch_s,
+                      "forecast_s": forecast_s})
     models = pd.concat([models.reset_index(drop=True), pd.DataFrame(extra)], axis=1)
-    return models.assign(overhead_s=models["s"] - models["epoch_s"] - models["forecast_s"])
+    overhead = models["s"] - models["epoch_s"] - models["forecast_s"]
+    return models.assign(overhead_s=overhead, overhead_per_run_s=overhead / models["runs"])
 
 
 @dataclass(frozen=True)
@@ -97,6 +108,8 @@ class OverheadSummary:
     """The subset measured (default: the one with the fewest training windows)."""
     jobs: int
     """Model jobs measured."""
+    runs: float
+    """Mean runs (seeds) per job."""
     n_train: float
     """Mean training windows of those runs."""
     wall_s: float
@@ -106,7 +119,9 @@ class OverheadSummary:
     forecast_s: float
     """Mean forecast (and scoring) seconds."""
     overhead_s: float
-    """Mean ``s - sum(epoch_seconds) - forecast_seconds``: the per-job overhead."""
+    """Mean ``s -`` the job's epoch and forecast seconds: the per-job overhead."""
+    overhead_per_run_s: float
+    """Mean per-job overhead divided by the job's runs: the start-up each run costs."""
     cpu_s: float
     """Mean benchmark ``cpu_time`` (CPU seconds Snakemake sampled)."""
 
@@ -121,11 +136,12 @@ def model_overhead(study_dir: str | Path, subset: str | None = None,
     chosen = models[models["subset"] == subset]
     if chosen.empty:
         raise ValueError(f"no model job of subset {subset!r} (subsets with model jobs: {sorted(set(models['subset']))})")
-    mean = chosen[["n_train", "s", "epoch_s", "forecast_s", "overhead_s", "cpu_time"]].mean()
-    return OverheadSummary(subset=str(subset), jobs=len(chosen), n_train=float(mean["n_train"]),
-                           wall_s=float(mean["s"]), epoch_s=float(mean["epoch_s"]),
+    mean = chosen[["runs", "n_train", "s", "epoch_s", "forecast_s", "overhead_s", "overhead_per_run_s",
+                   "cpu_time"]].mean()
+    return OverheadSummary(subset=str(subset), jobs=len(chosen), runs=float(mean["runs"]),
+                           n_train=float(mean["n_train"]), wall_s=float(mean["s"]), epoch_s=float(mean["epoch_s"]),
                            forecast_s=float(mean["forecast_s"]), overhead_s=float(mean["overhead_s"]),
-                           cpu_s=float(mean["cpu_time"]))
+                           overhead_per_run_s=float(mean["overhead_per_run_s"]), cpu_s=float(mean["cpu_time"]))
 
 
 def job_type_table(times: pd.DataFrame) -> pd.DataFrame:
@@ -139,11 +155,12 @@ def job_type_table(times: pd.DataFrame) -> pd.DataFrame:
 def report_lines(summary: OverheadSummary, table: pd.DataFrame) -> list[str]:
     """Human-readable report: the overhead, then the seconds per job type."""
     lines = [
-        f"model jobs of subset {summary.subset!r}: {summary.jobs} jobs, {summary.n_train:.0f} training windows "
-        f"on average",
+        f"model jobs of subset {summary.subset!r}: {summary.jobs} jobs of {summary.runs:.1f} runs, "
+        f"{summary.n_train:.0f} training windows per run on average",
         f"  wall {summary.wall_s:.2f} s = epochs {summary.epoch_s:.2f} s + forecast {summary.forecast_s:.2f} s "
         f"+ overhead {summary.overhead_s:.2f} s   (cpu_time {summary.cpu_s:.2f} s)",
         f"per-job overhead (mean wall - epochs - forecast): {summary.overhead_s:.2f} s",
+        f"per-run overhead (the same over the job's {summary.runs:.1f} runs): {summary.overhead_per_run_s:.2f} s",
         "",
         "seconds per job type (benchmark s; total = job-seconds, divide by the cores for wall):",
         table.to_string(index=False, float_format=lambda v: f"{v:.2f}"),

@@ -40,6 +40,8 @@ One run (:class:`RunKey`) is ``{dataset}/{split}/{subset}/{method}/seed{seed}``,
 ``keep_models`` asks), ``results/eval/`` (``.csv``: per-window errors), ``logs/{rule}/``
 (``.log``) and ``benchmarks/{rule}/`` (``.tsv``). A job that serves a whole cell (rules
 ``draw`` and ``baseline``) uses the cell path ``{dataset}/{split}/{subset}/seed{seed}``;
+a model job (:class:`ModelJob`: one variant, every seed of its subset) the path
+``{dataset}/{split}/{subset}/{variant}`` for its log, benchmark and output folders;
 the cell's windows are ``resources/draws/<cell path>.npz`` (:meth:`Cell.draw_npz`).
 :class:`RunKey` both formats these paths (also as Snakemake wildcard patterns) and
 parses them back.
@@ -60,7 +62,7 @@ from medirl.data.config import DatasetConfig, load_datasets
 from medirl.variant import Variant, not_applicable_reason, resolve_variant
 
 __all__ = ["REFERENCE", "ANCHOR", "REMOVABLE_SECTIONS", "drop_removed_entries", "Baseline", "BASELINES", "BASELINE_LABELS", "REFERENCES", "RUN_PATH", "CELL_PATH", "RUN_FIELDS",
-           "Cell", "RunKey", "KeepModels", "Study", "variant_order"]
+           "Cell", "RunKey", "ModelJob", "MODEL_JOB_PATH", "KeepModels", "Study", "variant_order"]
 
 REFERENCE = "original"
 """The variant every ablation is compared with (the paper's network and objective)."""
@@ -101,6 +103,8 @@ RUN_PATH = "{dataset}/{split}/{subset}/{method}/seed{seed}"
 """Layout of one run's results below a root (``results/eval``, ``logs/train``, ...)."""
 CELL_PATH = "{dataset}/{split}/{subset}/seed{seed}"
 """Layout of a job that serves every method of one cell (rule ``baseline``)."""
+MODEL_JOB_PATH = "{dataset}/{split}/{subset}/{variant}"
+"""Layout of a model job (rule ``model``): one variant on every seed of one (dataset, split, subset)."""
 
 _SEED = re.compile(r"seed(\d+)")
 
@@ -179,6 +183,14 @@ class RunKey(_Layout):
         """``{dataset, split, subset, method, seed}``."""
         return asdict(self)
 
+    def cell(self) -> "Cell":
+        """The cell the run is scored in."""
+        return Cell(self.dataset, self.split, self.subset, self.seed)
+
+    def job(self) -> "ModelJob":
+        """The model job that trains this run (``method`` is a variant)."""
+        return ModelJob(self.dataset, self.split, self.subset, self.method)
+
     def train_dir(self) -> str:
         """Folder of a trained model: ``model.json``, ``losses.csv`` and, where kept, ``model.pt``."""
         return f"{self.TRAIN_ROOT}/{self.path()}"
@@ -212,6 +224,48 @@ class RunKey(_Layout):
             raise ValueError(f"{path}: not a '.../{{dataset}}/{{split}}/{{subset}}/{{method}}/seed{{N}}/"
                              f"{name or '<file>'}' path")
         return cls(*p.parts[-6:-2], seed=int(match.group(1)))
+
+
+@dataclass(frozen=True, order=True)
+class ModelJob(_Layout):
+    """One model job (rule ``model``): a variant trained and scored on every seed of one
+    (dataset, split, subset), one after the other in one process.
+
+    One process per job rather than per run, so that torch's import (about 1.5 s here)
+    and the rest of a process's start-up are paid once per job
+    (``python -m medirl.bench overhead``). The job's outputs are two folders, its
+    :meth:`eval_dir` and its :meth:`train_dir`, holding exactly the files of its runs
+    (:meth:`RunKey.eval_csv`, :meth:`RunKey.train_dir`), so every run's paths are the
+    same as a baseline's or as before; its log and benchmark are per job
+    (:data:`MODEL_JOB_PATH`).
+    """
+
+    TEMPLATE = MODEL_JOB_PATH
+
+    dataset: str
+    split: str
+    subset: str
+    variant: str
+
+    def run(self, seed: int) -> RunKey:
+        """The job's run on ``seed``."""
+        return RunKey(self.dataset, self.split, self.subset, self.variant, seed)
+
+    def eval_dir(self) -> str:
+        """Folder of the job's per-window error files, ``seed{N}.csv`` per run (an output of rule ``model``)."""
+        return f"{RunKey.EVAL_ROOT}/{self.path()}"
+
+    def train_dir(self) -> str:
+        """Folder of the job's trained runs, ``seed{N}/`` per run (an output of rule ``model``)."""
+        return f"{RunKey.TRAIN_ROOT}/{self.path()}"
+
+    @classmethod
+    def from_benchmark(cls, path: str | os.PathLike) -> "ModelJob":
+        """Parse ``.../{dataset}/{split}/{subset}/{variant}.tsv`` (a model job's benchmark)."""
+        p = Path(path)
+        if len(p.parts) < 4 or p.suffix != ".tsv" or _SEED.fullmatch(p.stem):
+            raise ValueError(f"{path}: not a model job benchmark path '.../{{dataset}}/{{split}}/{{subset}}/{{variant}}.tsv'")
+        return cls(*p.parts[-4:-1], variant=p.stem)
 
 
 #: Field names of a run, in path order (the key columns of ``metrics.csv``).
@@ -405,6 +459,18 @@ class Study:
         """Every (dataset, split, subset, variant, seed) that is trained and evaluated."""
         return [cell.run(v) for cell in self.cells() for v in self.subset_variants.get(cell.subset, self.variants)
                 if self.applies(cell.dataset, v)]
+
+    def model_jobs(self) -> list[ModelJob]:
+        """Every model job (rule ``model``): each (dataset, split, subset, variant) with runs, in grid order."""
+        return list(dict.fromkeys(run.job() for run in self.model_runs()))
+
+    def job_runs(self, job: ModelJob) -> list[RunKey]:
+        """The runs ``job`` trains and scores: one per seed of its subset."""
+        return [job.run(seed) for seed in self.seeds_of(job.subset)]
+
+    def kept_seeds(self, job: ModelJob) -> list[int]:
+        """The seeds of ``job`` whose runs keep their checkpoint (:class:`KeepModels`)."""
+        return [run.seed for run in self.job_runs(job) if self.keep_models.keeps(run)]
 
     def kept_runs(self) -> list[RunKey]:
         """The model runs that keep their checkpoint ``model.pt`` (:class:`KeepModels`)."""

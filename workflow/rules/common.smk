@@ -7,12 +7,12 @@ error naming its config key before any job starts.
 
 import re
 
-from medirl.study import Cell, RunKey, Study
+from medirl.study import Cell, ModelJob, RunKey, Study
 
 STUDY = Study.from_config(config)
 
-#: Wildcard patterns of one model run ({variant} is its method) and of one cell.
-MODEL_RUN = RunKey.wildcards(method="{variant}")
+#: Wildcard patterns of one model job (a variant on every seed of a subset) and of one cell.
+MODEL_JOB = ModelJob.wildcards()
 CELL = Cell.wildcards()
 
 
@@ -46,24 +46,25 @@ def subset_sizes(wildcards):
     return STUDY.subsets[wildcards.subset]
 
 
-def kept_constraints():
-    """Wildcard constraints matching exactly the runs whose checkpoint is kept (config keep_models)."""
-    keep = STUDY.keep_models
-    return {
-        "variant": _alternatives(keep.variants or STUDY.variants),
-        "subset": _alternatives(keep.subsets or STUDY.subsets),
-        "seed": _alternatives(map(str, keep.seeds or STUDY.every_seed)),
-    }
-
-
 def eval_tables():
-    """Per-window error tables of every method run in the study (models and baselines)."""
+    """Per-window error tables of every method run in the study (models and baselines):
+    the files a job script reads (the models' are inside their jobs' folders, eval_inputs)."""
     return [run.eval_csv() for run in STUDY.runs()]
 
 
+def eval_inputs():
+    """What the eval tables come from, as rule inputs: each baseline file, each model job's folder."""
+    return [run.eval_csv() for run in STUDY.baseline_runs()] + [job.eval_dir() for job in STUDY.model_jobs()]
+
+
 def loss_tables():
-    """Training histories (losses.csv) of every model run."""
+    """Training histories (losses.csv) of every model run (inside the model jobs' train folders)."""
     return [f"{run.train_dir()}/losses.csv" for run in STUDY.model_runs()]
+
+
+def train_inputs():
+    """Every model job's train folder, as a rule input (the losses.csv files are inside)."""
+    return [job.train_dir() for job in STUDY.model_jobs()]
 
 
 def upstream_benchmarks():
@@ -71,5 +72,5 @@ def upstream_benchmarks():
     out = expand(rules.fetch_data.benchmark, dataset=sorted(STUDY.dataset_names))
     out += [rules.prepare_windows.benchmark.format(dataset=d, split=s) for d, s in STUDY.splits]
     out += [cell.benchmark(rule) for rule in ("draw", "baseline") for cell in STUDY.cells()]
-    out += [run.benchmark("model") for run in STUDY.model_runs()]
+    out += [job.benchmark("model") for job in STUDY.model_jobs()]
     return out + [rules.aggregate.benchmark]

@@ -33,9 +33,9 @@ if SCENE_RUN is not None:
         """Draw a few test windows of the kept run over the scene (observed, truth,
         deterministic forecast, the K samples) and one window's reward map."""
         input:
-            model=f"{SCENE_RUN.train_dir()}/model.pt",
-            metadata=f"{SCENE_RUN.train_dir()}/model.json",
-            draw=Cell(SCENE_RUN.dataset, SCENE_RUN.split, SCENE_RUN.subset, SCENE_RUN.seed).draw_npz(),
+            # The model job's folder (rule model); the run's files are inside it (params).
+            runs=SCENE_RUN.job().train_dir(),
+            draw=SCENE_RUN.cell().draw_npz(),
             # The scene maps and reference frames are fetched and verified with the dataset.
             checksums=expand(rules.fetch_data.output.checksums, dataset=SCENE_RUN.dataset),
         output:
@@ -53,6 +53,8 @@ if SCENE_RUN is not None:
             ),
         params:
             run=SCENE_RUN.as_dict(),
+            model=f"{SCENE_RUN.train_dir()}/model.pt",
+            metadata=f"{SCENE_RUN.train_dir()}/model.json",
             report=config["report"],
             data_dir=config["data_dir"],
         log:

@@ -1,49 +1,33 @@
-"""MEDIRL models: one job per run trains one variant on its cell's windows, then scores it."""
-
-#: What every model job writes (paths from medirl.study.RunKey); model.pt only where kept.
-MODEL_OUTPUTS = {
-    "errors": MODEL_RUN.eval_csv(),
-    "losses": f"{MODEL_RUN.train_dir()}/losses.csv",
-    "metadata": f"{MODEL_RUN.train_dir()}/model.json",
-}
+"""MEDIRL models: one job per (dataset, split, subset, variant) trains and scores every seed of its subset."""
 
 
 rule model:
     """Train the reward network of one variant (MaxEnt deep IRL or the mse ablation) on
-    the cell's train/val windows, then forecast the cell's test windows: per-window
-    errors, losses and metadata. No checkpoint (see rule model_kept)."""
+    each seed's train/val windows of the cell, then forecast that cell's test windows:
+    per-window errors, losses and metadata per run, and the state dict (model.pt) of
+    the runs config keep_models names. The seeds run one after the other in one
+    process (medirl.study.ModelJob), so the start-up is paid once per job; the two
+    output folders hold exactly the runs' files (medirl.study.RunKey paths)."""
     input:
-        draw=CELL.draw_npz(),
+        draws=lambda w: [run.cell().draw_npz() for run in STUDY.job_runs(ModelJob(**w))],
     output:
-        **MODEL_OUTPUTS,
+        errors=directory(MODEL_JOB.eval_dir()),
+        runs=directory(MODEL_JOB.train_dir()),
     params:
         # Only this variant's resolved flat settings, so adding or editing another
         # ablation entry leaves this job's results valid.
         settings=lambda w: STUDY.settings[w.variant],
+        seeds=lambda w: list(STUDY.seeds_of(w.subset)),
+        keep=lambda w: STUDY.kept_seeds(ModelJob(**w)),
     log:
-        MODEL_RUN.log("model"),
+        MODEL_JOB.log("model"),
     benchmark:
-        MODEL_RUN.benchmark("model")
+        MODEL_JOB.benchmark("model")
     threads: 1
     resources:
         mem_mb=4000,
-        runtime=120,
+        runtime=lambda w: 120 * len(STUDY.seeds_of(w.subset)),
     conda:
         "../../envs/medirl.yaml"
     script:
         "../scripts/model.py"
-
-
-# The runs config keep_models names also keep their state dict (model.pt); the
-# wildcard constraints select exactly those (medirl.study.KeepModels is a product
-# of lists), and the ruleorder gives them this rule rather than rule model.
-if STUDY.kept_runs():
-
-    use rule model as model_kept with:
-        output:
-            **MODEL_OUTPUTS,
-            model=f"{MODEL_RUN.train_dir()}/model.pt",
-        wildcard_constraints:
-            **kept_constraints(),
-
-    ruleorder: model_kept > model

@@ -16,7 +16,7 @@ rule aggregate:
     """One metrics row per (dataset, split, subset, method, seed), and the summary
     statistics (CIs, paired tests against the original variant, Holm, effect size)."""
     input:
-        errors=eval_tables(),
+        errors=eval_inputs(),
     output:
         metrics=report(
             "results/tables/metrics.csv",
@@ -29,6 +29,7 @@ rule aggregate:
             caption=f"{CAPTIONS}/summary.rst",
         ),
     params:
+        errors=eval_tables(),
         stats=config["stats"],
     log:
         "logs/aggregate.log",
@@ -50,8 +51,8 @@ rule report:
     input:
         metrics=rules.aggregate.output.metrics,
         summary=rules.aggregate.output.summary,
-        errors=eval_tables(),
-        losses=loss_tables(),
+        errors=eval_inputs(),
+        losses=train_inputs(),
         checksums=expand(rules.fetch_data.output.checksums, dataset=sorted(STUDY.dataset_names)),
         # The scene figures (workflow/rules/figures.smk), embedded in the page; none without a kept model.
         scene=lambda w: scene_figures(),
@@ -106,6 +107,8 @@ rule report:
             for name in ("ranking", "hypotheses", "benchmark", "reproduction", "run_times")
         ],
     params:
+        errors=eval_tables(),
+        losses=loss_tables(),
         assets=lambda w, output: os.path.dirname(output.loss_all),
         not_applicable=STUDY.not_applicable,
         report=config["report"],

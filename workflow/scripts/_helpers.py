@@ -117,12 +117,14 @@ def job_logging(snakemake):
             root.removeHandler(handler)
 
 
-def job_device(snakemake):
-    """Set up torch for this job: the config's ``device``, the rule's threads, the ``{seed}``.
+def job_device(snakemake, seed: int | None = None):
+    """Set up torch for this job: the config's ``device``, the rule's threads, and
+    ``seed`` (default: the ``{seed}`` wildcard; a model job, which runs several seeds,
+    seeds each run again with :func:`medirl.runtime.seed_everything`).
 
     Returns the torch device.
     """
     from medirl.runtime import RuntimeConfig
 
     runtime = RuntimeConfig.from_dict({"device": snakemake.config["device"]}, where="config")
-    return runtime.setup(threads=snakemake.threads, seed=int(snakemake.wildcards.seed))
+    return runtime.setup(threads=snakemake.threads, seed=int(snakemake.wildcards.seed) if seed is None else seed)

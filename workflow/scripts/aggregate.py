@@ -11,7 +11,7 @@ if "snakemake" not in globals():
 
 with job_logging(snakemake):
     cfg = StatsConfig.from_dict(snakemake.params.stats, where="stats")
-    per_window = load_per_window(snakemake.input.errors)
-    print(f"{len(snakemake.input.errors)} per-window error files, {len(per_window)} rows")
+    per_window = load_per_window(snakemake.params.errors)
+    print(f"{len(snakemake.params.errors)} per-window error files, {len(per_window)} rows")
     aggregate_metrics(per_window, out_csv=snakemake.output.metrics)
     summary_table(per_window, cfg, out_csv=snakemake.output.summary)

@@ -24,8 +24,8 @@ with job_logging(snakemake):
     artifacts = render_report(
         metrics_csv=snakemake.input.metrics,
         summary_csv=snakemake.input.summary,
-        eval_files=snakemake.input.errors,
-        loss_files=snakemake.input.losses,
+        eval_files=snakemake.params.errors,
+        loss_files=snakemake.params.losses,
         config=snakemake.config,
         out_html=snakemake.output.html,
         assets_dir=snakemake.params.assets,

@@ -38,8 +38,8 @@ keep-going: true
 show-failed-logs: true
 
 # One SLURM job per cell for its windows' draw and the baselines scored on them
-# (one queue wait, one Snakemake start-up on the node); a model run is one job
-# already (rule model trains and forecasts). Such a group job asks for the
+# (one queue wait, one Snakemake start-up on the node); a model job already
+# trains and forecasts every seed of one variant in one cell (rule model). Such a group job asks for the
 # largest threads and mem_mb of its members (they run one after the other). Do
 # not pack several runs into one job (--group-components): their CPUs add up,
 # and a job asking for more CPUs than a node has pends forever.
@@ -72,8 +72,7 @@ set-threads:
   prepare_windows: 1  # windowing one split, numpy, seconds
   draw: 1             # one cell's subset of a split's windows, numpy
   baseline: 1         # constant velocity / linear fit, milliseconds per window
-  model: 1            # MaxEnt training + forecasting: the expensive job; raise for `full`, see above
-  model_kept: 1       # the same, for the runs that keep their checkpoint (config keep_models)
+  model: 1            # MaxEnt training + forecasting of a variant's seeds: the expensive job; raise for `full`, see above
   aggregate: 1        # concatenating per-window CSVs into the tables
   report: 1           # figures + HTML (runs on the submit host)
 
@@ -94,17 +93,14 @@ set-resources:
     runtime: 10
   model:
     mem_mb: 4000      # network 4096 -> 2048 hidden units + lattice features of a batch
-    runtime: 150      # the `full` subset trains for longer; the quick study takes seconds
+    runtime: 450      # every seed of the subset (3 by default); the quick study takes seconds
     # A GPU per model job (training and forecasting run on the device of
     # `device:`): set `device: cuda` (or auto) in the config and uncomment one
     # of these, as your site asks for GPUs (sbatch --gres / --gpus), plus the
-    # GPU partition (and the same under model_kept):
+    # GPU partition:
     # gres: "gpu:1"
     # gpu: 1
     # slurm_partition: gpu
-  model_kept:
-    mem_mb: 4000
-    runtime: 150
   aggregate:
     mem_mb: 2000
     runtime: 15
