@@ -152,3 +152,11 @@ def test_speed_lattice_moves_transitions_and_maxent_paths_by_enumeration():
     one_hot[start] = 1.0
     steps = state_distribution_per_step(log_policy, lattice.next_state, one_hot)
     np.testing.assert_allclose(steps.numpy(), expected, rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("overrides", [{}, {"cells_forward": 36, "cells_side": 10, "forward_moves": 3, "side_moves": 2},
+                                       {"cells_back": 0, "cells_side": 0}])
+def test_config_counts_match_the_built_lattice(overrides):
+    cfg = LatticeConfig(**overrides)
+    lattice = build_lattice(cfg)
+    assert (lattice.n_states, len(lattice.actions)) == (cfg.n_states, cfg.n_actions)

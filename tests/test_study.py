@@ -78,6 +78,15 @@ def test_model_jobs_cover_the_model_runs_once():
     assert kept == set(study.kept_runs()) and kept
 
 
+def test_job_cost_starts_the_benchmark_jobs_before_the_grid():
+    study = Study.from_config(load_config())
+    jobs = sorted(study.model_jobs(), key=study.job_cost, reverse=True)
+    n_benchmark = sum(job.subset == "benchmark" for job in jobs)
+    assert {job.subset for job in jobs[:n_benchmark]} == {"benchmark"}
+    assert jobs[0].variant == "extended"  # the larger lattice
+    assert all(study.job_cost(job) > 0 for job in jobs)
+
+
 def test_quick_study_grid():
     config = load_config("config/quick.yaml")
     study = Study.from_config(config)

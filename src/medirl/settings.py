@@ -71,6 +71,16 @@ class LatticeConfig:
         check(self.min_cell_size > 0, "min_cell_size", f"must be > 0 metres, got {self.min_cell_size}")
         check(self.cell_scale > 0, "cell_scale", f"must be > 0, got {self.cell_scale}")
 
+    @property
+    def n_states(self) -> int:
+        """Cells of the lattice: ``(cells_back + 1 + cells_forward) * (2 cells_side + 1)``."""
+        return (self.cells_back + 1 + self.cells_forward) * (2 * self.cells_side + 1)
+
+    @property
+    def n_actions(self) -> int:
+        """Moves per step: every ``(dx, dy)`` of the box ``[-1, forward_moves] x [-side_moves, side_moves]``."""
+        return (self.forward_moves + 2) * (2 * self.side_moves + 1)
+
     @classmethod
     def from_dict(cls, d: dict, where: str = "lattice") -> "LatticeConfig":
         return parse_config(cls, d, where)

@@ -313,6 +313,9 @@ class KeepModels:
             for allowed, value in ((self.variants, run.method), (self.seeds, run.seed), (self.subsets, run.subset)))
 
 
+UNKNOWN_COUNT = 10_000
+"""Windows :meth:`Study.job_cost` assumes for a subset count of ``null`` (every window)."""
+
 REMOVABLE_SECTIONS = ("subsets", "ablations", "subset_variants", "subset_seeds")
 """Config sections whose entries an overlay removes by setting them to null."""
 
@@ -467,6 +470,27 @@ class Study:
     def job_runs(self, job: ModelJob) -> list[RunKey]:
         """The runs ``job`` trains and scores: one per seed of its subset."""
         return [job.run(seed) for seed in self.seeds_of(job.subset)]
+
+    def job_cost(self, job: ModelJob) -> float:
+        """A model job's relative cost, its scheduling priority (rule ``model``: the costliest start first).
+
+        ``seeds x states x moves x (training windows x epochs + test windows)``, in units of
+        a million: soft value iteration over the lattice dominates both training and
+        forecasting. A count of ``null`` (every window) is unknown before the windows are
+        cut and counts as :data:`UNKNOWN_COUNT`. Started last, the one univ job of the
+        benchmark subset would run alone at the end of the study.
+        """
+        variant = self.variants[job.variant]
+        sizes = self.subsets[job.subset]
+        counts = sizes if isinstance(sizes, Mapping) else {}
+
+        def count(key: str) -> int:
+            value = counts.get(key)
+            return UNKNOWN_COUNT if value is None else int(value)
+
+        lattice = variant.lattice
+        per_seed = lattice.n_states * lattice.n_actions * (count("train") * variant.train.epochs + count("test"))
+        return len(self.seeds_of(job.subset)) * per_seed / 1e6
 
     def kept_seeds(self, job: ModelJob) -> list[int]:
         """The seeds of ``job`` whose runs keep their checkpoint (:class:`KeepModels`)."""

@@ -24,6 +24,8 @@ rule model:
     benchmark:
         MODEL_JOB.benchmark("model")
     threads: 1
+    # The costliest jobs first (the benchmark's univ forecasts would otherwise end the study alone).
+    priority: lambda w: STUDY.job_cost(ModelJob(**w))
     resources:
         mem_mb=4000,
         runtime=lambda w: 120 * len(STUDY.seeds_of(w.subset)),
