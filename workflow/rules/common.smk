@@ -53,7 +53,7 @@ def eval_tables():
 
 
 def eval_inputs():
-    """What the eval tables come from, as rule inputs: each baseline file, each model job's folder."""
+    """What the eval tables come from, as inputs of the jobs that read them (each baseline file, each model job's folder)."""
     return [run.eval_csv() for run in STUDY.baseline_runs()] + [job.eval_dir() for job in STUDY.model_jobs()]
 
 
