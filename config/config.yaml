@@ -101,10 +101,11 @@ ablations:
     channels: [coords, sam, motion, history, scene]
     gamma: 1.0
     timing: median         # per-step geometric median of the 200 rollouts (hotel 0.300 vs expected_arc 0.309)
-    # Half the epochs of before at twice the step size: seed 0, ADE/FDE zara1 0.472/1.001
-    # (was 0.480/1.027 with 20 epochs at 0.001), hotel 0.296/0.555 (was 0.300/0.555).
+    # 12 epochs at twice the step size instead of 20 at 0.001 (seed 0, benchmark subset,
+    # ADE/FDE): eth 0.797/1.740 (was 0.804/1.707; 10 epochs: 0.865/1.834), zara1
+    # 0.472/1.001 (was 0.479/1.023), hotel 0.296/0.555 (was 0.300/0.555).
     learning_rate: 0.002
-    epochs: 10
+    epochs: 12
 
 # Statistics of results/tables/summary.csv (medirl.stats.StatsConfig; defaults when empty).
 stats: {}
