@@ -33,8 +33,8 @@ the baselines run in every cell; config ``subset_seeds`` gives a subset its own 
 model runs keep their checkpoint ``model.pt``; the others keep only what the tables
 read (per-window errors, losses, ``model.json``).
 
-Result-path layout
-------------------
+Result-path layout (:mod:`medirl.layout`)
+------------------------------------------
 One run (:class:`RunKey`) is ``{dataset}/{split}/{subset}/{method}/seed{seed}``, under
 ``results/train/`` (a folder: ``model.json``, ``losses.csv``, and ``model.pt`` where
 ``keep_models`` asks), ``results/eval/`` (``.csv``: per-window errors), ``logs/{rule}/``
@@ -49,20 +49,19 @@ parses them back.
 
 from __future__ import annotations
 
-import os
-import re
 from collections.abc import Callable, Iterable, Mapping
-from dataclasses import asdict, dataclass, field, fields
-from pathlib import Path
+from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
 from medirl.baselines import constant_velocity, cv_sampled, linear_fit
 from medirl.data.config import DatasetConfig, load_datasets
+from medirl.layout import CELL_PATH, MODEL_JOB_PATH, RUN_FIELDS, RUN_PATH, Cell, ModelJob, RunKey
 from medirl.variant import Variant, not_applicable_reason, resolve_variant
 
-__all__ = ["REFERENCE", "ANCHOR", "REMOVABLE_SECTIONS", "drop_removed_entries", "Baseline", "BASELINES", "BASELINE_LABELS", "REFERENCES", "RUN_PATH", "CELL_PATH", "RUN_FIELDS",
-           "Cell", "RunKey", "ModelJob", "MODEL_JOB_PATH", "KeepModels", "Study", "variant_order"]
+__all__ = ["REFERENCE", "ANCHOR", "REMOVABLE_SECTIONS", "drop_removed_entries", "Baseline", "BASELINES",
+           "BASELINE_LABELS", "REFERENCES", "RUN_PATH", "CELL_PATH", "MODEL_JOB_PATH", "RUN_FIELDS", "Cell", "RunKey",
+           "ModelJob", "KeepModels", "Study", "variant_order"]
 
 REFERENCE = "original"
 """The variant every ablation is compared with (the paper's network and objective)."""
@@ -98,178 +97,6 @@ BASELINE_LABELS: Mapping[str, str] = MappingProxyType({name: b.label for name, b
 
 REFERENCES: tuple[str, ...] = (REFERENCE, ANCHOR)
 """Methods every other method is compared with, paired (default of ``StatsConfig.references``)."""
-
-RUN_PATH = "{dataset}/{split}/{subset}/{method}/seed{seed}"
-"""Layout of one run's results below a root (``results/eval``, ``logs/train``, ...)."""
-CELL_PATH = "{dataset}/{split}/{subset}/seed{seed}"
-"""Layout of a job that serves every method of one cell (rule ``baseline``)."""
-MODEL_JOB_PATH = "{dataset}/{split}/{subset}/{variant}"
-"""Layout of a model job (rule ``model``): one variant on every seed of one (dataset, split, subset)."""
-
-_SEED = re.compile(r"seed(\d+)")
-
-
-class _Layout:
-    """Path formatting shared by :class:`Cell` and :class:`RunKey` (a frozen dataclass each)."""
-
-    TEMPLATE: str = ""
-
-    def path(self) -> str:
-        """The key's path below a root (:attr:`TEMPLATE`)."""
-        return self.TEMPLATE.format(**asdict(self))
-
-    def log(self, rule: str) -> str:
-        """``logs/{rule}/<path>.log``."""
-        return f"logs/{rule}/{self.path()}.log"
-
-    def benchmark(self, rule: str) -> str:
-        """``benchmarks/{rule}/<path>.tsv``."""
-        return f"benchmarks/{rule}/{self.path()}.tsv"
-
-    @classmethod
-    def wildcards(cls, **fixed: str):
-        """The key whose fields are Snakemake wildcards ``"{name}"`` except the ``fixed`` ones:
-        its paths are the rules' patterns (``RunKey.wildcards(method="{variant}").eval_csv()``
-        is ``results/eval/{dataset}/{split}/{subset}/{variant}/seed{seed}.csv``)."""
-        return cls(**({f.name: "{" + f.name + "}" for f in fields(cls)} | fixed))
-
-
-@dataclass(frozen=True, order=True)
-class Cell(_Layout):
-    """One (dataset, split, subset, seed) of the grid: every method in it sees the same windows.
-
-    Its path (:data:`CELL_PATH`) names the jobs that serve a whole cell (rule ``baseline``).
-    """
-
-    TEMPLATE = CELL_PATH
-    DRAW_ROOT = "resources/draws"
-
-    dataset: str
-    split: str
-    subset: str
-    seed: int
-
-    def run(self, method: str) -> "RunKey":
-        """The run of ``method`` in this cell."""
-        return RunKey(self.dataset, self.split, self.subset, method, self.seed)
-
-    def draw_npz(self) -> str:
-        """The cell's windows (its subset's draw for its seed, ``SplitData`` npz): every method reads them."""
-        return f"{self.DRAW_ROOT}/{self.path()}.npz"
-
-
-@dataclass(frozen=True, order=True)
-class RunKey(_Layout):
-    """One run: (dataset, split, subset, method, seed); formats and parses its result paths.
-
-    ``method`` is a variant name (trained model) or a baseline name. Formatting:
-    :meth:`path`, :meth:`train_dir`, :meth:`eval_csv`, :meth:`log`, :meth:`benchmark`;
-    the Snakemake patterns are the same methods on :meth:`wildcards`. Parsing
-    (root-agnostic: only the trailing components are read): :meth:`from_eval_csv`, :meth:`from_run_file`,
-    :meth:`from_train_file`.
-    """
-
-    TEMPLATE = RUN_PATH
-    TRAIN_ROOT = "results/train"
-    EVAL_ROOT = "results/eval"
-
-    dataset: str
-    split: str
-    subset: str
-    method: str
-    seed: int
-
-    def as_dict(self) -> dict[str, Any]:
-        """``{dataset, split, subset, method, seed}``."""
-        return asdict(self)
-
-    def cell(self) -> "Cell":
-        """The cell the run is scored in."""
-        return Cell(self.dataset, self.split, self.subset, self.seed)
-
-    def job(self) -> "ModelJob":
-        """The model job that trains this run (``method`` is a variant)."""
-        return ModelJob(self.dataset, self.split, self.subset, self.method)
-
-    def train_dir(self) -> str:
-        """Folder of a trained model: ``model.json``, ``losses.csv`` and, where kept, ``model.pt``."""
-        return f"{self.TRAIN_ROOT}/{self.path()}"
-
-    def eval_csv(self) -> str:
-        """Per-window error file of the run (models and baselines alike)."""
-        return f"{self.EVAL_ROOT}/{self.path()}.csv"
-
-    @classmethod
-    def from_eval_csv(cls, path: str | os.PathLike) -> "RunKey":
-        """Parse ``.../{dataset}/{split}/{subset}/{method}/seed{seed}.csv``."""
-        return cls.from_run_file(path, ".csv", "an eval file")
-
-    @classmethod
-    def from_run_file(cls, path: str | os.PathLike, suffix: str, what: str = "a run file") -> "RunKey":
-        """Parse ``.../{dataset}/{split}/{subset}/{method}/seed{seed}<suffix>`` (an eval
-        ``.csv``, a ``logs/`` ``.log``, a ``benchmarks/`` ``.tsv``)."""
-        p = Path(path)
-        match = _SEED.fullmatch(p.stem)
-        if len(p.parts) < 5 or p.suffix != suffix or match is None:
-            raise ValueError(f"{path}: not {what} path "
-                             f"'.../{{dataset}}/{{split}}/{{subset}}/{{method}}/seed{{N}}{suffix}'")
-        return cls(*p.parts[-5:-1], seed=int(match.group(1)))
-
-    @classmethod
-    def from_train_file(cls, path: str | os.PathLike, name: str | None = None) -> "RunKey":
-        """Parse ``.../{dataset}/{split}/{subset}/{method}/seed{seed}/<file>`` (``name``: the file name required)."""
-        p = Path(path)
-        match = _SEED.fullmatch(p.parent.name)
-        if len(p.parts) < 6 or match is None or (name is not None and p.name != name):
-            raise ValueError(f"{path}: not a '.../{{dataset}}/{{split}}/{{subset}}/{{method}}/seed{{N}}/"
-                             f"{name or '<file>'}' path")
-        return cls(*p.parts[-6:-2], seed=int(match.group(1)))
-
-
-@dataclass(frozen=True, order=True)
-class ModelJob(_Layout):
-    """One model job (rule ``model``): a variant trained and scored on every seed of one
-    (dataset, split, subset), one after the other in one process.
-
-    One process per job rather than per run, so that torch's import (about 1.5 s here)
-    and the rest of a process's start-up are paid once per job
-    (``python -m medirl.bench overhead``). The job's outputs are two folders, its
-    :meth:`eval_dir` and its :meth:`train_dir`, holding exactly the files of its runs
-    (:meth:`RunKey.eval_csv`, :meth:`RunKey.train_dir`), so every run's paths are the
-    same as a baseline's or as before; its log and benchmark are per job
-    (:data:`MODEL_JOB_PATH`).
-    """
-
-    TEMPLATE = MODEL_JOB_PATH
-
-    dataset: str
-    split: str
-    subset: str
-    variant: str
-
-    def run(self, seed: int) -> RunKey:
-        """The job's run on ``seed``."""
-        return RunKey(self.dataset, self.split, self.subset, self.variant, seed)
-
-    def eval_dir(self) -> str:
-        """Folder of the job's per-window error files, ``seed{N}.csv`` per run (an output of rule ``model``)."""
-        return f"{RunKey.EVAL_ROOT}/{self.path()}"
-
-    def train_dir(self) -> str:
-        """Folder of the job's trained runs, ``seed{N}/`` per run (an output of rule ``model``)."""
-        return f"{RunKey.TRAIN_ROOT}/{self.path()}"
-
-    @classmethod
-    def from_benchmark(cls, path: str | os.PathLike) -> "ModelJob":
-        """Parse ``.../{dataset}/{split}/{subset}/{variant}.tsv`` (a model job's benchmark)."""
-        p = Path(path)
-        if len(p.parts) < 4 or p.suffix != ".tsv" or _SEED.fullmatch(p.stem):
-            raise ValueError(f"{path}: not a model job benchmark path '.../{{dataset}}/{{split}}/{{subset}}/{{variant}}.tsv'")
-        return cls(*p.parts[-4:-1], variant=p.stem)
-
-
-#: Field names of a run, in path order (the key columns of ``metrics.csv``).
-RUN_FIELDS: tuple[str, ...] = tuple(f.name for f in fields(RunKey))
 
 
 @dataclass(frozen=True)
@@ -392,7 +219,6 @@ class Study:
         base = config["base"]
         subsets = dict(config["subsets"])
         subset_seeds = _subset_seeds(config.get("subset_seeds") or {}, subsets, tuple(config["seeds"]))
-        every_seed = sorted({seed for seeds in subset_seeds.values() for seed in seeds})
         return cls(
             datasets=datasets,
             splits=tuple(splits),
@@ -402,7 +228,7 @@ class Study:
             settings={name: {**base, **(o or {})} for name, o in ablations.items()},
             subset_variants=_subset_variants(config.get("subset_variants") or {}, subsets, ablations),
             subset_seeds=subset_seeds,
-            keep_models=KeepModels.from_config(config.get("keep_models"), ablations, every_seed, subsets),
+            keep_models=KeepModels.from_config(config.get("keep_models"), ablations, _union(subset_seeds), subsets),
         )
 
     @staticmethod
@@ -456,7 +282,7 @@ class Study:
     @property
     def every_seed(self) -> list[int]:
         """Every seed some subset runs, ascending."""
-        return sorted({seed for subset in self.subsets for seed in self.seeds_of(subset)})
+        return _union({subset: self.seeds_of(subset) for subset in self.subsets})
 
     def model_runs(self) -> list[RunKey]:
         """Every (dataset, split, subset, variant, seed) that is trained and evaluated."""
@@ -531,6 +357,11 @@ class Study:
         """Of :data:`REFERENCES`, those with runs in this study."""
         present = set(self.run_variants) | set(self.baselines)
         return [r for r in REFERENCES if r in present]
+
+
+def _union(subset_seeds: Mapping[str, tuple[int, ...]]) -> list[int]:
+    """The seeds of every subset, ascending (``subset_seeds`` completed for every subset)."""
+    return sorted({seed for seeds in subset_seeds.values() for seed in seeds})
 
 
 def _subset_seeds(value: Mapping[str, Iterable[int]], subsets: Mapping[str, Any],
