@@ -165,3 +165,8 @@ def test_stats_config_from_dict():
         stats.StatsConfig.from_dict({"n_boot": 2.5})
     with pytest.raises(ValueError, match=r"stats\.n_boot: must be >= 100"):
         stats.StatsConfig.from_dict({"n_boot": 10})
+
+
+def test_seed_count_note_names_what_trained_the_seeds():
+    assert stats.seed_count_note(1, where="The benchmark subset").startswith("The benchmark subset trained 1 seed(s)")
+    assert stats.seed_count_note(3).startswith("This study trained 3 seed(s)")

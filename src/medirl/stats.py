@@ -318,8 +318,8 @@ def min_exact_p_over_seeds(n_seeds: int) -> float:
     return min(1.0, 2.0 / 2.0**n_seeds)
 
 
-def seed_count_note(n_seeds: int, ci_level: float = 0.95) -> str:
-    """A plain-language statement of what ``n_seeds`` seeds can and cannot show."""
+def seed_count_note(n_seeds: int, ci_level: float = 0.95, where: str = "This study") -> str:
+    """A plain-language statement of what ``n_seeds`` seeds can and cannot show (``where``: what trained them)."""
     pmin = min_exact_p_over_seeds(n_seeds)
     reach = (
         f"can never reach p < 0.05 (its smallest two-sided p is 2/2^{n_seeds} = {pmin:.4g})"
@@ -327,7 +327,7 @@ def seed_count_note(n_seeds: int, ci_level: float = 0.95) -> str:
         else f"can reach at best p = 2/2^{n_seeds} = {pmin:.4g} (two-sided)"
     )
     return (
-        f"This study trained {n_seeds} seed(s) per variant. An exact paired test over the "
+        f"{where} trained {n_seeds} seed(s) per variant. An exact paired test over the "
         f"{n_seeds} per-seed means {reach}, so the tests pair individual test windows "
         "(same seed, same window) instead. Those window-level p-values treat windows as "
         "independent and ignore how much a result changes when the network is retrained "

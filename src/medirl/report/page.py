@@ -207,7 +207,10 @@ def page_context(*, summary: pd.DataFrame, scope: ReportScope, tables: Mapping[s
                  table_files: Mapping[str, Path], uris: Mapping[str, str], config: Mapping, cfg: ReportConfig,
                  provenance: Mapping, scene: Mapping | None = None) -> dict:
     """The template's whole context (strings, lists and dicts of strings); ``scene`` is :func:`scene_section`'s."""
-    n_seeds = sorted(int(n) for n in summary["n_seeds"].dropna().unique())
+    # Subsets can run different seeds (config subset_seeds): one note per seed count, naming its subsets.
+    seeds_by_subset = summary.dropna(subset=["n_seeds"]).groupby("subset", sort=False)["n_seeds"].max()
+    subsets_by_count = {int(n): [s for s, m in seeds_by_subset.items() if int(m) == int(n)]
+                        for n in sorted(seeds_by_subset.unique())}
     refs = study.REFERENCES
     return {
         "title": "MEDIRL ablation study: results",
@@ -226,7 +229,9 @@ def page_context(*, summary: pd.DataFrame, scope: ReportScope, tables: Mapping[s
         "stats_tables": [{"subset": s, "metric": m, "title": METRIC_TITLES[m],
                           "rows": _stats_rows(summary, s, m, scope)}
                          for s in _headline_first(scope) for m in stats.SUMMARY_METRICS],
-        "seed_notes": [stats.seed_count_note(n) for n in n_seeds],
+        "seed_notes": [stats.seed_count_note(n, where="This study" if len(subsets_by_count) == 1 else
+                                             "The " + ", ".join(names) + " subset" + "s" * (len(names) > 1))
+                       for n, names in subsets_by_count.items()],
         **_benchmark(tables["benchmark"], cfg),
         "hypotheses": _hypotheses(tables["hypotheses"]),
         "na": [{"dataset": d, "variant": v, "label": label(v), "reason": r}
