@@ -27,18 +27,20 @@ SHIFT = {"original": 0.0, "no_hidden_layer": 0.15, "no_state_dim": -0.15, "mse_l
          "cv": 0.05, "linear": 0.3, **{b: 0.05 for b in SAMPLED_BASELINES}}
 
 
-def make_study(root: Path, n_windows: int = 30, not_applicable=(("eth_ucy", "no_state_dim"),)) -> dict:
+def make_study(root: Path, n_windows: int = 30, not_applicable=(("eth_ucy", "no_state_dim"),),
+               subset_seeds: dict | None = None) -> dict:
     """Write eval CSVs, losses.csv + model.json for a tiny study; return render_report kwargs.
 
     ``full`` has ``n_windows`` test windows per seed, ``seed_scale`` half of them; the
-    (dataset, variant) pairs in ``not_applicable`` are skipped (no_state_dim needs no z).
+    (dataset, variant) pairs in ``not_applicable`` are skipped (no_state_dim needs no z);
+    ``subset_seeds`` gives a subset other seeds than :data:`SEEDS` (config ``subset_seeds``).
     """
     skip = set(not_applicable)
     rng = np.random.default_rng(7)
     eval_files, loss_files = [], []
     for dataset, split in PANELS:
         for subset in SUBSETS:
-            for seed in SEEDS:
+            for seed in (subset_seeds or {}).get(subset, SEEDS):
                 n = n_windows if subset == "full" else n_windows // 2
                 ids = [f"{split}:{seed}:{i}" for i in range(n)]
                 base = rng.gamma(4.0, 0.1, n) + 0.2
@@ -128,6 +130,16 @@ def test_report_has_every_section(rendered):
     # Provenance pieces.
     assert "biwi_eth.txt" in html and "ab" * 32 in html and "numpy" in html
     assert "hidden_sizes" in html  # config YAML
+
+
+def test_seed_notes_name_the_subsets_when_their_seed_counts_differ(rendered, tmp_path):
+    _, out = rendered
+    assert f"This study trained {len(SEEDS)} seed(s) per variant" in out.html.read_text(encoding="utf-8")
+    kwargs = make_study(tmp_path, subset_seeds={"full": (0,)})
+    html = report.render_report(**kwargs).html.read_text(encoding="utf-8")
+    assert "The full subset trained 1 seed(s) per variant" in html
+    assert f"The seed_scale subset trained {len(SEEDS)} seed(s) per variant" in html
+    assert "This study trained" not in html
 
 
 def test_report_is_self_contained(rendered):
