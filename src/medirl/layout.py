@@ -25,6 +25,13 @@ CELL_PATH = "{dataset}/{split}/{subset}/seed{seed}"
 MODEL_JOB_PATH = "{dataset}/{split}/{subset}/{variant}"
 """Layout of a model job (rule ``model``): one variant on every seed of one (dataset, split, subset)."""
 
+TRAIN_ROOT = "results/train"
+"""Root of the trained runs (:meth:`RunKey.train_dir`, :meth:`ModelJob.train_dir`)."""
+EVAL_ROOT = "results/eval"
+"""Root of the per-window error files (:meth:`RunKey.eval_csv`, :meth:`ModelJob.eval_dir`)."""
+DRAW_ROOT = "resources/draws"
+"""Root of the cells' windows (:meth:`Cell.draw_npz`)."""
+
 _SEED = re.compile(r"seed(\d+)")
 
 
@@ -37,13 +44,17 @@ class _Layout:
         """The key's path below a root (:attr:`TEMPLATE`)."""
         return self.TEMPLATE.format(**asdict(self))
 
+    def under(self, root: str, suffix: str = "") -> str:
+        """``<root>/<path><suffix>``: every file or folder of the key."""
+        return f"{root}/{self.path()}{suffix}"
+
     def log(self, rule: str) -> str:
         """``logs/{rule}/<path>.log``."""
-        return f"logs/{rule}/{self.path()}.log"
+        return self.under(f"logs/{rule}", ".log")
 
     def benchmark(self, rule: str) -> str:
         """``benchmarks/{rule}/<path>.tsv``."""
-        return f"benchmarks/{rule}/{self.path()}.tsv"
+        return self.under(f"benchmarks/{rule}", ".tsv")
 
     @classmethod
     def wildcards(cls, **fixed: str):
@@ -61,7 +72,6 @@ class Cell(_Layout):
     """
 
     TEMPLATE = CELL_PATH
-    DRAW_ROOT = "resources/draws"
 
     dataset: str
     split: str
@@ -74,7 +84,7 @@ class Cell(_Layout):
 
     def draw_npz(self) -> str:
         """The cell's windows (its subset's draw for its seed, ``SplitData`` npz): every method reads them."""
-        return f"{self.DRAW_ROOT}/{self.path()}.npz"
+        return self.under(DRAW_ROOT, ".npz")
 
 
 @dataclass(frozen=True, order=True)
@@ -89,8 +99,6 @@ class RunKey(_Layout):
     """
 
     TEMPLATE = RUN_PATH
-    TRAIN_ROOT = "results/train"
-    EVAL_ROOT = "results/eval"
 
     dataset: str
     split: str
@@ -112,11 +120,11 @@ class RunKey(_Layout):
 
     def train_dir(self) -> str:
         """Folder of a trained model: ``model.json``, ``losses.csv`` and, where kept, ``model.pt``."""
-        return f"{self.TRAIN_ROOT}/{self.path()}"
+        return self.under(TRAIN_ROOT)
 
     def eval_csv(self) -> str:
         """Per-window error file of the run (models and baselines alike)."""
-        return f"{self.EVAL_ROOT}/{self.path()}.csv"
+        return self.under(EVAL_ROOT, ".csv")
 
     @classmethod
     def from_eval_csv(cls, path: str | os.PathLike) -> "RunKey":
@@ -172,11 +180,11 @@ class ModelJob(_Layout):
 
     def eval_dir(self) -> str:
         """Folder of the job's per-window error files, ``seed{N}.csv`` per run (an output of rule ``model``)."""
-        return f"{RunKey.EVAL_ROOT}/{self.path()}"
+        return self.under(EVAL_ROOT)
 
     def train_dir(self) -> str:
         """Folder of the job's trained runs, ``seed{N}/`` per run (an output of rule ``model``)."""
-        return f"{RunKey.TRAIN_ROOT}/{self.path()}"
+        return self.under(TRAIN_ROOT)
 
     @classmethod
     def from_benchmark(cls, path: str | os.PathLike) -> "ModelJob":
