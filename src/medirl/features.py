@@ -117,9 +117,8 @@ def _sam(windows: "Windows", lattice: Lattice, geometry: Geometry, cfg: FeatureC
     n_rings, n_sectors = len(edges), cfg.sam_sectors
     n_bins = n_rings * n_sectors
     nb = windows.neighbours[..., :2]  # (N, M, 8, 2)
-    counts = np.zeros(n * s * n_bins, dtype=np.int64)
     if nb.shape[1] == 0:
-        return counts.reshape(n, s, n_bins).astype(np.float64)
+        return np.zeros((n, s, n_bins))
     last, prev = nb[:, :, -1], nb[:, :, -2]
     win, col = np.nonzero(~np.isnan(last).any(axis=-1))
     p_last, p_prev = last[win, col], prev[win, col]
@@ -134,6 +133,7 @@ def _sam(windows: "Windows", lattice: Lattice, geometry: Geometry, cfg: FeatureC
     # ring itself is decided on the exact distance (d <= edge_k -> ring k) below.
     reach2 = (edges[-1] * (1 + 1e-9)) ** 2
     pairs_per_chunk = max(1, (1 << 21) // s)  # bounds the (pairs x states) temporaries
+    hits = [np.empty(0, dtype=np.int64)]  # flat (window, state, bin) index of every count
     for lo in range(0, len(win), pairs_per_chunk):
         c = slice(lo, lo + pairs_per_chunk)
         size = geometry.cell_size[win[c], None]
@@ -145,8 +145,8 @@ def _sam(windows: "Windows", lattice: Lattice, geometry: Geometry, cfg: FeatureC
         inside = ring < n_rings
         pair, state, ring, rx, ry = pair[inside], state[inside], ring[inside], rx[inside], ry[inside]
         sector = np.floor((np.arctan2(ry, rx) + np.pi / n_sectors) / (2 * np.pi / n_sectors)).astype(np.int64) % n_sectors
-        flat = (win[c][pair] * s + state) * n_bins + ring * n_sectors + sector
-        counts += np.bincount(flat, minlength=n * s * n_bins)
+        hits.append((win[c][pair] * s + state) * n_bins + ring * n_sectors + sector)
+    counts = np.bincount(np.concatenate(hits), minlength=n * s * n_bins)
     return counts.reshape(n, s, n_bins).astype(np.float64)
 
 
