@@ -203,14 +203,22 @@ def scene_section(pngs: Sequence[str | os.PathLike], cfg: ReportConfig) -> dict:
     return {"split": cfg.scene_figure_split, "figures": figures}
 
 
+def _seed_notes(summary: pd.DataFrame) -> list[str]:
+    """One :func:`medirl.stats.seed_count_note` per seed count; where subsets differ in it
+    (config ``subset_seeds``), each note names its subsets."""
+    subsets_by_count: dict[int, list[str]] = {}
+    for subset, n in summary.dropna(subset=["n_seeds"]).groupby("subset", sort=False)["n_seeds"].max().items():
+        subsets_by_count.setdefault(int(n), []).append(subset)
+    if len(subsets_by_count) == 1:
+        return [stats.seed_count_note(next(iter(subsets_by_count)))]
+    return [stats.seed_count_note(n, where=f"The {', '.join(names)} subset{'s' * (len(names) > 1)}")
+            for n, names in sorted(subsets_by_count.items())]
+
+
 def page_context(*, summary: pd.DataFrame, scope: ReportScope, tables: Mapping[str, pd.DataFrame],
                  table_files: Mapping[str, Path], uris: Mapping[str, str], config: Mapping, cfg: ReportConfig,
                  provenance: Mapping, scene: Mapping | None = None) -> dict:
     """The template's whole context (strings, lists and dicts of strings); ``scene`` is :func:`scene_section`'s."""
-    # Subsets can run different seeds (config subset_seeds): one note per seed count, naming its subsets.
-    seeds_by_subset = summary.dropna(subset=["n_seeds"]).groupby("subset", sort=False)["n_seeds"].max()
-    subsets_by_count = {int(n): [s for s, m in seeds_by_subset.items() if int(m) == int(n)]
-                        for n in sorted(seeds_by_subset.unique())}
     refs = study.REFERENCES
     return {
         "title": "MEDIRL ablation study: results",
@@ -229,9 +237,7 @@ def page_context(*, summary: pd.DataFrame, scope: ReportScope, tables: Mapping[s
         "stats_tables": [{"subset": s, "metric": m, "title": METRIC_TITLES[m],
                           "rows": _stats_rows(summary, s, m, scope)}
                          for s in _headline_first(scope) for m in stats.SUMMARY_METRICS],
-        "seed_notes": [stats.seed_count_note(n, where="This study" if len(subsets_by_count) == 1 else
-                                             "The " + ", ".join(names) + " subset" + "s" * (len(names) > 1))
-                       for n, names in subsets_by_count.items()],
+        "seed_notes": _seed_notes(summary),
         **_benchmark(tables["benchmark"], cfg),
         "hypotheses": _hypotheses(tables["hypotheses"]),
         "na": [{"dataset": d, "variant": v, "label": label(v), "reason": r}
