@@ -13,10 +13,12 @@ subsets:
   benchmark: null
   tiny: {train: 24, val: 8, test: 12}
   tiny_all: {train: 24, val: 8, test: null}   # every test window (zara1: 2253), as the benchmark subset
+  tiny_val: {train: 24, val: 8, score_on: val}  # scored on validation windows, as config/tune.yaml's subsets
 
 subset_variants:
   benchmark: null
   tiny_all: [original]
+  tiny_val: [original]
 
 subset_seeds:
   benchmark: null

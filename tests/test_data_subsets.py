@@ -69,7 +69,7 @@ def test_full_custom_and_capped_sizes():
 
 @pytest.mark.parametrize("d, message", [
     ({"train": 0}, r"subsets.x.train: expected a positive integer"),
-    ({"training": 10}, r"subsets.x.training: unknown key; allowed: \['test', 'train', 'val'\]"),
+    ({"training": 10}, r"subsets.x.training: unknown key; allowed: \['score_on', 'test', 'train', 'val'\]"),
     ("tiny", r"subsets.x: unknown built-in subset 'tiny'"),
     ([1, 2], r"subsets.x: expected a mapping"),
 ])
@@ -128,3 +128,24 @@ def _entry(**over):
 def test_dataset_config_errors_name_the_key(over, message):
     with pytest.raises(ValueError, match=message):
         DatasetConfig.from_dict(_entry(**over), "datasets.d")
+
+
+def test_score_on_val_scores_the_validation_windows_and_draws_no_test_window():
+    sd = SplitData(train=windows(300, scene="tr"), val=windows(60, scene="va"), test=windows(90, scene="te"))
+    cfg = SubsetConfig.from_dict({"train": 50, "val": 20, "score_on": "val"}, "subsets.tune")
+    draw = select_subset(sd, cfg, 0)
+    assert len(draw.test) == 20 and set(draw.test.window_id) == set(draw.val.window_id)
+    assert set(draw.test.window_id) <= set(sd.val.window_id)
+    every_id = {w for _, part in draw.items() for w in part.window_id}
+    assert not every_id & set(sd.test.window_id)               # no test window anywhere in the draw
+    assert select_subset(sd, SubsetConfig.from_dict({"train": 50, "val": 20}, "subsets.b"), 0).test.window_id[0] \
+        .startswith("te:")                                     # the default still scores test windows
+
+
+def test_score_on_errors_name_the_key():
+    with pytest.raises(ValueError, match=r"subsets\.tune\.score_on: expected one of \['test', 'val'\]"):
+        SubsetConfig.from_dict({"train": 5, "score_on": "train"}, "subsets.tune")
+    with pytest.raises(ValueError, match=r"subsets\.tune\.test: a subset scored on val draws no test windows"):
+        SubsetConfig.from_dict({"train": 5, "val": 5, "test": 5, "score_on": "val"}, "subsets.tune")
+    with pytest.raises(ValueError, match=r"subsets\.tune\.val: expected a positive integer"):
+        SubsetConfig.from_dict({"train": 5, "val": 0, "score_on": "val"}, "subsets.tune")

@@ -28,12 +28,13 @@ SHIFT = {"original": 0.0, "no_hidden_layer": 0.15, "no_state_dim": -0.15, "mse_l
 
 
 def make_study(root: Path, n_windows: int = 30, not_applicable=(("eth_ucy", "no_state_dim"),),
-               subset_seeds: dict | None = None) -> dict:
+               subset_seeds: dict | None = None, scored_on: dict | None = None) -> dict:
     """Write eval CSVs, losses.csv + model.json for a tiny study; return render_report kwargs.
 
     ``full`` has ``n_windows`` test windows per seed, ``seed_scale`` half of them; the
     (dataset, variant) pairs in ``not_applicable`` are skipped (no_state_dim needs no z);
-    ``subset_seeds`` gives a subset other seeds than :data:`SEEDS` (config ``subset_seeds``).
+    ``subset_seeds`` gives a subset other seeds than :data:`SEEDS` (config ``subset_seeds``);
+    ``scored_on`` maps a subset to ``val`` when it was scored on validation windows.
     """
     skip = set(not_applicable)
     rng = np.random.default_rng(7)
@@ -72,8 +73,9 @@ def make_study(root: Path, n_windows: int = 30, not_applicable=(("eth_ucy", "no_
                     loss_files.append(run / "losses.csv")
     tables = root / "tables"
     per_window = stats.load_per_window(eval_files)
-    stats.aggregate_metrics(per_window, tables / "metrics.csv")
-    stats.summary_table(per_window, stats.StatsConfig(n_boot=200, n_perm=200), tables / "summary.csv")
+    stats.aggregate_metrics(per_window, tables / "metrics.csv", scored_on=scored_on)
+    stats.summary_table(per_window, stats.StatsConfig(n_boot=200, n_perm=200), tables / "summary.csv",
+                        scored_on=scored_on)
     config = {
         "seeds": list(SEEDS),
         "subsets": {"seed_scale": {"train": 100, "val": 30, "test": 40}, "full": {"train": None, "val": None, "test": None}},
@@ -188,6 +190,18 @@ def test_hypotheses_and_not_applicable(rendered):
     assert get("leaky_relu", "eth_ucy", "eth") == "not run"
     html = out.html.read_text(encoding="utf-8")
     assert "not applicable: no z column" in html
+    # The power of each judged cell: CI half-width and the 80 %-power detectable effect (2.8 SE).
+    row = hyp[(hyp.variant == "no_hidden_layer") & (hyp.split == "eth")].iloc[0]
+    assert row["ci_half_width"] == pytest.approx((row["diff_hi"] - row["diff_lo"]) / 2)
+    assert row["mde80"] == pytest.approx(2.8016 * row["ci_half_width"] / 1.95996, rel=1e-4)
+    assert f"detectable: {row['mde80']:.3f} m" in html
+
+
+def test_detectable_effect_hand_computed():
+    from medirl.report.tables import detectable_effect
+    half, mde = detectable_effect(-0.0196, 0.0196)    # a 95 % CI of +-1.96 SE with SE = 0.01
+    assert half == pytest.approx(0.0196) and mde == pytest.approx(0.028016, rel=1e-4)
+    assert detectable_effect(0.0, 0.1)[1] == pytest.approx(2 * detectable_effect(0.0, 0.05)[1])
 
 
 def test_artifacts_written(rendered):
@@ -316,7 +330,7 @@ def test_best_of_20_is_labelled_per_agent(rendered):
     assert "per-agent minimum over K = 20 samples, Trajectron++ convention" in BEST_OF_20
     assert f"this run: {report.label(study.REFERENCE)} ({BEST_OF_20})" in html
     # The statistics tables of the best-of-20 metrics say so in their heading.
-    assert f"<h3>ADE, {BEST_OF_20}, subset full</h3>" in html
+    assert f"<h3>ADE, {BEST_OF_20}, subset full, scored on test windows</h3>" in html
     # The published Social-GAN row says it is a joint-sample minimum over a scene.
     assert ("reported by others: Social-GAN (SGAN-20VP-20), best-of-20: minimum over a whole scene's joint sample, "
             "not comparable with per-agent numbers") in html
@@ -360,3 +374,20 @@ def test_scene_figures_are_embedded_with_their_captions(rendered, tmp_path):
     with pytest.raises(ValueError, match="other.png: not a scene figure"):
         report.render_report(**{**kwargs, "out_html": html_path, "assets_dir": tmp_path / "assets"},
                              scene_figures=[stray])
+
+
+def test_a_subset_scored_on_validation_is_labelled_and_kept_apart_from_published_numbers(tmp_path):
+    """A val-scored headline is flagged at the top; a val-scored benchmark has no published rows and no CV check."""
+    kwargs = make_study(tmp_path, scored_on={"full": "val"})
+    html = htmllib.unescape(report.render_report(**kwargs, report_cfg=report.ReportConfig(headline_subset="full"))
+                            .html.read_text(encoding="utf-8"))
+    top = html[:html.index('id="results"')]
+    assert 'id="scored-on-val"' in top and "The headline subset <b>full</b> is" in top
+    assert "<h3>ADE, subset full, scored on validation windows of the training scenes" in html
+    assert "ADE, subset seed_scale (test windows)" in html
+    assert "reported by others: Social-LSTM" not in html and "Protocol check" not in html
+    # The same study scored on test windows shows neither warning, and does show the published rows.
+    test_html = htmllib.unescape(report.render_report(**{**make_study(tmp_path / "t"), "out_html": tmp_path / "t.html"},
+                                                      report_cfg=report.ReportConfig(headline_subset="full"))
+                                 .html.read_text(encoding="utf-8"))
+    assert 'id="scored-on-val"' not in test_html and "reported by others: Social-LSTM" in test_html

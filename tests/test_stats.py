@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -143,7 +145,9 @@ def test_aggregate_metrics_and_file_checks(tmp_path):
     assert (row["dataset"], row["split"], row["subset"], row["method"], row["seed"]) == ("eth_ucy", "eth", "full", "original", 3)
     assert row["n_windows"] == 4 and row["ade"] == 2.5 and row["nl_ade"] == 2.0 and row["nl_fraction"] == 0.5
     assert row["accuracy"] == 0.625
-    assert list(pd.read_csv(tmp_path / "metrics.csv").columns) == list(stats.KEYS + stats.METRIC_COLUMNS)
+    assert list(pd.read_csv(tmp_path / "metrics.csv").columns) == list(stats.KEYS + ("scored_on",) + stats.METRIC_COLUMNS)
+    assert row["scored_on"] == "test"
+    assert stats.aggregate_metrics(stats.load_per_window([path]), scored_on={"full": "val"}).iloc[0]["scored_on"] == "val"
 
     bad = path.with_name("seed4.csv")
     bad.write_text("window_id,ade,fde,nonlinear,ade_best20,fde_best20,accuracy\na,1,2,0,,,\nb,nan,2,0,,,\n")
@@ -170,3 +174,24 @@ def test_stats_config_from_dict():
 def test_seed_count_note_names_what_trained_the_seeds():
     assert stats.seed_count_note(1, where="The benchmark subset").startswith("The benchmark subset trained 1 seed(s)")
     assert stats.seed_count_note(3).startswith("This study trained 3 seed(s)")
+
+
+def _metrics_rows(values: dict) -> pd.DataFrame:
+    """metrics.csv-shaped rows: (split, method, seed) -> ade (fde = 2 ade, best-of-20 = ade / 2)."""
+    rows = [{"dataset": "d", "split": sp, "subset": "sub", "method": m, "seed": seed, "scored_on": "val",
+             "ade": a, "fde": 2 * a, "ade_best20": a / 2, "fde_best20": a} for (sp, m, seed), a in values.items()]
+    return pd.DataFrame(rows)
+
+
+def test_split_table_seed_mean_and_spread_hand_computed():
+    metrics = _metrics_rows({("s1", "m", 0): 1.0, ("s1", "m", 1): 3.0, ("s2", "m", 0): 2.0, ("s2", "m", 1): 6.0,
+                             ("s1", "cv", 0): 1.0})
+    t = stats.split_table(metrics).set_index(["method", "split"])
+    s1 = t.loc[("m", "s1")]
+    assert s1["n_seeds"] == 2 and s1["ade"] == 2.0 and s1["ade_sd"] == pytest.approx(np.sqrt(2.0))
+    assert s1["fde"] == 4.0 and s1["fde_sd"] == pytest.approx(2 * np.sqrt(2.0)) and s1["scored_on"] == "val"
+    # per seed over the two splits: seed 0 -> 1.5, seed 1 -> 4.5; mean 3.0, sd sqrt(4.5)
+    mean = t.loc[("m", "mean")]
+    assert mean["ade"] == 3.0 and mean["ade_sd"] == pytest.approx(np.sqrt(4.5))
+    assert math.isnan(t.loc[("cv", "s1")]["ade_sd"])           # one seed: no spread
+    assert ("cv", "mean") not in t.index                       # cv ran on one of the two splits only

@@ -91,16 +91,18 @@ def test_quick_study_grid():
     config = load_config("config/quick.yaml")
     study = Study.from_config(config)
     assert study.splits == (("thor_magni", "scenario5"), ("eth_ucy", "zara1"))
-    assert list(study.subsets) == ["tiny", "tiny_all"] and study.seeds == (0,)
+    assert list(study.subsets) == ["tiny", "tiny_all", "tiny_val"] and study.seeds == (0,)
+    assert dict(study.scored_on) == {"tiny": "test", "tiny_all": "test", "tiny_val": "val"}
     assert list(study.variants) == list(config["ablations"])
-    assert study.cells() == [Cell("thor_magni", "scenario5", "tiny", 0), Cell("thor_magni", "scenario5", "tiny_all", 0),
-                             Cell("eth_ucy", "zara1", "tiny", 0), Cell("eth_ucy", "zara1", "tiny_all", 0)]
+    assert study.cells() == [Cell("thor_magni", "scenario5", sub, 0) for sub in ("tiny", "tiny_all", "tiny_val")] + \
+        [Cell("eth_ucy", "zara1", sub, 0) for sub in ("tiny", "tiny_all", "tiny_val")]
     # Without z, removing z is the original model itself: left out on eth_ucy only.
     assert [(e["dataset"], e["variant"]) for e in study.not_applicable] == [("eth_ucy", "no_state_dim")]
     runs = study.model_runs()
-    # Every variant on tiny; subset_variants gives tiny_all the original only.
-    assert dict(study.subset_variants) == {"tiny": tuple(config["ablations"]), "tiny_all": (REFERENCE,)}
-    assert len(runs) == 2 * len(config["ablations"]) - 1 + 2
+    # Every variant on tiny; subset_variants gives tiny_all and tiny_val the original only.
+    assert dict(study.subset_variants) == {"tiny": tuple(config["ablations"]), "tiny_all": (REFERENCE,),
+                                           "tiny_val": (REFERENCE,)}
+    assert len(runs) == 2 * len(config["ablations"]) - 1 + 2 + 2
     assert [r for r in runs if r.subset == "tiny_all"] == [RunKey("thor_magni", "scenario5", "tiny_all", REFERENCE, 0),
                                                            RunKey("eth_ucy", "zara1", "tiny_all", REFERENCE, 0)]
     assert RunKey("eth_ucy", "zara1", "tiny", "no_state_dim", 0) not in runs
@@ -172,7 +174,7 @@ def test_subset_seeds_give_a_subset_its_own_seeds():
     config.update(seeds=[0, 1], subset_seeds={"tiny_all": [3]})
     study = Study.from_config(config)
     seeds = {(c.subset, c.seed) for c in study.cells()}
-    assert seeds == {("tiny", 0), ("tiny", 1), ("tiny_all", 3)}
+    assert seeds == {("tiny", 0), ("tiny", 1), ("tiny_all", 3), ("tiny_val", 0), ("tiny_val", 1)}
     assert {(r.subset, r.seed) for r in study.model_runs()} <= seeds
     assert study.every_seed == [0, 1, 3]
     config["keep_models"] = {"seeds": [3]}  # a seed of one subset only is a known seed
@@ -187,3 +189,16 @@ def test_default_study_scores_the_benchmark_subset_on_every_test_window():
     # Only the benchmark table's variants run there; the ablation grid is on seed_scale.
     assert set(study.subset_variants["benchmark"]) < set(study.variants)
     assert study.subset_variants["seed_scale"] == tuple(study.variants)
+
+
+def test_job_cost_counts_the_scored_windows_of_a_val_scored_subset():
+    config = load_config("config/quick.yaml")
+    config["subsets"]["tiny_val"] = {"train": 24, "val": 500, "score_on": "val"}
+    study = Study.from_config(config)
+    cost = {job.subset: study.job_cost(job) for job in study.model_jobs()
+            if job.variant == REFERENCE and job.dataset == "eth_ucy"}
+    lattice = study.variants[REFERENCE].lattice
+    per_window = lattice.n_states * lattice.n_actions / 1e6
+    epochs = study.variants[REFERENCE].train.epochs
+    assert cost["tiny_val"] == pytest.approx(per_window * (24 * epochs + 500))   # val windows are the scored ones
+    assert cost["tiny"] == pytest.approx(per_window * (24 * epochs + 12))

@@ -29,7 +29,7 @@ from medirl.data.windows import SplitData
 from medirl.study import BASELINES, Cell, Study
 
 SCHEMA = REPO / "workflow" / "schemas" / "config.schema.yaml"
-METRICS_COLUMNS = ["dataset", "split", "subset", "method", "seed", "n_windows", "ade", "fde", "nl_ade",
+METRICS_COLUMNS = ["dataset", "split", "subset", "method", "seed", "scored_on", "n_windows", "ade", "fde", "nl_ade",
                    "nl_fraction", "ade_best20", "fde_best20", "accuracy"]
 
 
@@ -208,9 +208,9 @@ def test_quick_study_tables_have_every_row_with_finite_numbers(quick_study):
     sizes = metrics.groupby(["dataset", "split", "subset"])["n_windows"].unique().map(list).to_dict()
     full = {s: len(SplitData.load(quick_study.workdir / f"resources/windows/{d}/{s}.npz").test)
             for d, s in Study.from_config(config).splits}
-    assert sizes == {(d, s, sub): [config["subsets"]["tiny"]["test"] if sub == "tiny" else full[s]]
-                     for d, s, sub in sizes}
-    assert {sub for _, _, sub in sizes} == {"tiny", "tiny_all"} and full["zara1"] == 2253
+    drawn = {"tiny": config["subsets"]["tiny"]["test"], "tiny_val": config["subsets"]["tiny_val"]["val"]}
+    assert sizes == {(d, s, sub): [drawn.get(sub, full[s])] for d, s, sub in sizes}
+    assert {sub for _, _, sub in sizes} == {"tiny", "tiny_all", "tiny_val"} and full["zara1"] == 2253
     # subset_variants: only the listed variants run on tiny_all (the baselines everywhere).
     on_all = set(metrics.loc[metrics["subset"] == "tiny_all", "method"])
     assert on_all == set(config["subset_variants"]["tiny_all"]) | set(BASELINES)
@@ -235,6 +235,30 @@ def test_quick_study_tables_have_every_row_with_finite_numbers(quick_study):
     summary = pd.read_csv(quick_study.workdir / "results/tables/summary.csv")
     assert set(summary["method"]) == set(metrics["method"])
     assert summary["mean"].notna().any()
+
+
+@pytest.mark.e2e
+def test_a_subset_scored_on_val_never_forecasts_or_scores_a_test_window(quick_study):
+    """tiny_val (score_on: val): every method's per-window file holds validation windows of the
+    split only, its draw holds no test window at all, and metrics.csv says which windows were scored."""
+    wd = quick_study.workdir
+    study = Study.from_config(load_config("config/quick.yaml"))
+    runs = [r for r in study.runs() if r.subset == "tiny_val"]
+    assert {r.method for r in runs} == {"original"} | set(BASELINES)
+    for run in runs:
+        split = SplitData.load(wd / f"resources/windows/{run.dataset}/{run.split}.npz")
+        scored = set(pd.read_csv(wd / run.eval_csv(), dtype={"window_id": str})["window_id"])
+        assert scored and scored <= set(split.val.window_id), run
+        assert not scored & set(split.test.window_id), run
+        draw = SplitData.load(wd / run.cell().draw_npz())
+        assert not {w for _, part in draw.items() for w in part.window_id} & set(split.test.window_id), run
+    metrics = pd.read_csv(wd / "results/tables/metrics.csv")
+    assert dict(metrics.groupby("subset")["scored_on"].unique().map(list)) == {
+        "tiny": ["test"], "tiny_all": ["test"], "tiny_val": ["val"]}
+    summary = pd.read_csv(wd / "results/tables/summary.csv")
+    assert set(summary.loc[summary["subset"] == "tiny_val", "scored_on"]) == {"val"}
+    splits = pd.read_csv(wd / "results/tables/splits.csv")
+    assert set(splits.loc[splits["subset"] == "tiny_val", "scored_on"]) == {"val"}
 
 
 @pytest.mark.e2e

@@ -4,7 +4,12 @@ The unit of evidence is the per-window error (``results/eval/.../seed{seed}.csv`
 columns fixed in docs/DESIGN.md). Two tables are derived from them:
 
 * :func:`aggregate_metrics` -> ``metrics.csv``: one row per
-  (dataset, split, subset, method, seed), the window means of every metric.
+  (dataset, split, subset, method, seed), the window means of every metric, with the
+  windows it was scored on (``scored_on``: ``test``, or ``val`` for a subset scored on
+  validation windows, :class:`medirl.data.SubsetConfig`).
+* :func:`split_table` -> ``splits.csv``: per (dataset, subset, method) and split, and over
+  the dataset's splits (``mean``), the mean over seeds of each metric and its standard
+  deviation over seeds (the seed spread).
 * :func:`summary_table` -> ``summary.csv``: one row per
   (dataset, split, subset, method, metric) with the mean over seeds and windows, its
   95 % CI from a hierarchical bootstrap (seeds, then windows within a seed), and for
@@ -44,6 +49,10 @@ BLOCK = ("dataset", "split", "subset")
 SUMMARY_METRICS = ("ade", "fde", "ade_best20", "fde_best20")
 #: Columns of ``metrics.csv`` after the keys (the contract of ``medirl.metrics.summarise``).
 METRIC_COLUMNS = ("n_windows", "ade", "fde", "nl_ade", "nl_fraction", "ade_best20", "fde_best20", "accuracy")
+#: Column naming the windows a row was scored on (``test`` or ``val``), after the keys.
+SCORED_ON = "scored_on"
+#: Metrics of ``splits.csv`` (seed mean and seed standard deviation each).
+SPLIT_METRICS = ("ade", "fde", "ade_best20", "fde_best20")
 
 # Rows of one bootstrap chunk times windows: bounds the (rows, windows) count matrix to
 # about 32 MB of float64 whatever the number of windows (univ has 24 334 per seed).
@@ -148,18 +157,59 @@ def load_per_window(paths: Iterable[str | os.PathLike]) -> pd.DataFrame:
 # ----------------------------------------------------------------------- aggregation
 
 
-def aggregate_metrics(per_window: pd.DataFrame, out_csv: str | os.PathLike | None = None) -> pd.DataFrame:
+def _scored_on(subsets: Iterable[str], scored_on: Mapping[str, str] | None) -> list[str]:
+    """The ``scored_on`` value of each subset (``test`` where ``scored_on`` does not name it)."""
+    return [(scored_on or {}).get(subset, "test") for subset in subsets]
+
+
+def aggregate_metrics(per_window: pd.DataFrame, out_csv: str | os.PathLike | None = None,
+                      scored_on: Mapping[str, str] | None = None) -> pd.DataFrame:
     """``metrics.csv``: one row per (dataset, split, subset, method, seed), sorted by the keys.
 
     The per-seed numbers are :func:`medirl.metrics.summarise` (window means; ``nl_ade``
     over the windows flagged non-linear, reported with ``nl_fraction`` because most
     test futures are flagged; NaN where undefined, e.g. best-of-20 of baselines).
+    ``scored_on`` maps a subset to the windows it was scored on (:attr:`medirl.study.Study.scored_on`;
+    ``test`` where not given), the column :data:`SCORED_ON` after the keys.
     """
     rows = [
         {**dict(zip(KEYS, key)), **summarise(group)}
         for key, group in per_window.groupby(list(KEYS), sort=True)
     ]
     table = pd.DataFrame(rows, columns=list(KEYS) + list(METRIC_COLUMNS))
+    table.insert(len(KEYS), SCORED_ON, _scored_on(table["subset"], scored_on))
+    if out_csv is not None:
+        _write_csv(table, out_csv)
+    return table
+
+
+def split_table(metrics: pd.DataFrame, out_csv: str | os.PathLike | None = None) -> pd.DataFrame:
+    """``splits.csv``: the seed mean and seed standard deviation of each :data:`SPLIT_METRICS` metric.
+
+    One row per (dataset, subset, method, split) of ``metrics`` (:func:`aggregate_metrics`),
+    and one per (dataset, subset, method) with split ``mean``: per seed, the mean over the
+    dataset's splits (only for a method and seed scored on every split of the dataset in
+    that subset), then the mean and standard deviation (``ddof = 1``; NaN with one seed)
+    of those per-seed values. Columns: ``dataset, subset, scored_on, method, split,
+    n_seeds``, then ``{metric}`` and ``{metric}_sd`` per metric.
+    """
+    group = ["dataset", "subset", SCORED_ON, "method"]
+    value_cols = list(SPLIT_METRICS)
+    parts = [metrics[group + ["split", "seed"] + value_cols]]
+    n_splits = metrics.groupby(["dataset", "subset"])["split"].nunique()
+    for key, g in metrics.groupby(group, sort=False):
+        full = g.groupby("seed").filter(lambda s: s["split"].nunique() == n_splits[(key[0], key[1])])
+        if n_splits[(key[0], key[1])] > 1 and not full.empty:
+            per_seed = full.groupby("seed")[value_cols].mean().reset_index()
+            parts.append(per_seed.assign(**dict(zip(group, key)), split="mean"))
+    long = pd.concat(parts, ignore_index=True)
+    agg = long.groupby(group + ["split"], sort=False)
+    table = agg[value_cols].mean()
+    for col in value_cols:
+        table[f"{col}_sd"] = agg[col].std(ddof=1)
+    table.insert(0, "n_seeds", agg["seed"].nunique())
+    ordered = ["n_seeds"] + [c for m in value_cols for c in (m, f"{m}_sd")]
+    table = table[ordered].reset_index()
     if out_csv is not None:
         _write_csv(table, out_csv)
     return table
@@ -435,6 +485,7 @@ def summary_table(
     per_window: pd.DataFrame,
     cfg: StatsConfig | None = None,
     out_csv: str | os.PathLike | None = None,
+    scored_on: Mapping[str, str] | None = None,
 ) -> pd.DataFrame:
     """``summary.csv``: mean, CI and paired comparisons per (dataset, split, subset, method, metric).
 
@@ -447,7 +498,8 @@ def summary_table(
     the mean difference), ``vs_r_p_holm`` (Holm over all methods compared with r within
     the block and metric), ``vs_r_dz``, ``vs_r_rank_biserial``, ``vs_r_n_pairs`` and
     ``vs_r_direction`` (lower/higher/inconclusive from the CI). Rows of r itself and
-    metrics a method does not have (best-of-20 of baselines) hold NaN.
+    metrics a method does not have (best-of-20 of baselines) hold NaN. After the BLOCK
+    keys, :data:`SCORED_ON` names the windows scored (``scored_on`` as in :func:`aggregate_metrics`).
     """
     cfg = cfg or StatsConfig()
     rows = []
@@ -464,6 +516,7 @@ def summary_table(
     order = {m: i for i, m in enumerate(SUMMARY_METRICS)}
     table = table.sort_values(list(BLOCK) + ["metric", "method"], key=lambda s: s.map(order) if s.name == "metric" else s)
     table = table.reset_index(drop=True)
+    table.insert(len(BLOCK), SCORED_ON, _scored_on(table["subset"], scored_on))
     if out_csv is not None:
         _write_csv(table, out_csv)
     return table

@@ -56,6 +56,7 @@ from typing import Any
 
 from medirl.baselines import constant_velocity, cv_sampled, linear_fit
 from medirl.data.config import DatasetConfig, load_datasets
+from medirl.data.subsets import SubsetConfig
 from medirl.layout import CELL_PATH, MODEL_JOB_PATH, RUN_FIELDS, RUN_PATH, Cell, ModelJob, RunKey
 from medirl.variant import Variant, not_applicable_reason, resolve_variant
 
@@ -190,6 +191,9 @@ class Study:
     """Subset name -> the variants run on it (config ``subset_variants``; every variant where not given)."""
     subset_seeds: Mapping[str, tuple[int, ...]] = field(default_factory=dict)
     """Subset name -> the seeds its cells run (config ``subset_seeds``; :attr:`seeds` where not given)."""
+    scored_on: Mapping[str, str] = field(default_factory=dict)
+    """Subset name -> the windows its methods are scored on, ``test`` or ``val`` (config
+    ``subsets.<name>.score_on``; ``test`` where not given)."""
     keep_models: KeepModels = KeepModels(enabled=False)
     """Which model runs keep their checkpoint (config ``keep_models``)."""
     baselines: tuple[str, ...] = tuple(BASELINES)
@@ -218,6 +222,9 @@ class Study:
                 raise ValueError(f"ablations.{name}: the name is taken by a baseline method ({list(BASELINES)})")
         base = config["base"]
         subsets = dict(config["subsets"])
+        # Parsed here so that a bad subset (e.g. score_on: val with test windows) fails at startup.
+        scored_on = {name: SubsetConfig.from_dict(sizes, where=f"subsets.{name}").score_on
+                     for name, sizes in subsets.items()}
         subset_seeds = _subset_seeds(config.get("subset_seeds") or {}, subsets, tuple(config["seeds"]))
         return cls(
             datasets=datasets,
@@ -228,6 +235,7 @@ class Study:
             settings={name: {**base, **(o or {})} for name, o in ablations.items()},
             subset_variants=_subset_variants(config.get("subset_variants") or {}, subsets, ablations),
             subset_seeds=subset_seeds,
+            scored_on=scored_on,
             keep_models=KeepModels.from_config(config.get("keep_models"), ablations, _union(subset_seeds), subsets),
         )
 
@@ -275,6 +283,10 @@ class Study:
         return [Cell(d, s, subset, seed) for d, s in self.splits for subset in self.subsets
                 for seed in self.seeds_of(subset)]
 
+    def scores_on(self, subset: str) -> str:
+        """``test`` or ``val``: the windows every method of ``subset`` is scored on (:attr:`scored_on`)."""
+        return self.scored_on.get(subset, "test")
+
     def seeds_of(self, subset: str) -> tuple[int, ...]:
         """The seeds the cells of ``subset`` run (config ``subset_seeds``, else ``seeds``)."""
         return self.subset_seeds.get(subset, self.seeds)
@@ -300,7 +312,7 @@ class Study:
     def job_cost(self, job: ModelJob) -> float:
         """A model job's relative cost, its scheduling priority (rule ``model``: the costliest start first).
 
-        ``seeds x states x moves x (training windows x epochs + test windows)``, in units of
+        ``seeds x states x moves x (training windows x epochs + scored windows)``, in units of
         a million: soft value iteration over the lattice dominates both training and
         forecasting. A count of ``null`` (every window) is unknown before the windows are
         cut and counts as :data:`UNKNOWN_COUNT`. Started last, the one univ job of the
@@ -315,7 +327,8 @@ class Study:
             return UNKNOWN_COUNT if value is None else int(value)
 
         lattice = variant.lattice
-        per_seed = lattice.n_states * lattice.n_actions * (count("train") * variant.train.epochs + count("test"))
+        scored = count("test") if self.scores_on(job.subset) == "test" else count("val")
+        per_seed = lattice.n_states * lattice.n_actions * (count("train") * variant.train.epochs + scored)
         return len(self.seeds_of(job.subset)) * per_seed / 1e6
 
     def kept_seeds(self, job: ModelJob) -> list[int]:

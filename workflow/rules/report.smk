@@ -13,8 +13,9 @@ localrules:
 
 
 rule aggregate:
-    """One metrics row per (dataset, split, subset, method, seed), and the summary
-    statistics (CIs, paired tests against the original variant, Holm, effect size)."""
+    """One metrics row per (dataset, split, subset, method, seed), the summary
+    statistics (CIs, paired tests against the original variant, Holm, effect size), and
+    the per-split seed means with their seed spread (splits.csv)."""
     input:
         errors=eval_inputs(),
     output:
@@ -28,9 +29,15 @@ rule aggregate:
             category="Tables",
             caption=f"{CAPTIONS}/summary.rst",
         ),
+        splits=report(
+            "results/tables/splits.csv",
+            category="Tables",
+            caption=f"{CAPTIONS}/splits.rst",
+        ),
     params:
         errors=eval_tables(),
         stats=config["stats"],
+        scored_on=dict(STUDY.scored_on),
     log:
         "logs/aggregate.log",
     benchmark:

@@ -167,9 +167,17 @@ $defs:
             type: [integer, "null"]
             minimum: 1
           test:
-            description: Test windows drawn (null or absent = all).
+            description: Test windows drawn (null or absent = all); leave out when score_on is val.
             type: [integer, "null"]
             minimum: 1
+          score_on:
+            description: >
+              Windows every method of the subset (variants and baselines) is forecast and
+              scored on: test (the split's test windows, for the tables) or val (the drawn
+              validation windows of the training scenes, for choosing settings: no test
+              window is drawn, forecast or scored; config/tune.yaml); absent = test. A val-scored subset
+              needs val >= 1 (or null = every validation window).
+            enum: [test, val]
   settings:
     description: The flat variant keys of docs/DESIGN.md, each routed to the config that owns it.
     type: object

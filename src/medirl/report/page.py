@@ -180,7 +180,8 @@ def _hypotheses(hypotheses: pd.DataFrame) -> list[dict]:
     for h in HYPOTHESES:
         g = hypotheses[hypotheses["variant"] == h.variant]
         cells = [{"panel": f"{r['dataset']}/{r['split']}", "verdict": r["verdict"],
-                  "diff": fmt_ci(r["diff"], r["diff_lo"], r["diff_hi"]), "p_holm": fmt_p(r["p_holm"])}
+                  "diff": fmt_ci(r["diff"], r["diff_lo"], r["diff_hi"]), "p_holm": fmt_p(r["p_holm"]),
+                  "mde": fmt(r["mde80"])}
                  for r in g.to_dict("records")]
         judged = g[g["verdict"].isin(JUDGED)]
         counts = judged["verdict"].value_counts()
@@ -215,14 +216,29 @@ def _seed_notes(summary: pd.DataFrame) -> list[str]:
             for n, names in sorted(subsets_by_count.items())]
 
 
+#: How the page names the windows a subset was scored on (``summary.csv`` column ``scored_on``).
+SCORED_ON_WORDS = {"test": "test windows", "val": "validation windows of the training scenes (for choosing settings)"}
+
+
+def _scored_on(summary: pd.DataFrame) -> dict[str, str]:
+    """Subset -> the windows it was scored on (``test`` or ``val``; ``test`` for a summary without the column)."""
+    if stats.SCORED_ON not in summary.columns:
+        return {subset: "test" for subset in summary["subset"].unique()}
+    return {subset: str(v) for subset, v in summary.groupby("subset", sort=False)[stats.SCORED_ON].first().items()}
+
+
 def page_context(*, summary: pd.DataFrame, scope: ReportScope, tables: Mapping[str, pd.DataFrame],
                  table_files: Mapping[str, Path], uris: Mapping[str, str], config: Mapping, cfg: ReportConfig,
                  provenance: Mapping, scene: Mapping | None = None) -> dict:
     """The template's whole context (strings, lists and dicts of strings); ``scene`` is :func:`scene_section`'s."""
     refs = study.REFERENCES
+    scored_on = _scored_on(summary)
     return {
         "title": "MEDIRL ablation study: results",
         "headline": scope.headline, "subsets": list(scope.subsets),
+        "scored_on": {subset: SCORED_ON_WORDS[v] for subset, v in scored_on.items()},
+        "headline_on_val": scored_on.get(scope.headline) == "val",
+        "bench_on_val": scored_on.get(cfg.benchmark_subset) == "val",
         "panels": [f"{d}/{s}" for d, s in scope.panels],
         "reference": study.REFERENCE, "anchor": study.ANCHOR,
         "baselines": [{"name": b, "label": label(b)} for b in study.BASELINES],

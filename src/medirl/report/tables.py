@@ -12,6 +12,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 import pandas as pd
+from scipy.stats import norm
 
 from medirl import study
 from medirl.report.config import ReportConfig
@@ -82,6 +83,24 @@ def ranking_sentence(ranking: pd.DataFrame, dataset: str, split: str) -> str:
     return text
 
 
+#: Two-sided level and power of the minimal detectable effect (:func:`detectable_effect`).
+MDE_ALPHA, MDE_POWER = 0.05, 0.80
+
+
+def detectable_effect(diff_lo: float, diff_hi: float, ci_level: float = 0.95) -> tuple[float, float]:
+    """(CI half-width, minimal detectable effect at 80 % power) of a difference with CI [lo, hi].
+
+    The standard error is read off the CI as ``(hi - lo) / (2 z)`` with ``z`` the normal
+    quantile of ``ci_level``; the minimal detectable effect of a two-sided 5 % test with
+    80 % power is ``(z_0.975 + z_0.8) * SE`` (about 2.8 SE). A true difference smaller than
+    it would usually come out inconclusive: the study is too small to tell, not evidence
+    that the effect is absent.
+    """
+    half = (diff_hi - diff_lo) / 2
+    se = half / norm.ppf(0.5 + ci_level / 2)
+    return half, (norm.ppf(1 - MDE_ALPHA / 2) + norm.ppf(MDE_POWER)) * se
+
+
 def hypotheses_table(summary: pd.DataFrame, subset: str, variants: Sequence[str],
                      not_applicable: Mapping[tuple[str, str], str]) -> pd.DataFrame:
     """Verdict per (hypothesis, dataset, split) from the CI of ADE(variant) - ADE(reference).
@@ -89,6 +108,8 @@ def hypotheses_table(summary: pd.DataFrame, subset: str, variants: Sequence[str]
     held: the CI lies wholly on the predicted side of 0; did not hold: wholly on the
     other side; inconclusive: it includes 0. Also listed: not applicable, not run, and
     no reference (the variant ran but the reference did not, so there is nothing to pair with).
+    Each judged row states the study's power (:func:`detectable_effect`): ``ci_half_width``
+    and ``mde80``, the smallest difference it would detect with 80 % power.
     """
     ade = _ade(summary, subset)
     ref = f"vs_{study.REFERENCE}_"
@@ -107,10 +128,12 @@ def hypotheses_table(summary: pd.DataFrame, subset: str, variants: Sequence[str]
                 found = r[ref + "direction"]
                 verdict = ("inconclusive" if found == "inconclusive" else "held" if found == h.expected
                            else "did not hold" if found in ("lower", "higher") else "no reference")
+                half, mde = detectable_effect(r[ref + "diff_lo"], r[ref + "diff_hi"])
                 rows.append({**base, "diff": r[ref + "diff"], "diff_lo": r[ref + "diff_lo"],
-                             "diff_hi": r[ref + "diff_hi"], "p_holm": r[ref + "p_holm"], "verdict": verdict})
+                             "diff_hi": r[ref + "diff_hi"], "p_holm": r[ref + "p_holm"],
+                             "ci_half_width": half, "mde80": mde, "verdict": verdict})
     return pd.DataFrame(rows, columns=["variant", "hypothesis", "expected", "dataset", "split", "subset",
-                                       "diff", "diff_lo", "diff_hi", "p_holm", "verdict"])
+                                       "diff", "diff_lo", "diff_hi", "p_holm", "ci_half_width", "mde80", "verdict"])
 
 
 def benchmark_table(summary: pd.DataFrame, cfg: ReportConfig, variants: Sequence[str]) -> pd.DataFrame:
