@@ -65,12 +65,9 @@ ablations:
   ext_min_cell_005: {<<: *extended, min_cell_size: 0.05}
   ext_timing_arc: {<<: *extended, timing: expected_arc}
   ext_lr001_e20: {<<: *extended, learning_rate: 0.001, epochs: 20}
-  ext_lr004: {<<: *extended, learning_rate: 0.004}
   ext_lattice_small: {<<: *extended, cells_forward: 30, cells_side: 7}
   ext_width_32_16: {<<: *extended, hidden_sizes: [32, 16]}
-  ext_width_128_64: {<<: *extended, hidden_sizes: [128, 64]}
   ext_no_scene: {<<: *extended, channels: [coords, sam, motion, history]}
-  ext_no_history: {<<: *extended, channels: [coords, sam, motion, scene]}
   ext_farthest: {<<: *extended, reduction: farthest}
 
 stats:

@@ -50,8 +50,8 @@ Other outputs
 * K sampled forecasts (``n_samples``, default 20): ``oversample`` policy rollouts from
   :func:`medirl.mdp.sample_paths` with a generator seeded by ``seed``, one lattice move
   per sample, reduced to K by :func:`medirl.sampling.reduce_samples` (``reduction``:
-  ``none`` keeps the first K raw rollouts; re-timing individual zig-zag rollouts with the
-  observed speed shortens them and was worse: zara1 best-of-20 FDE 0.70 vs 0.48).
+  ``none`` keeps the first K raw rollouts; the rollouts are not re-timed: re-timing an
+  individual zig-zag rollout with the observed speed shortens it).
 * ``move_accuracy`` per window (evaluation only, it reads the future): the fraction
   of the 12 steps at which the most probable action ``argmax_a pi_t(a | s_t)`` in the
   demonstrated (projected) state ``s_t`` equals the demonstrated projected action.

@@ -1,0 +1,55 @@
+"""Markdown tables of splits.csv and hypotheses.csv (README and closing-note tables)."""
+
+from __future__ import annotations
+
+import math
+
+import pandas as pd
+import pytest
+
+from medirl import stats
+from medirl.report.markdown import hypotheses_markdown, main, split_markdown
+
+
+def _metrics() -> pd.DataFrame:
+    rows = []
+    for split, base in (("eth", 1.0), ("hotel", 0.3)):
+        for seed, shift in ((0, 0.0), (1, 0.02)):
+            for method, m in (("cv", 0.0), ("original", 0.1)):
+                a = base + m + (shift if method == "original" else 0.0)
+                rows.append({"dataset": "eth_ucy", "split": split, "subset": "benchmark", "scored_on": "test",
+                             "method": method, "seed": seed, "ade": a, "fde": 2 * a,
+                             "ade_best20": math.nan if method == "cv" else a / 2,
+                             "fde_best20": math.nan if method == "cv" else a})
+    return pd.DataFrame(rows)
+
+
+def test_split_markdown_cells_are_seed_mean_and_spread():
+    table = split_markdown(stats.split_table(_metrics()), "eth_ucy", "benchmark")
+    lines = table.splitlines()
+    assert lines[0] == "| method | eth | hotel | mean |"
+    # cv is the same on both seeds: its spread is 0; original moves by 0.02 between seeds.
+    assert "| cv | 1.000 ± 0.000 / 2.000 ± 0.000 | 0.300 ± 0.000 / 0.600 ± 0.000 | 0.650 ± 0.000 / 1.300 ± 0.000 |" in lines
+    assert lines[3].startswith("| original | 1.110 ± 0.014 / 2.220 ± 0.028 |")
+    best = split_markdown(stats.split_table(_metrics()), "eth_ucy", "benchmark", cell="best20")
+    assert "| cv |" not in best and "| original | 0.555 ± 0.007 / 1.110 ± 0.014 |" in best
+    with pytest.raises(ValueError, match="no rows for dataset 'eth_ucy', subset 'nosuch'"):
+        split_markdown(stats.split_table(_metrics()), "eth_ucy", "nosuch")
+
+
+def test_hypotheses_markdown_states_the_verdict_and_the_detectable_effect():
+    hyp = pd.DataFrame([{"variant": "mse_loss", "expected": "higher", "dataset": "eth_ucy", "split": "eth",
+                         "diff": 0.05, "diff_lo": 0.01, "diff_hi": 0.09, "mde80": 0.057, "verdict": "held"},
+                        {"variant": "mse_loss", "expected": "higher", "dataset": "eth_ucy", "split": "hotel",
+                         "diff": math.nan, "diff_lo": math.nan, "diff_hi": math.nan, "mde80": math.nan,
+                         "verdict": "not run"}])
+    table = hypotheses_markdown(hyp)
+    assert "| mse_loss (higher) | held: +0.050 [+0.010, +0.090], detectable 0.057 | not run |" in table
+
+
+def test_main_prints_every_table(tmp_path, capsys):
+    path = tmp_path / "splits.csv"
+    stats.split_table(_metrics(), out_csv=path)
+    assert main(["--splits", str(path), "--cell", "deterministic", "--cell", "best20"]) == 0
+    out = capsys.readouterr().out
+    assert "### eth_ucy, subset benchmark (scored on test), deterministic" in out and "best20: ADE / FDE" in out
