@@ -94,17 +94,17 @@ ablations:
     cell_scale: 0.5
     forward_moves: 3
     side_moves: 2
-    cells_forward: 36
-    cells_side: 10
+    cells_forward: 30      # 15 observed steps ahead (1.25 x constant velocity's reach)
+    cells_side: 7
     min_cell_size: 0.01    # smallest cell edge (m): a standing pedestrian's lattice shrinks with its step
     architecture: cellwise
-    hidden_sizes: [64, 32]
+    hidden_sizes: [32, 16]
     action_reward: true
     channels: [coords, sam, motion, history, scene]
     gamma: 1.0
     timing: median         # per-step geometric median of the rollouts
-    learning_rate: 0.002
-    epochs: 12
+    learning_rate: 0.001
+    epochs: 20
 
 # Statistics of results/tables/summary.csv (medirl.stats.StatsConfig; defaults when empty).
 stats: {}

@@ -8,7 +8,7 @@
 # same scenes; no test window is drawn, forecast or scored (tests/test_workflow.py).
 # THOR-MAGNI is left out: it is the untuned check of the benchmark run.
 #
-# Each candidate below is today's `extended` with ONE setting changed.  The validation ADE/FDE per split and on the
+# Each candidate below is the pre-tuning `extended` with ONE setting changed.  The validation ADE/FDE per split and on the
 # 5-split mean: results/tables/splits.csv (split "mean"), and the report
 # (results/report.html, its benchmark table on the `tune` subset).
 #
@@ -39,8 +39,10 @@ seeds: [0]
 keep_models: null
 
 ablations:
-  # Today's extended, restated (identical to config/config.yaml's entry) so that every
-  # candidate below can take it whole (YAML merge key) and change one setting.
+  # extended as it was before this tuning (restated, so that this overlay reproduces the
+  # README's validation table whatever config/config.yaml's extended says now), so that
+  # every candidate below can take it whole (YAML merge key) and change one setting.
+  # config/config.yaml's extended is the choice of pass 2 (ext_chosen_median).
   extended: &extended
     cell_scale: 0.5
     forward_moves: 3
@@ -61,7 +63,7 @@ ablations:
   no_discount: null
   leaky_relu: null
   mse_loss: null
-  # original stays (the paper's model, for the report's paired columns); extended is today's setting.
+  # original stays (the paper's model, for the report's paired columns); extended is the pre-tuning setting.
   ext_min_cell_005: {<<: *extended, min_cell_size: 0.05}
   ext_timing_arc: {<<: *extended, timing: expected_arc}
   ext_lr001_e20: {<<: *extended, learning_rate: 0.001, epochs: 20}
@@ -69,6 +71,25 @@ ablations:
   ext_width_32_16: {<<: *extended, hidden_sizes: [32, 16]}
   ext_no_scene: {<<: *extended, channels: [coords, sam, motion, history]}
   ext_farthest: {<<: *extended, reduction: farthest}
+  # Pass 2: the winners of pass 1 together (learning rate 0.001 for 20 epochs, the
+  # 30 x 7 lattice, the [32, 16] network; timing tied, so both timings), confirmed on
+  # validation before the benchmark scores the chosen one once on test.
+  ext_chosen_arc:
+    <<: *extended
+    learning_rate: 0.001
+    epochs: 20
+    cells_forward: 30
+    cells_side: 7
+    hidden_sizes: [32, 16]
+    timing: expected_arc
+  ext_chosen_median:
+    <<: *extended
+    learning_rate: 0.001
+    epochs: 20
+    cells_forward: 30
+    cells_side: 7
+    hidden_sizes: [32, 16]
+    timing: median
 
 stats:
   # Every candidate is paired with today's extended (vs_extended_* columns of summary.csv).
