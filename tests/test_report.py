@@ -391,3 +391,7 @@ def test_a_subset_scored_on_validation_is_labelled_and_kept_apart_from_published
                                                       report_cfg=report.ReportConfig(headline_subset="full"))
                                  .html.read_text(encoding="utf-8"))
     assert 'id="scored-on-val"' not in test_html and "reported by others: Social-LSTM" in test_html
+    # Each subset's sizes are stated, and the replication-sized grid is labelled as such.
+    assert ("seed_scale: 100 training, 30 validation, 40 test windows per split, scored on test windows "
+            "(the replication's size: 100 training and 40 test windows)") in test_html
+    assert "full: all training, all validation, all test windows per split" in test_html

@@ -19,6 +19,7 @@ import pandas as pd
 import yaml
 
 from medirl import stats, study
+from medirl.data.subsets import SubsetConfig
 from medirl.report.config import SCENE_FIGURES, ReportConfig
 from medirl.report.inputs import ReportScope
 from medirl.report.published import (BEST_OF_20, BEST_OF_K, CV_PROTOCOL, CV_PROTOCOL_TOLERANCE, ETH_UCY_SPLITS,
@@ -220,6 +221,32 @@ def _seed_notes(summary: pd.DataFrame) -> list[str]:
 SCORED_ON_WORDS = {"test": "test windows", "val": "validation windows of the training scenes (for choosing settings)"}
 
 
+#: Window counts of the replication (Gupta & Gunukula 2024): 100 training and 40 test lines.
+REPLICATION_SIZE = (100, 40)
+
+
+def _subset_notes(subsets: Sequence[str], config: Mapping, scored_on: Mapping[str, str]) -> list[str]:
+    """Per subset the page covers: its window counts per split, which windows it scored, and
+    whether it is the replication's size (a grid that small judges effects of about 0.1 m only)."""
+    notes = []
+    for name in subsets:
+        entry = (config.get("subsets") or {}).get(name, name)
+        try:
+            sizes = SubsetConfig.from_dict(entry, where=f"subsets.{name}")
+        except ValueError:
+            notes.append(f"{name}: scored on {SCORED_ON_WORDS[scored_on.get(name, 'test')]}")
+            continue
+        count = lambda n: "all" if n is None else str(n)  # noqa: E731
+        scored = SCORED_ON_WORDS[scored_on.get(name, sizes.score_on)]
+        text = (f"{name}: {count(sizes.train)} training, {count(sizes.val)} validation"
+                + (f", {count(sizes.test)} test" if sizes.score_on == "test" else "")
+                + f" windows per split, scored on {scored}")
+        if (sizes.train, sizes.test) == REPLICATION_SIZE and sizes.score_on == "test":
+            text += " (the replication's size: 100 training and 40 test windows)"
+        notes.append(text)
+    return notes
+
+
 def _scored_on(summary: pd.DataFrame) -> dict[str, str]:
     """Subset -> the windows it was scored on (``test`` or ``val``; ``test`` for a summary without the column)."""
     if stats.SCORED_ON not in summary.columns:
@@ -238,6 +265,7 @@ def page_context(*, summary: pd.DataFrame, scope: ReportScope, tables: Mapping[s
         "headline": scope.headline, "subsets": list(scope.subsets),
         "scored_on": {subset: SCORED_ON_WORDS[v] for subset, v in scored_on.items()},
         "headline_on_val": scored_on.get(scope.headline) == "val",
+        "subset_notes": _subset_notes(scope.subsets, config, scored_on),
         "bench_on_val": scored_on.get(cfg.benchmark_subset) == "val",
         "panels": [f"{d}/{s}" for d, s in scope.panels],
         "reference": study.REFERENCE, "anchor": study.ANCHOR,
