@@ -15,6 +15,7 @@ import pytest
 import torch
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from scipy.stats import chi2
 
 from medirl import mdp
 from medirl.mdp import (
@@ -522,3 +523,32 @@ def test_action_reward_gradcheck_and_shape_error():
     assert torch.autograd.gradcheck(objective, (reward, action_reward))
     with pytest.raises(ValueError, match="action_reward must have shape"):
         soft_value_iteration(reward.detach(), table, 3, 0.8, torch.zeros(2, 4, dtype=DOUBLE))
+
+
+def test_sample_paths_action_frequencies_match_the_policy_chi_square():
+    """Inverse-CDF draw: per (step, state), the drawn actions follow pi_t(. | s) (Pearson chi-square
+    below its 1e-4 quantile), and an action of probability zero, first, last or between, is never drawn."""
+    table = lattice_table(3)  # 9 states, 9 actions; the centre (4) has every move
+    probs = torch.tensor([[0.0, 0.1, 0.0, 0.3, 0.05, 0.05, 0.2, 0.3, 0.0],
+                          [0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5]], dtype=torch.float64)
+    log_policy = torch.full((2, 1, 9, 9), -math.inf, dtype=torch.float64)
+    log_policy[0, 0, 4], log_policy[1, 0, 4] = probs.log()
+    n = 40000
+    paths = sample_paths(log_policy, table, torch.tensor([4, 4]), n, torch.Generator().manual_seed(3))
+    for b in range(2):
+        counts = torch.stack([(paths[b, :, 1] == table[4, a]).sum() for a in range(9)]).double()
+        assert (counts[probs[b] == 0] == 0).all()
+        expected = n * probs[b][probs[b] > 0]
+        statistic = float((((counts[probs[b] > 0] - expected) ** 2) / expected).sum())
+        assert statistic < chi2.ppf(1 - 1e-4, df=len(expected) - 1), (b, counts)
+
+
+def test_sample_paths_deterministic_per_generator():
+    """Same generator seed, same paths; another seed, other paths."""
+    table = lattice_table(4)
+    rewards = torch.tensor(np.random.default_rng(2).normal(size=(3, 16)), dtype=torch.float32)
+    log_policy = soft_value_iteration(rewards, table, 4, 1.0)
+    start = torch.tensor([5, 6, 9])
+    first = sample_paths(log_policy, table, start, 50, torch.Generator().manual_seed(7))
+    assert torch.equal(first, sample_paths(log_policy, table, start, 50, torch.Generator().manual_seed(7)))
+    assert not torch.equal(first, sample_paths(log_policy, table, start, 50, torch.Generator().manual_seed(8)))

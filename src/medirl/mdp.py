@@ -472,6 +472,15 @@ def sample_paths(
 ) -> torch.Tensor:
     """Sample state sequences ``s_0..s_H`` by rolling out the stochastic policy.
 
+    Inverse-CDF draw: with ``F_t(a | s) = sum_{b <= a} pi_t(b | s)`` and one uniform
+    ``u ~ U(0, 1]`` per move, the action is the first ``a`` with ``F_t(a | s) >= u F_t(A-1 | s)``,
+    found by counting the entries of the cumulative row below ``u F_t(A-1 | s)`` (scaling by the
+    row's total keeps float rounding of the cumulative sum from pushing ``u`` past its end; an
+    action of probability zero has ``F_t(a) = F_t(a-1)`` and is never chosen). Why: one uniform and
+    one comparison of A values per move, where ``torch.multinomial`` set up a distribution per row
+    (about 0.6 M moves/s; ``python -m medirl.bench`` times both). All ``H · B · n_samples``
+    uniforms are drawn from ``generator`` in one call, so the draws are deterministic given the seed.
+
     Args:
         log_policy: ``(B, H, S, A)`` log-policy for a flat batch of B windows.
         next_state: ``(S, A)`` transition table.
@@ -484,15 +493,18 @@ def sample_paths(
     """
     if log_policy.dim() != 4:
         raise ValueError(f"log_policy must have shape (B, H, S, A), got {tuple(log_policy.shape)}")
-    batch, horizon, _, n_actions = log_policy.shape
-    state = start_state.reshape(batch, 1).expand(batch, n_samples).clone()
-    batch_index = torch.arange(batch, device=state.device).unsqueeze(-1).expand(batch, n_samples)
+    batch, horizon, n_states, n_actions = log_policy.shape
+    threshold = 1.0 - torch.rand(horizon, batch * n_samples, 1, generator=generator, device=log_policy.device,
+                                 dtype=log_policy.dtype)  # U(0, 1]: u = 0 would pick action 0 whatever its probability
+    row_base = torch.arange(batch, device=log_policy.device).repeat_interleave(n_samples) * n_states
+    flat_next = next_state.reshape(-1)
+    state = start_state.reshape(batch).repeat_interleave(n_samples)
     path = [state]
     for t in range(horizon):
-        probabilities = log_policy[batch_index, t, state].exp()  # (B, n_samples, A)
-        action = torch.multinomial(
-            probabilities.reshape(-1, n_actions), 1, generator=generator
-        ).reshape(batch, n_samples)
-        state = next_state[state, action]
+        # One step's cumulative policy at a time: a (B, H, S, A) copy would double the chunk's memory.
+        cumulative = log_policy[:, t].exp().cumsum(dim=-1).reshape(-1, n_actions)  # rows b * S + s
+        rows = cumulative.index_select(0, row_base + state)  # (B * n_samples, A)
+        action = (rows < threshold[t] * rows[:, -1:]).sum(dim=-1)
+        state = flat_next.index_select(0, state * n_actions + action)
         path.append(state)
-    return torch.stack(path, dim=-1)
+    return torch.stack(path, dim=-1).reshape(batch, n_samples, horizon + 1)

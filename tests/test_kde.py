@@ -1,0 +1,64 @@
+"""KDE-NLL against scipy.stats.gaussian_kde (Trajectron++'s computation) and the Gaussian limit."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.stats import gaussian_kde, multivariate_normal
+
+from medirl.kde import LOG_DENSITY_FLOOR, MIN_BANDWIDTH, kde_nll
+
+
+def scipy_kde_nll(samples: np.ndarray, truth: np.ndarray) -> np.ndarray:
+    """Trajectron++'s loop: per window and step a gaussian_kde, log-pdf clipped at -20, mean over steps, negated."""
+    out = np.empty(len(samples))
+    for n in range(len(samples)):
+        steps = [max(float(gaussian_kde(samples[n, :, t].T).logpdf(truth[n, t])[0]), LOG_DENSITY_FLOOR)
+                 for t in range(truth.shape[1])]
+        out[n] = -np.mean(steps)
+    return out
+
+
+@pytest.mark.parametrize("n_draws", [5, 20, 2000])
+def test_matches_scipy_gaussian_kde(n_draws):
+    rng = np.random.default_rng(n_draws)
+    n, steps = 40, 12  # more windows than one chunk
+    spread = rng.uniform(0.3, 1.0, size=(n, 1, steps, 2)) * np.arange(1, steps + 1)[None, None, :, None]
+    samples = rng.normal(size=(n, n_draws, steps, 2)) * spread + rng.normal(size=(n, 1, steps, 2))
+    samples[..., 1] += 0.5 * samples[..., 0]  # correlated axes
+    truth = samples.mean(axis=1) + rng.normal(size=(n, steps, 2)) * 0.5
+    truth[0] += 50.0  # far away: every step at the -20 clip
+    ours = kde_nll(samples, truth)
+    np.testing.assert_allclose(ours, scipy_kde_nll(samples, truth), rtol=1e-5, atol=1e-5)  # float32 sums
+    assert ours[0] == pytest.approx(-LOG_DENSITY_FLOOR)
+
+
+def test_approaches_the_gaussian_nll_as_the_sample_grows():
+    """Draws from N(mu, S): the KDE is N(mu, (1 + f^2) S) in expectation, f = M^(-1/6) -> 0, so the
+    KDE-NLL approaches the Gaussian's own NLL; its error shrinks with M."""
+    rng = np.random.default_rng(0)
+    mean, cov = np.array([1.0, -2.0]), np.array([[0.5, 0.2], [0.2, 0.3]])
+    truth = np.array([[[1.4, -1.7]]])  # one window, one step
+    exact = -multivariate_normal(mean, cov).logpdf(truth[0, 0])
+    errors = []
+    for m in (50, 500, 50000):
+        draws = rng.multivariate_normal(mean, cov, size=m)[None, :, None, :]
+        errors.append(abs(kde_nll(draws, truth)[0] - exact))
+    assert errors[-1] < 0.03 and errors[-1] < errors[0]
+
+
+def test_degenerate_draws_get_the_minimum_bandwidth():
+    """All draws on one point (a standing pedestrian): scipy cannot (singular covariance); here the kernel is
+    an isotropic Gaussian of MIN_BANDWIDTH, so the truth on the point scores -log N(0; 0, MIN_BANDWIDTH^2 I)."""
+    samples = np.zeros((1, 10, 2, 2))
+    truth = np.zeros((1, 2, 2))
+    truth[0, 1] = [MIN_BANDWIDTH, 0.0]  # one bandwidth away at the second step
+    on_point = np.log(2 * np.pi * MIN_BANDWIDTH ** 2)
+    assert kde_nll(samples, truth)[0] == pytest.approx(on_point + 0.25)  # mean of 0 and 0.5 in the exponent
+
+
+def test_shape_checks():
+    with pytest.raises(ValueError, match="at least 3"):
+        kde_nll(np.zeros((1, 2, 12, 2)), np.zeros((1, 12, 2)))
+    with pytest.raises(ValueError, match=r"truth \(N, T, 2\)"):
+        kde_nll(np.zeros((1, 5, 12, 2)), np.zeros((1, 11, 2)))
