@@ -66,22 +66,27 @@ def test_per_window_errors_and_summarise():
     pred[0] += [0.0, 1.0]  # window 0 off by 1 m everywhere
     pred[1, :, 0] += 2.0  # window 1 off by 2 m everywhere
     samples = np.stack([pred, fut], axis=1)  # second sample is perfect
+    raw = np.stack([pred, pred + [0.0, 3.0]], axis=1)  # raw draws: the best is the deterministic error
     df = per_window_errors(pred, np.concatenate([fut, np.ones((2, 12, 1))], -1), samples=samples,
-                           move_accuracy=np.array([0.5, 1.0]), window_id=np.array(["a", "b"]))
+                           move_accuracy=np.array([0.5, 1.0]), window_id=np.array(["a", "b"]), raw_samples=raw,
+                           kde_nll=np.array([1.0, 3.0]))
     assert list(df.columns) == COLUMNS
     assert df["window_id"].tolist() == ["a", "b"] and df["nonlinear"].tolist() == [False, True]
     np.testing.assert_allclose(df["ade"], [1.0, 2.0])
     np.testing.assert_allclose(df["ade_best20"], [0.0, 0.0])
+    np.testing.assert_allclose(df["ade_best20_raw"], [1.0, 2.0])
     s = summarise(df)
     assert s == pytest.approx({"n_windows": 2, "ade": 1.5, "fde": 1.5, "nl_ade": 2.0, "nl_fraction": 0.5,
-                               "ade_best20": 0.0, "fde_best20": 0.0, "accuracy": 0.75})
+                               "ade_best20": 0.0, "fde_best20": 0.0, "ade_best20_raw": 1.5, "fde_best20_raw": 1.5,
+                               "kde_nll": 2.0, "accuracy": 0.75})
 
 
 def test_baseline_rows_have_nan_sample_columns():
     fut = np.zeros((3, 12, 2))
     s = summarise(per_window_errors(fut + 1.0, fut))
     assert s["ade"] == pytest.approx(math.sqrt(2)) and s["nl_fraction"] == 0.0
-    assert all(math.isnan(s[k]) for k in ("nl_ade", "ade_best20", "fde_best20", "accuracy"))
+    assert all(math.isnan(s[k]) for k in ("nl_ade", "ade_best20", "fde_best20", "ade_best20_raw", "fde_best20_raw",
+                                          "kde_nll", "accuracy"))
 
 
 def test_shape_errors():

@@ -90,7 +90,9 @@ def _frame(methods: dict[str, np.ndarray], seeds=(0, 1, 2), baselines=("cv",)) -
                 "dataset": "d", "split": "s", "subset": "full", "method": m, "seed": seed,
                 "window_id": [f"w{i}" for i in range(n)], "ade": ade[seed], "fde": 2 * ade[seed],
                 "nonlinear": np.arange(n) % 2 == 0, "ade_best20": ade[seed] / 2 if model else np.nan,
-                "fde_best20": ade[seed] if model else np.nan, "accuracy": 0.5 if model else np.nan}))
+                "fde_best20": ade[seed] if model else np.nan, "ade_best20_raw": ade[seed] / 1.5 if model else np.nan,
+                "fde_best20_raw": ade[seed] if model else np.nan, "kde_nll": 1.0 if model else np.nan,
+                "accuracy": 0.5 if model else np.nan}))
     return pd.concat(rows, ignore_index=True)
 
 
@@ -137,19 +139,22 @@ def test_aggregate_metrics_and_file_checks(tmp_path):
     path.parent.mkdir(parents=True)
     pd.DataFrame({"window_id": ["a", "b", "c", "d"], "ade": [1.0, 2.0, 3.0, 4.0], "fde": [2.0, 4, 6, 8],
                   "nonlinear": [1, 0, 1, 0], "ade_best20": [0.5] * 4, "fde_best20": [1.0] * 4,
+                  "ade_best20_raw": [0.7] * 4, "fde_best20_raw": [1.2] * 4, "kde_nll": [1.0, 2.0, 3.0, 6.0],
                   "accuracy": [0.25, 0.5, 0.75, 1.0]}).to_csv(path, index=False)
     m = stats.aggregate_metrics(stats.load_per_window([path]), tmp_path / "metrics.csv")
     row = m.iloc[0]
     assert (row["dataset"], row["split"], row["subset"], row["method"], row["seed"]) == ("eth_ucy", "eth", "full", "original", 3)
     assert row["n_windows"] == 4 and row["ade"] == 2.5 and row["nl_ade"] == 2.0 and row["nl_fraction"] == 0.5
-    assert row["accuracy"] == 0.625
+    assert row["accuracy"] == 0.625 and row["kde_nll"] == 3.0 and row["ade_best20_raw"] == 0.7
     assert list(pd.read_csv(tmp_path / "metrics.csv").columns) == list(stats.KEYS + stats.METRIC_COLUMNS)
 
     bad = path.with_name("seed4.csv")
-    bad.write_text("window_id,ade,fde,nonlinear,ade_best20,fde_best20,accuracy\na,1,2,0,,,\nb,nan,2,0,,,\n")
+    bad.write_text("window_id,ade,fde,nonlinear,ade_best20,fde_best20,ade_best20_raw,fde_best20_raw,kde_nll,accuracy\n"
+                   "a,1,2,0,,,,,,\nb,nan,2,0,,,,,,\n")
     with pytest.raises(ValueError, match=r"seed4.csv, line 3: ade must be a finite"):
         stats.read_eval_file(bad)
-    bad.write_text("window_id,ade,fde,nonlinear,ade_best20,fde_best20,accuracy\na,1,2,0,0.5,1,\nb,1,2,0,,1,\n")
+    bad.write_text("window_id,ade,fde,nonlinear,ade_best20,fde_best20,ade_best20_raw,fde_best20_raw,kde_nll,accuracy\n"
+                   "a,1,2,0,0.5,1,,,,\nb,1,2,0,,1,,,,\n")
     with pytest.raises(ValueError, match=r"line 3: ade_best20 is blank here"):
         stats.read_eval_file(bad)
     with pytest.raises(ValueError, match="not an eval file path"):

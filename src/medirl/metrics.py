@@ -12,7 +12,13 @@ Definitions (reported in the HTML report):
   windows flagged, ``nl_fraction``: under this rule most futures are non-linear).
 - best-of-K ADE / FDE over samples (N, K, 12, 2): the minimum over the K samples
   of each metric *separately* (the sample with the best ADE need not be the one
-  with the best FDE), as Social-GAN's evaluation does.
+  with the best FDE), as Social-GAN's evaluation does. ``ade_best20`` / ``fde_best20``
+  score the forecaster's configured reduction of its draws (``PredictConfig.reduction``,
+  e.g. 200 draws clustered to 20), ``ade_best20_raw`` / ``fde_best20_raw`` its first K
+  draws as drawn, from the same draws.
+- KDE-NLL (``kde_nll``, nats): Trajectron++'s negative log-likelihood of the truth under
+  a Gaussian KDE of the forecaster's draws per step (:mod:`medirl.kde`), mean over the
+  12 steps per window; NaN for a deterministic forecaster.
 - accuracy: passed through from the predictor — next-move accuracy on the lattice,
   the fraction of the 12 future steps at which the policy's most probable action,
   in the demonstration's state, equals the demonstrated action (DESIGN.md).
@@ -32,7 +38,10 @@ if TYPE_CHECKING:
 NONLINEAR_THRESHOLD = 0.002
 """Social-GAN threshold on the summed quadratic-fit residuals (m²)."""
 
-COLUMNS = ["window_id", "ade", "fde", "nonlinear", "ade_best20", "fde_best20", "accuracy"]
+COLUMNS = ["window_id", "ade", "fde", "nonlinear", "ade_best20", "fde_best20", "ade_best20_raw", "fde_best20_raw",
+           "kde_nll", "accuracy"]
+SAMPLED_COLUMNS = ("ade_best20", "fde_best20", "ade_best20_raw", "fde_best20_raw", "kde_nll")
+"""The per-window columns only a stochastic forecaster has (NaN for the deterministic ones)."""
 
 
 def _xy(a: np.ndarray, name: str, ndim: int) -> np.ndarray:
@@ -84,43 +93,60 @@ def best_of_k(samples: np.ndarray, fut: np.ndarray) -> tuple[np.ndarray, np.ndar
     return err.mean(axis=-1).min(axis=1), err[..., -1].min(axis=1)
 
 
-def per_window_errors(pred_mean: np.ndarray, fut: np.ndarray, samples: np.ndarray | None = None,
-                      move_accuracy: np.ndarray | None = None, window_id=None) -> pd.DataFrame:
-    """One row per window: ``window_id, ade, fde, nonlinear, ade_best20, fde_best20, accuracy``.
+def _best_of_k_columns(samples: np.ndarray | None, f: np.ndarray, name: str) -> tuple[np.ndarray, np.ndarray]:
+    """Best-of-K ADE and FDE of ``samples`` (N, K, T, 2) against ``f`` (N, T, 2); NaN when None."""
+    n = len(f)
+    if samples is None:
+        return np.full(n, np.nan), np.full(n, np.nan)
+    if np.shape(samples)[0] != n or np.shape(samples)[2] != f.shape[1]:
+        raise ValueError(f"per_window_errors: {name} must be (N={n}, K, {f.shape[1]}, 2), got {np.shape(samples)}")
+    return best_of_k(samples, f)
 
-    ``samples`` (N, K, 12, 2) give the best-of-K columns and ``move_accuracy`` (N,)
-    the accuracy column; both are NaN when not given (baselines). ``window_id``
-    defaults to the row number.
+
+def _per_window(values: np.ndarray | None, n: int, name: str) -> np.ndarray:
+    """A per-window column ``(n,)`` float64, NaN when None."""
+    out = np.full(n, np.nan) if values is None else np.asarray(values, dtype=np.float64)
+    if out.shape != (n,):
+        raise ValueError(f"per_window_errors: {name} must be ({n},), got {out.shape}")
+    return out
+
+
+def per_window_errors(pred_mean: np.ndarray, fut: np.ndarray, samples: np.ndarray | None = None,
+                      move_accuracy: np.ndarray | None = None, window_id=None, raw_samples: np.ndarray | None = None,
+                      kde_nll: np.ndarray | None = None) -> pd.DataFrame:
+    """One row per window, columns :data:`COLUMNS`.
+
+    ``samples`` (N, K, 12, 2), the forecaster's reduction of its draws, give ``ade_best20`` /
+    ``fde_best20``; ``raw_samples`` (N, K, 12, 2), its first K draws as drawn, the ``_raw``
+    columns; ``kde_nll`` (N,) and ``move_accuracy`` (N,) are passed through. Each is NaN when
+    not given (deterministic baselines). ``window_id`` defaults to the row number.
     """
     pred, f = _xy(pred_mean, "pred_mean", 3), _xy(fut, "fut", 3)
     if pred.shape != f.shape:
         raise ValueError(f"per_window_errors: pred_mean {pred.shape} and fut {f.shape} differ")
     n = len(f)
-    if samples is not None:
-        if np.shape(samples)[0] != n or np.shape(samples)[2] != f.shape[1]:
-            raise ValueError(f"per_window_errors: samples must be (N={n}, K, {f.shape[1]}, 2), got {np.shape(samples)}")
-        ade_b, fde_b = best_of_k(samples, f)
-    else:
-        ade_b = fde_b = np.full(n, np.nan)
-    acc = np.full(n, np.nan) if move_accuracy is None else np.asarray(move_accuracy, dtype=np.float64)
-    if acc.shape != (n,):
-        raise ValueError(f"per_window_errors: move_accuracy must be ({n},), got {acc.shape}")
+    ade_b, fde_b = _best_of_k_columns(samples, f, "samples")
+    ade_r, fde_r = _best_of_k_columns(raw_samples, f, "raw_samples")
     ids = np.arange(n).astype(str) if window_id is None else np.asarray(window_id).astype(str)
     if ids.shape != (n,):
         raise ValueError(f"per_window_errors: window_id must be ({n},), got {ids.shape}")
     return pd.DataFrame({"window_id": ids, "ade": ade(pred, f), "fde": fde(pred, f), "nonlinear": nonlinear(f),
-                         "ade_best20": ade_b, "fde_best20": fde_b, "accuracy": acc}, columns=COLUMNS)
+                         "ade_best20": ade_b, "fde_best20": fde_b, "ade_best20_raw": ade_r, "fde_best20_raw": fde_r,
+                         "kde_nll": _per_window(kde_nll, n, "kde_nll"),
+                         "accuracy": _per_window(move_accuracy, n, "move_accuracy")}, columns=COLUMNS)
 
 
 def forecast_errors(forecast: "Forecast", windows: "Windows") -> pd.DataFrame:
     """:func:`per_window_errors` of a model's forecast of ``windows`` (:func:`medirl.predict.forecast`):
     the deterministic forecast, best-of-K over its samples, and its move accuracy."""
     return per_window_errors(forecast.mean, windows.fut, samples=forecast.samples,
-                             move_accuracy=forecast.move_accuracy, window_id=windows.window_id)
+                             move_accuracy=forecast.move_accuracy, window_id=windows.window_id,
+                             raw_samples=forecast.raw_samples, kde_nll=forecast.kde_nll)
 
 
 def summarise(per_window_df: pd.DataFrame) -> dict:
-    """``n_windows, ade, fde, nl_ade, nl_fraction, ade_best20, fde_best20, accuracy`` (means; NaN when undefined)."""
+    """``n_windows, ade, fde, nl_ade, nl_fraction``, then the means of :data:`SAMPLED_COLUMNS` and ``accuracy``
+    (NaN when undefined)."""
     df = per_window_df
     if len(df) == 0:
         raise ValueError("summarise: no windows")
@@ -132,4 +158,4 @@ def summarise(per_window_df: pd.DataFrame) -> dict:
 
     return {"n_windows": int(len(df)), "ade": mean("ade"), "fde": mean("fde"),
             "nl_ade": mean("ade", nl) if nl.any() else float("nan"), "nl_fraction": float(nl.mean()),
-            "ade_best20": mean("ade_best20"), "fde_best20": mean("fde_best20"), "accuracy": mean("accuracy")}
+            **{col: mean(col) for col in SAMPLED_COLUMNS}, "accuracy": mean("accuracy")}

@@ -52,6 +52,10 @@ Other outputs
   per sample, reduced to K by :func:`medirl.sampling.reduce_samples` (``reduction``:
   ``none`` keeps the first K raw rollouts; re-timing individual zig-zag rollouts with the
   observed speed shortens them and was worse: zara1 best-of-20 FDE 0.70 vs 0.48).
+  One set of ``max(oversample, kde_samples)`` rollouts per window serves everything: the
+  first ``oversample`` are reduced (and give the ``median`` timing), the first K are also kept
+  as drawn (``raw_samples``: best-of-K without a reduction), and the first ``kde_samples``
+  give the KDE-NLL of the truth (:func:`medirl.kde.kde_nll`; evaluation only, it reads the future).
 * ``move_accuracy`` per window (evaluation only, it reads the future): the fraction
   of the 12 steps at which the most probable action ``argmax_a pi_t(a | s_t)`` in the
   demonstrated (projected) state ``s_t`` equals the demonstrated projected action.
@@ -69,6 +73,7 @@ import numpy as np
 import torch
 
 from medirl.features import compute_features
+from medirl.kde import kde_nll
 from medirl.lattice import ACTIONS, HORIZON, build_lattice, expert_states, window_geometry
 from medirl.mdp import sample_paths, soft_value_iteration, state_distribution_per_step
 from medirl.sampling import reduce_samples
@@ -100,7 +105,11 @@ class Forecast:
     mean: np.ndarray
     """float64 (N, 12, 2) deterministic forecast (``PredictConfig.timing``)."""
     samples: np.ndarray
-    """float64 (N, K, 12, 2) sampled forecasts."""
+    """float64 (N, K, 12, 2) sampled forecasts (``PredictConfig.reduction`` of the draws)."""
+    raw_samples: np.ndarray
+    """float64 (N, K, 12, 2) the first K draws as drawn (no reduction)."""
+    kde_nll: np.ndarray
+    """float64 (N,) KDE-NLL of the true future under ``kde_samples`` draws (:func:`medirl.kde.kde_nll`)."""
     move_accuracy: np.ndarray
     """float64 (N,) next-move accuracy along the demonstrated path."""
 
@@ -189,7 +198,8 @@ def forecast(net: RewardNet, variant: Variant, windows: "Windows", seed: int, de
     generator = torch.Generator(device=device).manual_seed(seed)
     cfg = variant.predict
     k = cfg.n_samples
-    means, samples, accuracy = [], [], []
+    n_draws = max(cfg.draws, cfg.kde_samples)
+    means, samples, raw, nll, accuracy = [], [], [], [], []
     net.eval()
     for _, part in windows.chunks(CHUNK):
         geometry = window_geometry(part, variant.lattice)  # once per chunk: features, expert path, world frame
@@ -200,8 +210,9 @@ def forecast(net: RewardNet, variant: Variant, windows: "Windows", seed: int, de
             reward, action_reward = net.rewards(torch.from_numpy(features).to(device))
             log_policy = soft_value_iteration(reward, next_state, HORIZON, variant.train.gamma, action_reward)
             start_state = torch.full((len(part),), lattice.start_index, dtype=torch.long, device=device)
-            paths = sample_paths(log_policy, next_state, start_state, cfg.draws, generator)[:, :, 1:]  # (n, M, H)
-            path_cells = coords[paths].cpu().numpy()  # (n, M, H, 2)
+            paths = sample_paths(log_policy, next_state, start_state, n_draws, generator)[:, :, 1:]  # (n, M, H)
+            path_cells = coords[paths[:, :cfg.draws]].cpu().numpy()  # (n, oversample, H, 2)
+            kde_cells = coords[paths[:, :cfg.kde_samples]].cpu().numpy()
             if cfg.timing == "median":  # from the rollouts alone: no forward pass needed
                 mean_cells = geometric_median(path_cells)
             else:
@@ -214,7 +225,12 @@ def forecast(net: RewardNet, variant: Variant, windows: "Windows", seed: int, de
             accuracy.append((best_action == actions).double().mean(dim=1).cpu().numpy())
         mean_world = geometry.to_world(mean_cells)
         means.append(mean_world)
-        samples.append(reduce_samples(geometry.to_world(path_cells), mean_world, k, cfg.reduction))
+        drawn_world = geometry.to_world(path_cells)
+        samples.append(reduce_samples(drawn_world, mean_world, k, cfg.reduction))
+        raw.append(drawn_world[:, :k])
+        nll.append(kde_nll(geometry.to_world(kde_cells), part.fut[..., :2]))
     if not means:
-        return Forecast(np.zeros((0, HORIZON, 2)), np.zeros((0, k, HORIZON, 2)), np.zeros(0))
-    return Forecast(mean=np.concatenate(means), samples=np.concatenate(samples), move_accuracy=np.concatenate(accuracy))
+        empty = np.zeros((0, k, HORIZON, 2))
+        return Forecast(np.zeros((0, HORIZON, 2)), empty, empty, np.zeros(0), np.zeros(0))
+    return Forecast(mean=np.concatenate(means), samples=np.concatenate(samples), raw_samples=np.concatenate(raw),
+                    kde_nll=np.concatenate(nll), move_accuracy=np.concatenate(accuracy))

@@ -205,9 +205,12 @@ class PredictConfig:
     """How the draws become the K forecasts: ``none`` (the first K draws, raw rollouts),
     ``kmeans`` or ``farthest`` (K - 1 representatives of the endpoints plus the
     deterministic forecast; :mod:`medirl.sampling`)."""
+    kde_samples: int = 2000
+    """Draws per window of the KDE-NLL (:mod:`medirl.kde`): trajectories from the model's own
+    distribution, not reduced; the first ``oversample`` of them are also the ones reduced."""
 
     def __post_init__(self) -> None:
-        _at_least(self, n_samples=1)
+        _at_least(self, n_samples=1, kde_samples=3)
         check(self.timing in TIMINGS, "timing", f"allowed {list(TIMINGS)}, got {self.timing!r}")
         check(self.oversample is None or self.oversample >= self.n_samples, "oversample",
               f"must be >= n_samples ({self.n_samples}), got {self.oversample}")

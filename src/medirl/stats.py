@@ -31,11 +31,11 @@ from scipy import stats as sps
 
 from medirl.configuration import check, parse_config
 from medirl.fileio import atomic_write
-from medirl.metrics import summarise
+from medirl.metrics import COLUMNS, SAMPLED_COLUMNS, summarise
 from medirl.study import REFERENCES, RUN_FIELDS, RunKey
 
 #: Columns of a per-window error file, in order (docs/DESIGN.md).
-EVAL_COLUMNS = ("window_id", "ade", "fde", "nonlinear", "ade_best20", "fde_best20", "accuracy")
+EVAL_COLUMNS = tuple(COLUMNS)
 #: Wildcards parsed from an eval path ``{dataset}/{split}/{subset}/{method}/seed{seed}.csv``.
 KEYS = RUN_FIELDS
 #: A block shares windows: every method of a block is scored on the same windows per seed.
@@ -43,7 +43,7 @@ BLOCK = ("dataset", "split", "subset")
 #: Metrics that get bootstrap CIs and paired comparisons in ``summary.csv``.
 SUMMARY_METRICS = ("ade", "fde", "ade_best20", "fde_best20")
 #: Columns of ``metrics.csv`` after the keys (the contract of ``medirl.metrics.summarise``).
-METRIC_COLUMNS = ("n_windows", "ade", "fde", "nl_ade", "nl_fraction", "ade_best20", "fde_best20", "accuracy")
+METRIC_COLUMNS = ("n_windows", "ade", "fde", "nl_ade", "nl_fraction", *SAMPLED_COLUMNS, "accuracy")
 
 # Rows of one bootstrap chunk times windows: bounds the (rows, windows) count matrix to
 # about 32 MB of float64 whatever the number of windows (univ has 24 334 per seed).
@@ -89,7 +89,7 @@ def read_eval_file(path: str | os.PathLike) -> pd.DataFrame:
     """Read and validate one per-window error file; errors name the file and CSV line.
 
     Rules: exactly the DESIGN.md columns; unique ``window_id``; ``ade``/``fde`` finite and
-    >= 0; ``nonlinear`` 0/1; ``ade_best20``/``fde_best20``/``accuracy`` either blank on
+    >= 0; ``nonlinear`` 0/1; the sampled columns (best-of-K, KDE-NLL) and ``accuracy`` either blank on
     every row (baselines) or finite on every row, so means never silently skip windows.
     """
     try:
@@ -118,7 +118,7 @@ def read_eval_file(path: str | os.PathLike) -> pd.DataFrame:
     if bad.any():
         raise ValueError(f"{path}, line {line(bad)}: nonlinear must be 0/1")
     df["nonlinear"] = nl.astype(bool)
-    for col in ("ade_best20", "fde_best20", "accuracy"):
+    for col in (*SAMPLED_COLUMNS, "accuracy"):
         v = pd.to_numeric(df[col], errors="coerce").to_numpy(float)
         finite = np.isfinite(v)
         if finite.any() and not finite.all():

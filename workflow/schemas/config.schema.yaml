@@ -222,3 +222,4 @@ $defs:
       timing: {enum: [expected_moves, observed_speed, expected, expected_arc, median], description: Timing of the deterministic forecast.}
       oversample: {type: integer, minimum: 1, description: Draws per window before the reduction to n_samples.}
       reduction: {enum: [none, kmeans, farthest], description: How the draws become the n_samples forecasts.}
+      kde_samples: {type: integer, minimum: 3, description: "Draws per window of the KDE-NLL (not reduced; medirl.kde)."}
