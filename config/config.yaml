@@ -70,6 +70,7 @@ base:
   # 200 draws per window, reduced to the deterministic forecast + 19 K-means representatives.
   oversample: 200
   reduction: kmeans
+  kde_samples: 2000            # draws per window of the KDE-NLL (not reduced; the first 200 are the ones reduced)
   gamma: 0.9                   # discount of soft value iteration (no_discount sets 1.0)
 
 # Ablations: name -> overrides of base.  Exactly these variants run.  Adding an
@@ -106,6 +107,17 @@ ablations:
     # 0.472/1.001 (was 0.479/1.023), hotel 0.296/0.555 (was 0.300/0.555).
     learning_rate: 0.002
     epochs: 12
+
+# Baselines: name -> {kind, parameters}, scored in every cell on the models' test windows
+# (medirl.baselines.BASELINE_KINDS).  Adding an entry plans only its jobs (one per cell);
+# an overlay removes one by setting it to null.  `cv` is the anchor every method is compared
+# with.  The stochastic kinds share the variants' sampler (base: n_samples, oversample,
+# reduction, kde_samples), except that cvm_s keeps its K = 20 raw draws, as Schöller et al. define it.
+baselines:
+  cv: {kind: cv}                         # constant velocity
+  linear: {kind: linear}                 # least-squares line through the 8 observed points
+  cv_sampled: {kind: cv_sampled}         # CV with heading + log-normal speed noise fitted on the training windows
+  cvm_s: {kind: cvm_s, heading_sd_deg: 25}   # CVM-S: last displacement rotated by N(0, 25 deg) per draw
 
 # Statistics of results/tables/summary.csv (medirl.stats.StatsConfig; defaults when empty).
 stats: {}

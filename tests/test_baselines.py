@@ -9,7 +9,9 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from factories import make_windows
-from medirl.baselines import constant_velocity, cv_sampled, fit_cv_noise, linear_fit
+from medirl.baselines import BaselineSpec, constant_velocity, cvm_s, fit_cv_noise, linear_fit
+from medirl.metrics import best_of_k
+from medirl.scoring import baseline_forecast
 from medirl.study import BASELINES
 
 
@@ -51,11 +53,52 @@ def test_linear_fit_matches_polyfit(obs):
 
 
 def test_registry_and_shape_errors():
-    assert {name: b.forecast for name, b in BASELINES.items()} == {
-        "cv": constant_velocity, "linear": linear_fit, "cv_sampled": constant_velocity}
-    assert [name for name, b in BASELINES.items() if b.sample is not None] == ["cv_sampled"]
+    assert {name: b.kind_spec.forecast for name, b in BASELINES.items()} == {
+        "cv": constant_velocity, "linear": linear_fit, "cv_sampled": constant_velocity, "cvm_s": constant_velocity}
+    assert [name for name, b in BASELINES.items() if b.sampled] == ["cv_sampled", "cvm_s"]
     with pytest.raises(ValueError, match="obs must be"):
         constant_velocity(np.zeros((8, 2)))
+
+
+def test_baseline_spec_checks_kind_and_parameters():
+    assert BaselineSpec.from_dict({"kind": "cvm_s", "heading_sd_deg": 10}).heading_sd_deg == 10
+    assert BaselineSpec.from_dict({"kind": "cvm_s"}).to_dict() == {"kind": "cvm_s", "heading_sd_deg": 25.0}
+    assert BaselineSpec.from_dict({"kind": "cv"}).to_dict() == {"kind": "cv"}
+    with pytest.raises(ValueError, match=r"baselines\.x\.kind: missing"):
+        BaselineSpec.from_dict({}, where="baselines.x")
+    with pytest.raises(ValueError, match=r"baselines\.x\.kind: allowed"):
+        BaselineSpec.from_dict({"kind": "kalman"}, where="baselines.x")
+    with pytest.raises(ValueError, match=r"baselines\.x\.heading_sd_deg: kind 'cv' takes no"):
+        BaselineSpec.from_dict({"kind": "cv", "heading_sd_deg": 5}, where="baselines.x")
+    with pytest.raises(ValueError, match=r"baselines\.x\.speed: unknown key"):
+        BaselineSpec.from_dict({"kind": "cvm_s", "speed": 5}, where="baselines.x")
+    with pytest.raises(ValueError, match=r"heading_sd_deg: must be > 0"):
+        BaselineSpec.from_dict({"kind": "cvm_s", "heading_sd_deg": 0})
+
+
+def test_cvm_s_hand_case():
+    """A walker at 1 m/step along +x: every CVM-S draw keeps the speed (|p_t - p_0| = t), its heading
+    is one N(0, 25 deg) angle per draw (recovered from the draws' spread), and for a future that turns
+    by exactly 30 deg the per-agent best-of-K FDE is 12 * 2 sin(|theta* - 30 deg| / 2) for the draw
+    theta* nearest 30 deg, the best ADE that draw's mean chord."""
+    obs = np.stack([np.arange(8.0), np.zeros(8)], axis=-1)[None]
+    turn = np.deg2rad(30)
+    t = np.arange(1, 13)
+    fut = obs[:, -1, None, :] + t[None, :, None] * np.array([np.cos(turn), np.sin(turn)])
+    windows = make_windows(list(np.concatenate([obs, fut], axis=1)))
+    spec = BaselineSpec("cvm_s")
+    draws, _ = cvm_s(windows, windows, 20, 0, spec)
+    assert draws.shape == (1, 20, 12, 2)
+    offset = draws - obs[:, -1, None, None, :]
+    np.testing.assert_allclose(np.linalg.norm(offset, axis=-1), np.broadcast_to(t, (1, 20, 12)), atol=1e-12)
+    theta = np.arctan2(offset[0, :, 0, 1], offset[0, :, 0, 0])
+    np.testing.assert_allclose(theta, np.random.default_rng(0).normal(0, np.deg2rad(25), (1, 20))[0], atol=1e-12)
+    chord = 2 * np.sin(np.abs(theta - turn) / 2)  # distance between unit vectors at angle |theta - turn|
+    ade_b, fde_b = best_of_k(draws, windows.fut)
+    assert fde_b[0] == pytest.approx(12 * chord.min()) and ade_b[0] == pytest.approx(6.5 * chord.min())
+    wide, _ = cvm_s(windows, windows, 4000, 1, BaselineSpec("cvm_s", heading_sd_deg=10))
+    spread = np.arctan2(wide[0, :, 0, 1] - obs[0, -1, 1], wide[0, :, 0, 0] - obs[0, -1, 0])
+    assert np.rad2deg(spread.std()) == pytest.approx(10, rel=0.05)
 
 
 def _straight_walkers(rng, n, heading_sd, speed_sd):
@@ -83,14 +126,18 @@ def test_cv_sampled_is_fitted_on_the_training_windows_only_and_seeded():
     rng = np.random.default_rng(1)
     calm = make_windows(list(np.concatenate(_straight_walkers(rng, 300, np.deg2rad(5), 0.05), axis=1)))
     wild = make_windows(list(np.concatenate(_straight_walkers(rng, 300, np.deg2rad(40), 0.5), axis=1)))
-    samples, noise = cv_sampled(calm, wild, n_samples=5, draws=50, reduction="kmeans", seed=3)
-    assert samples.shape == (300, 5, 12, 2)
+    sampler = {"n_samples": 5, "draws": 50, "reduction": "kmeans", "kde_samples": 60}
+    fc, noise = baseline_forecast(BASELINES["cv_sampled"], calm, wild, sampler, seed=3)
+    samples = fc.samples
+    assert samples.shape == (300, 5, 12, 2) and fc.raw_samples.shape == (300, 5, 12, 2)
+    assert np.isfinite(fc.kde_nll).all() and fc.kde_nll.shape == (300,)
     # The noise comes from the training set (calm), whatever the test set (wild) looks like.
     assert noise == fit_cv_noise(calm.obs, calm.fut)
     assert np.rad2deg(noise.heading_sd) < 8
-    again, _ = cv_sampled(calm, wild, n_samples=5, draws=50, reduction="kmeans", seed=3)
-    np.testing.assert_array_equal(samples, again)
-    other, _ = cv_sampled(calm, wild, n_samples=5, draws=50, reduction="kmeans", seed=4)
-    assert not np.array_equal(samples, other)
+    again, _ = baseline_forecast(BASELINES["cv_sampled"], calm, wild, sampler, seed=3)
+    np.testing.assert_array_equal(samples, again.samples)
+    np.testing.assert_array_equal(fc.kde_nll, again.kde_nll)
+    other, _ = baseline_forecast(BASELINES["cv_sampled"], calm, wild, sampler, seed=4)
+    assert not np.array_equal(samples, other.samples)
     # The first of the K is the deterministic forecast: constant velocity.
     np.testing.assert_allclose(samples[:, 0], constant_velocity(wild.obs))

@@ -1,15 +1,24 @@
-"""Baseline forecasters, vectorised over windows, on x, y only.
+"""Baseline forecasters, vectorised over windows, on x, y only, and the baseline kinds of the config.
 
-Both are scored on the very windows the learned models are scored on; their method
-names (and the list of baselines a study runs) are :data:`medirl.study.BASELINES`.
+Each is scored on the very windows the learned models are scored on. A study's baselines
+are config entries (``baselines: {name: {kind: ..., parameters}}``, :class:`BaselineSpec`);
+the kinds are :data:`BASELINE_KINDS`: ``cv`` (constant velocity), ``linear`` (least-squares
+line), ``cv_sampled`` (constant velocity with heading and speed noise fitted on the training
+windows) and ``cvm_s`` (Schöller et al. 2020's sampled constant velocity). No torch here:
+:mod:`medirl.study` reads the kinds to build the DAG.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import TYPE_CHECKING
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, fields
+from types import MappingProxyType
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+from medirl.configuration import check, parse_config
 
 if TYPE_CHECKING:
     from medirl.data.windows import Windows
@@ -104,7 +113,8 @@ def fit_cv_noise(train_obs: np.ndarray, train_fut: np.ndarray) -> CVNoise:
     return CVNoise(heading_sd=heading_sd, speed_sd=speed_sd)
 
 
-def cv_sampled_draws(obs: np.ndarray, noise: CVNoise, n_draws: int, seed: int, horizon: int = 12) -> np.ndarray:
+def cv_sampled_draws(obs: np.ndarray, noise: CVNoise, n_draws: int, seed: int | tuple[int, ...],
+                     horizon: int = 12) -> np.ndarray:
     """``(N, n_draws, horizon, 2)`` constant-velocity trajectories, each with its own heading offset
     ``N(0, heading_sd^2)`` and log-normal speed factor ``exp(N(0, speed_sd^2))``, from ``seed``."""
     xy = np.asarray(obs, dtype=np.float64)[..., :2]
@@ -118,20 +128,92 @@ def cv_sampled_draws(obs: np.ndarray, noise: CVNoise, n_draws: int, seed: int, h
     return xy[:, -1, None, None, :] + t[None, None, :, None] * velocity[:, :, None, :]
 
 
-def cv_sampled(train: "Windows", test: "Windows", n_samples: int, draws: int, reduction: str,
-               seed: int) -> tuple[np.ndarray, CVNoise]:
-    """Best-of-K samples ``(N, n_samples, H, 2)`` of the stochastic constant-velocity baseline.
+def cv_sampled(train: "Windows", test: "Windows", n_draws: int, seed: int | tuple[int, ...],
+               spec: "BaselineSpec") -> tuple[np.ndarray, CVNoise]:
+    """``n_draws`` trajectories per test window of the stochastic constant-velocity baseline, and its noise.
 
-    The noise levels are fitted on ``train`` only (:func:`fit_cv_noise`); ``draws`` noisy CV
-    trajectories per test window go through the same reduction as the MEDIRL variants'
-    rollouts (:func:`medirl.sampling.reduce_samples`, with constant velocity as the
-    deterministic forecast), so a best-of-K comparison compares models, not samplers.
+    The noise levels are fitted on ``train`` only (:func:`fit_cv_noise`); the draws go through
+    the same reduction as the MEDIRL variants' rollouts (:mod:`medirl.scoring`), so a
+    best-of-K comparison compares models, not samplers.
     """
-    # Imported here, not at the top: medirl.study imports this module to build the DAG and
-    # must not pay for torch (which medirl.sampling uses) on every Snakemake start.
-    from medirl.sampling import reduce_samples
-
     noise = fit_cv_noise(train.obs, train.fut)
-    horizon = test.fut.shape[1]
-    trajectories = cv_sampled_draws(test.obs, noise, draws, seed, horizon)
-    return reduce_samples(trajectories, constant_velocity(test.obs, horizon), n_samples, reduction), noise
+    return cv_sampled_draws(test.obs, noise, n_draws, seed, test.fut.shape[1]), noise
+
+
+def cvm_s(train: "Windows", test: "Windows", n_draws: int, seed: int | tuple[int, ...],
+          spec: "BaselineSpec") -> tuple[np.ndarray, CVNoise]:
+    """CVM-S (Schöller, Aravantinos, Lay & Knoll, RA-L 2020): ``n_draws`` trajectories per test window,
+    each the last observed displacement rotated by one angle ``theta ~ N(0, heading_sd_deg^2)``
+    and kept at that speed for the whole horizon: ``p_t = p_0 + t R(theta) v``. Nothing is fitted
+    (``train`` is unused); the noise is :func:`cv_sampled_draws`' with no speed noise."""
+    noise = CVNoise(heading_sd=math.radians(spec.heading_sd_deg), speed_sd=0.0)
+    return cv_sampled_draws(test.obs, noise, n_draws, seed, test.fut.shape[1]), noise
+
+
+@dataclass(frozen=True)
+class BaselineKind:
+    """What a baseline kind forecasts and how the report names it."""
+
+    forecast: Callable
+    """``forecast(obs (N, T_obs, D), horizon) -> (N, horizon, 2)``: the deterministic forecast (ADE/FDE)."""
+    label: str
+    """Display name in the report."""
+    draws: Callable | None = None
+    """``draws(train, test, n_draws, seed, spec) -> (trajectories (N, n_draws, H, 2), fitted)`` for a
+    stochastic kind (fitted on ``train`` only, if at all), None for a deterministic one."""
+    reduction: str | None = None
+    """The kind's own reduction of its draws to K (``none``: raw draws, as CVM-S is defined);
+    None: the study's shared sampler (``base: reduction``)."""
+    parameters: tuple[str, ...] = ()
+    """The :class:`BaselineSpec` fields this kind takes besides ``kind``."""
+
+
+BASELINE_KINDS: Mapping[str, BaselineKind] = MappingProxyType({
+    "cv": BaselineKind(constant_velocity, "Constant velocity"),
+    "linear": BaselineKind(linear_fit, "Linear extrapolation"),
+    "cv_sampled": BaselineKind(constant_velocity, "Stochastic constant velocity", draws=cv_sampled),
+    "cvm_s": BaselineKind(constant_velocity, "CVM-S (Schöller et al. 2020)", draws=cvm_s, reduction="none",
+                          parameters=("heading_sd_deg",)),
+})
+"""Baseline kind (config ``baselines.<name>.kind``) -> :class:`BaselineKind`."""
+
+
+@dataclass(frozen=True)
+class BaselineSpec:
+    """One baseline entry (config ``baselines.<name>``): a kind and its parameters."""
+
+    kind: str
+    """One of :data:`BASELINE_KINDS`."""
+    heading_sd_deg: float = 25.0
+    """``cvm_s`` only: standard deviation (degrees) of the heading rotation per draw (Schöller et al.: 25)."""
+
+    def __post_init__(self) -> None:
+        check(self.kind in BASELINE_KINDS, "kind", f"allowed {list(BASELINE_KINDS)}, got {self.kind!r}")
+        check(self.heading_sd_deg > 0, "heading_sd_deg", f"must be > 0, got {self.heading_sd_deg}")
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any], where: str = "baselines") -> "BaselineSpec":
+        """Parse an entry; a missing kind, an unknown key or a parameter the kind does not take is an
+        error naming ``where.key``."""
+        if "kind" not in d:
+            raise ValueError(f"{where}.kind: missing; allowed {list(BASELINE_KINDS)}")
+        kind = BASELINE_KINDS.get(d["kind"])
+        for key in d:
+            if kind is not None and key != "kind" and key in {f.name for f in fields(cls)} \
+                    and key not in kind.parameters:
+                raise ValueError(f"{where}.{key}: kind {d['kind']!r} takes no {key!r} (takes {list(kind.parameters)})")
+        return parse_config(cls, d, where)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The entry as the config gives it: the kind and the parameters it takes."""
+        return {"kind": self.kind, **{p: getattr(self, p) for p in BASELINE_KINDS[self.kind].parameters}}
+
+    @property
+    def kind_spec(self) -> BaselineKind:
+        """The kind's forecaster, draws and label."""
+        return BASELINE_KINDS[self.kind]
+
+    @property
+    def sampled(self) -> bool:
+        """True for a stochastic kind (best-of-K and KDE-NLL columns)."""
+        return self.kind_spec.draws is not None

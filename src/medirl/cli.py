@@ -74,7 +74,7 @@ def cmd_baseline(args: argparse.Namespace) -> int:
         test = load_part(ds, args.split, "test", args.data_dir, log=log)
     else:  # the whole split, cached for the workflow's later jobs
         test = load_split(ds, args.split, args.data_dir, cache_dir=args.cache_dir, log=log).test
-    pred = BASELINES[args.method].forecast(test.obs, horizon=test.fut.shape[1])
+    pred = BASELINES[args.method].kind_spec.forecast(test.obs, horizon=test.fut.shape[1])
     summary = summarise(per_window_errors(pred, test.fut, window_id=test.window_id))
     result = {"dataset": args.dataset, "split": args.split, "method": args.method,
               **{k: summary[k] for k in ("n_windows", "ade", "fde", "nl_ade", "nl_fraction")}}
@@ -129,7 +129,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("baseline", help="score a baseline (cv, linear) on a split's full test set")
     p.add_argument("--dataset", required=True, help="dataset entry name, e.g. eth_ucy, thor_magni")
     p.add_argument("--split", required=True, help="split name, e.g. eth, hotel, univ, zara1, zara2, scenario5")
-    p.add_argument("--method", choices=sorted(BASELINES), default=ANCHOR, help="baseline forecaster")
+    p.add_argument("--method", choices=sorted(n for n, b in BASELINES.items() if not b.sampled), default=ANCHOR,
+                   help="deterministic baseline forecaster")
     p.add_argument("--config", default=None,
                    help=f"YAML with a 'datasets:' mapping (default: first of {', '.join(DEFAULT_CONFIGS)})")
     p.add_argument("--data-dir", default="data", help="where dataset files are kept (default: data)")

@@ -32,7 +32,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from medirl.study import Cell, ModelJob
+from medirl.study import Cell, ModelJob, RunKey
 
 __all__ = ["MODEL_RULES", "OverheadSummary", "job_times", "model_overhead", "job_type_table", "report_lines"]
 
@@ -41,10 +41,12 @@ MODEL_RULES = ("model",)
 
 
 def _key(rule: str, rel: Path) -> dict:
-    """Model-job or cell fields of a benchmark path below ``benchmarks/{rule}/`` (empty for whole-study jobs)."""
+    """Model-job, run or cell fields of a benchmark path below ``benchmarks/{rule}/`` (empty for whole-study jobs)."""
     if rule in MODEL_RULES:
         job = ModelJob.from_benchmark(rel)
         return {"dataset": job.dataset, "split": job.split, "subset": job.subset, "method": job.variant}
+    if len(rel.parts) == 5:  # a job of one run (rule baseline: one per cell and baseline)
+        return RunKey.from_run_file(rel, ".tsv", f"a benchmarks/{rule}/ run").as_dict()
     if len(rel.parts) == 4:
         seed = rel.stem.removeprefix("seed")
         if not seed.isdigit():

@@ -104,10 +104,11 @@ class Forecast:
 
     mean: np.ndarray
     """float64 (N, 12, 2) deterministic forecast (``PredictConfig.timing``)."""
-    samples: np.ndarray
-    """float64 (N, K, 12, 2) sampled forecasts (``PredictConfig.reduction`` of the draws)."""
-    raw_samples: np.ndarray
-    """float64 (N, K, 12, 2) the first K draws as drawn (no reduction)."""
+    samples: np.ndarray | None
+    """float64 (N, K, 12, 2) sampled forecasts (``PredictConfig.reduction`` of the draws); None for a
+    deterministic baseline (:mod:`medirl.scoring`)."""
+    raw_samples: np.ndarray | None
+    """float64 (N, K, 12, 2) the first K draws as drawn (no reduction); None like ``samples``."""
     kde_nll: np.ndarray
     """float64 (N,) KDE-NLL of the true future under ``kde_samples`` draws (:func:`medirl.kde.kde_nll`)."""
     move_accuracy: np.ndarray

@@ -221,6 +221,12 @@ class PredictConfig:
         """Trajectories drawn per window: ``oversample``, or ``n_samples`` when it is None."""
         return self.n_samples if self.oversample is None else self.oversample
 
+    @property
+    def sampler(self) -> dict:
+        """The best-of-K and KDE-NLL sampler settings a stochastic baseline shares (:mod:`medirl.scoring`)."""
+        return {"n_samples": self.n_samples, "draws": self.draws, "reduction": self.reduction,
+                "kde_samples": self.kde_samples}
+
     @classmethod
     def from_dict(cls, d: dict, where: str = "predict") -> "PredictConfig":
         return parse_config(cls, d, where)

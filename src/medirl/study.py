@@ -11,11 +11,11 @@ Vocabulary
     the variant every ablation is compared with (``original``: the paper's model),
     and against which an ablation can be void (:func:`medirl.variant.not_applicable_reason`).
 :data:`BASELINES`
-    baseline method name -> :class:`Baseline` (forecaster ``f(obs, horizon) -> (N, horizon, 2)``
-    and display label); each is scored on the very test windows the models of its cell
-    are scored on. **Adding a baseline is one entry here** (its forecaster in
-    :mod:`medirl.baselines`): the rule ``baseline`` writes one file per entry, and the
-    grid, tables and report follow.
+    the default baseline entries (config ``baselines``: method name -> ``{kind, parameters}``,
+    :class:`medirl.baselines.BaselineSpec`; the kinds are :data:`medirl.baselines.BASELINE_KINDS`);
+    each is scored on the very test windows the models of its cell are scored on.
+    **Adding a baseline is one config entry**: the rule ``baseline`` is one job per
+    (cell, baseline) with only that entry in its params, so a new entry plans only its jobs.
 :data:`ANCHOR`
     the baseline every method is also compared with (constant velocity).
 :data:`REFERENCES`
@@ -49,17 +49,17 @@ parses them back.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
-from medirl.baselines import constant_velocity, cv_sampled, linear_fit
+from medirl.baselines import BaselineSpec
 from medirl.data.config import DatasetConfig, load_datasets
 from medirl.layout import CELL_PATH, MODEL_JOB_PATH, RUN_FIELDS, RUN_PATH, Cell, ModelJob, RunKey
 from medirl.variant import Variant, not_applicable_reason, resolve_variant
 
-__all__ = ["REFERENCE", "ANCHOR", "REMOVABLE_SECTIONS", "drop_removed_entries", "Baseline", "BASELINES",
+__all__ = ["REFERENCE", "ANCHOR", "REMOVABLE_SECTIONS", "drop_removed_entries", "BASELINES",
            "BASELINE_LABELS", "REFERENCES", "RUN_PATH", "CELL_PATH", "MODEL_JOB_PATH", "RUN_FIELDS", "Cell", "RunKey",
            "ModelJob", "KeepModels", "Study", "variant_order"]
 
@@ -71,29 +71,23 @@ ANCHOR = "cv"
 
 
 
-@dataclass(frozen=True)
-class Baseline:
-    """A baseline method: how it forecasts and what the report calls it."""
-
-    forecast: Callable
-    """``forecast(obs (N, T_obs, D), horizon) -> (N, horizon, 2)`` world metres (:mod:`medirl.baselines`)."""
-    label: str
-    """Display name in the report."""
-    sample: Callable | None = None
-    """Best-of-K samples ``sample(train, test, n_samples, draws, reduction, seed) -> (samples, fitted)``
-    (fitted on the training windows; the shared sampler's settings), or None for a deterministic baseline."""
-
-
-BASELINES: Mapping[str, Baseline] = MappingProxyType({
-    ANCHOR: Baseline(constant_velocity, "Constant velocity"),
-    "linear": Baseline(linear_fit, "Linear extrapolation"),
-    "cv_sampled": Baseline(constant_velocity, "Stochastic constant velocity", sample=cv_sampled),
+BASELINES: Mapping[str, BaselineSpec] = MappingProxyType({
+    ANCHOR: BaselineSpec("cv"),
+    "linear": BaselineSpec("linear"),
+    "cv_sampled": BaselineSpec("cv_sampled"),
+    "cvm_s": BaselineSpec("cvm_s"),
 })
-"""Baseline method name (the ``{method}`` of its result paths) -> :class:`Baseline`, in report order.
-Adding a baseline is one entry here."""
+"""The default baseline entries (config ``baselines``, which config/config.yaml spells out), in report order."""
 
-BASELINE_LABELS: Mapping[str, str] = MappingProxyType({name: b.label for name, b in BASELINES.items()})
-"""Display name of each baseline (the report's wording)."""
+
+def baseline_label(name: str, entry: BaselineSpec) -> str:
+    """Display name of baseline ``name``: its kind's label, with the name where it differs from the kind."""
+    label = entry.kind_spec.label
+    return label if name == entry.kind else f"{label} ({name})"
+
+
+BASELINE_LABELS: Mapping[str, str] = MappingProxyType({name: baseline_label(name, b) for name, b in BASELINES.items()})
+"""Display name of each default baseline (the report's wording)."""
 
 REFERENCES: tuple[str, ...] = (REFERENCE, ANCHOR)
 """Methods every other method is compared with, paired (default of ``StatsConfig.references``)."""
@@ -143,7 +137,7 @@ class KeepModels:
 UNKNOWN_COUNT = 10_000
 """Windows :meth:`Study.job_cost` assumes for a subset count of ``null`` (every window)."""
 
-REMOVABLE_SECTIONS = ("subsets", "ablations", "subset_variants", "subset_seeds")
+REMOVABLE_SECTIONS = ("subsets", "ablations", "subset_variants", "subset_seeds", "baselines")
 """Config sections whose entries an overlay removes by setting them to null."""
 
 
@@ -192,8 +186,8 @@ class Study:
     """Subset name -> the seeds its cells run (config ``subset_seeds``; :attr:`seeds` where not given)."""
     keep_models: KeepModels = KeepModels(enabled=False)
     """Which model runs keep their checkpoint (config ``keep_models``)."""
-    baselines: tuple[str, ...] = tuple(BASELINES)
-    """Baseline method names (:data:`BASELINES`)."""
+    baselines: Mapping[str, BaselineSpec] = field(default_factory=lambda: BASELINES)
+    """Baseline method name -> its entry (config ``baselines``; :data:`BASELINES` where not given), in config order."""
     reference: str = REFERENCE
     """The reference variant (:data:`REFERENCE`)."""
 
@@ -213,9 +207,10 @@ class Study:
         if not splits:
             raise ValueError("splits: the study selects no dataset split")
         ablations = config["ablations"]
+        baselines = _baselines(config.get("baselines"))
         for name in ablations:
-            if name in BASELINES:
-                raise ValueError(f"ablations.{name}: the name is taken by a baseline method ({list(BASELINES)})")
+            if name in baselines:
+                raise ValueError(f"ablations.{name}: the name is taken by a baseline method ({list(baselines)})")
         base = config["base"]
         subsets = dict(config["subsets"])
         subset_seeds = _subset_seeds(config.get("subset_seeds") or {}, subsets, tuple(config["seeds"]))
@@ -229,6 +224,7 @@ class Study:
             subset_variants=_subset_variants(config.get("subset_variants") or {}, subsets, ablations),
             subset_seeds=subset_seeds,
             keep_models=KeepModels.from_config(config.get("keep_models"), ablations, _union(subset_seeds), subsets),
+            baselines=baselines,
         )
 
     @staticmethod
@@ -238,11 +234,16 @@ class Study:
 
     @property
     def sampler(self) -> dict[str, Any]:
-        """The best-of-K sampler of the reference variant (``n_samples``, ``draws``, ``reduction``),
-        which the stochastic baselines share: set it in ``base`` so every variant shares it too."""
+        """The best-of-K sampler of the reference variant (``n_samples``, ``draws``, ``reduction``,
+        ``kde_samples``), which the stochastic baselines share: set it in ``base`` so every variant shares it too."""
         variant = self.variants.get(self.reference) or next(iter(self.variants.values()))
-        predict = variant.predict
-        return {"n_samples": predict.n_samples, "draws": predict.draws, "reduction": predict.reduction}
+        return variant.predict.sampler
+
+    def baseline_params(self, name: str) -> dict[str, Any]:
+        """What a ``baseline`` job of ``name`` depends on: its entry and, for a stochastic kind, the
+        shared sampler (so a new entry, or a changed one, reruns only its own jobs)."""
+        entry = self.baselines[name]
+        return {"entry": entry.to_dict(), "sampler": self.sampler if entry.sampled else {}}
 
     # ------------------------------------------------------------------ grid
 
@@ -357,6 +358,16 @@ class Study:
         """Of :data:`REFERENCES`, those with runs in this study."""
         present = set(self.run_variants) | set(self.baselines)
         return [r for r in REFERENCES if r in present]
+
+
+def _baselines(value: Mapping[str, Any] | None) -> Mapping[str, BaselineSpec]:
+    """Config ``baselines`` parsed (:data:`BASELINES` when not given); the anchor must be constant velocity."""
+    if not value:
+        return BASELINES
+    parsed = {name: BaselineSpec.from_dict(entry or {}, where=f"baselines.{name}") for name, entry in value.items()}
+    if parsed.get(ANCHOR, BaselineSpec("linear")).kind != "cv":
+        raise ValueError(f"baselines.{ANCHOR}: every method is compared with it; it must be an entry of kind cv")
+    return MappingProxyType(parsed)
 
 
 def _union(subset_seeds: Mapping[str, tuple[int, ...]]) -> list[int]:

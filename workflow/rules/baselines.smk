@@ -1,19 +1,21 @@
-"""Baselines (medirl.study.BASELINES) on the models' test windows."""
+"""Baselines (config ``baselines``, medirl.study.Study.baselines) on the models' test windows."""
 
 
 rule baseline:
-    """Score every baseline on the cell's test windows (rule draw), one file each (the
-    draw depends on the seed, so every seed has its own baseline rows to pair with)."""
+    """Score one baseline entry on the cell's test windows (rule draw): one job per (cell,
+    baseline), with only that entry (and, for a stochastic kind, the shared sampler) in its
+    params, so adding an entry plans only its jobs (the draw depends on the seed, so every
+    seed has its own baseline rows to pair with)."""
     input:
         draw=CELL.draw_npz(),
     output:
-        **{method: CELL.run(method).eval_csv() for method in STUDY.baselines},
+        BASELINE_RUN.eval_csv(),
     params:
-        sampler=lambda w: STUDY.sampler,
+        job=lambda w: STUDY.baseline_params(w.baseline),
     log:
-        CELL.log("baseline"),
+        BASELINE_RUN.log("baseline"),
     benchmark:
-        CELL.benchmark("baseline")
+        BASELINE_RUN.benchmark("baseline")
     threads: 1
     resources:
         mem_mb=2000,

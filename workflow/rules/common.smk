@@ -11,9 +11,11 @@ from medirl.study import Cell, ModelJob, RunKey, Study
 
 STUDY = Study.from_config(config)
 
-#: Wildcard patterns of one model job (a variant on every seed of a subset) and of one cell.
+#: Wildcard patterns of one model job (a variant on every seed of a subset), of one cell and
+#: of one baseline run (a ``{baseline}`` wildcard, so that the model rules' ``{method}`` never matches it).
 MODEL_JOB = ModelJob.wildcards()
 CELL = Cell.wildcards()
+BASELINE_RUN = RunKey.wildcards(method="{baseline}")
 
 
 def dataset_entry(dataset):
@@ -38,6 +40,7 @@ wildcard_constraints:
     subset=_alternatives(STUDY.subsets),
     variant=_alternatives(STUDY.variants),
     method=_alternatives(set(STUDY.variants) | set(STUDY.baselines)),
+    baseline=_alternatives(STUDY.baselines),
     seed=r"\d+",
 
 
@@ -71,6 +74,7 @@ def upstream_benchmarks():
     """Benchmark TSVs of every job the report summarises (run times in its provenance)."""
     out = expand(rules.fetch_data.benchmark, dataset=sorted(STUDY.dataset_names))
     out += [rules.prepare_windows.benchmark.format(dataset=d, split=s) for d, s in STUDY.splits]
-    out += [cell.benchmark(rule) for rule in ("draw", "baseline") for cell in STUDY.cells()]
+    out += [cell.benchmark("draw") for cell in STUDY.cells()]
+    out += [run.benchmark("baseline") for run in STUDY.baseline_runs()]
     out += [job.benchmark("model") for job in STUDY.model_jobs()]
     return out + [rules.aggregate.benchmark]

@@ -110,6 +110,23 @@ properties:
     minProperties: 1
     propertyNames: {$ref: "#/$defs/name"}
     additionalProperties: {$ref: "#/$defs/settings"}
+  baselines:
+    description: >
+      Baseline name -> {kind, parameters} (medirl.baselines.BaselineSpec), scored in every
+      cell; cv (kind cv) is the anchor. An overlay removes an inherited entry by setting it to null.
+    type: object
+    propertyNames: {$ref: "#/$defs/name"}
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      required: [kind]
+      properties:
+        kind:
+          enum: [cv, linear, cv_sampled, cvm_s]
+          description: "cv: constant velocity; linear: least-squares line; cv_sampled: CV with fitted heading and speed noise; cvm_s: Schöller et al. 2020."
+        heading_sd_deg: {type: number, exclusiveMinimum: 0, description: "cvm_s only: SD (degrees) of the heading rotation per draw."}
+      if: {not: {properties: {kind: {const: cvm_s}}}}
+      then: {not: {required: [heading_sd_deg]}}
   stats:
     description: Statistics of summary.csv (medirl.stats.StatsConfig).
     type: object

@@ -1,34 +1,32 @@
-"""Job script of rule baseline: every baseline (``medirl.study.BASELINES``) on one subset draw.
+"""Job script of rule baseline: one baseline entry (config ``baselines``) on one subset draw.
 
 The baselines see exactly the test windows the models of the same subset and
-seed are scored on (the cell's draw, rule draw).
+seed are scored on (the cell's draw, rule draw); a stochastic one is fitted, if at
+all, on the draw's training windows only.
 
 Debug outside Snakemake: ``.venv/bin/python workflow/scripts/baseline.py``.
 """
 
 from _helpers import job_logging, mock_snakemake
+from medirl.baselines import BaselineSpec
 from medirl.data.windows import SplitData
-from medirl.metrics import per_window_errors
-from medirl.study import BASELINES
+from medirl.metrics import forecast_errors
+from medirl.scoring import baseline_forecast
 
 if "snakemake" not in globals():
     snakemake = mock_snakemake(
-        "baseline", dataset="thor_magni", split="scenario5", subset="seed_scale", seed="0"
+        "baseline", dataset="thor_magni", split="scenario5", subset="seed_scale", baseline="cvm_s", seed="0"
     )
 
 with job_logging(snakemake):
     data = SplitData.load(snakemake.input.draw)
-    test = data.test
-    # Forecasts and metrics are on the ground plane (x, y); z is never forecast.
-    obs, fut = test.obs[..., :2], test.fut[..., :2]
-    sampler = snakemake.params.sampler  # the reference variant's: every method shares one sampler
-    for method, baseline in BASELINES.items():
-        samples = None
-        if baseline.sample is not None:  # fitted on this draw's training windows only
-            samples, fitted = baseline.sample(data.train, test, sampler["n_samples"], sampler["draws"],
-                                              sampler["reduction"], int(snakemake.wildcards.seed))
-            print(f"{method}: fitted on {len(data.train)} training windows: {fitted}")
-        errors = per_window_errors(baseline.forecast(obs, horizon=fut.shape[1]), fut, samples=samples,
-                                   window_id=test.window_id)
-        errors.to_csv(snakemake.output[method], index=False)
-        print(f"{method}: {len(errors)} windows, ADE {errors['ade'].mean():.3f} m, FDE {errors['fde'].mean():.3f} m")
+    name, job = snakemake.wildcards.baseline, snakemake.params.job
+    entry = BaselineSpec.from_dict(job["entry"], where=f"baselines.{name}")
+    forecast, fitted = baseline_forecast(entry, data.train, data.test, job["sampler"], int(snakemake.wildcards.seed))
+    if fitted is not None:
+        print(f"{name}: {fitted} (fitted on {len(data.train)} training windows where the kind fits)")
+    errors = forecast_errors(forecast, data.test)
+    errors.to_csv(snakemake.output[0], index=False)
+    print(f"{name}: {len(errors)} windows, ADE {errors['ade'].mean():.3f} m, FDE {errors['fde'].mean():.3f} m, "
+          f"best-of-K raw {errors['ade_best20_raw'].mean():.3f} / {errors['fde_best20_raw'].mean():.3f} m, "
+          f"KDE-NLL {errors['kde_nll'].mean():.3f}")

@@ -31,7 +31,7 @@ EXTENSION_NOTE = "this project's extension (not the paper's model)"
 EXTENSION_MARK = "†"
 
 #: Baselines with sampled forecasts (a best-of-K score), in :data:`medirl.study.BASELINES` order.
-SAMPLED_BASELINES = tuple(name for name, b in study.BASELINES.items() if b.sample is not None)
+SAMPLED_BASELINES = tuple(name for name, b in study.BASELINES.items() if b.sampled)
 
 #: K of the best-of-K scores (the ``*_best20`` columns of :mod:`medirl.metrics`).
 BEST_OF_K = 20

@@ -49,6 +49,7 @@ from medirl.predict import Forecast, forecast  # noqa: E402
 from medirl.report.config import SCENE_FIGURES  # noqa: E402
 from medirl.report.published import SAMPLED_BASELINES, label  # noqa: E402
 from medirl.scene import SceneMap, SceneMaps  # noqa: E402
+from medirl.scoring import baseline_forecast  # noqa: E402
 from medirl.variant import Variant  # noqa: E402
 
 __all__ = ["MIN_TRAVEL", "ReferenceFrame", "load_reference_frames", "pick_windows", "draw_scene_figures"]
@@ -118,10 +119,9 @@ def pick_windows(test: Windows, frames: Mapping[str, ReferenceFrame | None], n: 
     return rows[np.unique(np.linspace(0, len(rows) - 1, min(n, len(rows))).round().astype(int))]
 
 
-def _sampled_baselines(data: SplitData, part: Windows, n_samples: int, draws: int, reduction: str,
-                       seed: int) -> dict[str, np.ndarray]:
+def _sampled_baselines(data: SplitData, part: Windows, sampler: Mapping, seed: int) -> dict[str, np.ndarray]:
     """Each sampled baseline's K samples ``(n, K, 12, 2)`` of ``part``, fitted on the cell's training windows."""
-    return {b: study.BASELINES[b].sample(data.train, part, n_samples, draws, reduction, seed)[0]
+    return {b: baseline_forecast(study.BASELINES[b], data.train, part, sampler, seed)[0].samples
             for b in SAMPLED_BASELINES}
 
 
@@ -219,8 +219,7 @@ def draw_scene_figures(net: RewardNet, variant: Variant, data: SplitData, scene_
     rows = pick_windows(data.test, frames, n_windows)
     part = data.test.take(rows)
     fc = forecast(net, variant, part, seed, device, scene_maps=scene_maps)
-    p = variant.predict
-    baseline_samples = _sampled_baselines(data, part, p.n_samples, p.draws, p.reduction, seed)
+    baseline_samples = _sampled_baselines(data, part, variant.predict.sampler, seed)
     ncols = min(2, len(part))
     nrows = -(-len(part) // ncols)
     fig, axes = plt.subplots(nrows, ncols, figsize=(5.2 * ncols, 4.4 * nrows), squeeze=False)
