@@ -57,6 +57,26 @@ def test_degenerate_draws_get_the_minimum_bandwidth():
     assert kde_nll(samples, truth)[0] == pytest.approx(on_point + 0.25)  # mean of 0 and 0.5 in the exponent
 
 
+def test_any_similarity_frame_gives_the_world_numbers():
+    """Draws given in a per-window frame x -> o + s R x (a forecaster's lattice cells), with ``scale`` s:
+    the same KDE-NLL as in metres, the minimum bandwidth included (the second window's draws are collinear)."""
+    rng = np.random.default_rng(5)
+    cells = rng.normal(size=(2, 50, 12, 2))
+    cells[1, :, :, 1] = 0.0  # collinear: the minimum bandwidth applies across the line
+    truth_cells = cells.mean(axis=1) + rng.normal(size=(2, 12, 2)) * 0.3
+    scale, angle, origin = np.array([0.4, 0.05]), np.array([0.3, -2.0]), rng.normal(size=(2, 2)) * 10
+    rot = np.stack([np.stack([np.cos(angle), -np.sin(angle)], -1), np.stack([np.sin(angle), np.cos(angle)], -1)], -2)
+
+    def world(x):
+        return origin[:, None, :] + scale[:, None, None] * np.einsum("nij,nkj->nki", rot, x.reshape(2, -1, 2))
+
+    ours = kde_nll(cells, truth_cells, scale=scale)
+    np.testing.assert_allclose(ours, kde_nll(world(cells).reshape(cells.shape), world(truth_cells).reshape(2, 12, 2)),
+                               rtol=1e-5)
+    with pytest.raises(ValueError, match="scale must be"):
+        kde_nll(cells, truth_cells, scale=np.array([1.0, 0.0]))
+
+
 def test_shape_checks():
     with pytest.raises(ValueError, match="at least 3"):
         kde_nll(np.zeros((1, 2, 12, 2)), np.zeros((1, 12, 2)))

@@ -30,7 +30,8 @@ from medirl.study import BASELINES, Cell, Study
 
 SCHEMA = REPO / "workflow" / "schemas" / "config.schema.yaml"
 METRICS_COLUMNS = ["dataset", "split", "subset", "method", "seed", "n_windows", "ade", "fde", "nl_ade",
-                   "nl_fraction", "ade_best20", "fde_best20", "accuracy"]
+                   "nl_fraction", "ade_best20", "fde_best20", "ade_best20_raw", "fde_best20_raw", "kde_nll", "accuracy"]
+SAMPLED = ["ade_best20", "fde_best20", "ade_best20_raw", "fde_best20_raw", "kde_nll"]
 
 
 def expected_grid(config: dict) -> dict[str, list[tuple]]:
@@ -42,7 +43,7 @@ def expected_grid(config: dict) -> dict[str, list[tuple]]:
         "fetch_data": [(d,) for d in sorted(study.dataset_names)],
         "prepare_windows": sorted(study.splits),
         "draw": cells,
-        "baseline": cells,
+        "baseline": sorted((r.dataset, r.split, r.subset, r.method, str(r.seed)) for r in study.baseline_runs()),
         "model": sorted(astuple(job) for job in study.model_jobs()),
         "aggregate": [()],
         "scene_figures": [()] * any(r.split == config["report"].get("scene_figure_split")
@@ -215,17 +216,21 @@ def test_quick_study_tables_have_every_row_with_finite_numbers(quick_study):
     on_all = set(metrics.loc[metrics["subset"] == "tiny_all", "method"])
     assert on_all == set(config["subset_variants"]["tiny_all"]) | set(BASELINES)
     models = metrics[~metrics["method"].isin(BASELINES)]
-    learned = ["ade_best20", "fde_best20", "accuracy"]
+    learned = SAMPLED + ["accuracy"]
     assert models[learned].map(math.isfinite).all().all(), models[learned]
-    # Deterministic baselines have no samples and no lattice; sampled ones (cv_sampled) have
-    # best-of-K columns but no move accuracy.
-    sampled = [name for name, b in BASELINES.items() if b.sample is not None]
+    # Deterministic baselines have no samples and no lattice; sampled ones (cv_sampled, cvm_s) have
+    # best-of-K (clustered and raw) and KDE-NLL columns but no move accuracy.
+    sampled = [name for name, b in BASELINES.items() if b.sampled]
     deterministic = metrics[metrics["method"].isin(set(BASELINES) - set(sampled))]
     assert deterministic[learned].isna().all().all()
     stochastic = metrics[metrics["method"].isin(sampled)]
-    assert len(stochastic) and stochastic[["ade_best20", "fde_best20"]].map(math.isfinite).all().all()
+    assert set(stochastic["method"]) == {"cv_sampled", "cvm_s"}
+    assert stochastic[SAMPLED].map(math.isfinite).all().all()
     assert stochastic["accuracy"].isna().all()
-    assert (stochastic["ade_best20"] <= stochastic["ade"] + 1e-12).all()  # CV itself is one of the K
+    clustered = stochastic[stochastic["method"] == "cv_sampled"]  # the shared K-means reduction keeps CV as one of the K
+    assert (clustered["ade_best20"] <= clustered["ade"] + 1e-12).all()
+    raw = stochastic[stochastic["method"] == "cvm_s"]  # CVM-S's K are its raw draws
+    assert (raw["ade_best20"] == raw["ade_best20_raw"]).all()
     # Baselines anchor every (split, subset, seed) that has a model row.
     for (d, s, sub, seed), block in metrics.groupby(["dataset", "split", "subset", "seed"]):
         assert set(BASELINES) <= set(block["method"]), (d, s, sub, seed)
@@ -261,6 +266,15 @@ def test_rerun_does_nothing_and_a_new_ablation_adds_only_its_jobs(quick_study):
     n_splits = sum(len(v) for v in load_config("config/quick.yaml")["splits"].values())
     # The new variant runs on tiny only: subset_variants lists the variants of tiny_all.
     assert job_counts(done.stdout) == {"model": n_splits, "aggregate": 1, "report": 1, "all": 1}
+
+    extra.write_text("baselines:\n  cvm_s_10: {kind: cvm_s, heading_sd_deg: 10}\n")
+    done = snakemake(wd, "-n", "--configfile", "config/quick.yaml", str(extra), timeout=120)
+    assert done.returncode == 0, done.stderr[-3000:]
+    planned = planned_jobs(done.stdout + done.stderr)
+    cells = Study.from_config(load_config("config/quick.yaml")).cells()
+    # One job per cell for the new entry, none for the baselines or models already run.
+    assert planned == {"baseline": sorted((c.dataset, c.split, c.subset, "cvm_s_10", str(c.seed)) for c in cells),
+                       "aggregate": [()], "report": [()], "all": [()]}
 
 
 @pytest.mark.e2e

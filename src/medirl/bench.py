@@ -26,6 +26,10 @@ each other and 2 threads ran 5x slower than 1 in our measurements):
     (:func:`medirl.model.build_reward_net` with the default :class:`~medirl.settings.ModelConfig`,
     hidden 4096 → 2048) on the default lattice (:class:`~medirl.settings.LatticeConfig`),
     random inputs and random feasible expert paths, fused Adam as in training.
+(e) the rollout sampler :func:`medirl.mdp.sample_paths` (inverse-CDF, one uniform per move)
+    against :func:`~medirl.mdp_reference.plain_sample_paths` (``torch.multinomial``), in
+    lattice *moves per second*: ``sample_batch`` windows × ``sample_draws`` rollouts × H = 12
+    moves on the default lattice, float32 policies of random rewards.
 
 ``--quick`` runs tiny sizes (a smoke test in seconds); ``--json`` appends one
 machine-readable line with every number.
@@ -52,9 +56,9 @@ from medirl.configuration import check, parse_config
 from medirl import jobtimes
 from medirl.features import channel_names
 from medirl.lattice import ACTIONS, HORIZON, build_lattice
-from medirl.mdp import soft_value_iteration, state_visitation
-from medirl.mdp_reference import (plain_soft_value_iteration, plain_state_visitation, soft_value_iteration_loops,
-                                  state_visitation_loops)
+from medirl.mdp import sample_paths, soft_value_iteration, state_visitation
+from medirl.mdp_reference import (plain_sample_paths, plain_soft_value_iteration, plain_state_visitation,
+                                  soft_value_iteration_loops, state_visitation_loops)
 from medirl.model import build_reward_net
 from medirl.optim import FusedAdam
 from medirl.settings import FeatureConfig, LatticeConfig, ModelConfig, TrainConfig
@@ -83,6 +87,10 @@ class BenchConfig:
     """Windows per optimiser step in (d) (the training default)."""
     train_steps: int = 3
     """Optimiser steps timed per repeat in (d)."""
+    sample_batch: int = 256
+    """Windows of the sampler timing (e)."""
+    sample_draws: int = 200
+    """Rollouts per window in (e)."""
     repeats: int = 3
     """Timed runs per measurement after one warm-up; the fastest is reported."""
 
@@ -99,7 +107,8 @@ class BenchConfig:
         return parse_config(cls, d, where)
 
 
-QUICK = BenchConfig(side=6, horizon=5, batch=4, oracle_batch=1, oracle_horizon=2, train_batch=4, train_steps=1, repeats=1)
+QUICK = BenchConfig(side=6, horizon=5, batch=4, oracle_batch=1, oracle_horizon=2, train_batch=4, train_steps=1,
+                    sample_batch=4, sample_draws=10, repeats=1)
 """Tiny sizes for ``--quick`` (the test suite's smoke run)."""
 
 
@@ -216,8 +225,25 @@ def _training_throughput(cfg: BenchConfig, generator: torch.Generator) -> dict[s
     return result
 
 
+def _sampler_throughput(cfg: BenchConfig, generator: torch.Generator) -> dict[str, float]:
+    """(e): moves per second of :func:`medirl.mdp.sample_paths` and of the multinomial reference."""
+    lattice = build_lattice(LatticeConfig())
+    reward = torch.randn(cfg.sample_batch, lattice.n_states, generator=generator)
+    with torch.no_grad():
+        log_policy = soft_value_iteration(reward, lattice.next_state, HORIZON, TrainConfig().gamma)
+    start = torch.full((cfg.sample_batch,), lattice.start_index, dtype=torch.long)
+    moves = cfg.sample_batch * cfg.sample_draws * HORIZON
+    result: dict[str, float] = {"sample_moves": moves, "sample_states": lattice.n_states}
+    for name, sampler in (("sampler", sample_paths), ("multinomial", plain_sample_paths)):
+        seconds = _best_seconds(lambda: sampler(log_policy, lattice.next_state, start, cfg.sample_draws,
+                                                torch.Generator().manual_seed(0)), cfg.repeats)
+        result[f"{name}_moves_per_s"] = moves / seconds
+    result["sampler_speedup"] = result["sampler_moves_per_s"] / result["multinomial_moves_per_s"]
+    return result
+
+
 def run(cfg: BenchConfig, seed: int = 0) -> dict[str, float | int | str]:
-    """Run (a)-(d) and return every number (see the module docstring for the definitions)."""
+    """Run (a)-(e) and return every number (see the module docstring for the definitions)."""
     generator = torch.Generator().manual_seed(seed)
     next_state = lattice_next_state(cfg.side)
     n_states, n_actions = next_state.shape
@@ -258,6 +284,7 @@ def run(cfg: BenchConfig, seed: int = 0) -> dict[str, float | int | str]:
     result["speedup_vs_plain_inference"] = result["plain_inference_s"] / result["mdp_inference_s"]
     result["speedup_vs_plain_training"] = result["plain_training_s"] / result["mdp_training_s"]
     result.update(_training_throughput(cfg, generator))
+    result.update(_sampler_throughput(cfg, generator))
     return result
 
 
@@ -277,6 +304,9 @@ def _report_lines(r: dict) -> list[str]:
         f"{r['train_states']} states, H={HORIZON}): maxent {r['train_maxent_windows_per_s']:.1f} windows/s, "
         f"mse {r['train_mse_windows_per_s']:.1f} windows/s; soft value iteration + backward alone "
         f"{r['train_core_windows_per_s']:.0f} windows/s",
+        f"(e) rollout sampler, {r['sample_moves']:.3g} lattice moves ({r['sample_states']} states, H={HORIZON}): "
+        f"inverse CDF {r['sampler_moves_per_s']:.3g} moves/s, torch.multinomial {r['multinomial_moves_per_s']:.3g} "
+        f"moves/s ({r['sampler_speedup']:.0f}x faster)",
     ]
 
 

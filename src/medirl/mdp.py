@@ -472,14 +472,17 @@ def sample_paths(
 ) -> torch.Tensor:
     """Sample state sequences ``s_0..s_H`` by rolling out the stochastic policy.
 
-    Inverse-CDF draw: with ``F_t(a | s) = sum_{b <= a} pi_t(b | s)`` and one uniform
-    ``u ~ U(0, 1]`` per move, the action is the first ``a`` with ``F_t(a | s) >= u F_t(A-1 | s)``,
-    found by counting the entries of the cumulative row below ``u F_t(A-1 | s)`` (scaling by the
-    row's total keeps float rounding of the cumulative sum from pushing ``u`` past its end; an
-    action of probability zero has ``F_t(a) = F_t(a-1)`` and is never chosen). Why: one uniform and
-    one comparison of A values per move, where ``torch.multinomial`` set up a distribution per row
-    (about 0.6 M moves/s; ``python -m medirl.bench`` times both). All ``H · B · n_samples``
-    uniforms are drawn from ``generator`` in one call, so the draws are deterministic given the seed.
+    Inverse-CDF draw: with the normalised cumulative policy ``F_t(a | s) = sum_{b <= a}
+    pi_t(b | s) / sum_b pi_t(b | s)`` and one uniform ``u ~ U(0, 1]`` per move, the action
+    is the first ``a`` with ``F_t(a | s) >= u``, i.e. the number of ``a < A - 1`` with
+    ``F_t(a | s) < u`` (``F_t(A-1 | s) = 1`` exactly, so it is never passed; an action of
+    probability zero has ``F_t(a) = F_t(a - 1)`` and is never the first; ``u = 0`` is
+    excluded because it would pick action 0 whatever its probability). The count runs over
+    the actions, each a gather of one column of the (A, B·S) transposed cumulative table
+    and one comparison per rollout: about 10x ``torch.multinomial`` per row (``python -m
+    medirl.bench``, (e)). The uniforms come from one numpy PCG64 stream seeded by a draw of
+    ``generator`` (numpy's float32 uniforms cost a third of ``torch.rand``'s), so the
+    rollouts are a deterministic function of the generator's state.
 
     Args:
         log_policy: ``(B, H, S, A)`` log-policy for a flat batch of B windows.
@@ -494,17 +497,25 @@ def sample_paths(
     if log_policy.dim() != 4:
         raise ValueError(f"log_policy must have shape (B, H, S, A), got {tuple(log_policy.shape)}")
     batch, horizon, n_states, n_actions = log_policy.shape
-    threshold = 1.0 - torch.rand(horizon, batch * n_samples, 1, generator=generator, device=log_policy.device,
-                                 dtype=log_policy.dtype)  # U(0, 1]: u = 0 would pick action 0 whatever its probability
-    row_base = torch.arange(batch, device=log_policy.device).repeat_interleave(n_samples) * n_states
+    device = log_policy.device
+    stream_seed = int(torch.randint(0, 2 ** 62, (), generator=generator,
+                                    device=generator.device if generator is not None else "cpu"))
+    uniform = np.random.default_rng(stream_seed).random((horizon, batch * n_samples), dtype=np.float32)
+    threshold = torch.from_numpy(1.0 - uniform).to(device=device, dtype=log_policy.dtype)  # U(0, 1]
+    row_base = torch.arange(batch, device=device).repeat_interleave(n_samples) * n_states
     flat_next = next_state.reshape(-1)
-    state = start_state.reshape(batch).repeat_interleave(n_samples)
-    path = [state]
+    # Step-major buffer, returned as a transposed view: stacking the steps into the last axis
+    # cost a quarter of the sampler's time.
+    path = torch.empty(horizon + 1, batch * n_samples, dtype=torch.long, device=device)
+    state = path[0] = start_state.reshape(batch).repeat_interleave(n_samples)
     for t in range(horizon):
-        # One step's cumulative policy at a time: a (B, H, S, A) copy would double the chunk's memory.
-        cumulative = log_policy[:, t].exp().cumsum(dim=-1).reshape(-1, n_actions)  # rows b * S + s
-        rows = cumulative.index_select(0, row_base + state)  # (B * n_samples, A)
-        action = (rows < threshold[t] * rows[:, -1:]).sum(dim=-1)
-        state = flat_next.index_select(0, state * n_actions + action)
-        path.append(state)
-    return torch.stack(path, dim=-1).reshape(batch, n_samples, horizon + 1)
+        # One step's table at a time (a (B, H, S, A) copy would double a chunk's memory); transposed so
+        # that each action's column is one contiguous gather.
+        cumulative = log_policy[:, t].exp().cumsum(dim=-1)
+        columns = (cumulative / cumulative[..., -1:]).reshape(-1, n_actions).t().contiguous()  # (A, B * S)
+        rows = row_base + state
+        action = (columns[0].index_select(0, rows) < threshold[t]).to(torch.uint8)  # uint8 sums: half int64's time
+        for a in range(1, n_actions - 1):
+            action += columns[a].index_select(0, rows) < threshold[t]
+        state = path[t + 1] = flat_next.index_select(0, state * n_actions + action)
+    return path.t().view(batch, n_samples, horizon + 1)

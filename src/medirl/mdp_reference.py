@@ -8,7 +8,9 @@ Two references, each deliberately simple; do not use them for real work:
   times it as the "straightforward implementation" baseline (b);
 * the **plain vectorised** reference (``plain_*``): the same recursions written the
   obvious way in torch (one gather plus ``torch.logsumexp`` per step, autograd for the
-  gradient), which ``python -m medirl.bench`` times against :mod:`medirl.mdp` (c).
+  gradient), which ``python -m medirl.bench`` times against :mod:`medirl.mdp` (c), and
+  :func:`plain_sample_paths`, rollouts drawn with ``torch.multinomial`` (the sampler
+  :func:`medirl.mdp.sample_paths` replaced; timed against it in (e)).
 
 Conventions are those of :mod:`medirl.mdp` (``next_state[s][a] = -1`` marks an
 unavailable action)::
@@ -33,6 +35,7 @@ __all__ = [
     "state_visitation_loops",
     "plain_soft_value_iteration",
     "plain_state_visitation",
+    "plain_sample_paths",
 ]
 
 
@@ -143,3 +146,19 @@ def plain_state_visitation(log_policy: torch.Tensor, next_state: torch.Tensor, s
         distribution = torch.cat([flow, zero], dim=-1)[..., flat_prev].sum(dim=-1)
         visits = visits + distribution
     return visits
+
+
+def plain_sample_paths(log_policy: torch.Tensor, next_state: torch.Tensor, start_state: torch.Tensor,
+                       n_samples: int, generator: torch.Generator | None = None) -> torch.Tensor:
+    """Rollouts ``(B, n_samples, H + 1)`` as :func:`medirl.mdp.sample_paths`, one ``torch.multinomial``
+    draw per step over the gathered action probabilities (same distribution, other random numbers)."""
+    batch, horizon, _, n_actions = log_policy.shape
+    state = start_state.reshape(batch, 1).expand(batch, n_samples).clone()
+    batch_index = torch.arange(batch).unsqueeze(-1).expand(batch, n_samples)
+    path = [state]
+    for t in range(horizon):
+        probabilities = log_policy[batch_index, t, state].exp()  # (B, n_samples, A)
+        action = torch.multinomial(probabilities.reshape(-1, n_actions), 1, generator=generator).reshape(batch, n_samples)
+        state = next_state[state, action]
+        path.append(state)
+    return torch.stack(path, dim=-1)

@@ -193,6 +193,7 @@ def forecast(net: RewardNet, variant: Variant, windows: "Windows", seed: int, de
     lattice = build_lattice(variant.lattice)
     next_state = lattice.next_state.to(device)
     coords = torch.from_numpy(lattice.coords.astype(np.float64)).to(device)
+    coords32 = coords.float()
     move_length = torch.from_numpy(np.linalg.norm(lattice.actions, axis=1)).to(device)
     start = torch.zeros(lattice.n_states, device=device)
     start[lattice.start_index] = 1.0
@@ -213,7 +214,9 @@ def forecast(net: RewardNet, variant: Variant, windows: "Windows", seed: int, de
             start_state = torch.full((len(part),), lattice.start_index, dtype=torch.long, device=device)
             paths = sample_paths(log_policy, next_state, start_state, n_draws, generator)[:, :, 1:]  # (n, M, H)
             path_cells = coords[paths[:, :cfg.draws]].cpu().numpy()  # (n, oversample, H, 2)
-            kde_cells = coords[paths[:, :cfg.kde_samples]].cpu().numpy()
+            # The KDE in lattice cells (medirl.kde: same numbers as in metres, without converting 2000 draws).
+            nll.append(kde_nll(coords32[paths[:, :cfg.kde_samples]], geometry.to_cells(part.fut[..., :2]),
+                               scale=geometry.cell_size))
             if cfg.timing == "median":  # from the rollouts alone: no forward pass needed
                 mean_cells = geometric_median(path_cells)
             else:
@@ -229,7 +232,6 @@ def forecast(net: RewardNet, variant: Variant, windows: "Windows", seed: int, de
         drawn_world = geometry.to_world(path_cells)
         samples.append(reduce_samples(drawn_world, mean_world, k, cfg.reduction))
         raw.append(drawn_world[:, :k])
-        nll.append(kde_nll(geometry.to_world(kde_cells), part.fut[..., :2]))
     if not means:
         empty = np.zeros((0, k, HORIZON, 2))
         return Forecast(np.zeros((0, HORIZON, 2)), empty, empty, np.zeros(0), np.zeros(0))
