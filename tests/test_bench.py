@@ -23,6 +23,8 @@ def test_quick_run_prints_report_and_json():
     lines = done.stdout.strip().splitlines()
     assert lines[0].startswith("torch ") and f"{torch.get_num_threads()} CPU thread" in lines[0]
     assert any(line.startswith("(d) training step, paper-width net") for line in lines)
+    assert any(line.startswith("(e) rollout sampler") for line in lines)
+    assert result["sample_moves"] == 4 * 10 * 12
     result = json.loads(lines[-1])
     assert result["states"] == 36 and result["actions"] == 9 and result["horizon"] == 5
     assert result["updates_per_call"] == 2 * 4 * 5 * 36 * 9
@@ -30,6 +32,7 @@ def test_quick_run_prints_report_and_json():
         "mdp_inference_updates_per_s", "mdp_training_updates_per_s", "plain_inference_updates_per_s",
         "plain_training_updates_per_s", "oracle_updates_per_s", "speedup_vs_oracle",
         "train_maxent_windows_per_s", "train_mse_windows_per_s", "train_core_windows_per_s",
+        "sampler_moves_per_s", "multinomial_moves_per_s", "sampler_speedup",
     ):
         assert math.isfinite(result[key]) and result[key] > 0, key
     # The paper's widths: the dense net has hidden layers of 4096 and 2048 units.

@@ -15,7 +15,7 @@ import pandas as pd
 import pytest
 
 from medirl import report, stats, study
-from medirl.report.published import BEST_OF_20, EXTENSION_NOTE, SAMPLED_BASELINES
+from medirl.report.published import BEST_OF_20, EXTENSION_NOTE, KDE_NLL, RAW, SAMPLED_BASELINES, clustered
 
 VARIANTS = ("original", "no_hidden_layer", "no_state_dim", "mse_loss", "extended")
 PANELS = (("eth_ucy", "eth"), ("eth_ucy", "hotel"), ("thor_magni", "scenario5"))
@@ -54,6 +54,9 @@ def make_study(root: Path, n_windows: int = 30, not_applicable=(("eth_ucy", "no_
                     df = pd.DataFrame({
                         "window_id": ids, "ade": ade, "fde": 2.1 * ade, "nonlinear": nonlinear.astype(int),
                         "ade_best20": 0.7 * ade if sampled else np.nan, "fde_best20": 1.3 * ade if sampled else np.nan,
+                        "ade_best20_raw": 0.8 * ade if sampled else np.nan,
+                        "fde_best20_raw": 1.5 * ade if sampled else np.nan,
+                        "kde_nll": 2.0 + ade if sampled else np.nan,
                         "accuracy": rng.random(n) if model else np.nan,
                     })
                     path = root / "eval" / dataset / split / subset / method / f"seed{seed}.csv"
@@ -81,6 +84,7 @@ def make_study(root: Path, n_windows: int = 30, not_applicable=(("eth_ucy", "no_
                       "no_state_dim": {"state_dims": ["x", "y"]}, "mse_loss": {"loss": "mse"},
                       "extended": {"architecture": "cellwise"}},
         "stats": {"n_boot": 200, "n_perm": 200},
+        "base": {"oversample": 200},
     }
     checksums = root / "eth_ucy.sha256"
     checksums.write_text("ab" * 32 + "  eth_ucy_sgan_split/all_data/biwi_eth.txt\n")
@@ -300,26 +304,50 @@ def test_every_baseline_has_a_label():
 
 
 def test_best_of_20_is_labelled_per_agent(rendered):
-    """This run's best-of-20 is the per-agent minimum, beside the sampled baseline; Social-GAN's is per scene."""
+    """This run's best-of-20, raw and clustered, is the per-agent minimum, beside the sampled baselines, each row
+    labelled with its convention; Social-GAN's is per scene and CVM-S's published number is on partial futures."""
     _, out = rendered
     assert SAMPLED_BASELINES, "medirl.study.BASELINES has no sampled baseline for the best-of-20 rows"
     html = htmllib.unescape(out.html.read_text(encoding="utf-8"))
     bench = pd.read_csv(out.tables["benchmark"])
-    best = bench[bench.forecast == "best-of-20"]
-    # Every sampled baseline and every variant that ran has a best-of-20 row; the deterministic baselines do not.
     ran_on_eth_ucy = [v for v in VARIANTS if v != "no_state_dim"]  # no_state_dim: not applicable there
-    assert list(best["method"]) == list(SAMPLED_BASELINES) + ran_on_eth_ucy
-    assert (bench.forecast == "best-of-20").to_numpy().argmax() == (bench.forecast == "deterministic").sum()
+    # Row groups in order: deterministic, raw best-of-20, clustered best-of-20, KDE-NLL.
+    groups = ["deterministic", RAW, clustered(200), KDE_NLL]
+    assert list(dict.fromkeys(bench.forecast)) == groups
+    methods = {g: list(bench[bench.forecast == g]["method"]) for g in groups}
+    assert methods[RAW] == methods[KDE_NLL] == list(SAMPLED_BASELINES) + ran_on_eth_ucy
+    # CVM-S keeps its raw draws (no clustered row); cv_sampled goes through the shared reduction.
+    assert methods[clustered(200)] == ["cv_sampled"] + ran_on_eth_ucy and "cvm_s" in SAMPLED_BASELINES
     for b in SAMPLED_BASELINES:
-        assert np.isfinite(best[best.method == b]["eth_ade"]).all()
-        assert f"this run: {report.label(b)} ({BEST_OF_20})" in html
+        assert f"this run: {report.label(b)}, {RAW}" in html
+        assert np.isfinite(bench[(bench.method == b) & (bench.forecast == KDE_NLL)]["eth_kde_nll"]).all()
+    assert f"this run: {report.label(study.REFERENCE)}, best-of-20, 200 draws clustered to 20" in html
     assert "per-agent minimum over K = 20 samples, Trajectron++ convention" in BEST_OF_20
-    assert f"this run: {report.label(study.REFERENCE)} ({BEST_OF_20})" in html
     # The statistics tables of the best-of-20 metrics say so in their heading.
     assert f"<h3>ADE, {BEST_OF_20}, subset full</h3>" in html
-    # The published Social-GAN row says it is a joint-sample minimum over a scene.
+    # The published Social-GAN row says it is a joint-sample minimum over a scene; CVM-S's, partial futures.
     assert ("reported by others: Social-GAN (SGAN-20VP-20), best-of-20: minimum over a whole scene's joint sample, "
             "not comparable with per-agent numbers") in html
+    assert "reported by others: CVM-S, best-of-20 raw draws, scored on windows with partial futures" in html
+
+
+def test_benchmark_cells_are_seed_means_with_their_standard_deviation(rendered):
+    kwargs, out = rendered
+    bench = pd.read_csv(out.tables["benchmark"])
+    metrics = pd.read_csv(kwargs["metrics_csv"])
+    full = metrics[(metrics.subset == "full") & (metrics.split == "eth")].set_index(["method", "seed"])
+    for method, forecast, column, metric in (("original", RAW, "eth_ade", "ade_best20_raw"),
+                                             ("cvm_s", KDE_NLL, "eth_kde_nll", "kde_nll"),
+                                             ("cv", "deterministic", "eth_fde", "fde")):
+        row = bench[(bench.method == method) & (bench.forecast == forecast)].iloc[0]
+        per_seed = full.loc[method][metric]
+        assert row["n_seeds"] == len(SEEDS) == len(per_seed)
+        # (the tables are written with 6 significant digits)
+        assert row[column] == pytest.approx(per_seed.mean(), rel=1e-5)
+        assert row[column + "_sd"] == pytest.approx(per_seed.std(), rel=1e-4)
+    html = htmllib.unescape(out.html.read_text(encoding="utf-8"))
+    row = bench[(bench.method == "cv") & (bench.forecast == "deterministic")].iloc[0]
+    assert f"{row['eth_ade']:.3f} ± {row['eth_ade_sd']:.3f} / {row['eth_fde']:.3f} ± {row['eth_fde_sd']:.3f}" in html
 
 
 def test_extension_is_labelled_and_not_ranked_with_the_paper(rendered):

@@ -125,7 +125,10 @@ def cv_sampled_draws(obs: np.ndarray, noise: CVNoise, n_draws: int, seed: int | 
     cos, sin = np.cos(theta) * factor, np.sin(theta) * factor
     velocity = np.stack([cos * v[:, None, 0] - sin * v[:, None, 1], sin * v[:, None, 0] + cos * v[:, None, 1]], axis=-1)
     t = np.arange(1, horizon + 1, dtype=np.float64)
-    return xy[:, -1, None, None, :] + t[None, None, :, None] * velocity[:, :, None, :]
+    # In place: one (N, n_draws, H, 2) array instead of two (2000 draws of 512 windows are 196 MB each).
+    out = np.multiply(t[None, None, :, None], velocity[:, :, None, :])
+    out += xy[:, -1, None, None, :]
+    return out
 
 
 def cv_sampled(train: "Windows", test: "Windows", n_draws: int, seed: int | tuple[int, ...],

@@ -19,6 +19,8 @@ import pandas as pd
 from medirl import stats, study
 from medirl.report.config import ReportConfig
 from medirl.report.published import ETH_UCY_SPLITS
+from medirl.settings import PredictConfig
+from medirl.variant import resolve_variant
 
 #: Columns of the per-epoch history frame and of the per-run frame of :func:`load_histories`.
 HISTORY_COLUMNS = ("epoch", "train_loss", "val_loss") + study.RUN_FIELDS
@@ -113,6 +115,11 @@ def report_scope(summary: pd.DataFrame, config: Mapping, cfg: ReportConfig,
     return ReportScope(variants=variants, methods=variants + tuple(b for b in study.BASELINES if b in present),
                        subsets=tuple(subsets), headline=headline, panels=tuple(panels(summary)),
                        not_applicable=_not_applicable(not_applicable), present=present)
+
+
+def shared_sampler(config: Mapping) -> PredictConfig:
+    """The forecast settings of the study config's ``base`` (the sampler every method shares: draws, K, KDE draws)."""
+    return resolve_variant(config.get("base") or {}, {}, where="base").predict
 
 
 def _ablations(config: Mapping) -> Mapping:

@@ -20,8 +20,8 @@ import yaml
 
 from medirl import stats, study
 from medirl.report.config import SCENE_FIGURES, ReportConfig
-from medirl.report.inputs import ReportScope
-from medirl.report.published import (BEST_OF_20, BEST_OF_K, CV_PROTOCOL, CV_PROTOCOL_TOLERANCE, ETH_UCY_SPLITS,
+from medirl.report.inputs import ReportScope, shared_sampler
+from medirl.report.published import (BASELINE_NOTES, BEST_OF_20, BEST_OF_K, KDE_NLL, CV_PROTOCOL, CV_PROTOCOL_TOLERANCE, ETH_UCY_SPLITS,
                                      EXTENSION_NOTE, EXTENSIONS, FAHAD_2018, HYPOTHESES, PUBLISHED_ETH_UCY,
                                      REPLICATION_2024, REPLICATION_2024_RANKING, SAMPLED_BASELINES, label)
 from medirl.report.tables import ranking_sentence
@@ -164,10 +164,25 @@ def _cv_check(bench: pd.DataFrame) -> list[dict] | None:
             for s in ETH_UCY_SPLITS + ("mean",)]
 
 
+def fmt_sd(mean, sd, digits: int = 3) -> str:
+    """'mean ± sd' (the SD over seeds), or the mean alone when the SD is undefined (one seed)."""
+    if isinstance(sd, (int, float, np.floating)) and math.isfinite(float(sd)) and math.isfinite(float(mean)):
+        return f"{mean:.{digits}f} ± {sd:.{digits}f}"
+    return fmt(mean, digits)
+
+
+def _bench_cell(r: Mapping, split: str) -> str:
+    """One benchmark cell: 'ADE / FDE' (m) or, on a KDE-NLL row, the KDE-NLL (nats), each ± its SD over seeds."""
+    if r["forecast"] == KDE_NLL:
+        return fmt_sd(r[f"{split}_kde_nll"], r[f"{split}_kde_nll_sd"], 2)
+    return f"{fmt_sd(r[f'{split}_ade'], r[f'{split}_ade_sd'])} / {fmt_sd(r[f'{split}_fde'], r[f'{split}_fde_sd'])}"
+
+
 def _benchmark(bench: pd.DataFrame, cfg: ReportConfig) -> dict:
-    """The ETH/UCY benchmark rows ('ADE / FDE' per split), the published numbers and the anchor check."""
-    rows = [{"label": label(r["method"]) + (f" ({BEST_OF_20})" if r["forecast"] == "best-of-20" else ""),
-             "cells": [f"{fmt(r[f'{s}_ade'])} / {fmt(r[f'{s}_fde'])}" for s in ETH_UCY_SPLITS + ("mean",)]}
+    """The ETH/UCY benchmark rows (per split 'ADE / FDE', or KDE-NLL, ± SD over seeds), the published
+    numbers and the anchor check."""
+    rows = [{"label": label(r["method"]) + ("" if r["forecast"] == "deterministic" else f", {r['forecast']}"),
+             "n_seeds": int(r["n_seeds"]), "cells": [_bench_cell(r, s) for s in ETH_UCY_SPLITS + ("mean",)]}
             for r in bench.to_dict("records")]
     return {"bench_rows": rows, "bench_splits": list(ETH_UCY_SPLITS) + ["mean"],
             "bench_subset": cfg.benchmark_subset, "bench_ran": not bench.empty, "published": PUBLISHED_ETH_UCY,
@@ -226,7 +241,9 @@ def page_context(*, summary: pd.DataFrame, scope: ReportScope, tables: Mapping[s
         "panels": [f"{d}/{s}" for d, s in scope.panels],
         "reference": study.REFERENCE, "anchor": study.ANCHOR,
         "baselines": [{"name": b, "label": label(b)} for b in study.BASELINES],
-        "sampled_baselines": [{"name": b, "label": label(b)} for b in SAMPLED_BASELINES],
+        "sampled_baselines": [{"name": b, "label": label(b), "note": BASELINE_NOTES[study.BASELINES[b].kind]}
+                              for b in SAMPLED_BASELINES],
+        "kde_samples": shared_sampler(config).kde_samples,
         "best_of_k": BEST_OF_K, "best_of_20": BEST_OF_20, "extension_note": EXTENSION_NOTE,
         "extensions": [{"name": v, "label": label(v)} for v in scope.variants if v in EXTENSIONS],
         "variants": _variant_sections(summary, tables["run_times"], scope, config["ablations"], uris),

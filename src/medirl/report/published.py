@@ -30,13 +30,34 @@ EXTENSIONS = ("extended",)
 EXTENSION_NOTE = "this project's extension (not the paper's model)"
 EXTENSION_MARK = "†"
 
-#: Baselines with sampled forecasts (a best-of-K score), in :data:`medirl.study.BASELINES` order.
+#: Baselines with sampled forecasts (best-of-K and KDE-NLL scores), in :data:`medirl.study.BASELINES` order.
 SAMPLED_BASELINES = tuple(name for name, b in study.BASELINES.items() if b.sampled)
+#: Of those, the ones whose K forecasts are the shared reduction of their draws (not a kind's own raw draws).
+CLUSTERED_BASELINES = tuple(name for name in SAMPLED_BASELINES if study.BASELINES[name].kind_spec.reduction is None)
 
 #: K of the best-of-K scores (the ``*_best20`` columns of :mod:`medirl.metrics`).
 BEST_OF_K = 20
 #: How a best-of-20 number of this run is labelled: a minimum per agent (Trajectron++ convention).
 BEST_OF_20 = f"best-of-{BEST_OF_K}: per-agent minimum over K = {BEST_OF_K} samples, Trajectron++ convention"
+#: What each stochastic baseline kind is, for the report's glossary.
+BASELINE_NOTES = {
+    "cv_sampled": "constant-velocity samples, each with its own heading offset and speed factor, whose two noise "
+                  "levels are fitted by maximum likelihood on each split's training windows (never on test); its "
+                  "draws go through the same best-of-K reduction as the models', so a comparison is of the model, "
+                  "not of the sampler",
+    "cvm_s": "Schöller et al. 2020's CVM-S: the last observed displacement rotated by one angle drawn from "
+             "N(0, 25°) per sample and kept at that speed for the 12 steps; nothing is fitted, and its K = 20 "
+             "forecasts are its raw draws (as defined), so it has no clustered row",
+}
+#: The benchmark rows of best-of-20 over the first K draws as drawn (most papers' number).
+RAW = f"best-of-{BEST_OF_K}, raw draws"
+#: The benchmark rows of the KDE-NLL of the forecaster's draws.
+KDE_NLL = "KDE-NLL (nats; Trajectron++ definition)"
+
+
+def clustered(draws: int) -> str:
+    """The benchmark rows of best-of-20 over ``draws`` draws reduced to K (``base: reduction``, e.g. K-means)."""
+    return f"best-of-{BEST_OF_K}, {draws} draws clustered to {BEST_OF_K}"
 
 
 def label(method: str) -> str:
@@ -88,6 +109,13 @@ PUBLISHED_ETH_UCY = (
     ("Trajectron++, best-of-20 (per-agent minimum over K = 20 samples), after the velocity-leak fix",
      "≈0.32", "≈0.55",
      "Salzmann et al., ECCV 2020 (arXiv:2001.03093), corrected code release"),
+    # CVM-S's evaluation keeps every sequence of 10 frames and more, with the missing future steps
+    # masked, so many of its windows are short-future ones; on the exact Social-GAN windows
+    # (this run's cvm_s rows) the same sampler scores much higher.
+    ("CVM-S, best-of-20 raw draws, scored on windows with partial futures (sequences of 10 frames and more, "
+     "masked): not comparable with this run's exact Social-GAN windows, where this run's cvm_s row is the same sampler",
+     "0.28", "0.56", "Schöller et al., RA-L 2020, \"What the constant velocity model can teach us about "
+     "pedestrian motion prediction\""),
 )
 #: The five ETH/UCY leave-one-scene-out splits in the benchmark's order (Social-GAN, CVPR 2018).
 ETH_UCY_SPLITS = ("eth", "hotel", "univ", "zara1", "zara2")

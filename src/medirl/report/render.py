@@ -10,7 +10,7 @@ from medirl import stats, study
 from medirl.fileio import atomic_write
 from medirl.report.config import ReportArtifacts, ReportConfig
 from medirl.report.figures import draw_figures
-from medirl.report.inputs import load_histories, read_tables, report_scope
+from medirl.report.inputs import load_histories, read_tables, report_scope, shared_sampler
 from medirl.report.page import page_context, render_page, scene_section
 from medirl.report.provenance import collect_provenance
 from medirl.report.tables import derived_tables
@@ -55,7 +55,7 @@ def render_report(
     hist, runs = load_histories(loss_files)
     figures, uris = draw_figures(scope, summary, per_window, hist[hist["subset"] == scope.headline],
                                  ci_level, assets, cfg.dpi)
-    tables = derived_tables(summary, metrics, runs, scope, cfg)
+    tables = derived_tables(summary, metrics, runs, scope, cfg, shared_sampler(config).draws)
     table_files = {name: assets / f"{name}.csv" for name in tables}
     for name, df in tables.items():
         stats._write_csv(df, table_files[name])

@@ -16,10 +16,13 @@ import pandas as pd
 from medirl import study
 from medirl.report.config import ReportConfig
 from medirl.report.inputs import ReportScope, panels
-from medirl.report.published import ETH_UCY_SPLITS, EXTENSIONS, HYPOTHESES, SAMPLED_BASELINES, label
+from medirl.report.published import (CLUSTERED_BASELINES, ETH_UCY_SPLITS, EXTENSIONS, HYPOTHESES, KDE_NLL, RAW,
+                                     SAMPLED_BASELINES, clustered, label)
 
-#: Columns of the benchmark table after method and forecast: ADE and FDE per split and of the mean.
-BENCHMARK_CELLS = tuple(f"{s}_{m}" for s in ETH_UCY_SPLITS + ("mean",) for m in ("ade", "fde"))
+#: Columns of the benchmark table after method, forecast and n_seeds: per split and for the mean over the
+#: splits, ADE and FDE (or, on a KDE-NLL row, kde_nll), each with its standard deviation over seeds (NaN: one seed).
+BENCHMARK_CELLS = tuple(f"{s}_{m}{sd}" for s in ETH_UCY_SPLITS + ("mean",) for m in ("ade", "fde", "kde_nll")
+                        for sd in ("", "_sd"))
 
 
 def _ade(summary: pd.DataFrame, subset: str) -> pd.DataFrame:
@@ -113,38 +116,47 @@ def hypotheses_table(summary: pd.DataFrame, subset: str, variants: Sequence[str]
                                        "diff", "diff_lo", "diff_hi", "p_holm", "verdict"])
 
 
-def benchmark_table(summary: pd.DataFrame, cfg: ReportConfig, variants: Sequence[str]) -> pd.DataFrame:
-    """ETH/UCY ADE/FDE of this run per split and the mean over the five splits.
+def benchmark_rows(variants: Sequence[str], draws: int) -> list[tuple[str, tuple[str, ...], list[str]]]:
+    """The benchmark table's row groups: (forecast label, its metrics.csv columns, the methods with such rows).
 
-    First the deterministic forecasts (baselines, then variants), then the best-of-20
-    rows (per-agent minimum over K = 20 samples): the sampled baselines
-    (:data:`~medirl.report.published.SAMPLED_BASELINES`), then the variants, so each
-    best-of-20 number sits beside the stochastic baseline it must beat.
+    The deterministic forecasts (baselines, then variants); best-of-20 over the first K raw draws
+    (the sampled baselines, then the variants); best-of-20 over ``draws`` draws clustered to K (only
+    where the forecaster uses the shared reduction: a baseline that keeps raw draws, as CVM-S, has
+    none); the KDE-NLL of the draws. Each best-of-20 row sits beside the stochastic baselines it must beat.
     """
-    sel = summary[(summary["dataset"] == cfg.benchmark_dataset) & (summary["subset"] == cfg.benchmark_subset)]
+    return [("deterministic", ("ade", "fde"), list(study.BASELINES) + list(variants)),
+            (RAW, ("ade_best20_raw", "fde_best20_raw"), list(SAMPLED_BASELINES) + list(variants)),
+            (clustered(draws), ("ade_best20", "fde_best20"), list(CLUSTERED_BASELINES) + list(variants)),
+            (KDE_NLL, ("kde_nll",), list(SAMPLED_BASELINES) + list(variants))]
 
-    def mean(split: str, method: str, metric: str) -> float:
-        hit = sel[(sel["split"] == split) & (sel["method"] == method) & (sel["metric"] == metric)]["mean"]
-        return float(hit.iloc[0]) if len(hit) else math.nan
 
+def benchmark_table(metrics: pd.DataFrame, cfg: ReportConfig, variants: Sequence[str], draws: int) -> pd.DataFrame:
+    """ETH/UCY numbers of this run per split and their mean over the five splits (:func:`benchmark_rows`).
+
+    Each cell is the mean over seeds of a seed's mean over the split's test windows (``metrics.csv``)
+    and its standard deviation over seeds (sample SD; NaN with one seed); the "mean" cells are the
+    mean and SD over seeds of each seed's mean over the five splits (shown only when all five ran).
+    """
+    sel = metrics[(metrics["dataset"] == cfg.benchmark_dataset) & (metrics["subset"] == cfg.benchmark_subset)]
     rows = []
-    for kind, (m_ade, m_fde), methods in (
-            ("deterministic", ("ade", "fde"), list(study.BASELINES) + list(variants)),
-            ("best-of-20", ("ade_best20", "fde_best20"), list(SAMPLED_BASELINES) + list(variants))):
+    for kind, columns, methods in benchmark_rows(variants, draws):
+        names = ("kde_nll",) if len(columns) == 1 else ("ade", "fde")
         for method in methods:
-            row = {"method": method, "forecast": kind}
-            values = []
-            for split in ETH_UCY_SPLITS:
-                a, f = mean(split, method, m_ade), mean(split, method, m_fde)
-                row[f"{split}_ade"], row[f"{split}_fde"] = a, f
-                values.append((a, f))
-            # The benchmark mean is defined over all five splits; partial means are not shown.
-            ok = all(np.isfinite(v).all() for v in values)
-            row["mean_ade"] = float(np.mean([v[0] for v in values])) if ok else math.nan
-            row["mean_fde"] = float(np.mean([v[1] for v in values])) if ok else math.nan
-            if any(np.isfinite(v).any() for v in values):
-                rows.append(row)
-    return pd.DataFrame(rows, columns=["method", "forecast", *BENCHMARK_CELLS])
+            per_seed = sel[sel["method"] == method].pivot_table(index="seed", columns="split", values=list(columns))
+            if per_seed.empty or per_seed.isna().all().all():
+                continue
+            row = {"method": method, "forecast": kind, "n_seeds": len(per_seed)}
+            for col, name in zip(columns, names):
+                table = per_seed[col] if col in per_seed else pd.DataFrame(index=per_seed.index)
+                table = table.reindex(columns=list(ETH_UCY_SPLITS))
+                # The benchmark mean is defined over all five splits; partial means are not shown.
+                table["mean"] = table.mean(axis=1, skipna=False)
+                for split in ETH_UCY_SPLITS + ("mean",):
+                    values = table[split].dropna()
+                    row[f"{split}_{name}"] = float(values.mean()) if len(values) else math.nan
+                    row[f"{split}_{name}_sd"] = float(values.std(ddof=1)) if len(values) > 1 else math.nan
+            rows.append(row)
+    return pd.DataFrame(rows, columns=["method", "forecast", "n_seeds", *BENCHMARK_CELLS])
 
 
 def reproduction_table(summary: pd.DataFrame, metrics: pd.DataFrame, subset: str,
@@ -177,12 +189,13 @@ def run_time_table(runs: pd.DataFrame) -> pd.DataFrame:
 
 
 def derived_tables(summary: pd.DataFrame, metrics: pd.DataFrame, runs: pd.DataFrame, scope: ReportScope,
-                   cfg: ReportConfig) -> dict[str, pd.DataFrame]:
-    """Every derived table by name (each written as ``{name}.csv``), for the headline subset."""
+                   cfg: ReportConfig, draws: int) -> dict[str, pd.DataFrame]:
+    """Every derived table by name (each written as ``{name}.csv``), for the headline subset; ``draws``:
+    the trajectories per window the shared sampler reduces to K (``base: oversample``)."""
     return {
         "ranking": ranking_table(summary, scope.headline, scope.variants),
         "hypotheses": hypotheses_table(summary, scope.headline, scope.variants, scope.not_applicable),
-        "benchmark": benchmark_table(summary, cfg, scope.variants),
+        "benchmark": benchmark_table(metrics, cfg, scope.variants, draws),
         "reproduction": reproduction_table(summary, metrics, scope.headline, scope.variants),
         "run_times": run_time_table(runs),
     }
