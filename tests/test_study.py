@@ -137,6 +137,10 @@ def test_variant_order_puts_the_reference_first():
     (lambda c: c["keep_models"].update(seeds=[7]), "keep_models.seeds: [7] not in the study's seeds"),
     (lambda c: c["keep_models"].update(subsets=["medium"]), "keep_models.subsets: ['medium'] not in"),
     (lambda c: c["keep_models"].update(variant=[REFERENCE]), "keep_models.variant: unknown key"),
+    (lambda c: c["baselines"].update(new={"kind": "kalman"}), "baselines.new.kind: allowed"),
+    (lambda c: c["baselines"].update(new={"kind": "linear", "heading_sd_deg": 5}), "baselines.new.heading_sd_deg"),
+    (lambda c: c["baselines"].update({ANCHOR: {"kind": "linear"}}), f"baselines.{ANCHOR}: every method is compared"),
+    (lambda c: c["baselines"].pop(ANCHOR), f"baselines.{ANCHOR}: every method is compared"),
 ])
 def test_bad_entries_name_their_config_key(edit, message):
     config = copy.deepcopy(load_config("config/quick.yaml"))
@@ -187,3 +191,18 @@ def test_default_study_scores_the_benchmark_subset_on_every_test_window():
     # Only the benchmark table's variants run there; the ablation grid is on seed_scale.
     assert set(study.subset_variants["benchmark"]) < set(study.variants)
     assert study.subset_variants["seed_scale"] == tuple(study.variants)
+
+
+def test_baselines_come_from_the_config_and_each_job_sees_only_its_entry():
+    config = copy.deepcopy(load_config("config/quick.yaml"))
+    assert {n: b.to_dict() for n, b in Study.from_config(config).baselines.items()} == config["baselines"]
+    assert dict(Study.from_config(config).baselines) == dict(BASELINES)  # the code default is the shipped entries
+    config["baselines"]["cvm_s_10"] = {"kind": "cvm_s", "heading_sd_deg": 10}
+    study = Study.from_config(config)
+    assert list(study.baselines) == ["cv", "linear", "cv_sampled", "cvm_s", "cvm_s_10"]
+    assert {r.method for r in study.baseline_runs()} == set(study.baselines)
+    assert len(study.baseline_runs()) == len(study.cells()) * 5
+    assert study.baseline_params("cvm_s_10") == {"entry": {"kind": "cvm_s", "heading_sd_deg": 10},
+                                                 "sampler": study.sampler}
+    assert study.baseline_params(ANCHOR) == {"entry": {"kind": "cv"}, "sampler": {}}  # the sampler is not its input
+    assert set(study.sampler) == {"n_samples", "draws", "reduction", "kde_samples"}

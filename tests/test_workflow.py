@@ -107,6 +107,8 @@ def test_shipped_configs_satisfy_the_schema(overlays):
         (("report", "headline"), "full", "headline"),
         (("datasets", "thor_magni", "format", "unt"), "m", "unt"),       # typo inside a dataset entry
         (("base", "activation"), "tanh", "tanh"),                        # bad enumerated value
+        (("baselines", "cvm_s", "heading_sd"), 10, "heading_sd"),        # typo inside a baseline entry
+        (("baselines", "cv", "kind"), "kalman", "kalman"),               # unknown baseline kind
     ],
 )
 def test_unknown_keys_and_bad_values_are_schema_errors(path, value, key):
@@ -120,6 +122,13 @@ def test_unknown_keys_and_bad_values_are_schema_errors(path, value, key):
     # The jsonschema verdict line names the offending key or value.
     verdict = next(line for line in str(err.value).splitlines() if line.startswith("ValidationError:"))
     assert repr(key) in verdict, verdict
+
+
+def test_a_parameter_of_another_kind_is_a_schema_error():
+    config = copy.deepcopy(load_config())
+    config["baselines"]["linear"]["heading_sd_deg"] = 10.0  # only cvm_s takes it
+    with pytest.raises(WorkflowError):
+        validate(config, str(SCHEMA))
 
 
 def test_workflow_rejects_a_typo_before_running_anything(workdir):
