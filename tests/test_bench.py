@@ -24,8 +24,8 @@ def test_quick_run_prints_report_and_json():
     assert lines[0].startswith("torch ") and f"{torch.get_num_threads()} CPU thread" in lines[0]
     assert any(line.startswith("(d) training step, paper-width net") for line in lines)
     assert any(line.startswith("(e) rollout sampler") for line in lines)
-    assert result["sample_moves"] == 4 * 10 * 12
     result = json.loads(lines[-1])
+    assert result["sample_moves"] == 4 * 10 * 12
     assert result["states"] == 36 and result["actions"] == 9 and result["horizon"] == 5
     assert result["updates_per_call"] == 2 * 4 * 5 * 36 * 9
     for key in (
