@@ -472,6 +472,18 @@ def sample_paths(
 ) -> torch.Tensor:
     """Sample state sequences ``s_0..s_H`` by rolling out the stochastic policy.
 
+    Inverse-CDF draw: with the normalised cumulative policy ``F_t(a | s) = sum_{b <= a}
+    pi_t(b | s) / sum_b pi_t(b | s)`` and one uniform ``u ~ U(0, 1]`` per move, the action
+    is the first ``a`` with ``F_t(a | s) >= u``, i.e. the number of ``a < A - 1`` with
+    ``F_t(a | s) < u`` (``F_t(A-1 | s) = 1`` exactly, so it is never passed; an action of
+    probability zero has ``F_t(a) = F_t(a - 1)`` and is never the first; ``u = 0`` is
+    excluded because it would pick action 0 whatever its probability). The count runs over
+    the actions, each a gather of one column of the (A, B·S) transposed cumulative table
+    and one comparison per rollout: about 10x ``torch.multinomial`` per row (``python -m
+    medirl.bench``, (e)). The uniforms come from one numpy PCG64 stream seeded by a draw of
+    ``generator`` (numpy's float32 uniforms cost a third of ``torch.rand``'s), so the
+    rollouts are a deterministic function of the generator's state.
+
     Args:
         log_policy: ``(B, H, S, A)`` log-policy for a flat batch of B windows.
         next_state: ``(S, A)`` transition table.
@@ -484,15 +496,26 @@ def sample_paths(
     """
     if log_policy.dim() != 4:
         raise ValueError(f"log_policy must have shape (B, H, S, A), got {tuple(log_policy.shape)}")
-    batch, horizon, _, n_actions = log_policy.shape
-    state = start_state.reshape(batch, 1).expand(batch, n_samples).clone()
-    batch_index = torch.arange(batch, device=state.device).unsqueeze(-1).expand(batch, n_samples)
-    path = [state]
+    batch, horizon, n_states, n_actions = log_policy.shape
+    device = log_policy.device
+    stream_seed = int(torch.randint(0, 2 ** 62, (), generator=generator,
+                                    device=generator.device if generator is not None else "cpu"))
+    uniform = np.random.default_rng(stream_seed).random((horizon, batch * n_samples), dtype=np.float32)
+    threshold = torch.from_numpy(1.0 - uniform).to(device=device, dtype=log_policy.dtype)  # U(0, 1]
+    row_base = torch.arange(batch, device=device).repeat_interleave(n_samples) * n_states
+    flat_next = next_state.reshape(-1)
+    # Step-major buffer, returned as a transposed view: stacking the steps into the last axis
+    # cost a quarter of the sampler's time.
+    path = torch.empty(horizon + 1, batch * n_samples, dtype=torch.long, device=device)
+    state = path[0] = start_state.reshape(batch).repeat_interleave(n_samples)
     for t in range(horizon):
-        probabilities = log_policy[batch_index, t, state].exp()  # (B, n_samples, A)
-        action = torch.multinomial(
-            probabilities.reshape(-1, n_actions), 1, generator=generator
-        ).reshape(batch, n_samples)
-        state = next_state[state, action]
-        path.append(state)
-    return torch.stack(path, dim=-1)
+        # One step's table at a time (a (B, H, S, A) copy would double a chunk's memory); transposed so
+        # that each action's column is one contiguous gather.
+        cumulative = log_policy[:, t].exp().cumsum(dim=-1)
+        columns = (cumulative / cumulative[..., -1:]).reshape(-1, n_actions).t().contiguous()  # (A, B * S)
+        rows = row_base + state
+        action = (columns[0].index_select(0, rows) < threshold[t]).to(torch.uint8)  # uint8 sums: half int64's time
+        for a in range(1, n_actions - 1):
+            action += columns[a].index_select(0, rows) < threshold[t]
+        state = path[t + 1] = flat_next.index_select(0, state * n_actions + action)
+    return path.t().view(batch, n_samples, horizon + 1)

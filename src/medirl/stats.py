@@ -36,11 +36,11 @@ from scipy import stats as sps
 
 from medirl.configuration import check, parse_config
 from medirl.fileio import atomic_write
-from medirl.metrics import summarise
+from medirl.metrics import COLUMNS, SAMPLED_COLUMNS, summarise
 from medirl.study import REFERENCES, RUN_FIELDS, RunKey
 
 #: Columns of a per-window error file, in order (docs/DESIGN.md).
-EVAL_COLUMNS = ("window_id", "ade", "fde", "nonlinear", "ade_best20", "fde_best20", "accuracy")
+EVAL_COLUMNS = tuple(COLUMNS)
 #: Wildcards parsed from an eval path ``{dataset}/{split}/{subset}/{method}/seed{seed}.csv``.
 KEYS = RUN_FIELDS
 #: A block shares windows: every method of a block is scored on the same windows per seed.
@@ -48,7 +48,7 @@ BLOCK = ("dataset", "split", "subset")
 #: Metrics that get bootstrap CIs and paired comparisons in ``summary.csv``.
 SUMMARY_METRICS = ("ade", "fde", "ade_best20", "fde_best20")
 #: Columns of ``metrics.csv`` after the keys (the contract of ``medirl.metrics.summarise``).
-METRIC_COLUMNS = ("n_windows", "ade", "fde", "nl_ade", "nl_fraction", "ade_best20", "fde_best20", "accuracy")
+METRIC_COLUMNS = ("n_windows", "ade", "fde", "nl_ade", "nl_fraction", *SAMPLED_COLUMNS, "accuracy")
 #: Column naming the windows a row was scored on (``test`` or ``val``), after the keys.
 SCORED_ON = "scored_on"
 #: Metrics of ``splits.csv`` (seed mean and seed standard deviation each).
@@ -98,7 +98,7 @@ def read_eval_file(path: str | os.PathLike) -> pd.DataFrame:
     """Read and validate one per-window error file; errors name the file and CSV line.
 
     Rules: exactly the DESIGN.md columns; unique ``window_id``; ``ade``/``fde`` finite and
-    >= 0; ``nonlinear`` 0/1; ``ade_best20``/``fde_best20``/``accuracy`` either blank on
+    >= 0; ``nonlinear`` 0/1; the sampled columns (best-of-K, KDE-NLL) and ``accuracy`` either blank on
     every row (baselines) or finite on every row, so means never silently skip windows.
     """
     try:
@@ -127,7 +127,7 @@ def read_eval_file(path: str | os.PathLike) -> pd.DataFrame:
     if bad.any():
         raise ValueError(f"{path}, line {line(bad)}: nonlinear must be 0/1")
     df["nonlinear"] = nl.astype(bool)
-    for col in ("ade_best20", "fde_best20", "accuracy"):
+    for col in (*SAMPLED_COLUMNS, "accuracy"):
         v = pd.to_numeric(df[col], errors="coerce").to_numpy(float)
         finite = np.isfinite(v)
         if finite.any() and not finite.all():
