@@ -522,3 +522,42 @@ def test_action_reward_gradcheck_and_shape_error():
     assert torch.autograd.gradcheck(objective, (reward, action_reward))
     with pytest.raises(ValueError, match="action_reward must have shape"):
         soft_value_iteration(reward.detach(), table, 3, 0.8, torch.zeros(2, 4, dtype=DOUBLE))
+
+
+def _entropy(log_policy: torch.Tensor) -> torch.Tensor:
+    """Mean per-state action entropy of an ``(..., S, A)`` log-policy (masked moves contribute 0)."""
+    p = log_policy.exp()
+    return -(p * torch.where(p > 0, log_policy, torch.zeros_like(log_policy))).sum(dim=-1).mean()
+
+
+def test_temper_lowers_the_entropy_monotonically_as_the_temperature_falls():
+    rng = np.random.default_rng(4)
+    table = lattice_table(4)
+    reward = torch.as_tensor(rng.normal(size=(3, 16)), dtype=DOUBLE)
+    log_policy = soft_value_iteration(reward, table, 5, 1.0)
+    entropies = [float(_entropy(mdp.temper(log_policy, tau))) for tau in (4.0, 2.0, 1.0, 0.7, 0.4, 0.2, 0.1)]
+    assert all(a > b for a, b in zip(entropies, entropies[1:])), entropies
+    # Every tempered policy is a distribution over the available moves only.
+    tempered = mdp.temper(log_policy, 0.3)
+    np.testing.assert_allclose(tempered.exp().sum(dim=-1).numpy(), 1.0, atol=1e-12)
+    assert torch.equal(torch.isinf(tempered), torch.isinf(log_policy))
+
+
+def test_temper_at_one_is_the_policy_itself_and_tends_to_the_greedy_policy():
+    rng = np.random.default_rng(5)
+    table = random_table(rng, 6, 3)
+    reward = torch.as_tensor(rng.normal(size=(6,)), dtype=DOUBLE)
+    # A move reward breaks the ties of two moves into the same successor (equal Q: no single greedy move).
+    move_reward = torch.as_tensor(rng.normal(size=(3,)), dtype=DOUBLE)
+    log_policy = soft_value_iteration(reward, table, 4, 0.9, move_reward)
+    assert mdp.temper(log_policy, 1.0) is log_policy
+    # tau -> 0: all the mass on argmax_a Q_t(s, a) = argmax_a log pi_t(a | s) (the soft Q of the trained policy).
+    greedy = torch.nn.functional.one_hot(log_policy.argmax(dim=-1), table.shape[1]).to(DOUBLE)
+    np.testing.assert_allclose(mdp.temper(log_policy, 1e-4).exp().numpy(), greedy.numpy(), atol=1e-6)
+    # An explicit exp(Q / tau) / Z on the Q values of the reference transcription.
+    tau = 0.5
+    q = log_policy  # Q - V: V cancels in the normalisation
+    expected = torch.exp(q / tau) / torch.exp(q / tau).sum(dim=-1, keepdim=True)
+    np.testing.assert_allclose(mdp.temper(log_policy, tau).exp().numpy(), expected.numpy(), atol=1e-12)
+    with pytest.raises(ValueError, match="temperature"):
+        mdp.temper(log_policy, 0.0)

@@ -145,3 +145,48 @@ def test_geometric_median_is_the_l1_optimal_point():
     total = lambda y: np.linalg.norm(cloud[0] - y, axis=-1).sum()
     for shift in ([0.05, 0], [0, 0.05], [-0.05, 0], [0, -0.05]):
         assert total(median[0]) <= total(median[0] + np.array(shift))
+
+
+def test_temperature_one_is_todays_forecast_and_a_low_one_narrows_the_samples():
+    windows = random_walkers(4, seed=8)
+    base = resolve_variant(SMALL, {"n_samples": 30, "timing": "median"}, "test")
+    net = FixedReward(np.random.default_rng(0).normal(size=build_lattice(base.lattice).n_states))
+    today = forecast(net, base, windows, seed=3, device=CPU)
+    explicit = resolve_variant(SMALL, {"n_samples": 30, "timing": "median", "temperature": 1.0,
+                                       "sample_temperature": 1.0}, "test")
+    again = forecast(net, explicit, windows, seed=3, device=CPU)
+    np.testing.assert_array_equal(today.mean, again.mean)
+    np.testing.assert_array_equal(today.samples, again.samples)
+    # Only the deterministic forecast is tempered: the samples stay those of tau = 1.
+    sharp = resolve_variant(SMALL, {"n_samples": 30, "timing": "median", "temperature": 0.2}, "test")
+    tempered = forecast(net, sharp, windows, seed=3, device=CPU)
+    np.testing.assert_array_equal(tempered.samples, today.samples)
+    assert not np.allclose(tempered.mean, today.mean)
+    # A low sampling temperature concentrates the rollouts (smaller spread about their mean).
+    narrow = forecast(net, resolve_variant(SMALL, {"n_samples": 30, "timing": "median", "sample_temperature": 0.2},
+                                           "test"), windows, seed=3, device=CPU)
+
+    def spread(samples):
+        return np.linalg.norm(samples - samples.mean(axis=1, keepdims=True), axis=-1).mean()
+
+    assert spread(narrow.samples) < 0.5 * spread(today.samples)
+
+
+@pytest.mark.parametrize("timing", ["expected_moves", "expected"])
+def test_a_near_zero_temperature_follows_the_greedy_path(timing):
+    v = resolve_variant(SMALL, {"timing": timing, "temperature": 1e-3}, "test")
+    coords = build_lattice(v.lattice).coords
+    # Forward is best but only mildly: at tau = 1 the policy spreads sideways and lags; at tau -> 0 it
+    # takes the best move every step, i.e. constant velocity.
+    net = FixedReward(0.5 * coords[:, 0] - 0.3 * np.abs(coords[:, 1]))
+    test = make_windows([walker(speed=1.0, heading=0.4)])
+    greedy = forecast(net, v, test, seed=0, device=CPU).mean
+    np.testing.assert_allclose(greedy, test.fut[..., :2], atol=1e-3)
+    soft = forecast(net, resolve_variant(SMALL, {"timing": timing}, "test"), test, seed=0, device=CPU).mean
+    assert np.abs(soft - test.fut[..., :2]).max() > 0.05
+
+
+def test_temperatures_are_validated():
+    for key in ("temperature", "sample_temperature"):
+        with pytest.raises(ValueError, match=key):
+            resolve_variant(SMALL, {key: 0.0}, "test")

@@ -29,6 +29,7 @@ __all__ = [
     "state_distribution_per_step",
     "state_visitation",
     "sample_paths",
+    "temper",
 ]
 
 
@@ -461,6 +462,27 @@ def state_visitation(
         ``(..., S)`` expected visits.
     """
     return state_distribution_per_step(log_policy, next_state, start).sum(dim=-2)
+
+
+def temper(log_policy: torch.Tensor, temperature: float) -> torch.Tensor:
+    """The policy at temperature ``tau``: ``log pi_tau(a | s) = log softmax_a(Q_t(s, a) / tau)``.
+
+    ``log pi_t = Q_t - V_t`` (:func:`soft_value_iteration`) and ``V_t(s)`` is common to the
+    actions of ``s``, so ``softmax(log pi / tau) = softmax(Q / tau)``: the soft Q values of
+    the trained (tau = 1) MaxEnt policy, exponentiated at another temperature, step by step.
+    tau < 1 sharpens the policy (lower entropy), tau -> 0 tends to the greedy policy
+    ``argmax_a Q_t(s, a)``, tau > 1 flattens it; unavailable moves stay ``-inf``.
+    ``tau = 1`` returns ``log_policy`` itself, so the default forecast is unchanged bit for bit.
+
+    Args:
+        log_policy: ``(..., S, A)`` log-policy, actions last.
+        temperature: ``tau > 0``.
+    """
+    if not temperature > 0:
+        raise ValueError(f"temperature must be > 0, got {temperature}")
+    if temperature == 1.0:
+        return log_policy
+    return torch.log_softmax(log_policy / temperature, dim=-1)
 
 
 def sample_paths(

@@ -52,6 +52,11 @@ Other outputs
   per sample, reduced to K by :func:`medirl.sampling.reduce_samples` (``reduction``:
   ``none`` keeps the first K raw rollouts; re-timing individual zig-zag rollouts with the
   observed speed shortens them and was worse: zara1 best-of-20 FDE 0.70 vs 0.48).
+* Temperatures (``temperature`` for the deterministic forecast, ``sample_temperature``
+  for the rollouts; :func:`medirl.mdp.temper`): the trained policy re-exponentiated,
+  ``pi_tau ∝ exp(Q / tau)``, at forecast time only. With ``timing = median`` and two
+  different temperatures the deterministic forecast gets its own ``oversample`` rollouts,
+  drawn after the samples' (so the samples are those of ``sample_temperature`` alone).
 * ``move_accuracy`` per window (evaluation only, it reads the future): the fraction
   of the 12 steps at which the most probable action ``argmax_a pi_t(a | s_t)`` in the
   demonstrated (projected) state ``s_t`` equals the demonstrated projected action.
@@ -70,7 +75,7 @@ import torch
 
 from medirl.features import compute_features
 from medirl.lattice import ACTIONS, HORIZON, build_lattice, expert_states, window_geometry
-from medirl.mdp import sample_paths, soft_value_iteration, state_distribution_per_step
+from medirl.mdp import sample_paths, soft_value_iteration, state_distribution_per_step, temper
 from medirl.sampling import reduce_samples
 
 from medirl.model import RewardNet
@@ -200,13 +205,21 @@ def forecast(net: RewardNet, variant: Variant, windows: "Windows", seed: int, de
             reward, action_reward = net.rewards(torch.from_numpy(features).to(device))
             log_policy = soft_value_iteration(reward, next_state, HORIZON, variant.train.gamma, action_reward)
             start_state = torch.full((len(part),), lattice.start_index, dtype=torch.long, device=device)
-            paths = sample_paths(log_policy, next_state, start_state, cfg.draws, generator)[:, :, 1:]  # (n, M, H)
-            path_cells = coords[paths].cpu().numpy()  # (n, M, H, 2)
+
+            def rollouts(temperature: float) -> np.ndarray:
+                """``cfg.draws`` rollouts per window at ``temperature``, in cells ``(n, M, H, 2)``."""
+                paths = sample_paths(temper(log_policy, temperature), next_state, start_state, cfg.draws, generator)
+                return coords[paths[:, :, 1:]].cpu().numpy()
+
+            path_cells = rollouts(cfg.sample_temperature)  # drawn first: the samples do not depend on `temperature`
             if cfg.timing == "median":  # from the rollouts alone: no forward pass needed
-                mean_cells = geometric_median(path_cells)
+                same = cfg.temperature == cfg.sample_temperature
+                mean_cells = geometric_median(path_cells if same else rollouts(cfg.temperature))
             else:
-                distribution = state_distribution_per_step(log_policy, next_state, start)  # (n, H+1, S)
-                mean_cells = _deterministic(distribution, log_policy, move_length, coords, step_cells, cfg.timing)
+                deterministic_policy = temper(log_policy, cfg.temperature)
+                distribution = state_distribution_per_step(deterministic_policy, next_state, start)  # (n, H+1, S)
+                mean_cells = _deterministic(distribution, deterministic_policy, move_length, coords, step_cells,
+                                            cfg.timing)
             states, actions = (torch.from_numpy(a).to(device) for a in expert_states(part, lattice, geometry))
             rows = torch.arange(len(part), device=device)[:, None]
             steps = torch.arange(HORIZON, device=device)[None, :]

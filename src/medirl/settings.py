@@ -205,6 +205,12 @@ class PredictConfig:
     """How the draws become the K forecasts: ``none`` (the first K draws, raw rollouts),
     ``kmeans`` or ``farthest`` (K - 1 representatives of the endpoints plus the
     deterministic forecast; :mod:`medirl.sampling`)."""
+    temperature: float = 1.0
+    """Policy temperature of the deterministic forecast, ``pi_tau(a | s) ∝ exp(Q_t(s, a) / tau)``
+    (:func:`medirl.mdp.temper`), > 0: below 1 sharper, towards the greedy policy as tau -> 0;
+    1 = the trained MaxEnt policy. Forecast only: training keeps tau = 1 (the likelihood)."""
+    sample_temperature: float = 1.0
+    """Policy temperature of the sampled forecasts (the ``oversample`` rollouts), > 0; 1 = the MaxEnt policy."""
 
     def __post_init__(self) -> None:
         _at_least(self, n_samples=1)
@@ -212,6 +218,8 @@ class PredictConfig:
         check(self.oversample is None or self.oversample >= self.n_samples, "oversample",
               f"must be >= n_samples ({self.n_samples}), got {self.oversample}")
         check(self.reduction in REDUCTIONS, "reduction", f"allowed {list(REDUCTIONS)}, got {self.reduction!r}")
+        for name in ("temperature", "sample_temperature"):
+            check(getattr(self, name) > 0, name, f"must be > 0, got {getattr(self, name)}")
 
     @property
     def draws(self) -> int:

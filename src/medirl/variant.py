@@ -12,7 +12,7 @@ concept config         keys
 ``FeatureConfig``      state_dims, channels, sam_sectors, sam_ring_edges
 ``ModelConfig``        architecture, hidden_sizes, activation, dense_pool, action_reward, dropout
 ``TrainConfig``        loss, gamma, learning_rate, weight_decay, batch_size, epochs, patience
-``PredictConfig``      n_samples, timing, oversample, reduction
+``PredictConfig``      n_samples, timing, oversample, reduction, temperature, sample_temperature
 =====================  ==========================================================================
 
 (the configs, and each key's meaning, are in :mod:`medirl.settings`; the table is

@@ -222,3 +222,5 @@ $defs:
       timing: {enum: [expected_moves, observed_speed, expected, expected_arc, median], description: Timing of the deterministic forecast.}
       oversample: {type: integer, minimum: 1, description: Draws per window before the reduction to n_samples.}
       reduction: {enum: [none, kmeans, farthest], description: How the draws become the n_samples forecasts.}
+      temperature: {type: number, exclusiveMinimum: 0, description: "Policy temperature of the deterministic forecast (pi ∝ exp(Q / tau); 1 = the MaxEnt policy; forecast only)."}
+      sample_temperature: {type: number, exclusiveMinimum: 0, description: "Policy temperature of the sampled forecasts (1 = the MaxEnt policy; forecast only)."}
