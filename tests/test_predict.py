@@ -190,3 +190,17 @@ def test_temperatures_are_validated():
     for key in ("temperature", "sample_temperature"):
         with pytest.raises(ValueError, match=key):
             resolve_variant(SMALL, {key: 0.0}, "test")
+
+
+def test_a_strong_cv_prior_forecasts_constant_velocity_from_an_untrained_net():
+    fine = {**SMALL, "cell_scale": 0.5, "forward_moves": 3, "side_moves": 2, "cells_forward": 26, "cells_side": 6,
+            "architecture": "cellwise", "hidden_sizes": [8], "timing": "expected"}
+    test = make_windows([walker(speed=1.2, heading=0.9, start=(0.5, -1.0)), walker(speed=0.7, heading=2.5)])
+    errors = {}
+    for weight in (0.0, 30.0):
+        v = resolve_variant(fine, {"cv_prior": weight}, "test")
+        lattice = build_lattice(v.lattice)
+        torch.manual_seed(0)
+        net = build_reward_net(v.model, 31, lattice.coords, len(lattice.actions), lattice.cv_move_distance).eval()
+        errors[weight] = np.abs(forecast(net, v, test, seed=0, device=CPU).mean - test.fut[..., :2]).max()
+    assert errors[30.0] < 1e-3 < 0.1 < errors[0.0]

@@ -81,6 +81,15 @@ class Lattice:
     def n_states(self) -> int:
         return len(self.coords)
 
+    @property
+    def cv_move_distance(self) -> np.ndarray:
+        """float64 (A,) distance in cells ``|a - a_cv|`` of each move from the constant-velocity move
+        ``a_cv = (1 / cell_scale, 0)``, the last observed step: exact wherever ``min_cell_size``
+        does not clamp the cell; a clamped cell belongs to a nearly standing pedestrian, whose
+        observed step is then shorter than ``a_cv`` (by less than ``min_cell_size / cell_scale``
+        metres per step: 2 cm at ``extended``'s 0.01 m and 0.5)."""
+        return np.linalg.norm(self.actions - np.array([1.0 / self.config.cell_scale, 0.0]), axis=1)
+
     def index_of(self, cells: np.ndarray) -> np.ndarray:
         """State index of integer cells ``(..., 2)``; -1 outside the lattice."""
         cfg = self.config

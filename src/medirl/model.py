@@ -16,6 +16,15 @@ Two architectures, chosen by ``ModelConfig.architecture``:
     the same MLP ``C -> hidden_sizes -> 1`` applied to every state's feature vector.
     Cheap only at small widths (e.g. ``[64, 32]``): its cost scales with S × width².
 
+Constant-velocity prior (``ModelConfig.cv_prior`` = the initial ``w``)
+    a learned scalar ``w`` times a fixed move feature, ``r_cv(a) = -w · |a - a_cv|``
+    (``a_cv`` = the move repeating the last observed step, :attr:`medirl.lattice.Lattice.cv_move_distance`),
+    added to the move reward ``r(a)`` of :func:`medirl.mdp.soft_value_iteration`. At large ``w``
+    every step repeats the observed one, i.e. the MaxEnt path distribution concentrates on
+    constant velocity; the state reward and the move-reward head must pay to move it away.
+    For the MaxEnt loss at gamma = 1, ``dL/dw = sum_t |a_t - a_cv|`` over the demonstrated moves
+    minus its expectation under the policy, ``E_pi[sum_t |a_t - a_cv|]``.
+
 Both normalise the input with per-channel mean and standard deviation of the training
 features, held as buffers (``feature_mean``, ``feature_std``) so they travel in the
 state dict and load with ``torch.load(weights_only=True)``. Pooling with weights that
@@ -73,7 +82,8 @@ ACTION_HEAD_WIDTH = 32
 class RewardNet(nn.Module):
     """Per-window reward over the lattice states from per-state features (module docstring)."""
 
-    def __init__(self, cfg: ModelConfig, n_channels: int, state_coords: np.ndarray, n_actions: int | None) -> None:
+    def __init__(self, cfg: ModelConfig, n_channels: int, state_coords: np.ndarray, n_actions: int | None,
+                 cv_move_distance: np.ndarray | None = None) -> None:
         super().__init__()
         self.architecture = cfg.architecture
         self.n_states = len(state_coords)
@@ -102,6 +112,14 @@ class RewardNet(nn.Module):
             # Zero last layer: training starts from no move preference (the state reward alone).
             nn.init.zeros_(self.action_head[-1].weight)
             nn.init.zeros_(self.action_head[-1].bias)
+        self.cv_prior_weight: nn.Parameter | None = None
+        if cfg.cv_prior != 0:
+            if cv_move_distance is None or n_actions is None or len(cv_move_distance) != n_actions:
+                raise ValueError("cv_prior needs the distance of each of the lattice's n_actions moves from the "
+                                 "constant-velocity move (Lattice.cv_move_distance)")
+            # A parameter and a buffer of their own, after the rest: no other weight's initialisation changes.
+            self.register_buffer("cv_move_distance", torch.as_tensor(cv_move_distance, dtype=torch.float32))
+            self.cv_prior_weight = nn.Parameter(torch.tensor(float(cfg.cv_prior)))
 
     def set_normalisation(self, mean: torch.Tensor, std: torch.Tensor) -> None:
         """Store training-set channel statistics; a constant channel (std 0) is only centred."""
@@ -131,10 +149,13 @@ class RewardNet(nn.Module):
         """``normalise(reduce(features))`` -> per-window move reward ``(N, A)``, None without a head.
 
         Read from the start state's input: the per-window channels (speed, its change, the
-        speed history) are broadcast over the states, so the start row carries them all."""
-        if self.action_head is None:
-            return None
-        return self.action_head(encoded[:, self.start_row])
+        speed history) are broadcast over the states, so the start row carries them all.
+        With ``cv_prior`` the fixed prior ``-w · |a - a_cv|`` (module docstring) is added."""
+        head = None if self.action_head is None else self.action_head(encoded[:, self.start_row])
+        if self.cv_prior_weight is None:
+            return head
+        prior = (-self.cv_prior_weight * self.cv_move_distance).expand(len(encoded), -1)
+        return prior if head is None else head + prior
 
     def forward(self, features: torch.Tensor) -> torch.Tensor:
         """Features ``(N, S, C)`` -> state reward ``(N, S)``."""
@@ -147,13 +168,14 @@ class RewardNet(nn.Module):
 
 
 def build_reward_net(model_cfg: ModelConfig, n_channels: int, state_coords: np.ndarray,
-                     n_actions: int | None = None) -> RewardNet:
+                     n_actions: int | None = None, cv_move_distance: np.ndarray | None = None) -> RewardNet:
     """The reward network for ``n_channels`` features over the states at ``state_coords`` (S, 2)
-    of a lattice with ``n_actions`` moves (used by the move-reward head only).
+    of a lattice with ``n_actions`` moves (used by the move-reward head only) whose distances
+    from the constant-velocity move are ``cv_move_distance`` (A,) (used by ``cv_prior`` only).
 
     Parameters are initialised from torch's global generator: seed it first
     (``torch.manual_seed``) for a reproducible initialisation.
     """
     if n_channels < 1:
         raise ValueError(f"n_channels must be >= 1, got {n_channels}")
-    return RewardNet(model_cfg, n_channels, np.asarray(state_coords), n_actions)
+    return RewardNet(model_cfg, n_channels, np.asarray(state_coords), n_actions, cv_move_distance)

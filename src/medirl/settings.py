@@ -136,9 +136,17 @@ class ModelConfig:
     expressible (:func:`medirl.mdp.soft_value_iteration`); False = the paper's state reward only."""
     dropout: float = 0.0
     """Dropout probability after every hidden activation during training (0 = none, the paper's)."""
+    cv_prior: float = 0.0
+    """Initial value of the learned weight ``w`` of the constant-velocity move prior
+    ``r_cv(a) = -w · |a - a_cv|`` (cells), added to the move reward of every window, where
+    ``a_cv = (1 / cell_scale, 0)`` is the move that repeats the last observed step
+    (:attr:`medirl.lattice.Lattice.cv_move_distance`): the constant-velocity path is the
+    default the state and move rewards must argue against (:mod:`medirl.model`).
+    0 = no prior term (no parameter: the model is the one without it)."""
 
     def __post_init__(self) -> None:
         check(0.0 <= self.dropout < 1.0, "dropout", f"must lie in [0, 1), got {self.dropout}")
+        check(self.cv_prior >= 0.0, "cv_prior", f"must be >= 0 (a weight towards constant velocity), got {self.cv_prior}")
         check(self.architecture in ARCHITECTURES, "architecture", f"allowed {list(ARCHITECTURES)}, got {self.architecture!r}")
         check(all(h >= 1 for h in self.hidden_sizes), "hidden_sizes", f"widths must be >= 1, got {list(self.hidden_sizes)}")
         check(self.activation in ACTIVATIONS, "activation", f"allowed {list(ACTIVATIONS)}, got {self.activation!r}")

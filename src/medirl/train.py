@@ -173,7 +173,8 @@ def train_variant(train: "Windows", val: "Windows", variant: Variant, seed: int,
     names = channel_names(variant.features)
     with torch.random.fork_rng(devices=[]):
         torch.manual_seed(seed)
-        net = build_reward_net(variant.model, len(names), lattice.coords, len(lattice.actions))
+        net = build_reward_net(variant.model, len(names), lattice.coords, len(lattice.actions),
+                               lattice.cv_move_distance)
     net.to(device)
     train_data = _demonstrations(net, train, lattice, variant, device, scene_maps, fit_normalisation=True)
     has_val = len(val) > 0
@@ -244,7 +245,8 @@ def restore_network(variant: Variant, metadata: dict, state_dict: dict[str, torc
     if lattice.n_states != metadata["n_states"]:
         raise ValueError(f"{where}: n_states {metadata['n_states']} does not match the lattice "
                          f"of its variant ({lattice.n_states})")
-    net = build_reward_net(variant.model, len(metadata["channel_names"]), lattice.coords, len(lattice.actions))
+    net = build_reward_net(variant.model, len(metadata["channel_names"]), lattice.coords, len(lattice.actions),
+                           lattice.cv_move_distance)
     net.load_state_dict(state_dict)
     return net.to(device).eval()
 

@@ -211,6 +211,7 @@ $defs:
       dense_pool: {type: integer, minimum: 1, description: "Dense input only: block edge (cells) over which per-state features are averaged."}
       action_reward: {type: boolean, description: Also learn a per-window reward for each move.}
       dropout: {type: number, minimum: 0, exclusiveMaximum: 1, description: Dropout after every hidden activation.}
+      cv_prior: {type: number, minimum: 0, description: "Initial weight of the learned constant-velocity move prior -w |a - a_cv| (0 = none)."}
       loss: {enum: [maxent, mse], description: Training objective.}
       gamma: {type: number, exclusiveMinimum: 0, maximum: 1, description: Discount factor of soft value iteration.}
       learning_rate: {type: number, exclusiveMinimum: 0, description: Adam learning rate.}
