@@ -153,3 +153,60 @@ def test_chunked_features_equal_one_pass_and_geometry_must_match():
     with pytest.raises(ValueError, match="geometry of 6 windows for 7"):
         compute_with_geometry(w, lat, window_geometry(w.take(np.arange(6)), LAT), cfg)
 
+
+
+def _transformed(windows, geometry, matrices):
+    """The windows with every position p replaced by ``o + A_n (p - o)`` (o = the last observed position)."""
+    def move(xy):
+        shape = xy.shape
+        flat = xy[..., :2].reshape(len(xy), -1, 2) - geometry.origin[:, None, :]
+        out = np.einsum("nij,nkj->nki", matrices, flat) + geometry.origin[:, None, :]
+        moved = xy.copy()
+        moved[..., :2] = out.reshape(*shape[:-1], 2)
+        return moved
+
+    return dataclasses.replace(windows, obs=move(windows.obs), fut=move(windows.fut), neighbours=move(windows.neighbours))
+
+
+FULL = FeatureConfig(state_dims=("x", "y"), channels=("coords", "sam", "motion", "history"))
+FINE = LatticeConfig(cells_forward=20, cells_side=6, cell_scale=0.5, forward_moves=3, side_moves=2)
+
+
+def test_mirroring_the_world_equals_mirroring_the_agent_frame():
+    from medirl.features import mirror_features
+    from medirl.lattice import expert_states, mirror_path
+
+    windows = random_walkers(12, seed=21, turn_scale=0.15)
+    lattice = build_lattice(FINE)
+    geometry = window_geometry(windows, FINE)
+    heading = geometry.rotation[:, :, 0]
+    reflection = 2 * np.einsum("ni,nj->nij", heading, heading) - np.eye(2)  # about the heading line
+    flipped = _transformed(windows, geometry, reflection)
+    flipped_geometry = window_geometry(flipped, FINE)
+    np.testing.assert_allclose(flipped_geometry.rotation[:, :, 0], heading, atol=1e-9)
+    features, _ = compute_with_geometry(windows, lattice, geometry, FULL)
+    world, _ = compute_with_geometry(flipped, lattice, flipped_geometry, FULL)
+    np.testing.assert_allclose(mirror_features(features, lattice, FULL), world, atol=1e-4)
+    assert not np.allclose(features, world, atol=1e-2)  # the flip is no symmetry of these windows
+    states, actions = expert_states(windows, lattice, geometry)
+    world_states, world_actions = expert_states(flipped, lattice, flipped_geometry)
+    mirrored_states, mirrored_actions = mirror_path(states, actions, lattice)
+    np.testing.assert_array_equal(mirrored_states, world_states)
+    np.testing.assert_array_equal(mirrored_actions, world_actions)
+    np.testing.assert_array_equal(lattice.coords[mirrored_states], lattice.coords[states] * [1, -1])
+
+
+def test_rotating_the_world_changes_no_agent_frame_feature_nor_the_expert_path():
+    from medirl.lattice import expert_states
+
+    windows = random_walkers(10, seed=22, turn_scale=0.15)
+    lattice = build_lattice(FINE)
+    geometry = window_geometry(windows, FINE)
+    angle = np.random.default_rng(0).uniform(-np.pi, np.pi, size=len(windows))
+    rotation = np.stack([np.stack([np.cos(angle), -np.sin(angle)], -1), np.stack([np.sin(angle), np.cos(angle)], -1)], 1)
+    rotated = _transformed(windows, geometry, rotation)
+    rotated_geometry = window_geometry(rotated, FINE)
+    np.testing.assert_allclose(compute_with_geometry(rotated, lattice, rotated_geometry, FULL)[0],
+                               compute_with_geometry(windows, lattice, geometry, FULL)[0], atol=1e-4)
+    for a, b in zip(expert_states(rotated, lattice, rotated_geometry), expert_states(windows, lattice, geometry)):
+        np.testing.assert_array_equal(a, b)

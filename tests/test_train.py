@@ -110,3 +110,29 @@ def test_z_variant_on_data_without_z_is_refused(data):
     v = resolve_variant({**SMALL, "state_dims": ["x", "y", "z"]}, {}, "test")
     with pytest.raises(ValueError, match="height z"):
         train_variant(*data, v, seed=0, device=CPU, progress=quiet)
+
+
+def test_mirror_trains_on_each_window_and_its_mirror_image(data):
+    from medirl.features import channel_names
+    from medirl.lattice import mirror_path
+    from medirl.model import build_reward_net
+    from medirl.train import _demonstrations
+
+    train, _ = data
+    v = resolve_variant(SMALL, {"mirror": True, "architecture": "cellwise"}, "test")  # cellwise: no pooling
+    lattice = build_lattice(v.lattice)
+    names = channel_names(v.features)
+    net = build_reward_net(v.model, len(names), lattice.coords)
+    encoded, states, actions = _demonstrations(net, train, lattice, v, CPU, None, fit_normalisation=True)
+    n = len(train)
+    assert len(encoded) == len(states) == len(actions) == 2 * n
+    flipped = mirror_path(states[:n].numpy(), actions[:n].numpy(), lattice)
+    np.testing.assert_array_equal(states[n:].numpy(), flipped[0])
+    np.testing.assert_array_equal(actions[n:].numpy(), flipped[1])
+    # The statistics are those of the symmetric set: the lateral coordinate has mean 0 exactly.
+    assert abs(float(net.feature_mean[names.index("coords_y")])) < 1e-6
+    # The validation windows are not mirrored.
+    assert len(_demonstrations(net, train, lattice, v, CPU, None)[0]) == n
+    result = train_variant(train, data[1], resolve_variant(SMALL, {"mirror": True, "epochs": 2}, "test"), 0, CPU,
+                           progress=quiet)
+    assert all(np.isfinite(row["train_loss"]) for row in result.history)

@@ -56,7 +56,7 @@ if TYPE_CHECKING:
     from medirl.data.windows import Windows
     from medirl.scene import SceneMap
 
-__all__ = ["channel_names", "compute_features"]
+__all__ = ["channel_names", "compute_features", "mirror_features"]
 
 RATIO_CAP = 4.0
 """Upper clip of the ``history`` step-length ratios (a near-still last step would make them explode)."""
@@ -273,3 +273,34 @@ def compute_features(windows: "Windows", lattice: Lattice, geometry: Geometry, c
     if not np.isfinite(out).all():
         raise ValueError("compute_features: non-finite feature values (NaN in the observed positions?)")
     return out, names
+
+
+MIRROR_ODD = ("coords_y", "motion_turn")
+"""Channels that change sign under the left-right flip of the agent frame (every other one keeps its value)."""
+
+
+def mirror_features(features: np.ndarray, lattice: Lattice, cfg: FeatureConfig) -> np.ndarray:
+    """Features ``(N, S, C)`` of the left-right mirror image of each window in its agent frame.
+
+    The flip ``y -> -y`` of the heading-aligned frame moves state ``(i, j)`` to ``(i, -j)``
+    (:attr:`~medirl.lattice.Lattice.mirrored_states`), negates the odd channels
+    (:data:`MIRROR_ODD`: the lateral coordinate, the signed turn rate), maps SAM sector ``k``
+    (centred at angle ``2 pi k / sam_sectors``) to sector ``-k mod sam_sectors``, and keeps the
+    others, which are even in y (speeds, distances, ``|turn|``, cosines with the heading, the
+    gap within the symmetric cone ahead). The ``scene`` channels keep their values at the
+    flipped state: the features of the mirrored window *in the mirrored scene*, whereas
+    mirroring the world coordinates would read the unmirrored map.
+    """
+    names = channel_names(cfg)
+    source = {name: k for k, name in enumerate(names)}
+    n_sectors = cfg.sam_sectors
+
+    def partner(name: str) -> int:
+        if name.startswith("sam_r"):
+            ring, sector = name[len("sam_r"):].split("_s")
+            return source[f"sam_r{ring}_s{(-int(sector)) % n_sectors}"]
+        return source[name]
+
+    order = np.array([partner(name) for name in names])
+    sign = np.array([-1.0 if name in MIRROR_ODD else 1.0 for name in names], dtype=features.dtype)
+    return features[:, lattice.mirrored_states][:, :, order] * sign

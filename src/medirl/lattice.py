@@ -46,7 +46,7 @@ if TYPE_CHECKING:
     from medirl.data.windows import Windows
 
 __all__ = ["HORIZON", "ACTIONS", "lattice_actions", "STILL_DISPLACEMENT", "Lattice", "Geometry", "build_lattice", "window_geometry",
-           "expert_states"]
+           "expert_states", "mirror_path"]
 
 HORIZON = 12
 """Lattice moves per forecast = future samples per window (one move per 0.4 s sample)."""
@@ -89,6 +89,18 @@ class Lattice:
         observed step is then shorter than ``a_cv`` (by less than ``min_cell_size / cell_scale``
         metres per step: 2 cm at ``extended``'s 0.01 m and 0.5)."""
         return np.linalg.norm(self.actions - np.array([1.0 / self.config.cell_scale, 0.0]), axis=1)
+
+    @property
+    def mirrored_states(self) -> np.ndarray:
+        """int64 (S,) index of the state ``(i, -j)`` of each state ``(i, j)``: the left-right flip of
+        the heading-aligned frame (the lattice is symmetric in j, so this is a permutation)."""
+        return self.index_of(self.coords * np.array([1, -1]))
+
+    @property
+    def mirrored_actions(self) -> np.ndarray:
+        """int64 (A,) index of the move ``(dx, -dy)`` of each move ``(dx, dy)`` (the flip of :attr:`mirrored_states`)."""
+        key = {tuple(a): k for k, a in enumerate(self.actions.tolist())}
+        return np.array([key[(dx, -dy)] for dx, dy in self.actions.tolist()], dtype=np.int64)
 
     def index_of(self, cells: np.ndarray) -> np.ndarray:
         """State index of integer cells ``(..., 2)``; -1 outside the lattice."""
@@ -210,3 +222,9 @@ def expert_states(windows: "Windows", lattice: Lattice, geometry: Geometry) -> t
         states.append(state)
         actions.append(action)
     return np.stack(states, axis=1), np.stack(actions, axis=1)
+
+
+def mirror_path(states: np.ndarray, actions: np.ndarray, lattice: Lattice) -> tuple[np.ndarray, np.ndarray]:
+    """The left-right mirror image ``(i, j) -> (i, -j)`` of lattice paths (:func:`expert_states`' output):
+    each state and each move replaced by its flip (:attr:`Lattice.mirrored_states`, ``mirrored_actions``)."""
+    return lattice.mirrored_states[states], lattice.mirrored_actions[actions]

@@ -181,6 +181,13 @@ class TrainConfig:
     """Most epochs (paper appendix: 50, with early stopping)."""
     patience: int = 5
     """Stop after this many epochs without a lower validation loss."""
+    mirror: bool = False
+    """Augment the training windows with their left-right mirror images in the agent frame
+    (features and demonstrations flipped together, :func:`medirl.features.mirror_features`,
+    :func:`medirl.lattice.mirror_path`): twice the training windows per epoch; the
+    validation windows are not mirrored. (A rotation of the world is no augmentation here:
+    the frame is heading-aligned, so every channel but the world-anchored ``scene`` map is
+    unchanged by it.)"""
 
     def __post_init__(self) -> None:
         check(self.loss in LOSSES, "loss", f"allowed {list(LOSSES)}, got {self.loss!r}")

@@ -36,11 +36,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Callable
 
+import numpy as np
 import torch
 
-from medirl.features import channel_names, compute_features
+from medirl.features import channel_names, compute_features, mirror_features
 from medirl.fileio import atomic_write
-from medirl.lattice import HORIZON, Geometry, Lattice, build_lattice, expert_states, window_geometry
+from medirl.lattice import HORIZON, Geometry, Lattice, build_lattice, expert_states, mirror_path, window_geometry
 from medirl.mdp import soft_value_iteration, state_visitation
 from medirl.model import RewardNet, build_reward_net
 from medirl.optim import FusedAdam
@@ -74,18 +75,23 @@ class TrainResult:
 
 
 def prepare_inputs(net: RewardNet, windows: "Windows", lattice: Lattice, geometry: Geometry,
-                   cfg: FeatureConfig, scene_maps: "SceneMaps | None" = None) -> torch.Tensor:
+                   cfg: FeatureConfig, scene_maps: "SceneMaps | None" = None, mirror: bool = False) -> torch.Tensor:
     """Raw (un-normalised) network inputs ``net.reduce(features)`` for all windows, on the CPU.
 
     Features are computed chunk by chunk so the full ``(N, S, C)`` map of a large
-    split never has to be held at once when the dense network pools it.
+    split never has to be held at once when the dense network pools it. ``mirror``:
+    followed by the inputs of the windows' mirror images (:func:`medirl.features.mirror_features`,
+    flipped before the dense pooling), ``(2 N, ...)``.
     """
-    parts = []
+    parts, mirrored = [], []
     for rows, part in windows.chunks(FEATURE_CHUNK):
         features, _ = compute_features(part, lattice, geometry.take(rows), cfg, scene_maps=scene_maps)
         with torch.no_grad():
             parts.append(net.reduce(torch.from_numpy(features).to(net.feature_mean.device)).cpu())
-    return torch.cat(parts)
+            if mirror:
+                flipped = np.ascontiguousarray(mirror_features(features, lattice, cfg))
+                mirrored.append(net.reduce(torch.from_numpy(flipped).to(net.feature_mean.device)).cpu())
+    return torch.cat(parts + mirrored)
 
 
 def _channel_stats(reduced: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -99,13 +105,18 @@ def _demonstrations(net: RewardNet, windows: "Windows", lattice: Lattice, varian
     """Normalised network inputs and the projected expert path (states, actions) of a window set, on ``device``.
 
     The set's geometry is computed once and serves both. ``fit_normalisation``: first set
-    the network's channel statistics from these windows (the training set does).
+    the network's channel statistics from these windows (the training set does), and with
+    ``TrainConfig.mirror`` append their mirror images (statistics over both).
     """
     geometry = window_geometry(windows, variant.lattice)
-    reduced = prepare_inputs(net, windows, lattice, geometry, variant.features, scene_maps)
+    mirror = fit_normalisation and variant.train.mirror
+    reduced = prepare_inputs(net, windows, lattice, geometry, variant.features, scene_maps, mirror=mirror)
     if fit_normalisation:
         net.set_normalisation(*(t.to(device) for t in _channel_stats(reduced)))
     states, actions = expert_states(windows, lattice, geometry)
+    if mirror:
+        flipped = mirror_path(states, actions, lattice)
+        states, actions = np.concatenate([states, flipped[0]]), np.concatenate([actions, flipped[1]])
     return net.normalise(reduced.to(device)), torch.from_numpy(states).to(device), torch.from_numpy(actions).to(device)
 
 
@@ -190,7 +201,7 @@ def train_variant(train: "Windows", val: "Windows", variant: Variant, seed: int,
     best = (math.inf, 0, copy.deepcopy(net.state_dict()))
     for epoch in range(1, cfg.epochs + 1):
         epoch_start = time.perf_counter()
-        order = torch.randperm(len(train), generator=generator).to(device)
+        order = torch.randperm(len(train_data[0]), generator=generator).to(device)  # 2 N with mirror
         train_loss = _train_epoch(net, optimiser, train_data, order, next_state, lattice.start_index, cfg)
         net.eval()
         val_loss = (_evaluate(net, *val_data, next_state, lattice.start_index, cfg) if has_val else math.nan)

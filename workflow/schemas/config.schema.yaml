@@ -219,6 +219,7 @@ $defs:
       batch_size: {type: integer, minimum: 1, description: Windows per optimiser step.}
       epochs: {type: integer, minimum: 1, description: Maximum training epochs.}
       patience: {type: integer, minimum: 1, description: Stop after this many epochs without a lower validation loss.}
+      mirror: {type: boolean, description: "Also train on the left-right mirror images of the training windows (agent frame; features and demonstrations flipped together)."}
       n_samples: {type: integer, minimum: 1, description: Sampled forecasts for best-of-K metrics.}
       timing: {enum: [expected_moves, observed_speed, expected, expected_arc, median], description: Timing of the deterministic forecast.}
       oversample: {type: integer, minimum: 1, description: Draws per window before the reduction to n_samples.}
