@@ -64,3 +64,30 @@ def test_parser_has_subcommands():
         parser.parse_args([])
     ns = parser.parse_args(["baseline", "--dataset", "eth_ucy", "--split", "eth"])
     assert ns.method == "cv" and ns.func.__name__ == "cmd_baseline"
+
+
+def test_lattice_floor_prints_the_means_and_writes_the_per_window_errors(tmp_path, capsys):
+    import numpy as np
+    import pandas as pd
+    import yaml
+
+    sys.path.insert(0, str(REPO / "tests"))
+    from factories import random_walkers
+    from medirl.data.windows import SplitData
+
+    walkers = random_walkers(6, seed=2)
+    SplitData(train=walkers, val=walkers, test=walkers).save(tmp_path / "draw.npz")
+    config = tmp_path / "config.yaml"
+    config.write_text(yaml.safe_dump({"base": {"state_dims": ["x", "y"]},
+                                      "ablations": {"fine": {"cell_scale": 0.5, "forward_moves": 3, "cells_forward": 30}}}))
+    common = ["lattice-floor", "--windows", str(tmp_path / "draw.npz"), "--config", str(config), "--variant", "fine"]
+    assert main([*common, "--out", str(tmp_path / "floor.csv")]) == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    per_window = pd.read_csv(tmp_path / "floor.csv")
+    assert summary["n_windows"] == len(per_window) == 6 and summary["part"] == "val"
+    for column in ("floor_ade", "floor_fde", "projection_ade", "projection_fde"):
+        assert summary[column] == pytest.approx(per_window[column].mean())
+    assert (per_window["floor_ade"] <= per_window["projection_ade"] + 1e-12).all()
+    assert np.isfinite(per_window.drop(columns="window_id").to_numpy()).all()
+    with pytest.raises(SystemExit, match="no ablation 'nope'"):
+        main([*common[:-1], "nope"])

@@ -160,3 +160,40 @@ def test_config_counts_match_the_built_lattice(overrides):
     cfg = LatticeConfig(**overrides)
     lattice = build_lattice(cfg)
     assert (lattice.n_states, len(lattice.actions)) == (cfg.n_states, cfg.n_actions)
+
+
+def test_lattice_floor_is_the_best_path_by_enumeration_and_below_the_greedy_projection():
+    import itertools
+
+    from medirl.lattice import lattice_floor, projection_errors
+
+    # A one-row lattice (cells 0..4 ahead, no side cells): stay, forward and back are the only moves,
+    # so every one of the 3^12 move sequences can be enumerated.
+    cfg = LatticeConfig(cells_forward=4, cells_back=0, cells_side=0)
+    lattice = build_lattice(cfg)
+    windows = random_walkers(4, seed=11, turn_scale=0.3)
+    geometry = window_geometry(windows, cfg)
+    ade, fde = lattice_floor(windows, lattice, geometry)
+    moves = np.array(list(itertools.product((-1, 0, 1), repeat=HORIZON)))
+    cells = np.cumsum(moves, axis=1)
+    feasible = ((cells >= 0) & (cells <= 4)).all(axis=1)
+    cells = cells[feasible]
+    for n in range(len(windows)):
+        target = geometry.take(slice(n, n + 1)).to_cells(windows.fut[n:n + 1, :, :2])[0]  # (H, 2) cells
+        error = np.hypot(cells - target[None, :, 0], target[None, :, 1]) * geometry.cell_size[n]  # (paths, H)
+        assert ade[n] == pytest.approx(error.mean(axis=1).min(), rel=1e-9)
+        assert fde[n] == pytest.approx(error[:, -1].min(), rel=1e-9)
+    # On the real lattice: never above the greedy projection that training learns, 0 for constant velocity.
+    fine = LatticeConfig(cells_forward=26, cells_side=6, cell_scale=0.5, forward_moves=3, side_moves=2)
+    lattice = build_lattice(fine)
+    windows = random_walkers(20, seed=12, turn_scale=0.2)
+    geometry = window_geometry(windows, fine)
+    states, _ = expert_states(windows, lattice, geometry)
+    greedy = np.linalg.norm(geometry.to_world(lattice.coords[states[:, 1:]].astype(float)) - windows.fut[..., :2], axis=-1)
+    np.testing.assert_allclose(projection_errors(windows, lattice, geometry), (greedy.mean(axis=1), greedy[:, -1]))
+    ade, fde = lattice_floor(windows, lattice, geometry)
+    assert (ade <= greedy.mean(axis=1) + 1e-12).all() and (fde <= greedy[:, -1] + 1e-12).all()
+    assert (ade < greedy.mean(axis=1) - 1e-6).any()  # the greedy projection is not always the best path
+    straight = make_windows([walker(speed=1.3, heading=0.8)])
+    zero = lattice_floor(straight, lattice, window_geometry(straight, fine))
+    np.testing.assert_allclose(zero, 0.0, atol=1e-9)

@@ -17,6 +17,15 @@ the last line is one JSON object with ``n_windows, ade, fde, nl_ade, nl_fraction
     python -m medirl forecast --model results/train/eth_ucy/univ/benchmark/original/seed0/model.pt \
         --windows resources/draws/eth_ucy/univ/benchmark/seed0.npz --out errors.csv
 
+``lattice-floor``: how far the ground truth is from the lattice (the limit of any reward)::
+
+    python -m medirl lattice-floor --windows resources/windows/eth_ucy/univ.npz --part val --variant extended
+
+prints the mean over the windows of ``floor_ade``/``floor_fde`` (the best feasible lattice
+path, :func:`medirl.lattice.lattice_floor`) and ``projection_ade``/``projection_fde``
+(the greedy projection training learns, :func:`medirl.lattice.projection_errors`);
+``--out`` writes them per window.
+
 ``--windows`` is a cell's draw (the run's own test windows: the study's per-window
 errors again) or a split's cache ``resources/windows/{dataset}/{split}.npz``;
 ``--metadata`` defaults to the ``model.json`` beside the model, ``--seed`` (the
@@ -122,6 +131,37 @@ def cmd_forecast(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_lattice_floor(args: argparse.Namespace) -> int:
+    # Lazy: the lattice imports torch (``baseline`` runs without it).
+    import pandas as pd
+
+    from .data.windows import SplitData
+    from .fileio import atomic_write
+    from .lattice import build_lattice, lattice_floor, projection_errors, window_geometry
+    from .variant import resolve_variant
+
+    for path in (args.config, args.windows):
+        if not Path(path).is_file():
+            raise SystemExit(f"error: {path}: no such file")
+    with open(args.config, encoding="utf-8") as fh:
+        cfg = yaml.safe_load(fh) or {}
+    ablations = cfg.get("ablations") or {}
+    if args.variant not in ablations:
+        raise SystemExit(f"error: {args.config}: no ablation {args.variant!r} (have {sorted(ablations)})")
+    variant = resolve_variant(cfg.get("base") or {}, ablations[args.variant], where=f"ablations.{args.variant}")
+    windows = getattr(SplitData.load(args.windows), args.part)
+    lattice = build_lattice(variant.lattice)
+    geometry = window_geometry(windows, variant.lattice)
+    errors = pd.DataFrame({"window_id": windows.window_id})
+    errors["floor_ade"], errors["floor_fde"] = lattice_floor(windows, lattice, geometry)
+    errors["projection_ade"], errors["projection_fde"] = projection_errors(windows, lattice, geometry)
+    if args.out:
+        atomic_write(args.out, lambda tmp: errors.to_csv(tmp, index=False))
+    print(json.dumps({"variant": args.variant, "windows": args.windows, "part": args.part, "n_windows": len(errors),
+                      **{c: float(errors[c].mean()) for c in errors.columns[1:]}}))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m medirl", description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -156,6 +196,15 @@ def build_parser() -> argparse.ArgumentParser:
                         f"{', '.join(DEFAULT_CONFIGS)})")
     p.add_argument("--data-dir", default="data", help="where the scene maps were fetched (default: data)")
     p.set_defaults(func=cmd_forecast)
+
+    p = sub.add_parser("lattice-floor",
+                       help="the least ADE/FDE a variant's lattice can express on a windows file, and its projection's")
+    p.add_argument("--windows", required=True, help="windows npz (a cell's draw or a split's cache)")
+    p.add_argument("--part", choices=("train", "val", "test"), default="val", help="which part (default: val)")
+    p.add_argument("--variant", default="extended", help="ablation entry of --config (default: extended)")
+    p.add_argument("--config", default="config/config.yaml", help="YAML with base and ablations (default: config/config.yaml)")
+    p.add_argument("--out", default=None, help="write the per-window floor and projection errors CSV here")
+    p.set_defaults(func=cmd_lattice_floor)
     return parser
 
 

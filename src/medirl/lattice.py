@@ -46,7 +46,7 @@ if TYPE_CHECKING:
     from medirl.data.windows import Windows
 
 __all__ = ["HORIZON", "ACTIONS", "lattice_actions", "STILL_DISPLACEMENT", "Lattice", "Geometry", "build_lattice", "window_geometry",
-           "expert_states", "mirror_path"]
+           "expert_states", "mirror_path", "lattice_floor", "projection_errors"]
 
 HORIZON = 12
 """Lattice moves per forecast = future samples per window (one move per 0.4 s sample)."""
@@ -228,3 +228,49 @@ def mirror_path(states: np.ndarray, actions: np.ndarray, lattice: Lattice) -> tu
     """The left-right mirror image ``(i, j) -> (i, -j)`` of lattice paths (:func:`expert_states`' output):
     each state and each move replaced by its flip (:attr:`Lattice.mirrored_states`, ``mirrored_actions``)."""
     return lattice.mirrored_states[states], lattice.mirrored_actions[actions]
+
+
+FLOOR_CHUNK = 256
+"""Windows per pass of :func:`lattice_floor` (bounds its ``(windows, S, A)`` temporaries)."""
+
+
+def lattice_floor(windows: "Windows", lattice: Lattice, geometry: Geometry) -> tuple[np.ndarray, np.ndarray]:
+    """The least ADE and FDE (metres) that any feasible ``HORIZON``-move lattice path reaches per window.
+
+    ADE: by dynamic programming (Viterbi) over the lattice,
+    ``C_0 = 0`` at the start cell (inf elsewhere),
+    ``C_t(s') = min_{(s, a) : next_state[s, a] = s'} C_{t-1}(s) + c · |coords(s') - x_t|``
+    (``x_t`` the true position at future sample t in cells, ``c`` the cell edge), and the
+    floor is ``min_s C_H(s) / H``. FDE: the nearest cell to ``x_H`` that ``H`` moves reach.
+    Both are the error of a perfect reward on this lattice: what no learned reward can go
+    below (the greedy projection of :func:`expert_states`, which training learns, is at or above them).
+    """
+    next_state = lattice.next_state.numpy()
+    n_states, n_actions = next_state.shape
+    # predecessor[s', a] = the s with next_state[s, a] = s' (moves are shifts: at most one), or S (none).
+    predecessor = np.full((n_states, n_actions), n_states)
+    source, action = np.nonzero(next_state >= 0)
+    predecessor[next_state[source, action], action] = source
+    coords = lattice.coords.astype(np.float64)
+    ade, fde = np.empty(len(windows)), np.empty(len(windows))
+    for lo in range(0, len(windows), FLOOR_CHUNK):
+        rows = slice(lo, lo + FLOOR_CHUNK)
+        target = geometry.take(rows).to_cells(windows.fut[rows, :, :2])  # (n, H, 2)
+        distance = np.linalg.norm(coords[None, None] - target[:, :, None], axis=-1)  # (n, H, S) cells
+        distance *= geometry.cell_size[rows, None, None]
+        cost = np.full((len(target), n_states + 1), np.inf)  # column S: "no predecessor"
+        cost[:, lattice.start_index] = 0.0
+        for t in range(HORIZON):
+            cost[:, :n_states] = cost[:, predecessor].min(axis=-1) + distance[:, t]
+        ade[rows] = cost[:, :n_states].min(axis=1) / HORIZON
+        fde[rows] = np.where(np.isfinite(cost[:, :n_states]), distance[:, -1], np.inf).min(axis=1)
+    return ade, fde
+
+
+def projection_errors(windows: "Windows", lattice: Lattice, geometry: Geometry) -> tuple[np.ndarray, np.ndarray]:
+    """ADE and FDE (metres) per window of the demonstration's greedy projection
+    (:func:`expert_states`, the path training learns) against the true future."""
+    states, _ = expert_states(windows, lattice, geometry)
+    error = np.linalg.norm(geometry.to_world(lattice.coords[states[:, 1:]].astype(np.float64)) - windows.fut[..., :2],
+                           axis=-1)
+    return error.mean(axis=1), error[:, -1]
