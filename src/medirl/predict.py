@@ -56,6 +56,11 @@ Other outputs
   first ``oversample`` are reduced (and give the ``median`` timing), the first K are also kept
   as drawn (``raw_samples``: best-of-K without a reduction), and the first ``kde_samples``
   give the KDE-NLL of the truth (:func:`medirl.kde.kde_nll`; evaluation only, it reads the future).
+* Temperatures (``temperature`` for the deterministic forecast, ``sample_temperature``
+  for the rollouts; :func:`medirl.mdp.temper`): the trained policy re-exponentiated,
+  ``pi_tau ∝ exp(Q / tau)``, at forecast time only. With ``timing = median`` and two
+  different temperatures the deterministic forecast gets its own ``oversample`` rollouts,
+  drawn after the samples' (so the samples are those of ``sample_temperature`` alone).
 * ``move_accuracy`` per window (evaluation only, it reads the future): the fraction
   of the 12 steps at which the most probable action ``argmax_a pi_t(a | s_t)`` in the
   demonstrated (projected) state ``s_t`` equals the demonstrated projected action.
@@ -75,7 +80,7 @@ import torch
 from medirl.features import compute_features
 from medirl.kde import kde_nll
 from medirl.lattice import ACTIONS, HORIZON, build_lattice, expert_states, window_geometry
-from medirl.mdp import sample_paths, soft_value_iteration, state_distribution_per_step
+from medirl.mdp import sample_paths, soft_value_iteration, state_distribution_per_step, temper
 from medirl.sampling import reduce_samples
 
 from medirl.model import RewardNet
@@ -212,16 +217,26 @@ def forecast(net: RewardNet, variant: Variant, windows: "Windows", seed: int, de
             reward, action_reward = net.rewards(torch.from_numpy(features).to(device))
             log_policy = soft_value_iteration(reward, next_state, HORIZON, variant.train.gamma, action_reward)
             start_state = torch.full((len(part),), lattice.start_index, dtype=torch.long, device=device)
-            paths = sample_paths(log_policy, next_state, start_state, n_draws, generator)[:, :, 1:]  # (n, M, H)
+
+            def rollouts(temperature: float, draws: int) -> torch.Tensor:
+                """``draws`` rollouts per window at ``temperature``: their states ``(n, draws, H)``."""
+                return sample_paths(temper(log_policy, temperature), next_state, start_state, draws, generator)[:, :, 1:]
+
+            # Drawn first: the samples and the KDE's draws do not depend on `temperature`.
+            paths = rollouts(cfg.sample_temperature, n_draws)
             path_cells = coords[paths[:, :cfg.draws]].cpu().numpy()  # (n, oversample, H, 2)
             # The KDE in lattice cells (medirl.kde: same numbers as in metres, without converting 2000 draws).
             nll.append(kde_nll(coords32[paths[:, :cfg.kde_samples]], geometry.to_cells(part.fut[..., :2]),
                                scale=geometry.cell_size))
             if cfg.timing == "median":  # from the rollouts alone: no forward pass needed
-                mean_cells = geometric_median(path_cells)
+                same = cfg.temperature == cfg.sample_temperature
+                mean_cells = geometric_median(
+                    path_cells if same else coords[rollouts(cfg.temperature, cfg.draws)].cpu().numpy())
             else:
-                distribution = state_distribution_per_step(log_policy, next_state, start)  # (n, H+1, S)
-                mean_cells = _deterministic(distribution, log_policy, move_length, coords, step_cells, cfg.timing)
+                deterministic_policy = temper(log_policy, cfg.temperature)
+                distribution = state_distribution_per_step(deterministic_policy, next_state, start)  # (n, H+1, S)
+                mean_cells = _deterministic(distribution, deterministic_policy, move_length, coords, step_cells,
+                                            cfg.timing)
             states, actions = (torch.from_numpy(a).to(device) for a in expert_states(part, lattice, geometry))
             rows = torch.arange(len(part), device=device)[:, None]
             steps = torch.arange(HORIZON, device=device)[None, :]

@@ -136,9 +136,17 @@ class ModelConfig:
     expressible (:func:`medirl.mdp.soft_value_iteration`); False = the paper's state reward only."""
     dropout: float = 0.0
     """Dropout probability after every hidden activation during training (0 = none, the paper's)."""
+    cv_prior: float = 0.0
+    """Initial value of the learned weight ``w`` of the constant-velocity move prior
+    ``r_cv(a) = -w · |a - a_cv|`` (cells), added to the move reward of every window, where
+    ``a_cv = (1 / cell_scale, 0)`` is the move that repeats the last observed step
+    (:attr:`medirl.lattice.Lattice.cv_move_distance`): the constant-velocity path is the
+    default the state and move rewards must argue against (:mod:`medirl.model`).
+    0 = no prior term (no parameter: the model is the one without it)."""
 
     def __post_init__(self) -> None:
         check(0.0 <= self.dropout < 1.0, "dropout", f"must lie in [0, 1), got {self.dropout}")
+        check(self.cv_prior >= 0.0, "cv_prior", f"must be >= 0 (a weight towards constant velocity), got {self.cv_prior}")
         check(self.architecture in ARCHITECTURES, "architecture", f"allowed {list(ARCHITECTURES)}, got {self.architecture!r}")
         check(all(h >= 1 for h in self.hidden_sizes), "hidden_sizes", f"widths must be >= 1, got {list(self.hidden_sizes)}")
         check(self.activation in ACTIVATIONS, "activation", f"allowed {list(ACTIVATIONS)}, got {self.activation!r}")
@@ -173,6 +181,13 @@ class TrainConfig:
     """Most epochs (paper appendix: 50, with early stopping)."""
     patience: int = 5
     """Stop after this many epochs without a lower validation loss."""
+    mirror: bool = False
+    """Augment the training windows with their left-right mirror images in the agent frame
+    (features and demonstrations flipped together, :func:`medirl.features.mirror_features`,
+    :func:`medirl.lattice.mirror_path`): twice the training windows per epoch; the
+    validation windows are not mirrored. (A rotation of the world is no augmentation here:
+    the frame is heading-aligned, so every channel but the world-anchored ``scene`` map is
+    unchanged by it.)"""
 
     def __post_init__(self) -> None:
         check(self.loss in LOSSES, "loss", f"allowed {list(LOSSES)}, got {self.loss!r}")
@@ -208,6 +223,12 @@ class PredictConfig:
     kde_samples: int = 2000
     """Draws per window of the KDE-NLL (:mod:`medirl.kde`): trajectories from the model's own
     distribution, not reduced; the first ``oversample`` of them are also the ones reduced."""
+    temperature: float = 1.0
+    """Policy temperature of the deterministic forecast, ``pi_tau(a | s) ∝ exp(Q_t(s, a) / tau)``
+    (:func:`medirl.mdp.temper`), > 0: below 1 sharper, towards the greedy policy as tau -> 0;
+    1 = the trained MaxEnt policy. Forecast only: training keeps tau = 1 (the likelihood)."""
+    sample_temperature: float = 1.0
+    """Policy temperature of the sampled forecasts (the ``oversample`` rollouts), > 0; 1 = the MaxEnt policy."""
 
     def __post_init__(self) -> None:
         _at_least(self, n_samples=1, kde_samples=3)
@@ -215,6 +236,8 @@ class PredictConfig:
         check(self.oversample is None or self.oversample >= self.n_samples, "oversample",
               f"must be >= n_samples ({self.n_samples}), got {self.oversample}")
         check(self.reduction in REDUCTIONS, "reduction", f"allowed {list(REDUCTIONS)}, got {self.reduction!r}")
+        for name in ("temperature", "sample_temperature"):
+            check(getattr(self, name) > 0, name, f"must be > 0, got {getattr(self, name)}")
 
     @property
     def draws(self) -> int:

@@ -236,6 +236,7 @@ $defs:
       dense_pool: {type: integer, minimum: 1, description: "Dense input only: block edge (cells) over which per-state features are averaged."}
       action_reward: {type: boolean, description: Also learn a per-window reward for each move.}
       dropout: {type: number, minimum: 0, exclusiveMaximum: 1, description: Dropout after every hidden activation.}
+      cv_prior: {type: number, minimum: 0, description: "Initial weight of the learned constant-velocity move prior -w |a - a_cv| (0 = none)."}
       loss: {enum: [maxent, mse], description: Training objective.}
       gamma: {type: number, exclusiveMinimum: 0, maximum: 1, description: Discount factor of soft value iteration.}
       learning_rate: {type: number, exclusiveMinimum: 0, description: Adam learning rate.}
@@ -243,8 +244,11 @@ $defs:
       batch_size: {type: integer, minimum: 1, description: Windows per optimiser step.}
       epochs: {type: integer, minimum: 1, description: Maximum training epochs.}
       patience: {type: integer, minimum: 1, description: Stop after this many epochs without a lower validation loss.}
+      mirror: {type: boolean, description: "Also train on the left-right mirror images of the training windows (agent frame; features and demonstrations flipped together)."}
       n_samples: {type: integer, minimum: 1, description: Sampled forecasts for best-of-K metrics.}
       timing: {enum: [expected_moves, observed_speed, expected, expected_arc, median], description: Timing of the deterministic forecast.}
       oversample: {type: integer, minimum: 1, description: Draws per window before the reduction to n_samples.}
       reduction: {enum: [none, kmeans, farthest], description: How the draws become the n_samples forecasts.}
       kde_samples: {type: integer, minimum: 3, description: "Draws per window of the KDE-NLL (not reduced; medirl.kde)."}
+      temperature: {type: number, exclusiveMinimum: 0, description: "Policy temperature of the deterministic forecast (pi ∝ exp(Q / tau); 1 = the MaxEnt policy; forecast only)."}
+      sample_temperature: {type: number, exclusiveMinimum: 0, description: "Policy temperature of the sampled forecasts (1 = the MaxEnt policy; forecast only)."}
