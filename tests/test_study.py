@@ -9,9 +9,13 @@ import sys
 
 import pytest
 
-from conftest import load_config
-from medirl.study import (ANCHOR, BASELINES, REFERENCE, REFERENCES, RUN_FIELDS, Cell, ModelJob, RunKey, Study,
-                          variant_order)
+import yaml
+
+from conftest import REPO, load_config
+from medirl.footprint import model_job_mb
+from medirl.study import (ANCHOR, BASELINES, NAME_PATTERN, REFERENCE, REFERENCES, RUN_FIELDS, Cell, ModelJob, RunKey,
+                          Study, variant_order)
+from medirl.variant import resolve_variant
 
 RUN = RunKey("eth_ucy", "zara1", "tiny", "no_discount", 3)
 
@@ -137,12 +141,56 @@ def test_variant_order_puts_the_reference_first():
     (lambda c: c["keep_models"].update(seeds=[7]), "keep_models.seeds: [7] not in the study's seeds"),
     (lambda c: c["keep_models"].update(subsets=["medium"]), "keep_models.subsets: ['medium'] not in"),
     (lambda c: c["keep_models"].update(variant=[REFERENCE]), "keep_models.variant: unknown key"),
+    # Cross-references a later job looks up by name (issue 17): refused when the grid is built.
+    (lambda c: c["report"].update(benchmark_dataset="nosuch"), "report.benchmark_dataset: 'nosuch' is not a dataset"),
+    (lambda c: c["report"].update(benchmark_subset="nosuch"), "report.benchmark_subset: 'nosuch' is not a subset"),
+    (lambda c: c["report"].update(headline_subset="nosuch"), "report.headline_subset: 'nosuch' is not a subset"),
+    # An overlay that removes the headline subset (quick.yaml's tiny) but leaves the key naming it.
+    (lambda c: c["subsets"].pop("tiny") and c["keep_models"].pop("subsets"), "report.headline_subset: 'tiny' is not"),
+    (lambda c: c["report"].update(scene_figure_split="zara9"), "report.scene_figure_split: 'zara9' is not a split"),
+    # A split of the datasets that the study does not run draws no figure either.
+    (lambda c: c["report"].update(scene_figure_split="hotel"), "report.scene_figure_split: 'hotel' is not a split"),
+    (lambda c: c["report"].update(scene_figure_variant="extnded"), "report.scene_figure_variant: 'extnded' is not"),
+    (lambda c: c.update(stats={"references": [ANCHOR]}), f"stats.references: must include ['{REFERENCE}']"),
+    (lambda c: c.update(stats={"references": [REFERENCE, ANCHOR, "nosuch"]}),
+     "stats.references: ['nosuch'] are not methods"),
+    (lambda c: c["ablations"].update({"a" * 300: {}}), "ablations." + "a" * 40 + "...: a name must match"),
+    (lambda c: c["ablations"].update({"a" * 65: {}}), "ablations." + "a" * 40 + "...: a name must match"),
+    (lambda c: c["subsets"].update({"../up": {"train": 1, "val": 1, "test": 1}}), "subsets.../up: a name must match"),
+    (lambda c: c["ablations"].update(big={"cells_forward": 300, "cells_side": 150}),
+     "ablations.big: the lattice (cells_forward=300, cells_back=2, cells_side=150"),
+    (lambda c: c["ablations"].update(big={"cells_forward": 2000, "cells_side": 2000, "architecture": "cellwise"}),
+     "over the 4000 MB the rule model declares"),
 ])
 def test_bad_entries_name_their_config_key(edit, message):
     config = copy.deepcopy(load_config("config/quick.yaml"))
     edit(config)
     with pytest.raises(ValueError, match=re.escape(message)):
         Study.from_config(config)
+
+
+def test_a_64_character_name_and_the_shipped_configs_pass_the_startup_checks():
+    config = copy.deepcopy(load_config("config/quick.yaml"))
+    config["ablations"]["b" * 64] = {}
+    assert "b" * 64 in Study.from_config(config).variants
+    for overlays in [(), ("config/quick.yaml",), ("config/full.yaml",), ("config/benchmark.yaml",)]:
+        Study.from_config(load_config(*overlays))
+
+
+def test_the_memory_estimate_grows_with_the_lattice_and_counts_the_dense_pooling_matrix():
+    config = load_config()
+    small, large = (resolve_variant(config["base"], {"cells_forward": f, "cells_side": s}, "t") for f, s in ((12, 6), (48, 24)))
+    # 13x the states: the (rows, H, S, A) policy 13x, the (blocks, S) pooling matrix ~160x; the rollouts stay.
+    assert model_job_mb(large, 40) > 10 * model_job_mb(small, 40)
+    cellwise = resolve_variant(config["base"], {"architecture": "cellwise", "cells_forward": 48, "cells_side": 24}, "t")
+    assert model_job_mb(cellwise, 40) < model_job_mb(large, 40)
+    # A chunk of the forecast holds at most FORECAST_CHUNK windows, however many are scored.
+    assert model_job_mb(small, None) == model_job_mb(small, 24334) > model_job_mb(small, 12)
+
+
+def test_the_schema_name_pattern_is_the_study_name_pattern():
+    schema = yaml.safe_load((REPO / "workflow/schemas/config.schema.yaml").read_text())
+    assert schema["$defs"]["name"]["pattern"] == NAME_PATTERN
 
 
 def test_importing_the_study_and_building_it_needs_no_torch():

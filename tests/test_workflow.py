@@ -148,6 +148,21 @@ def test_a_baseline_name_as_ablation_stops_the_dry_run(workdir):
     assert f"ablations.{next(iter(BASELINES))}: the name is taken by a baseline" in done.stdout + done.stderr
 
 
+@pytest.mark.parametrize("overlay, key", [
+    ("report:\n  benchmark_subset: nosuch\n", "report.benchmark_subset"),
+    ("report:\n  scene_figure_variant: nosuch\n", "report.scene_figure_variant"),
+    ("stats:\n  references: [cv]\n", "stats.references"),
+    ("ablations:\n  big: {cells_forward: 300, cells_side: 150}\n", "ablations.big: the lattice"),
+])
+def test_a_broken_cross_reference_stops_the_dry_run_naming_its_key(workdir, overlay, key):
+    bad = workdir / "broken_reference.yaml"
+    bad.write_text(overlay)
+    done = snakemake(workdir, "-n", "--configfile", "config/quick.yaml", str(bad), timeout=120)
+    assert done.returncode != 0
+    assert key in done.stdout + done.stderr
+    assert "Job stats" not in done.stdout + done.stderr  # refused before any job was planned
+
+
 def test_default_study_leaves_out_only_the_void_ablation_on_eth_ucy():
     jobs = expected_grid(load_config())["model"]
     eth_variants = {v for d, _, _, v in jobs if d == "eth_ucy"}

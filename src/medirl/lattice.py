@@ -40,16 +40,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 import torch
 
-from medirl.settings import LatticeConfig
+from medirl.settings import HORIZON, LatticeConfig
 
 if TYPE_CHECKING:
     from medirl.data.windows import Windows
 
 __all__ = ["HORIZON", "ACTIONS", "lattice_actions", "STILL_DISPLACEMENT", "Lattice", "Geometry", "build_lattice", "window_geometry",
            "expert_states"]
-
-HORIZON = 12
-"""Lattice moves per forecast = future samples per window (one move per 0.4 s sample)."""
 
 ACTIONS = np.array([(0, 0), (1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)], dtype=np.int64)
 """Action index -> cell step (dx, dy): 0 = stay, 1 = forward, then counter-clockwise."""

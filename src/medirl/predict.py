@@ -69,6 +69,7 @@ import numpy as np
 import torch
 
 from medirl.features import compute_features
+from medirl.footprint import FORECAST_CHUNK
 from medirl.lattice import ACTIONS, HORIZON, build_lattice, expert_states, window_geometry
 from medirl.mdp import sample_paths, soft_value_iteration, state_distribution_per_step
 from medirl.sampling import reduce_samples
@@ -82,8 +83,8 @@ if TYPE_CHECKING:
 
 __all__ = ["Forecast", "forecast", "retime"]
 
-CHUNK = 512
-"""Windows per forward pass (a chunk's oversampled rollouts are held at once: 512 × 500 × 12 points)."""
+CHUNK = FORECAST_CHUNK
+"""Windows per forward pass (:data:`medirl.footprint.FORECAST_CHUNK`, which the memory estimate reads)."""
 
 STAY = 0
 """Index of the stay action in :data:`medirl.lattice.ACTIONS`."""

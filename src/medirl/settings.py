@@ -19,7 +19,10 @@ from medirl.configuration import check, parse_config
 
 __all__ = ["LatticeConfig", "FeatureConfig", "ModelConfig", "TrainConfig", "PredictConfig",
            "CHANNEL_GROUPS", "STATE_DIMS", "ARCHITECTURES", "ACTIVATIONS", "LOSSES", "TIMINGS",
-           "REDUCTIONS"]
+           "REDUCTIONS", "HORIZON"]
+
+HORIZON = 12
+"""Lattice moves per forecast = future samples per window (one move per 0.4 s sample)."""
 
 CHANNEL_GROUPS = ("coords", "sam", "motion", "history", "scene")
 """Feature channel groups (:mod:`medirl.features` module docstring)."""

@@ -49,6 +49,7 @@ parses them back.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -56,6 +57,7 @@ from typing import Any
 
 from medirl.baselines import constant_velocity, cv_sampled, linear_fit
 from medirl.data.config import DatasetConfig, load_datasets
+from medirl.footprint import MODEL_JOB_MEM_MB, model_job_mb
 from medirl.layout import CELL_PATH, MODEL_JOB_PATH, RUN_FIELDS, RUN_PATH, Cell, ModelJob, RunKey
 from medirl.variant import Variant, not_applicable_reason, resolve_variant
 
@@ -219,7 +221,7 @@ class Study:
         base = config["base"]
         subsets = dict(config["subsets"])
         subset_seeds = _subset_seeds(config.get("subset_seeds") or {}, subsets, tuple(config["seeds"]))
-        return cls(
+        study = cls(
             datasets=datasets,
             splits=tuple(splits),
             subsets=subsets,
@@ -230,6 +232,8 @@ class Study:
             subset_seeds=subset_seeds,
             keep_models=KeepModels.from_config(config.get("keep_models"), ablations, _union(subset_seeds), subsets),
         )
+        _check_cross_references(config, study)
+        return study
 
     @staticmethod
     def dataset_config(config: Mapping[str, Any], name: str) -> DatasetConfig:
@@ -387,3 +391,92 @@ def _subset_variants(value: Mapping[str, Iterable[str]], subsets: Mapping[str, A
         if not names:
             raise ValueError(f"subset_variants.{subset}: empty; remove the subset instead")
     return {subset: tuple(v for v in ablations if subset not in value or v in value[subset]) for subset in subsets}
+
+
+
+# ------------------------------------------------------------- startup checks
+
+NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_]{0,63}$"
+"""A dataset, split, subset or ablation name: it is a path component and a wildcard value
+(at most 64 characters, so every result path stays far below the file-name limit); the
+schema's ``$defs.name`` is the same pattern (tested)."""
+
+
+def _check_cross_references(config: Mapping[str, Any], study: Study) -> None:
+    """Everything a later job looks up by name, and what a model job must fit, checked when
+    the grid is built: a bad entry is a ``ValueError`` naming its config key before any job.
+
+    Names (:data:`NAME_PATTERN`), the report's subsets, dataset, scene-figure split and variant
+    (config ``report``), ``stats.references``, and each model job's memory estimate
+    (:func:`medirl.footprint.model_job_mb`) against the rule's :data:`~medirl.footprint.MODEL_JOB_MEM_MB`.
+    """
+    _check_names(study)
+    _check_report_keys(config.get("report") or {}, study)
+    _check_stats_references((config.get("stats") or {}).get("references"), study)
+    _check_memory(study)
+
+
+def _check_names(study: Study) -> None:
+    """Every name that becomes a path component matches :data:`NAME_PATTERN`."""
+    named = [("datasets", study.datasets), ("subsets", study.subsets), ("ablations", study.variants)]
+    named += [(f"datasets.{d}.splits", study.datasets[d].splits) for d in study.datasets]
+    for section, names in named:
+        for name in names:
+            if not re.fullmatch(NAME_PATTERN, name):
+                shown = name if len(name) <= 40 else name[:40] + "..."
+                raise ValueError(f"{section}.{shown}: a name must match {NAME_PATTERN} (letters, digits and "
+                                 f"underscores, at most 64 characters; it is a file path component), "
+                                 f"got {len(name)} characters")
+
+
+def _check_report_keys(report: Mapping[str, Any], study: Study) -> None:
+    """Config ``report``: the subsets and dataset it names exist, the scene figures' split and variant too."""
+    for key in ("benchmark_subset", "headline_subset"):
+        name = report.get(key)
+        if name is not None and name not in study.subsets:
+            raise ValueError(f"report.{key}: {name!r} is not a subset of the study (subsets: {list(study.subsets)}; "
+                             "an overlay that removes a subset must also change this key)")
+    dataset = report.get("benchmark_dataset")
+    if dataset is not None and dataset not in study.datasets:
+        raise ValueError(f"report.benchmark_dataset: {dataset!r} is not a dataset (datasets: {sorted(study.datasets)})")
+    split = report.get("scene_figure_split")
+    run_splits = [s for _, s in study.splits]
+    if split is not None and split not in run_splits:
+        raise ValueError(f"report.scene_figure_split: {split!r} is not a split the study runs (splits: {run_splits})")
+    variant = report.get("scene_figure_variant")
+    if variant is not None and variant not in study.variants:
+        raise ValueError(f"report.scene_figure_variant: {variant!r} is not a variant (ablations: {list(study.variants)})")
+
+
+def _check_stats_references(references: Iterable[str] | None, study: Study) -> None:
+    """``stats.references``: methods of the study, including :data:`REFERENCE` and :data:`ANCHOR`
+    wherever the study has them (the report's tables read the ``vs_original_*`` and ``vs_cv_*``
+    columns); None keeps the default :data:`REFERENCES`."""
+    if references is None:
+        return
+    references = list(references)
+    methods = list(study.variants) + list(study.baselines)
+    unknown = [r for r in references if r not in methods]
+    if unknown:
+        raise ValueError(f"stats.references: {unknown} are not methods of the study (variants and baselines: {methods})")
+    missing = [r for r in REFERENCES if r in methods and r not in references]
+    if missing:
+        raise ValueError(f"stats.references: must include {missing} (the report compares every method with "
+                         f"{list(REFERENCES)}); got {references}")
+
+
+def _check_memory(study: Study) -> None:
+    """Each model job's memory estimate fits the rule's declared ``mem_mb`` (:mod:`medirl.footprint`)."""
+    for job in study.model_jobs():
+        sizes = study.subsets[job.subset]
+        test = sizes.get("test") if isinstance(sizes, Mapping) else None
+        variant = study.variants[job.variant]
+        need = model_job_mb(variant, test)
+        if need > MODEL_JOB_MEM_MB:
+            lattice = variant.lattice
+            raise ValueError(
+                f"ablations.{job.variant}: the lattice (cells_forward={lattice.cells_forward}, cells_back="
+                f"{lattice.cells_back}, cells_side={lattice.cells_side}, forward_moves={lattice.forward_moves}, "
+                f"side_moves={lattice.side_moves}: {lattice.n_states} states x {lattice.n_actions} moves) needs at "
+                f"least {need:,.0f} MB in a model job (subset {job.subset}), over the {MODEL_JOB_MEM_MB} MB the rule "
+                "model declares (medirl.footprint); make the lattice smaller")

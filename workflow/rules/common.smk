@@ -7,6 +7,7 @@ error naming its config key before any job starts.
 
 import re
 
+from medirl.footprint import MODEL_JOB_MEM_MB
 from medirl.study import Cell, ModelJob, RunKey, Study
 
 STUDY = Study.from_config(config)

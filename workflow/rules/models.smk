@@ -27,7 +27,8 @@ rule model:
     # The costliest jobs first (the benchmark's univ forecasts would otherwise end the study alone).
     priority: lambda w: STUDY.job_cost(ModelJob(**w))
     resources:
-        mem_mb=4000,
+        # The memory estimate of medirl.footprint is checked against this at startup.
+        mem_mb=MODEL_JOB_MEM_MB,
         runtime=lambda w: 120 * len(STUDY.seeds_of(w.subset)),
     conda:
         "../../envs/medirl.yaml"

@@ -148,9 +148,9 @@ properties:
       scene_figure_windows: {type: integer, minimum: 1, maximum: 12, description: Test windows drawn over the scene.}
 $defs:
   name:
-    description: A name used in file paths and wildcards.
+    description: A name used in file paths and wildcards (medirl.study.NAME_PATTERN, at most 64 characters).
     type: string
-    pattern: "^[A-Za-z0-9][A-Za-z0-9_]*$"
+    pattern: "^[A-Za-z0-9][A-Za-z0-9_]{0,63}$"
   subset:
     oneOf:
       - description: A built-in subset of medirl.data.subsets (seed_scale = 100/40/40, full = all).
