@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import io
 import urllib.error
@@ -10,20 +11,39 @@ from pathlib import Path
 
 import pytest
 
+from conftest import load_config
 from medirl.data import DataFetchError, DatasetConfig, fetch_dataset, resolve_mirror
 from medirl.data.fetch import MIRROR_ENV
 
 CONTENT = {"a/one.csv": b"t,id,x,y\n0,1,0,0\n", "two.csv": b"t,id,x,y\n0,2,1,1\n"}
 
 
-def entry(content=CONTENT) -> DatasetConfig:
+def entry(content=CONTENT, root="ds") -> DatasetConfig:
     return DatasetConfig.from_dict({
-        "root": "ds",
+        "root": root,
         "files": [{"path": p, "url": f"https://example.invalid/{p}", "sha256": hashlib.sha256(b).hexdigest()}
                   for p, b in content.items()],
         "scenes": ["two"], "parts": {"all": "{scene}.csv"},
         "format": {"columns": {"time": "t", "id": "id", "x": "x", "y": "y"}, "native_dt": 0.4},
         "splits": {"s": {"kind": "random", "seed": 0}}}, "datasets.ds")
+
+
+@pytest.mark.parametrize("path", ["../somewhere", "/abs/data", "ok/../../up", "~/data", "C:\\data", "a\\..\\.."])
+def test_a_dataset_root_or_file_path_cannot_leave_the_data_dir_or_the_mirror(path):
+    entry(root="ds/inner")  # a nested relative root is fine
+    with pytest.raises(ValueError, match=r"datasets.ds.root: must be a relative path inside the data dir"):
+        entry(root=path)
+    with pytest.raises(ValueError, match=r"datasets.ds.files\[0\].path: must be a relative path inside the dataset root"):
+        entry(content={path: b"", "two.csv": CONTENT["two.csv"]})
+
+
+@pytest.mark.parametrize("root", ["../scenes", "/tmp/scenes"])
+def test_a_scene_context_root_cannot_leave_the_data_dir_or_the_mirror(root):
+    dataset = copy.deepcopy(load_config()["datasets"]["eth_ucy"])
+    DatasetConfig.from_dict(dataset, "datasets.eth_ucy")  # the shipped entry is valid
+    dataset["scene_context"]["root"] = root
+    with pytest.raises(ValueError, match=r"datasets.eth_ucy.scene_context.root: must be a relative path inside"):
+        DatasetConfig.from_dict(dataset, "datasets.eth_ucy")
 
 
 def make_mirror(tmp: Path, content=CONTENT) -> Path:

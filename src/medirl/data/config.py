@@ -49,6 +49,15 @@ def _check_positive(obj: Any, *names: str) -> None:
         check(value is None or value > 0, name, f"expected a positive number, got {value!r}")
 
 
+def _check_inside(obj: Any, name: str, where: str) -> None:
+    """Field ``name`` is a relative path that stays inside ``where`` (no absolute path, no ``..``):
+    a config must not read outside the mirror or write outside the data dir."""
+    value = getattr(obj, name)
+    parts = value.replace("\\", "/").split("/")
+    check(not value.startswith(("/", "\\", "~")) and re.match(r"[A-Za-z]:[\\\\/]", value) is None and ".." not in parts,
+          name, f"must be a relative path inside {where} (no absolute path, no '..'), got {value!r}")
+
+
 def _check_given_exactly_when(obj: Any, name: str, needed: bool, missing: str, unexpected: str) -> None:
     """Optional field ``name`` must be set when ``needed`` and left out otherwise."""
     given = getattr(obj, name) is not None
@@ -151,8 +160,7 @@ class FileEntry:
 
     def __post_init__(self) -> None:
         _check_nonempty(self, "path", "url")
-        check(not self.path.startswith("/") and ".." not in self.path.split("/"), "path",
-              f"must be relative inside the dataset root, got {self.path!r}")
+        _check_inside(self, "path", "the dataset root")
         check(re.fullmatch(r"[0-9a-fA-F]{64}", self.sha256) is not None, "sha256",
               f"expected 64 hex digits, got {self.sha256!r}")
         object.__setattr__(self, "sha256", self.sha256.lower())  # checksums compare as text
@@ -201,6 +209,7 @@ class SceneContextConfig:
 
     def __post_init__(self) -> None:
         _check_nonempty(self, "root", "files", "maps")
+        _check_inside(self, "root", "the data dir and the mirror")
         paths = {f.path for f in self.files}
         for name, scene_map in self.maps.items():
             for field, path in scene_map.paths().items():
@@ -316,6 +325,7 @@ class DatasetConfig:
 
     def __post_init__(self) -> None:
         _check_nonempty(self, "name", "root", "files", "scenes", "parts", "splits")
+        _check_inside(self, "root", "the data dir and the mirror")
         if self.scene_context is not None:
             missing = sorted(set(self.scenes) - set(self.scene_context.scene_of))
             unknown = sorted(set(self.scene_context.scene_of) - set(self.scenes))
