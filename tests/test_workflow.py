@@ -163,6 +163,13 @@ def test_a_broken_cross_reference_stops_the_dry_run_naming_its_key(workdir, over
     assert "Job stats" not in done.stdout + done.stderr  # refused before any job was planned
 
 
+def test_snakemake_lint_finds_nothing(workdir):
+    done = snakemake(workdir, "--lint", timeout=120)
+    out = done.stdout + done.stderr
+    assert done.returncode == 0 and "Lints for" not in out, out[-3000:]
+    assert "your workflow is in a good condition" in out
+
+
 def test_default_study_leaves_out_only_the_void_ablation_on_eth_ucy():
     jobs = expected_grid(load_config())["model"]
     eth_variants = {v for d, _, _, v in jobs if d == "eth_ucy"}

@@ -75,3 +75,22 @@ def upstream_benchmarks():
     out += [cell.benchmark(rule) for rule in ("draw", "baseline") for cell in STUDY.cells()]
     out += [job.benchmark("model") for job in STUDY.model_jobs()]
     return out + [rules.aggregate.benchmark]
+
+
+def scene_figure_run():
+    """The kept run the scene figures draw, or None: the configured variant on the configured
+    split, in the first subset (config order) and lowest seed that keep its checkpoint."""
+    report_cfg = config["report"]
+    split = report_cfg.get("scene_figure_split")
+    variant = report_cfg.get("scene_figure_variant") or STUDY.reference
+    order = list(STUDY.subsets)
+    runs = [r for r in STUDY.kept_runs() if r.split == split and r.method == variant]
+    return min(runs, key=lambda r: (order.index(r.subset), r.seed, r.dataset), default=None)
+
+
+SCENE_RUN = scene_figure_run()
+
+
+def scene_figures():
+    """The scene figures' PNGs (rule report embeds them); none without a kept run to draw."""
+    return list(rules.scene_figures.output) if SCENE_RUN is not None else []

@@ -4,27 +4,8 @@ and one window's learned reward over the lattice (medirl.report.scene_figures).
 They train nothing: they draw the checkpoint a model job kept (config keep_models) of
 config report.scene_figure_variant (default: the reference variant) on split
 report.scene_figure_split. Without such a kept run there is no job, and the report
-says why.
+says why. The run (SCENE_RUN) and the list of PNGs (scene_figures) are in common.smk.
 """
-
-
-def scene_figure_run():
-    """The kept run the scene figures draw, or None: the configured variant on the configured
-    split, in the first subset (config order) and lowest seed that keep its checkpoint."""
-    report_cfg = config["report"]
-    split = report_cfg.get("scene_figure_split")
-    variant = report_cfg.get("scene_figure_variant") or STUDY.reference
-    order = list(STUDY.subsets)
-    runs = [r for r in STUDY.kept_runs() if r.split == split and r.method == variant]
-    return min(runs, key=lambda r: (order.index(r.subset), r.seed, r.dataset), default=None)
-
-
-SCENE_RUN = scene_figure_run()
-
-
-def scene_figures():
-    """The scene figures' PNGs (rule report embeds them); none without a kept run to draw."""
-    return list(rules.scene_figures.output) if SCENE_RUN is not None else []
 
 
 if SCENE_RUN is not None:
