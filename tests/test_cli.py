@@ -64,3 +64,24 @@ def test_parser_has_subcommands():
         parser.parse_args([])
     ns = parser.parse_args(["baseline", "--dataset", "eth_ucy", "--split", "eth"])
     assert ns.method == "cv" and ns.func.__name__ == "cmd_baseline"
+
+
+@needs_data
+def test_a_changed_data_file_is_named_and_fetch_restores_only_it(tmp_path, capsys):
+    from medirl.data import load_datasets
+    from medirl.data.fetch import DataFetchError, verify_present
+    import yaml
+
+    fetch = ["fetch", "--config", str(REPO / "config" / "datasets.yaml"), "--data-dir", str(tmp_path / "data"),
+             "--dataset", "thor_magni", "--data-mirror", str(MIRROR)]
+    assert main(fetch) == 0
+    ds = load_datasets(yaml.safe_load((REPO / "config" / "datasets.yaml").read_text())["datasets"])["thor_magni"]
+    changed, other = (tmp_path / "data" / ds.root / f.path for f in ds.files[:2])
+    other_mtime = other.stat().st_mtime_ns
+    changed.write_bytes(changed.read_bytes() + b"\n")
+    with pytest.raises(DataFetchError, match=rf"{changed}: sha256 .* restore it with `python -m medirl fetch "
+                                             r"--dataset thor_magni"):
+        verify_present(ds, tmp_path / "data", [f.path for f in ds.files])
+    assert main(fetch) == 0  # the advised command
+    verify_present(ds, tmp_path / "data", [f.path for f in ds.files])
+    assert other.stat().st_mtime_ns == other_mtime  # the unchanged files are left alone

@@ -57,3 +57,45 @@ def test_permissions_follow_umask_not_mkstemp(tmp_path):
     finally:
         os.umask(old)
     assert stat.S_IMODE((tmp_path / "out.txt").stat().st_mode) == 0o644
+
+
+# ------------------------------------------------------- damaged window files
+
+
+def _saved_split(tmp_path):
+    from factories import random_walkers
+    from medirl.data.windows import SplitData
+
+    w = random_walkers(6, seed=0)
+    path = tmp_path / "seed0.npz"
+    SplitData(train=w, val=w, test=w).save(path)
+    return path
+
+
+@pytest.mark.parametrize("damage", ["truncate", "flip", "empty"])
+def test_a_damaged_window_file_is_named_with_how_to_rebuild_it(tmp_path, damage):
+    from medirl.data.windows import SplitData
+    from medirl.fileio import CorruptFileError, npz_problem
+
+    path = _saved_split(tmp_path)
+    good = SplitData.load(path)
+    assert npz_problem(path) is None and len(good.test) == 6
+    data = path.read_bytes()
+    if damage == "truncate":
+        path.write_bytes(data[: len(data) // 2])
+    elif damage == "flip":  # one byte inside the first member's compressed data: only its CRC tells
+        i = 200
+        path.write_bytes(data[:i] + bytes([data[i] ^ 0xFF]) + data[i + 1:])
+    else:
+        path.write_bytes(b"")
+    with pytest.raises(CorruptFileError, match=rf"{path}: cannot read the windows .*delete it and run snakemake again"):
+        SplitData.load(path)
+    if damage != "flip":  # the startup check reads only the zip directory
+        assert "npz" in npz_problem(path)
+
+
+def test_a_missing_window_file_is_not_called_damaged(tmp_path):
+    from medirl.data.windows import Windows
+
+    with pytest.raises(FileNotFoundError, match="no such window file"):
+        Windows.load(tmp_path / "nothing.npz")

@@ -13,6 +13,7 @@ import copy
 import json
 import math
 import re
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -283,6 +284,34 @@ def test_rerun_does_nothing_and_a_new_ablation_adds_only_its_jobs(quick_study):
     n_splits = sum(len(v) for v in load_config("config/quick.yaml")["splits"].values())
     # The new variant runs on tiny only: subset_variants lists the variants of tiny_all.
     assert job_counts(done.stdout) == {"model": n_splits, "aggregate": 1, "report": 1, "all": 1}
+
+
+@pytest.mark.e2e
+def test_a_truncated_draw_stops_the_run_before_any_job_and_a_failed_report_keeps_the_last_page(quick_study, tmp_path,
+                                                                                               study_env):
+    wd = tmp_path / "copy"
+    shutil.copytree(quick_study.workdir, wd, symlinks=True)  # copy2: the mtimes stay, so nothing is out of date
+    outputs = {p: p.stat().st_mtime_ns for p in (wd / "results").rglob("*") if p.is_file()}
+    draw = wd / "resources/draws/eth_ucy/zara1/tiny/seed0.npz"
+    data = draw.read_bytes()
+    draw.write_bytes(data[: len(data) // 2])
+    done = snakemake(wd, "--cores", "1", "--configfile", "config/quick.yaml", env=study_env, timeout=120)
+    out = done.stdout + done.stderr
+    assert done.returncode != 0
+    assert "resources/draws/eth_ucy/zara1/tiny/seed0.npz: not a readable .npz file" in out and "delete it" in out
+    assert {p: p.stat().st_mtime_ns for p in outputs if p.is_file()} == outputs  # no result deleted or rewritten
+    draw.unlink()  # as advised: the finished results stay, the draw is rebuilt when a job needs it
+    again = snakemake(wd, "-n", "--configfile", "config/quick.yaml", env=study_env, timeout=120)
+    assert again.returncode == 0 and "Nothing to be done" in again.stdout + again.stderr, again.stderr[-3000:]
+
+    # A report job that fails (here: an emptied summary.csv) restores the previous page.
+    page = (wd / "results/report.html").read_bytes()
+    summary = wd / "results/tables/summary.csv"
+    summary.write_text(summary.read_text().splitlines()[0] + "\n")
+    failed = snakemake(wd, "--cores", "1", "--configfile", "config/quick.yaml", "--allowed-rules", "report",
+                       env=study_env, timeout=300)
+    assert failed.returncode != 0 and "summary.csv: empty" in failed.stdout + failed.stderr
+    assert (wd / "results/report.html").read_bytes() == page
 
 
 @pytest.mark.e2e

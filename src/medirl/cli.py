@@ -12,6 +12,12 @@ It fetches (mirror or public URL, checksum-verified) into ``--data-dir``, loads
 the split (cached under ``--cache-dir``), and prints the summary; with ``--json``
 the last line is one JSON object with ``n_windows, ade, fde, nl_ade, nl_fraction``.
 
+``fetch``: make a dataset's files present and verified under ``--data-dir``, copying or
+downloading again only those missing or whose checksum differs (the recovery for a changed
+file under ``data/``: the study's checksum file stays as it is, so no finished job reruns)::
+
+    python -m medirl fetch --dataset eth_ucy --data-mirror ../shared/data
+
 ``forecast``: re-forecast a kept model (config ``keep_models``) on a windows file::
 
     python -m medirl forecast --model results/train/eth_ucy/univ/benchmark/original/seed0/model.pt \
@@ -59,12 +65,25 @@ def _read_config(path: str | None) -> tuple[dict, str]:
                      "pass --config")
 
 
-def cmd_baseline(args: argparse.Namespace) -> int:
+def _dataset(args: argparse.Namespace):
+    """The config and the entry of ``--dataset`` (an unknown name is an error naming the config file)."""
     cfg, cfg_path = _read_config(args.config)
     datasets = load_datasets(cfg["datasets"])
     if args.dataset not in datasets:
         raise SystemExit(f"error: dataset {args.dataset!r} not in {cfg_path} (have {sorted(datasets)})")
-    ds = datasets[args.dataset]
+    return cfg, datasets[args.dataset]
+
+
+def cmd_fetch(args: argparse.Namespace) -> int:
+    cfg, ds = _dataset(args)
+    mirror = resolve_mirror(args.data_mirror if args.data_mirror is not None else cfg.get("data_mirror"))
+    checksums = fetch_dataset(ds, args.data_dir, mirror=mirror)
+    print(f"{ds.name}: {len(checksums)} file(s) present and verified under {args.data_dir}")
+    return 0
+
+
+def cmd_baseline(args: argparse.Namespace) -> int:
+    cfg, ds = _dataset(args)
     if args.split not in ds.splits:
         raise SystemExit(f"error: split {args.split!r} not defined for {args.dataset} (have {sorted(ds.splits)})")
     log = (lambda m: print(m, file=sys.stderr)) if args.json else print
@@ -139,6 +158,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-cache", action="store_true", help="do not read or write the window cache")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object on the last line")
     p.set_defaults(func=cmd_baseline)
+
+    p = sub.add_parser("fetch", help="make a dataset's files present and verified (re-fetch only those that differ)")
+    p.add_argument("--dataset", required=True, help="dataset entry name, e.g. eth_ucy, thor_magni")
+    p.add_argument("--config", default=None,
+                   help=f"YAML with a 'datasets:' mapping (default: first of {', '.join(DEFAULT_CONFIGS)})")
+    p.add_argument("--data-dir", default="data", help="where dataset files are kept (default: data, as config data_dir)")
+    p.add_argument("--data-mirror", default=None,
+                   help="local mirror folder to copy from (default: config data_mirror, else $MEDIRL_DATA_MIRROR)")
+    p.set_defaults(func=cmd_fetch)
 
     p = sub.add_parser("forecast", help="re-forecast a kept model (model.pt + model.json) on a windows file")
     p.add_argument("--model", required=True, help="the state dict, results/train/<run>/model.pt")

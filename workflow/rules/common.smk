@@ -5,8 +5,10 @@ that the dataset does not define or an ablation with an unknown setting is an
 error naming its config key before any job starts.
 """
 
+import os
 import re
 
+from medirl.fileio import REBUILD_ADVICE, npz_problem
 from medirl.footprint import MODEL_JOB_MEM_MB
 from medirl.study import Cell, ModelJob, RunKey, Study
 
@@ -40,6 +42,24 @@ wildcard_constraints:
     variant=_alternatives(STUDY.variants),
     method=_alternatives(set(STUDY.variants) | set(STUDY.baselines)),
     seed=r"\d+",
+
+
+#: One split's cached windows: rule prepare_windows writes it, rule draw reads it.
+WINDOWS_NPZ = "resources/windows/{dataset}/{split}.npz"
+
+
+def check_window_files():
+    """Refuse to start when a window file of the study exists but is truncated or damaged
+    (medirl.fileio.npz_problem reads only its zip directory): rerunning the jobs that read it
+    would delete their good outputs and then fail, and with its mtime kept it would be reused."""
+    paths = [WINDOWS_NPZ.format(dataset=d, split=s) for d, s in STUDY.splits] + [c.draw_npz() for c in STUDY.cells()]
+    damaged = [(p, problem) for p in paths if os.path.isfile(p) and (problem := npz_problem(p))]
+    if damaged:
+        listed = "\n".join(f"  {p}: {problem}" for p, problem in damaged)
+        raise ValueError(f"damaged window files (nothing was run):\n{listed}\nFor each, {REBUILD_ADVICE}.")
+
+
+check_window_files()
 
 
 def subset_sizes(wildcards):

@@ -36,7 +36,7 @@ rule prepare_windows:
     input:
         checksums="resources/checksums/{dataset}.sha256",
     output:
-        windows="resources/windows/{dataset}/{split}.npz",
+        windows=WINDOWS_NPZ,
     params:
         dataset=lambda w: dataset_entry(w.dataset),
         data_dir=config["data_dir"],
@@ -58,7 +58,7 @@ rule draw:
     """Draw one cell's windows: the subset's train/val/test counts, reproducibly from
     the seed (medirl.data.select_subset). Every method of the cell reads this file."""
     input:
-        windows="resources/windows/{dataset}/{split}.npz",
+        windows=WINDOWS_NPZ,
     output:
         draw=CELL.draw_npz(),
     params:

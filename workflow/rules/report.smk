@@ -57,8 +57,10 @@ rule report:
         # The scene figures (workflow/rules/figures.smk), embedded in the page; none without a kept model.
         scene=lambda w: scene_figures(),
     output:
+        # update(): Snakemake keeps the previous page while the job runs and restores it
+        # when the job fails (a failed rerun does not leave the study without a report).
         html=report(
-            "results/report.html",
+            update("results/report.html"),
             category="Report",
             caption=f"{CAPTIONS}/report_html.rst",
         ),

@@ -130,4 +130,6 @@ def verify_present(entry: DatasetConfig, data_dir: str | Path, paths: list[str])
         got = sha256_file(dest)
         if got != f.sha256:
             raise DataFetchError(f"{dest}: sha256 {got} does not match the dataset config ({f.sha256}); "
-                                 "delete it and fetch again")
+                                 f"restore it with `python -m medirl fetch --dataset {entry.name} --data-dir "
+                                 f"{data_dir}` (copies or downloads again only the files that differ), then run "
+                                 "snakemake again: only the failed jobs run")

@@ -30,11 +30,13 @@ from typing import Callable
 
 import numpy as np
 
+from medirl.fileio import CorruptFileError
+
 from .config import DatasetConfig, RandomSplit
 from .cutting import cut_windows
 from .fetch import verify_present
 from .loaders import load_tracks
-from .windows import SplitData, Windows
+from .windows import SplitData, Windows, read_npz
 
 
 def _code_version() -> str:
@@ -155,10 +157,13 @@ def load_split(dataset_cfg: DatasetConfig, split_name: str, data_dir: str | Path
         path = Path(cache_dir) / dataset_cfg.name / f"{split_name}.npz"
         key = cache_key(dataset_cfg, split_name)
         if path.is_file():
-            with np.load(path, allow_pickle=False) as z:
-                cached_key = str(z["cache_key"]) if "cache_key" in z.files else None
-            if cached_key == key:
-                split = SplitData.load(path)
+            try:
+                cached_key = read_npz(path, lambda z: str(z["cache_key"]) if "cache_key" in z.files else None)
+                split = SplitData.load(path) if cached_key == key else None
+            except CorruptFileError as exc:  # a cache: rebuilt below
+                log(f"{exc}; rebuilding it")
+                split = None
+            if split is not None:
                 log(f"{dataset_cfg.name}/{split_name}: loaded cached windows from {path}")
                 return split
     split = build_split(dataset_cfg, split_name, data_dir, log=log)

@@ -7,13 +7,14 @@ same 8 times (NaN where a neighbour is absent).
 
 from __future__ import annotations
 
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator, Sequence
 
 import numpy as np
 
-from medirl.fileio import atomic_write
+from medirl.fileio import CorruptFileError, atomic_write
 
 OBS_LEN = 8
 """Observed samples per window (3.2 s at 0.4 s)."""
@@ -128,8 +129,8 @@ class Windows:
 
     @classmethod
     def load(cls, path: str | Path) -> "Windows":
-        with np.load(path, allow_pickle=False) as z:
-            return cls.from_arrays(z)
+        """The windows saved by :meth:`save`; an unreadable file is a :class:`~medirl.fileio.CorruptFileError`."""
+        return read_npz(path, cls.from_arrays)
 
 
 @dataclass(frozen=True)
@@ -155,8 +156,22 @@ class SplitData:
 
     @classmethod
     def load(cls, path: str | Path) -> "SplitData":
+        """The split saved by :meth:`save`; an unreadable file is a :class:`~medirl.fileio.CorruptFileError`."""
+        return read_npz(path, lambda z: cls(**{name: Windows.from_arrays(z, prefix=f"{name}__")
+                                               for name in ("train", "val", "test")}))
+
+
+def read_npz(path: str | Path, read):
+    """``read(npz)`` on the opened ``.npz`` file ``path``: a truncated or damaged file (bad zip,
+    CRC error, missing array) is a :class:`~medirl.fileio.CorruptFileError` naming it, not a
+    bare ``BadZipFile``; a missing file stays a ``FileNotFoundError``."""
+    if not Path(path).is_file():
+        raise FileNotFoundError(f"{path}: no such window file")
+    try:
         with np.load(path, allow_pickle=False) as z:
-            return cls(**{name: Windows.from_arrays(z, prefix=f"{name}__") for name in ("train", "val", "test")})
+            return read(z)
+    except (zipfile.BadZipFile, EOFError, OSError, KeyError, ValueError) as exc:
+        raise CorruptFileError(path, f"cannot read the windows ({type(exc).__name__}: {exc})") from exc
 
 
 def save_npz_atomic(path: str | Path, arrays: dict[str, np.ndarray]) -> None:
