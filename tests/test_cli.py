@@ -85,3 +85,21 @@ def test_a_changed_data_file_is_named_and_fetch_restores_only_it(tmp_path, capsy
     assert main(fetch) == 0  # the advised command
     verify_present(ds, tmp_path / "data", [f.path for f in ds.files])
     assert other.stat().st_mtime_ns == other_mtime  # the unchanged files are left alone
+
+
+def test_forecast_names_an_invalid_model_record_or_a_truncated_windows_file(tmp_path, capsys):
+    from factories import random_walkers
+    from medirl.data.windows import SplitData
+
+    w = random_walkers(4, seed=0)
+    windows, model, record = tmp_path / "seed0.npz", tmp_path / "model.pt", tmp_path / "model.json"
+    SplitData(train=w, val=w, test=w).save(windows)
+    model.write_bytes(b"not read before the record")
+    record.write_text('{"seed": 0,')
+    assert main(["forecast", "--model", str(model), "--windows", str(windows)]) == 2
+    err = capsys.readouterr().err
+    assert f"{record}: not a readable model record" in err and "Traceback" not in err
+    windows.write_bytes(windows.read_bytes()[:50])
+    assert main(["forecast", "--model", str(model), "--windows", str(windows)]) == 2
+    err = capsys.readouterr().err
+    assert f"{windows}: cannot read the windows" in err and "delete it" in err

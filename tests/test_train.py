@@ -106,6 +106,46 @@ def test_checkpoint_round_trip_weights_only(tmp_path, data):
     assert net.feature_std.ne(1).any()  # normalisation statistics came back with the weights
 
 
+@pytest.mark.parametrize("architecture", ["cellwise", "dense"])
+def test_a_record_that_does_not_match_its_weights_or_lattice_is_refused(tmp_path, data, architecture):
+    v = resolve_variant({**SMALL, "architecture": architecture}, {"epochs": 1}, "test")
+    result = train_variant(*data, v, seed=0, device=CPU, progress=quiet)
+    pt, js = tmp_path / "model.pt", tmp_path / "model.json"
+    save_checkpoint(result, pt, js)
+    load_checkpoint(pt, js, CPU)
+    meta = json.loads(js.read_text())
+    # Another lattice, edited consistently (n_states too): a cellwise net has the same weights on any lattice.
+    edited = json.loads(json.dumps(meta))
+    edited["variant"]["lattice"]["cells_forward"] += 2
+    edited["n_states"] = build_lattice(resolve_variant({**SMALL, "cells_forward": 14}, {}, "t").lattice).n_states
+    js.write_text(json.dumps(edited))
+    with pytest.raises(ValueError, match=rf"{js}: the variant's lattice is not the lattice the model was trained on"):
+        load_checkpoint(pt, js, CPU)
+    # Other weights (one value changed) under the original record.
+    js.write_text(json.dumps(meta))
+    weights = {k: t.clone() for k, t in result.state_dict.items()}
+    first = next(k for k, t in weights.items() if t.is_floating_point() and t.numel())
+    weights[first].view(-1)[0] += 1.0
+    torch.save(weights, pt)
+    with pytest.raises(ValueError, match=rf"{pt}: its weights are not the ones {js} records"):
+        load_checkpoint(pt, js, CPU)
+
+
+def test_invalid_model_files_are_errors_naming_the_file(tmp_path, data):
+    v = resolve_variant(SMALL, {"epochs": 1}, "test")
+    result = train_variant(*data, v, seed=0, device=CPU, progress=quiet)
+    pt, js = tmp_path / "model.pt", tmp_path / "model.json"
+    save_checkpoint(result, pt, js)
+    good = js.read_text()
+    js.write_text(good[: len(good) // 2])
+    with pytest.raises(ValueError, match=rf"{js}: not a readable model record"):
+        load_checkpoint(pt, js, CPU)
+    js.write_text(good)
+    pt.write_bytes(pt.read_bytes()[:100])
+    with pytest.raises(ValueError, match=rf"{pt}: cannot read the state dict .*truncated or damaged"):
+        load_checkpoint(pt, js, CPU)
+
+
 def test_z_variant_on_data_without_z_is_refused(data):
     v = resolve_variant({**SMALL, "state_dims": ["x", "y", "z"]}, {}, "test")
     with pytest.raises(ValueError, match="height z"):

@@ -115,15 +115,14 @@ def cmd_forecast(args: argparse.Namespace) -> int:
     from .metrics import forecast_errors
     from .predict import forecast
     from .runtime import RuntimeConfig
-    from .train import load_checkpoint
+    from .train import load_checkpoint, read_metadata
 
     metadata_path = args.metadata or str(Path(args.model).with_name("model.json"))
     for path in (args.model, metadata_path, args.windows):
         if not Path(path).is_file():
             raise SystemExit(f"error: {path}: no such file")
     windows = getattr(SplitData.load(args.windows), args.part)
-    with open(metadata_path) as fh:
-        seed = args.seed if args.seed is not None else int(json.load(fh)["seed"])
+    seed = args.seed if args.seed is not None else int(read_metadata(metadata_path)["seed"])
     device = RuntimeConfig(device=args.device).setup(threads=args.threads, seed=seed, where="--device")
     net, variant, metadata = load_checkpoint(args.model, metadata_path, device)
     scene_maps = None

@@ -29,8 +29,10 @@ seed and thread count give bit-identical losses.
 from __future__ import annotations
 
 import copy
+import hashlib
 import json
 import math
+import pickle
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -52,7 +54,7 @@ if TYPE_CHECKING:
     from medirl.data.windows import Windows
 
 __all__ = ["TrainResult", "train_variant", "save_checkpoint", "load_checkpoint", "restore_network",
-           "prepare_inputs", "batch_loss"]
+           "prepare_inputs", "batch_loss", "read_metadata", "state_dict_digest", "lattice_digest"]
 
 FEATURE_CHUNK = 2048
 """Windows per feature chunk (bounds the (windows × states × channels) temporaries)."""
@@ -208,6 +210,8 @@ def train_variant(train: "Windows", val: "Windows", variant: Variant, seed: int,
     state_dict = {k: v.detach().cpu().clone() for k, v in best[2].items()}
     metadata = {
         "variant": variant.to_dict(),
+        "state_dict_sha256": state_dict_digest(state_dict),
+        "lattice_sha256": lattice_digest(variant),
         "channel_names": names,
         "n_channels": len(names),
         "n_states": lattice.n_states,
@@ -249,14 +253,54 @@ def restore_network(variant: Variant, metadata: dict, state_dict: dict[str, torc
     return net.to(device).eval()
 
 
+def state_dict_digest(state_dict: dict[str, torch.Tensor]) -> str:
+    """SHA-256 over a state dict's names, dtypes, shapes and bytes, in name order (``model.json``
+    stores it, so a ``model.pt`` that is not the one trained with the record is refused)."""
+    h = hashlib.sha256()
+    for name in sorted(state_dict):
+        tensor = state_dict[name].detach().cpu().contiguous()
+        h.update(f"{name}|{tensor.dtype}|{tuple(tensor.shape)}|".encode())
+        h.update(tensor.reshape(-1).view(torch.uint8).numpy().tobytes())
+    return h.hexdigest()
+
+
+def lattice_digest(variant: Variant) -> str:
+    """SHA-256 of the variant's lattice settings (sorted JSON): ``model.json`` stores it beside the
+    variant, so a record whose lattice was edited (another lattice, the same number of weights) is refused."""
+    return hashlib.sha256(json.dumps(variant.to_dict()["lattice"], sort_keys=True).encode()).hexdigest()
+
+
+def read_metadata(json_path: str | Path) -> dict:
+    """A run's ``model.json``; unreadable or invalid JSON is a ValueError naming the file."""
+    try:
+        with open(json_path, encoding="utf-8") as fh:
+            metadata = json.load(fh)
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"{json_path}: not a readable model record ({exc})") from None
+    if not isinstance(metadata, dict):
+        raise ValueError(f"{json_path}: a model record is a JSON object, got {type(metadata).__name__}")
+    return metadata
+
+
 def load_checkpoint(pt_path: str | Path, json_path: str | Path, device: torch.device
                     ) -> tuple[RewardNet, Variant, dict]:
-    """Rebuild the network from the JSON metadata and load the weights with ``weights_only=True``."""
-    with open(json_path) as fh:
-        metadata = json.load(fh)
-    for key in ("variant", "channel_names", "n_states"):
+    """Rebuild the network from the JSON metadata and load the weights with ``weights_only=True``.
+
+    The record must match the weights and its own lattice (``state_dict_sha256``,
+    ``lattice_sha256``); an unreadable file or a mismatch is a ValueError naming the file."""
+    metadata = read_metadata(json_path)
+    for key in ("variant", "channel_names", "n_states", "state_dict_sha256", "lattice_sha256"):
         if key not in metadata:
             raise ValueError(f"{json_path}: checkpoint metadata lacks {key!r}")
     variant = Variant.from_dict(metadata["variant"], where=f"{json_path}:variant")
-    state_dict = torch.load(pt_path, map_location="cpu", weights_only=True)
+    if lattice_digest(variant) != metadata["lattice_sha256"]:
+        raise ValueError(f"{json_path}: the variant's lattice is not the lattice the model was trained on "
+                         "(lattice_sha256 differs): the record was edited")
+    try:
+        state_dict = torch.load(pt_path, map_location="cpu", weights_only=True)
+    except (OSError, EOFError, RuntimeError, ValueError, pickle.UnpicklingError) as exc:
+        raise ValueError(f"{pt_path}: cannot read the state dict ({type(exc).__name__}: {exc}); the file is "
+                         "truncated or damaged") from None
+    if state_dict_digest(state_dict) != metadata["state_dict_sha256"]:
+        raise ValueError(f"{pt_path}: its weights are not the ones {json_path} records (state_dict_sha256 differs)")
     return restore_network(variant, metadata, state_dict, device, where=str(json_path)), variant, metadata
