@@ -107,6 +107,31 @@ def test_speed_glitch_dropped_and_logged(tmp_path):
     assert len(tracks.step) == 2 * 26 - 1 and np.abs(tracks.pos[:, 0]).max() < 100
 
 
+@pytest.mark.parametrize("fmt, unit_scale, fn, warning", [
+    # x read from the id column: constant within each track.
+    ({**CSV_FMT, "columns": {"time": "t", "id": "pid", "x": "pid", "y": "Y"}}, 1.0, None, "x (column 'pid') is constant"),
+    # centimetres read as metres: 100x the walking speed.
+    (CSV_FMT, 0.01, None, "median speed 228 m/s is outside"),
+    # grid indices, not metres.
+    (CSV_FMT, 1.0, lambda p, t: (float(p + round(t / 0.4)), float(2 * p + round(t / 2))), "every x and y is a whole number of m"),
+])
+def test_implausible_columns_or_units_are_logged_as_warnings_not_errors(tmp_path, fmt, unit_scale, fn, warning):
+    kwargs = {} if fn is None else {"fn": fn}
+    cfg = dataset(tmp_path, {"w.csv": walkers_csv(0.4, 10.0, unit_scale, **kwargs)}, {**fmt, "native_dt": 0.4})
+    logs = []
+    tracks = load_tracks(tmp_path / "synth" / "w.csv", "w", cfg.format, cfg.neighbours, log=logs.append)
+    assert len(tracks.step) > 0  # not fatal
+    warned = [m for m in logs if m.startswith("warning: ")]
+    assert len(warned) == 1 and warning in warned[0] and str(tmp_path / "synth" / "w.csv") in warned[0], logs
+
+
+def test_plausible_walkers_give_no_warning(tmp_path):
+    cfg = dataset(tmp_path, {"w.csv": walkers_csv(0.4, 10.0, 1.0)}, {**CSV_FMT, "native_dt": 0.4})
+    logs = []
+    load_tracks(tmp_path / "synth" / "w.csv", "w", cfg.format, cfg.neighbours, log=logs.append)
+    assert not [m for m in logs if "warning" in m], logs
+
+
 def test_tracklet_windows_and_empty_split_error(tmp_path):
     # 4 tracklets of 20 samples and one of 19 (skipped, logged)
     rows = ["time,tid,x,y"] + [f"{0.4 * k:.2f},{tid},{tid + 0.5 * k},{k}" for tid in range(5)

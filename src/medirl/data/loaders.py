@@ -92,28 +92,10 @@ def read_table(path: str | Path, fmt: FormatConfig) -> tuple[pd.DataFrame, np.nd
         raise DataValidationError(f"{path}: not UTF-8 text ({exc})") from exc
     lines = text.splitlines()
     whitespace = fmt.delimiter == "whitespace"
-
-    def fields(s: str) -> list[str]:
-        return s.split() if whitespace else s.split(fmt.delimiter)
-
-    header = [h.strip() for h in fields(lines[0])] if fmt.header and lines else None
+    header = [h.strip() for h in _fields(lines[0], fmt)] if fmt.header and lines else None
     first_data = 1 if fmt.header else 0
-    # Count fields per line ourselves: pandas pads short lines silently and infers the
-    # width from the first line, so a wrong field count would otherwise go unnoticed.
-    # (Quoted fields containing the delimiter are therefore not supported.)
-    width = len(header) if header is not None else None
-    for i in range(first_data, len(lines)):
-        if not lines[i].strip():
-            continue
-        n = len(fields(lines[i]))
-        if width is None:
-            width = n
-        elif n != width:
-            raise DataValidationError(f"{path}:{i + 1}: malformed line: expected {width} fields, found {n}")
-    if width is None:
-        raise DataValidationError(f"{path}: file has no data rows")
+    width = _field_count(lines, first_data, header, fmt, path)
     roles = fmt.columns.selected()
-    time_role = "frame" if fmt.columns.frame is not None else "time"
     usecols = {role: _column_arg(col, header, path, role) for role, col in roles.items()}
     try:
         raw = pd.read_csv(io.StringIO(text), sep=r"\s+" if whitespace else fmt.delimiter, header=None,
@@ -133,6 +115,46 @@ def read_table(path: str | Path, fmt: FormatConfig) -> tuple[pd.DataFrame, np.nd
     for role, idx in usecols.items():
         if idx >= width:
             raise DataValidationError(f"{path}: format.columns.{role} = {idx} but lines have {width} fields")
+    df = pd.DataFrame(_convert_columns(raw, line, usecols, roles, fmt, path))
+    time_role = "frame" if fmt.columns.frame is not None else "time"
+    df["time"] = df.pop(time_role) * fmt.seconds_per_time_unit
+    for axis in ("x", "y", "z"):
+        if axis in df:
+            df[axis] = df[axis] * fmt.metres_per_unit
+    return df, line
+
+
+def _fields(line: str, fmt: FormatConfig) -> list[str]:
+    """The fields of one line (``format.delimiter``; ``whitespace``: any run of blanks)."""
+    return line.split() if fmt.delimiter == "whitespace" else line.split(fmt.delimiter)
+
+
+def _field_count(lines: list[str], first_data: int, header: list[str] | None, fmt: FormatConfig, path: Path) -> int:
+    """Fields per line, the same on every non-blank data line (else an error naming the line).
+
+    Counted here: pandas pads short lines silently and infers the width from the first
+    line, so a wrong field count would otherwise go unnoticed. (Quoted fields containing
+    the delimiter are therefore not supported.)
+    """
+    width = len(header) if header is not None else None
+    for i in range(first_data, len(lines)):
+        if not lines[i].strip():
+            continue
+        n = len(_fields(lines[i], fmt))
+        if width is None:
+            width = n
+        elif n != width:
+            raise DataValidationError(f"{path}:{i + 1}: malformed line: expected {width} fields, found {n}")
+    if width is None:
+        raise DataValidationError(f"{path}: file has no data rows")
+    return width
+
+
+def _convert_columns(raw: pd.DataFrame, line: np.ndarray, usecols: dict[str, int], roles: dict, fmt: FormatConfig,
+                     path: Path) -> dict[str, np.ndarray]:
+    """Role -> values of the selected text columns: ids stripped (none empty), numbers finite
+    (else an error naming the line), and the time column's own text as ``time_text``."""
+    time_role = "frame" if fmt.columns.frame is not None else "time"
     out = {}
     for role, idx in usecols.items():
         text = raw[idx]
@@ -156,12 +178,36 @@ def read_table(path: str | Path, fmt: FormatConfig) -> tuple[pd.DataFrame, np.nd
         out[role] = values
         if role == time_role:
             out["time_text"] = text.str.strip().to_numpy(dtype=str)
-    df = pd.DataFrame(out)
-    df["time"] = df.pop(time_role) * fmt.seconds_per_time_unit
-    for axis in ("x", "y", "z"):
-        if axis in df:
-            df[axis] = df[axis] * fmt.metres_per_unit
-    return df, line
+    return out
+
+
+#: Median walking speed (m/s) outside which a file's units or columns are probably wrong
+#: (pedestrians walk at about 1.3 m/s; a crowd standing still is below the lower bound).
+PLAUSIBLE_MEDIAN_SPEED = (0.05, 3.0)
+
+
+def plausibility_warnings(df: pd.DataFrame, fmt: FormatConfig) -> list[str]:
+    """Signs that a file was read with the wrong columns or units (warnings, not errors: the data
+    may be odd but right): a coordinate constant within every track (an id column?), integer
+    coordinates in a metric unit (frame or pixel indices?), an implausible median speed."""
+    out = []
+    moving = df.groupby("id").filter(lambda tr: len(tr) > 1)
+    for axis in ("x", "y"):
+        if len(moving) and (moving.groupby("id")[axis].nunique() == 1).all() and df[axis].nunique() > 1:
+            out.append(f"{axis} (column {getattr(fmt.columns, axis)!r}) is constant within every track and "
+                       "differs between tracks: is it an id column?")
+    native = df[["x", "y"]].to_numpy() / fmt.metres_per_unit
+    if fmt.unit != "px" and np.all(native == np.round(native)):
+        out.append(f"every x and y is a whole number of {fmt.unit}: are these the right columns and unit?")
+    ordered = df.sort_values(["id", "time"], kind="stable")
+    same = ordered["id"].to_numpy()[1:] == ordered["id"].to_numpy()[:-1]
+    steps = np.diff(ordered[["x", "y", "time"]].to_numpy(), axis=0)[same]
+    speed = np.hypot(steps[:, 0], steps[:, 1]) / np.maximum(steps[:, 2], 1e-12)
+    low, high = PLAUSIBLE_MEDIAN_SPEED
+    if len(speed) and not low <= float(np.median(speed)) <= high:
+        out.append(f"median speed {np.median(speed):.3g} m/s is outside [{low}, {high}] m/s for pedestrians: "
+                   "check format.unit, format.native_dt and the columns")
+    return out
 
 
 def check_tracks(df: pd.DataFrame, line: np.ndarray, path: Path) -> None:
@@ -284,6 +330,8 @@ def load_tracks(path: str | Path, scene: str, fmt: FormatConfig, neighbours: str
     path = Path(path)
     df, line = read_table(path, fmt)
     check_tracks(df, line, path)
+    for warning in plausibility_warnings(df, fmt):
+        log(f"warning: {path}: {warning}")
     if neighbours == "thor_recordings":
         df["group"] = thor_recording_groups(df)
     else:
