@@ -161,11 +161,12 @@ class TrainConfig:
     gamma: float = 0.99
     """Discount of soft value iteration, in (0, 1]; the ``no_discount`` ablation sets 1.
 
-    Default 0.99, not the replication's assumed 0.01: with gamma = 0.01 the soft
-    policy is ``softmax(0.01 * V_{t+1})``, nearly myopic and nearly uniform unless
-    rewards grow to hundreds, i.e. no longer MaxEnt planning over the 12-step
-    horizon; 0.99 keeps planning (the exact path likelihood is gamma = 1, which
-    gave the lower ADE on zara1 than 0.9) while leaving the ablation a real change."""
+    The study's ``base`` sets 0.9 (config/config.yaml); this code default, 0.99, serves
+    runs outside a study config. Either is far from the replication's assumed 0.01: with
+    gamma = 0.01 the soft policy is ``softmax(0.01 * V_{t+1})``, nearly myopic and nearly
+    uniform unless rewards grow to hundreds, i.e. no longer MaxEnt planning over the
+    12-step horizon, while a gamma below 1 leaves the ablation a real change (the exact
+    path likelihood, gamma = 1, gave the lower ADE on zara1 than 0.9)."""
     learning_rate: float = 0.001
     """Adam step size (paper: 0.001)."""
     weight_decay: float = 0.0
@@ -195,9 +196,11 @@ class PredictConfig:
     n_samples: int = 20
     """Sampled forecasts per window (best-of-K metrics; the benchmark uses K = 20)."""
     timing: str = "expected_moves"
-    """Timing model of the deterministic forecast along the expected path: ``expected_moves``
-    (arc = observed step × expected number of non-stay moves), ``observed_speed``
-    (arc = t × observed step) or ``expected`` (the raw expected position; :mod:`medirl.predict` module docstring)."""
+    """Timing model of the deterministic forecast (:mod:`medirl.predict` module docstring), one of
+    :data:`TIMINGS`: ``expected_moves`` (along the expected path, arc = observed step × expected
+    number of non-stay moves), ``observed_speed`` (arc = t × observed step), ``expected`` (the raw
+    expected position), ``expected_arc`` (arc = the policy's expected distance walked) or
+    ``median`` (per step, the geometric median of the ``oversample`` rollouts)."""
 
     oversample: int | None = None
     """Trajectories drawn per window before the reduction to ``n_samples`` (>= n_samples,

@@ -132,7 +132,7 @@ properties:
     default: {}
     properties:
       headline_subset:
-        description: Subset drawn in the figures (null = full when run, else the first subset).
+        description: Subset drawn in the figures (null = the subset with the most test windows; ties, config order).
         type: [string, "null"]
       benchmark_subset: {type: string, description: Subset of the ETH/UCY benchmark table.}
       benchmark_dataset: {type: string, description: Dataset name of the ETH/UCY benchmark.}
@@ -220,5 +220,5 @@ $defs:
       patience: {type: integer, minimum: 1, description: Stop after this many epochs without a lower validation loss.}
       n_samples: {type: integer, minimum: 1, description: Sampled forecasts for best-of-K metrics.}
       timing: {enum: [expected_moves, observed_speed, expected, expected_arc, median], description: Timing of the deterministic forecast.}
-      oversample: {type: integer, minimum: 1, description: Draws per window before the reduction to n_samples.}
+      oversample: {type: integer, minimum: 1, description: "Draws per window before the reduction to n_samples; at least n_samples (checked when the grid is built)."}
       reduction: {enum: [none, kmeans, farthest], description: How the draws become the n_samples forecasts.}
