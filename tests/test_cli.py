@@ -103,3 +103,17 @@ def test_forecast_names_an_invalid_model_record_or_a_truncated_windows_file(tmp_
     assert main(["forecast", "--model", str(model), "--windows", str(windows)]) == 2
     err = capsys.readouterr().err
     assert f"{windows}: cannot read the windows" in err and "delete it" in err
+
+
+@needs_data
+def test_a_sampled_baseline_reports_its_best_of_k(tmp_path, capsys):
+    rc = main(args(tmp_path, "--dataset", "thor_magni", "--split", "scenario5", "--method", "cv_sampled",
+                   "--data-mirror", str(MIRROR), "--json"))
+    assert rc == 0
+    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    cv = main(args(tmp_path, "--dataset", "thor_magni", "--split", "scenario5", "--method", "cv", "--json"))
+    cv_result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert cv == 0 and "ade_best20" not in cv_result
+    # Its deterministic forecast is constant velocity; its best-of-20 includes it, so it is no larger.
+    assert result["ade"] == cv_result["ade"] and result["n_windows"] == 151
+    assert 0 < result["ade_best20"] < result["ade"] and 0 < result["fde_best20"] < result["fde"]

@@ -161,6 +161,9 @@ def test_variant_order_puts_the_reference_first():
      "ablations.big: the lattice (cells_forward=300, cells_back=2, cells_side=150"),
     (lambda c: c["ablations"].update(big={"cells_forward": 2000, "cells_side": 2000, "architecture": "cellwise"}),
      "over the 4000 MB the rule model declares"),
+    # The best-of-K columns are named for K = 20.
+    (lambda c: c["ablations"].update(k5={"n_samples": 5, "oversample": 40}), "ablations.k5.n_samples: 5, but"),
+    (lambda c: c["base"].update(n_samples=21), "ablations.original.n_samples: 21, but"),
 ])
 def test_bad_entries_name_their_config_key(edit, message):
     config = copy.deepcopy(load_config("config/quick.yaml"))

@@ -10,7 +10,9 @@ Subcommands are registered in ``build_parser`` (argparse sub-parsers), each with
 
 It fetches (mirror or public URL, checksum-verified) into ``--data-dir``, loads
 the split (cached under ``--cache-dir``), and prints the summary; with ``--json``
-the last line is one JSON object with ``n_windows, ade, fde, nl_ade, nl_fraction``.
+the last line is one JSON object with ``n_windows, ade, fde, nl_ade, nl_fraction``, and for a
+sampled baseline (``cv_sampled``: fitted on the split's training windows, with the study's
+sampler) also its best-of-K ``ade_best20, fde_best20``.
 
 ``fetch``: make a dataset's files present and verified under ``--data-dir``, copying or
 downloading again only those missing or whose checksum differs (the recovery for a changed
@@ -43,7 +45,9 @@ import yaml
 from .data import DataFetchError, fetch_dataset, load_datasets, load_split, resolve_mirror
 from .data.splits import load_part
 from .metrics import per_window_errors, summarise
+from .settings import BEST_OF_K
 from .study import ANCHOR, BASELINES
+from .variant import resolve_variant
 
 DEFAULT_CONFIGS = ("config/config.yaml", "config/datasets.yaml")
 
@@ -89,23 +93,43 @@ def cmd_baseline(args: argparse.Namespace) -> int:
     log = (lambda m: print(m, file=sys.stderr)) if args.json else print
     mirror = resolve_mirror(args.data_mirror if args.data_mirror is not None else cfg.get("data_mirror"))
     fetch_dataset(ds, args.data_dir, mirror=mirror, log=log)
-    if args.no_cache:  # only the test files are needed, so read only those
-        test = load_part(ds, args.split, "test", args.data_dir, log=log)
+    baseline = BASELINES[args.method]
+    roles = ("train", "test") if baseline.sample is not None else ("test",)  # a sampled baseline is fitted on train
+    if args.no_cache:  # only the files of those parts are needed, so read only those
+        parts = {role: load_part(ds, args.split, role, args.data_dir, log=log) for role in roles}
     else:  # the whole split, cached for the workflow's later jobs
-        test = load_split(ds, args.split, args.data_dir, cache_dir=args.cache_dir, log=log).test
-    pred = BASELINES[args.method].forecast(test.obs, horizon=test.fut.shape[1])
-    summary = summarise(per_window_errors(pred, test.fut, window_id=test.window_id))
-    result = {"dataset": args.dataset, "split": args.split, "method": args.method,
-              **{k: summary[k] for k in ("n_windows", "ade", "fde", "nl_ade", "nl_fraction")}}
+        split = load_split(ds, args.split, args.data_dir, cache_dir=args.cache_dir, log=log)
+        parts = {role: getattr(split, role) for role in roles}
+    test = parts["test"]
+    samples, keys = None, ("n_windows", "ade", "fde", "nl_ade", "nl_fraction")
+    if baseline.sample is not None:  # the study's sampler (config/config.yaml base), as rule baseline runs it
+        sampler = _study_sampler()
+        samples, fitted = baseline.sample(parts["train"], test, sampler.n_samples, sampler.draws, sampler.reduction,
+                                          args.seed)
+        log(f"{args.method}: fitted on {len(parts['train'])} training windows: {fitted}")
+        keys += ("ade_best20", "fde_best20")
+    pred = baseline.forecast(test.obs, horizon=test.fut.shape[1])
+    summary = summarise(per_window_errors(pred, test.fut, samples=samples, window_id=test.window_id))
+    result = {"dataset": args.dataset, "split": args.split, "method": args.method, **{k: summary[k] for k in keys}}
     result = {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in result.items()}
     if args.json:
         print(json.dumps(result))
     else:
+        best = (f", best-of-{BEST_OF_K} ADE {result['ade_best20']:.3f} m, FDE {result['fde_best20']:.3f} m"
+                if samples is not None else "")
         print(f"{args.dataset}/{args.split} {args.method}: {result['n_windows']} test windows, "
               f"ADE {result['ade']:.3f} m, FDE {result['fde']:.3f} m, "
               f"NL-ADE {result['nl_ade'] if result['nl_ade'] is None else format(result['nl_ade'], '.3f')} m "
-              f"({100 * result['nl_fraction']:.1f} % non-linear)")
+              f"({100 * result['nl_fraction']:.1f} % non-linear){best}")
     return 0
+
+
+def _study_sampler():
+    """The best-of-K sampler of the study (``n_samples``, ``draws``, ``reduction`` of config/config.yaml's
+    ``base``; the code defaults where that file is absent), which rule baseline also uses."""
+    path = Path(DEFAULT_CONFIGS[0])
+    base = ((yaml.safe_load(path.read_text()) or {}).get("base") or {}) if path.is_file() else {}
+    return resolve_variant(base, {}, where=f"{path}:base").predict
 
 
 def cmd_forecast(args: argparse.Namespace) -> int:
@@ -156,6 +180,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--cache-dir", default="resources/windows", help="window cache folder")
     p.add_argument("--no-cache", action="store_true", help="do not read or write the window cache")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object on the last line")
+    p.add_argument("--seed", type=int, default=0, help="seed of a sampled baseline's draws (default: 0)")
     p.set_defaults(func=cmd_baseline)
 
     p = sub.add_parser("fetch", help="make a dataset's files present and verified (re-fetch only those that differ)")

@@ -19,10 +19,14 @@ from medirl.configuration import check, parse_config
 
 __all__ = ["LatticeConfig", "FeatureConfig", "ModelConfig", "TrainConfig", "PredictConfig",
            "CHANNEL_GROUPS", "STATE_DIMS", "ARCHITECTURES", "ACTIVATIONS", "LOSSES", "TIMINGS",
-           "REDUCTIONS", "HORIZON"]
+           "REDUCTIONS", "HORIZON", "BEST_OF_K"]
 
 HORIZON = 12
 """Lattice moves per forecast = future samples per window (one move per 0.4 s sample)."""
+
+BEST_OF_K = 20
+"""K of every best-of-K score: the ``ade_best20``/``fde_best20`` columns (:mod:`medirl.metrics`) and the
+report are named for K = 20, so a study's ``n_samples`` must be 20 (:meth:`medirl.study.Study.from_config`)."""
 
 CHANNEL_GROUPS = ("coords", "sam", "motion", "history", "scene")
 """Feature channel groups (:mod:`medirl.features` module docstring)."""

@@ -59,6 +59,7 @@ from medirl.baselines import constant_velocity, cv_sampled, linear_fit
 from medirl.data.config import DatasetConfig, load_datasets
 from medirl.footprint import MODEL_JOB_MEM_MB, model_job_mb
 from medirl.layout import CELL_PATH, MODEL_JOB_PATH, RUN_FIELDS, RUN_PATH, Cell, ModelJob, RunKey
+from medirl.settings import BEST_OF_K
 from medirl.variant import Variant, not_applicable_reason, resolve_variant
 
 __all__ = ["REFERENCE", "ANCHOR", "REMOVABLE_SECTIONS", "drop_removed_entries", "Baseline", "BASELINES",
@@ -407,13 +408,19 @@ def _check_cross_references(config: Mapping[str, Any], study: Study) -> None:
     the grid is built: a bad entry is a ``ValueError`` naming its config key before any job.
 
     Names (:data:`NAME_PATTERN`), the report's subsets, dataset, scene-figure split and variant
-    (config ``report``), ``stats.references``, and each model job's memory estimate
-    (:func:`medirl.footprint.model_job_mb`) against the rule's :data:`~medirl.footprint.MODEL_JOB_MEM_MB`.
+    (config ``report``), ``stats.references``, each model job's memory estimate
+    (:func:`medirl.footprint.model_job_mb`) against the rule's :data:`~medirl.footprint.MODEL_JOB_MEM_MB`,
+    and ``n_samples`` = :data:`~medirl.settings.BEST_OF_K` (the columns are named for it).
     """
     _check_names(study)
     _check_report_keys(config.get("report") or {}, study)
     _check_stats_references((config.get("stats") or {}).get("references"), study)
     _check_memory(study)
+    for name, variant in study.variants.items():
+        if variant.predict.n_samples != BEST_OF_K:
+            raise ValueError(f"ablations.{name}.n_samples: {variant.predict.n_samples}, but the best-of-K columns "
+                             f"(ade_best20, fde_best20) and the report are for K = {BEST_OF_K}; set n_samples: "
+                             f"{BEST_OF_K}")
 
 
 def _check_names(study: Study) -> None:

@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from medirl import study
+from medirl.settings import BEST_OF_K  # noqa: F401  (K of every best-of-K score; the page reads it here)
 
 #: Display names of the variants: the paper's wording; a new ablation shows its own name.
 VARIANT_LABELS = {
@@ -33,8 +34,6 @@ EXTENSION_MARK = "†"
 #: Baselines with sampled forecasts (a best-of-K score), in :data:`medirl.study.BASELINES` order.
 SAMPLED_BASELINES = tuple(name for name, b in study.BASELINES.items() if b.sample is not None)
 
-#: K of the best-of-K scores (the ``*_best20`` columns of :mod:`medirl.metrics`).
-BEST_OF_K = 20
 #: How a best-of-20 number of this run is labelled: a minimum per agent (Trajectron++ convention).
 BEST_OF_20 = f"best-of-{BEST_OF_K}: per-agent minimum over K = {BEST_OF_K} samples, Trajectron++ convention"
 

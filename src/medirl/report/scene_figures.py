@@ -26,6 +26,7 @@ deterministic forecast and the reward are the same.
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -198,6 +199,14 @@ def _reward_panel(fig, ax, net: RewardNet, variant: Variant, part: Windows, fc: 
     ax.set_title(f"{one.window_id[0]}: reward over the {lattice.n_states}-cell lattice (cell {cell:.2f} m)", fontsize=8)
 
 
+def figure_title(fig: plt.Figure, text: str, fontsize: float = 10) -> None:
+    """``fig.suptitle(text)`` wrapped to the figure's width, so a long run name is never cut off
+    at the edges (a centred one-line title wider than the figure loses both ends)."""
+    # A character of the default sans-serif font is about 0.6 em wide.
+    width = max(20, int(fig.get_figwidth() * 72 / (0.6 * fontsize)))
+    fig.suptitle(textwrap.fill(text, width=width), fontsize=fontsize)
+
+
 def _save(fig: plt.Figure, path: str | Path, dpi: int) -> None:
     atomic_write(path, lambda tmp: fig.savefig(tmp, format="png", dpi=dpi))
     plt.close(fig)
@@ -230,12 +239,12 @@ def draw_scene_figures(net: RewardNet, variant: Variant, data: SplitData, scene_
         scene = str(part.scene[i])
         _forecast_panel(ax, frames[scene], scene_maps[scene], part, i, fc, _title(part, i, fc, baseline_samples))
     axes[0, 0].legend(fontsize=7, loc="lower right")
-    fig.suptitle(f"Forecasts over the scene: {title}", fontsize=10)
+    figure_title(fig, f"Forecasts over the scene: {title}")
     fig.tight_layout()
     _save(fig, out["scene_forecasts"], dpi)
     fig, ax = plt.subplots(figsize=(8.0, 4.6))
     _reward_panel(fig, ax, net, variant, part, fc, scene_maps, device)
-    fig.suptitle(f"Learned reward: {title}", fontsize=10)
+    figure_title(fig, f"Learned reward: {title}")
     fig.tight_layout()
     _save(fig, out["scene_reward"], dpi)
     return rows
