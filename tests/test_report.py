@@ -15,6 +15,7 @@ import pandas as pd
 import pytest
 
 from medirl import report, stats, study
+from medirl.metrics import best_of_k
 from medirl.report.published import BEST_OF_20, EXTENSION_NOTE, SAMPLED_BASELINES
 
 VARIANTS = ("original", "no_hidden_layer", "no_state_dim", "mse_loss", "extended")
@@ -112,6 +113,11 @@ def rendered(tmp_path_factory):
     return kwargs, report.render_report(**kwargs)
 
 
+def _row_with(html: str, *texts: str) -> bool:
+    """True when one table row of ``html`` holds every one of ``texts``."""
+    return any(all(t in row for t in texts) for row in re.findall(r"<tr\b.*?</tr>", html, re.S))
+
+
 def test_report_has_every_section(rendered):
     kwargs, out = rendered
     html = htmllib.unescape(out.html.read_text(encoding="utf-8"))  # labels hold apostrophes
@@ -125,7 +131,9 @@ def test_report_has_every_section(rendered):
         assert f"Epoch Training Loss: {report.label(v)}" in html or f"Epoch Training Loss of {report.label(v)}" in html
     # Published numbers appear labelled, never as this run's rows.
     assert "reported by others: Social-LSTM" in html and "0.72 / 1.54" in html
-    assert "96.6" in html and "1.12" in html
+    # The published numbers sit in the reproduction table, in the rows they belong to.
+    assert _row_with(html, "Fahad, Chen & Guo 2018 (reported)", "<td>96.6</td>", "<td>0.40</td>")
+    assert _row_with(html, f'<td class="l">{report.label(study.REFERENCE)}</td>', '<td class="others">1.12</td>')
     assert "The ranking from lowest displacement to highest displacement is as follows:" in html
     # Provenance pieces.
     assert "biwi_eth.txt" in html and "ab" * 32 in html and "numpy" in html
@@ -294,8 +302,10 @@ def test_template_ships_with_the_package(rendered, tmp_path):
 
 
 def test_every_baseline_has_a_label():
-    assert set(study.BASELINE_LABELS) == set(study.BASELINES)
-    assert report.label(study.ANCHOR) == study.BASELINE_LABELS[study.ANCHOR]
+    # A display label of its own (not the method key), and no two alike.
+    labels = [report.label(b) for b in study.BASELINES]
+    assert all(lab != b and lab[0].isupper() for lab, b in zip(labels, study.BASELINES)) and len(set(labels)) == len(labels)
+    assert report.label(study.ANCHOR) == "Constant velocity"
     assert report.label(study.REFERENCE) == "Original" and report.label("new_ablation") == "new_ablation"
 
 
@@ -313,7 +323,14 @@ def test_best_of_20_is_labelled_per_agent(rendered):
     for b in SAMPLED_BASELINES:
         assert np.isfinite(best[best.method == b]["eth_ade"]).all()
         assert f"this run: {report.label(b)} ({BEST_OF_20})" in html
-    assert "per-agent minimum over K = 20 samples, Trajectron++ convention" in BEST_OF_20
+    # The label says per agent, and the metric is per agent: each window takes its own best sample
+    # (0 m here); a joint minimum, one sample index for the whole scene, would leave one agent 1.41 m off.
+    fut = np.zeros((2, 12, 2))
+    samples = np.zeros((2, 2, 12, 2))
+    samples[0, 1] += 1.0  # agent 0: sample 0 exact, sample 1 off by 1 m
+    samples[1, 0] += 1.0  # agent 1: the other way round
+    ade_best, _ = best_of_k(samples, fut)
+    assert "per-agent minimum" in BEST_OF_20 and np.allclose(ade_best, 0.0)
     assert f"this run: {report.label(study.REFERENCE)} ({BEST_OF_20})" in html
     # The statistics tables of the best-of-20 metrics say so in their heading.
     assert f"<h3>ADE, {BEST_OF_20}, subset full</h3>" in html
@@ -326,7 +343,9 @@ def test_extension_is_labelled_and_not_ranked_with_the_paper(rendered):
     _, out = rendered
     html = htmllib.unescape(out.html.read_text(encoding="utf-8"))
     assert report.label("extended") == f"Extended: {EXTENSION_NOTE}"
-    assert EXTENSION_NOTE == "this project's extension (not the paper's model)"
+    # Only the extension carries the note.
+    assert all(EXTENSION_NOTE not in report.label(v) for v in VARIANTS if v != "extended")
+    assert "not the paper" in EXTENSION_NOTE
     assert f'<h3>{report.label("extended")} <small>(<code>extended</code>' in html  # its section heading
     ranking = pd.read_csv(out.tables["ranking"])
     ext = ranking[ranking.method == "extended"]

@@ -266,8 +266,10 @@ def test_quick_study_writes_the_html_report(quick_study):
     assert html.lstrip().lower().startswith("<!doctype html")
     assert "data:image/png;base64," in html  # figures embedded: one self-contained file
     assert ">Forecasts over the scene</h2>" in html and "reference frame" in html  # the scene figures, drawn
-    for variant in load_config("config/quick.yaml")["ablations"]:
-        assert variant in html or variant.replace("_", " ") in html.lower(), variant
+    # One results section per variant that ran (the page also embeds the config, so a bare
+    # name in the HTML would prove nothing).
+    sections = re.findall(r'id="variant-([A-Za-z0-9_]+)"', html)
+    assert sections == Study.from_config(load_config("config/quick.yaml")).run_variants
 
 
 @pytest.mark.e2e
