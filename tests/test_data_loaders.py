@@ -157,6 +157,21 @@ def test_cache_key_depends_on_config_and_checksums(tmp_path):
     assert len(keys) == 3 and cache_key(cfg, "s") == cache_key(cfg, "s")
 
 
+def test_a_truncated_window_cache_is_rebuilt_and_logged(tmp_path):
+    cfg = dataset(tmp_path, {"a.csv": walkers_csv(0.4, 20.0, 1.0)}, {**CSV_FMT, "native_dt": 0.4})
+    first = load_split(cfg, "s", tmp_path, cache_dir=tmp_path / "cache", **QUIET)
+    cache = tmp_path / "cache" / "synth" / "s.npz"
+    data = cache.read_bytes()
+    cache.write_bytes(data[: len(data) // 2])
+    logs = []
+    again = load_split(cfg, "s", tmp_path, cache_dir=tmp_path / "cache", log=logs.append)
+    assert any(f"{cache}: cannot read the windows" in m and "rebuilding it" in m for m in logs), logs
+    np.testing.assert_array_equal(again.test.obs, first.test.obs)
+    assert cache.read_bytes() != data[: len(data) // 2]  # written again, whole
+    assert load_split(cfg, "s", tmp_path, cache_dir=tmp_path / "cache", log=logs.append).test.window_id.tolist() == \
+        first.test.window_id.tolist()
+
+
 def test_modified_file_is_refused(tmp_path):
     cfg = dataset(tmp_path, {"a.csv": walkers_csv(0.4, 10.0, 1.0)}, {**CSV_FMT, "native_dt": 0.4})
     (tmp_path / "synth" / "a.csv").write_text(walkers_csv(0.4, 10.0, 1.0).replace("1.1", "1.2", 1) + "\n")
