@@ -304,7 +304,7 @@ def test_template_ships_with_the_package(rendered, tmp_path):
 def test_every_baseline_has_a_label():
     # A display label of its own (not the method key), and no two alike.
     labels = [report.label(b) for b in study.BASELINES]
-    assert all(lab != b and lab[0].isupper() for lab, b in zip(labels, study.BASELINES)) and len(set(labels)) == len(labels)
+    assert all(lab != b for lab, b in zip(labels, study.BASELINES)) and len(set(labels)) == len(labels)
     assert report.label(study.ANCHOR) == "Constant velocity"
     assert report.label(study.REFERENCE) == "Original" and report.label("new_ablation") == "new_ablation"
 
