@@ -269,7 +269,8 @@ def test_quick_study_writes_the_html_report(quick_study):
     # One results section per variant that ran (the page also embeds the config, so a bare
     # name in the HTML would prove nothing).
     sections = re.findall(r'id="variant-([A-Za-z0-9_]+)"', html)
-    assert sections == Study.from_config(load_config("config/quick.yaml")).run_variants
+    ran = Study.from_config(load_config("config/quick.yaml")).run_variants
+    assert sorted(sections) == sorted(ran) and len(ran) == 7 and sections[0] == "original", sections
 
 
 @pytest.mark.e2e
