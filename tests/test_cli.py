@@ -91,3 +91,56 @@ def test_lattice_floor_prints_the_means_and_writes_the_per_window_errors(tmp_pat
     assert np.isfinite(per_window.drop(columns="window_id").to_numpy()).all()
     with pytest.raises(SystemExit, match="no ablation 'nope'"):
         main([*common[:-1], "nope"])
+
+
+@needs_data
+def test_a_changed_data_file_is_named_and_fetch_restores_only_it(tmp_path, capsys):
+    from medirl.data import load_datasets
+    from medirl.data.fetch import DataFetchError, verify_present
+    import yaml
+
+    fetch = ["fetch", "--config", str(REPO / "config" / "datasets.yaml"), "--data-dir", str(tmp_path / "data"),
+             "--dataset", "thor_magni", "--data-mirror", str(MIRROR)]
+    assert main(fetch) == 0
+    ds = load_datasets(yaml.safe_load((REPO / "config" / "datasets.yaml").read_text())["datasets"])["thor_magni"]
+    changed, other = (tmp_path / "data" / ds.root / f.path for f in ds.files[:2])
+    other_mtime = other.stat().st_mtime_ns
+    changed.write_bytes(changed.read_bytes() + b"\n")
+    with pytest.raises(DataFetchError, match=rf"{changed}: sha256 .* restore it with `python -m medirl fetch "
+                                             r"--dataset thor_magni"):
+        verify_present(ds, tmp_path / "data", [f.path for f in ds.files])
+    assert main(fetch) == 0  # the advised command
+    verify_present(ds, tmp_path / "data", [f.path for f in ds.files])
+    assert other.stat().st_mtime_ns == other_mtime  # the unchanged files are left alone
+
+
+def test_forecast_names_an_invalid_model_record_or_a_truncated_windows_file(tmp_path, capsys):
+    from factories import random_walkers
+    from medirl.data.windows import SplitData
+
+    w = random_walkers(4, seed=0)
+    windows, model, record = tmp_path / "seed0.npz", tmp_path / "model.pt", tmp_path / "model.json"
+    SplitData(train=w, val=w, test=w).save(windows)
+    model.write_bytes(b"not read before the record")
+    record.write_text('{"seed": 0,')
+    assert main(["forecast", "--model", str(model), "--windows", str(windows)]) == 2
+    err = capsys.readouterr().err
+    assert f"{record}: not a readable model record" in err and "Traceback" not in err
+    windows.write_bytes(windows.read_bytes()[:50])
+    assert main(["forecast", "--model", str(model), "--windows", str(windows)]) == 2
+    err = capsys.readouterr().err
+    assert f"{windows}: cannot read the windows" in err and "delete it" in err
+
+
+@needs_data
+def test_a_sampled_baseline_reports_its_best_of_k(tmp_path, capsys):
+    rc = main(args(tmp_path, "--dataset", "thor_magni", "--split", "scenario5", "--method", "cv_sampled",
+                   "--data-mirror", str(MIRROR), "--json"))
+    assert rc == 0
+    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    cv = main(args(tmp_path, "--dataset", "thor_magni", "--split", "scenario5", "--method", "cv", "--json"))
+    cv_result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert cv == 0 and "ade_best20" not in cv_result
+    # Its deterministic forecast is constant velocity; its best-of-20 includes it, so it is no larger.
+    assert result["ade"] == cv_result["ade"] and result["n_windows"] == 151
+    assert 0 < result["ade_best20"] < result["ade"] and 0 < result["fde_best20"] < result["fde"]

@@ -13,6 +13,7 @@ import copy
 import json
 import math
 import re
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -158,6 +159,28 @@ def test_a_baseline_name_as_ablation_stops_the_dry_run(workdir):
     assert f"ablations.{next(iter(BASELINES))}: the name is taken by a baseline" in done.stdout + done.stderr
 
 
+@pytest.mark.parametrize("overlay, key", [
+    ("report:\n  benchmark_subset: nosuch\n", "report.benchmark_subset"),
+    ("report:\n  scene_figure_variant: nosuch\n", "report.scene_figure_variant"),
+    ("stats:\n  references: [cv]\n", "stats.references"),
+    ("ablations:\n  big: {cells_forward: 300, cells_side: 150}\n", "ablations.big: the lattice"),
+])
+def test_a_broken_cross_reference_stops_the_dry_run_naming_its_key(workdir, overlay, key):
+    bad = workdir / "broken_reference.yaml"
+    bad.write_text(overlay)
+    done = snakemake(workdir, "-n", "--configfile", "config/quick.yaml", str(bad), timeout=120)
+    assert done.returncode != 0
+    assert key in done.stdout + done.stderr
+    assert "Job stats" not in done.stdout + done.stderr  # refused before any job was planned
+
+
+def test_snakemake_lint_finds_nothing(workdir):
+    done = snakemake(workdir, "--lint", timeout=120)
+    out = done.stdout + done.stderr
+    assert done.returncode == 0 and "Lints for" not in out, out[-3000:]
+    assert "your workflow is in a good condition" in out
+
+
 def test_default_study_leaves_out_only_the_void_ablation_on_eth_ucy():
     jobs = expected_grid(load_config())["model"]
     eth_variants = {v for d, _, _, v in jobs if d == "eth_ucy"}
@@ -281,8 +304,11 @@ def test_quick_study_writes_the_html_report(quick_study):
     assert html.lstrip().lower().startswith("<!doctype html")
     assert "data:image/png;base64," in html  # figures embedded: one self-contained file
     assert ">Forecasts over the scene</h2>" in html and "reference frame" in html  # the scene figures, drawn
-    for variant in load_config("config/quick.yaml")["ablations"]:
-        assert variant in html or variant.replace("_", " ") in html.lower(), variant
+    # One results section per variant that ran (the page also embeds the config, so a bare
+    # name in the HTML would prove nothing).
+    sections = re.findall(r'id="variant-([A-Za-z0-9_]+)"', html)
+    ran = Study.from_config(load_config("config/quick.yaml")).run_variants
+    assert sorted(sections) == sorted(ran) and len(ran) == 7 and sections[0] == "original", sections
 
 
 @pytest.mark.e2e
@@ -308,6 +334,34 @@ def test_rerun_does_nothing_and_a_new_ablation_adds_only_its_jobs(quick_study):
     # One job per cell for the new entry, none for the baselines or models already run.
     assert planned == {"baseline": sorted((c.dataset, c.split, c.subset, "cvm_s_10", str(c.seed)) for c in cells),
                        "aggregate": [()], "report": [()], "all": [()]}
+
+
+@pytest.mark.e2e
+def test_a_truncated_draw_stops_the_run_before_any_job_and_a_failed_report_keeps_the_last_page(quick_study, tmp_path,
+                                                                                               study_env):
+    wd = tmp_path / "copy"
+    shutil.copytree(quick_study.workdir, wd, symlinks=True)  # copy2: the mtimes stay, so nothing is out of date
+    outputs = {p: p.stat().st_mtime_ns for p in (wd / "results").rglob("*") if p.is_file()}
+    draw = wd / "resources/draws/eth_ucy/zara1/tiny/seed0.npz"
+    data = draw.read_bytes()
+    draw.write_bytes(data[: len(data) // 2])
+    done = snakemake(wd, "--cores", "1", "--configfile", "config/quick.yaml", env=study_env, timeout=120)
+    out = done.stdout + done.stderr
+    assert done.returncode != 0
+    assert "resources/draws/eth_ucy/zara1/tiny/seed0.npz: not a readable .npz file" in out and "delete it" in out
+    assert {p: p.stat().st_mtime_ns for p in outputs if p.is_file()} == outputs  # no result deleted or rewritten
+    draw.unlink()  # as advised: the finished results stay, the draw is rebuilt when a job needs it
+    again = snakemake(wd, "-n", "--configfile", "config/quick.yaml", env=study_env, timeout=120)
+    assert again.returncode == 0 and "Nothing to be done" in again.stdout + again.stderr, again.stderr[-3000:]
+
+    # A report job that fails (here: an emptied summary.csv) restores the previous page.
+    page = (wd / "results/report.html").read_bytes()
+    summary = wd / "results/tables/summary.csv"
+    summary.write_text(summary.read_text().splitlines()[0] + "\n")
+    failed = snakemake(wd, "--cores", "1", "--configfile", "config/quick.yaml", "--allowed-rules", "report",
+                       env=study_env, timeout=300)
+    assert failed.returncode != 0 and "summary.csv: empty" in failed.stdout + failed.stderr
+    assert (wd / "results/report.html").read_bytes() == page
 
 
 @pytest.mark.e2e

@@ -10,7 +10,15 @@ Subcommands are registered in ``build_parser`` (argparse sub-parsers), each with
 
 It fetches (mirror or public URL, checksum-verified) into ``--data-dir``, loads
 the split (cached under ``--cache-dir``), and prints the summary; with ``--json``
-the last line is one JSON object with ``n_windows, ade, fde, nl_ade, nl_fraction``.
+the last line is one JSON object with ``n_windows, ade, fde, nl_ade, nl_fraction``, and for a
+sampled baseline (``cv_sampled``: fitted on the split's training windows, with the study's
+sampler) also its best-of-K ``ade_best20, fde_best20``.
+
+``fetch``: make a dataset's files present and verified under ``--data-dir``, copying or
+downloading again only those missing or whose checksum differs (the recovery for a changed
+file under ``data/``: the study's checksum file stays as it is, so no finished job reruns)::
+
+    python -m medirl fetch --dataset eth_ucy --data-mirror ../shared/data
 
 ``forecast``: re-forecast a kept model (config ``keep_models``) on a windows file::
 
@@ -45,8 +53,11 @@ import yaml
 
 from .data import DataFetchError, fetch_dataset, load_datasets, load_split, resolve_mirror
 from .data.splits import load_part
-from .metrics import per_window_errors, summarise
+from .metrics import SAMPLED_COLUMNS, forecast_errors, summarise
+from .scoring import baseline_forecast
+from .settings import BEST_OF_K
 from .study import ANCHOR, BASELINES
+from .variant import resolve_variant
 
 DEFAULT_CONFIGS = ("config/config.yaml", "config/datasets.yaml")
 
@@ -68,34 +79,65 @@ def _read_config(path: str | None) -> tuple[dict, str]:
                      "pass --config")
 
 
-def cmd_baseline(args: argparse.Namespace) -> int:
+def _dataset(args: argparse.Namespace):
+    """The config and the entry of ``--dataset`` (an unknown name is an error naming the config file)."""
     cfg, cfg_path = _read_config(args.config)
     datasets = load_datasets(cfg["datasets"])
     if args.dataset not in datasets:
         raise SystemExit(f"error: dataset {args.dataset!r} not in {cfg_path} (have {sorted(datasets)})")
-    ds = datasets[args.dataset]
+    return cfg, datasets[args.dataset]
+
+
+def cmd_fetch(args: argparse.Namespace) -> int:
+    cfg, ds = _dataset(args)
+    mirror = resolve_mirror(args.data_mirror if args.data_mirror is not None else cfg.get("data_mirror"))
+    checksums = fetch_dataset(ds, args.data_dir, mirror=mirror)
+    print(f"{ds.name}: {len(checksums)} file(s) present and verified under {args.data_dir}")
+    return 0
+
+
+def cmd_baseline(args: argparse.Namespace) -> int:
+    cfg, ds = _dataset(args)
     if args.split not in ds.splits:
         raise SystemExit(f"error: split {args.split!r} not defined for {args.dataset} (have {sorted(ds.splits)})")
     log = (lambda m: print(m, file=sys.stderr)) if args.json else print
     mirror = resolve_mirror(args.data_mirror if args.data_mirror is not None else cfg.get("data_mirror"))
     fetch_dataset(ds, args.data_dir, mirror=mirror, log=log)
-    if args.no_cache:  # only the test files are needed, so read only those
-        test = load_part(ds, args.split, "test", args.data_dir, log=log)
+    baseline = BASELINES[args.method]
+    sampled = baseline.kind_spec.draws is not None
+    roles = ("train", "test") if sampled else ("test",)  # a sampled baseline is fitted on train
+    if args.no_cache:  # only the files of those parts are needed, so read only those
+        parts = {role: load_part(ds, args.split, role, args.data_dir, log=log) for role in roles}
     else:  # the whole split, cached for the workflow's later jobs
-        test = load_split(ds, args.split, args.data_dir, cache_dir=args.cache_dir, log=log).test
-    pred = BASELINES[args.method].kind_spec.forecast(test.obs, horizon=test.fut.shape[1])
-    summary = summarise(per_window_errors(pred, test.fut, window_id=test.window_id))
-    result = {"dataset": args.dataset, "split": args.split, "method": args.method,
-              **{k: summary[k] for k in ("n_windows", "ade", "fde", "nl_ade", "nl_fraction")}}
+        split = load_split(ds, args.split, args.data_dir, cache_dir=args.cache_dir, log=log)
+        parts = {role: getattr(split, role) for role in roles}
+    test = parts["test"]
+    # The study's sampler (config/config.yaml base), as rule baseline runs it; fitted on train only.
+    forecast, fitted = baseline_forecast(baseline, parts.get("train"), test, _study_sampler().sampler, args.seed)
+    if sampled:
+        log(f"{args.method}: fitted on {len(parts['train'])} training windows: {fitted}")
+    keys = ("n_windows", "ade", "fde", "nl_ade", "nl_fraction") + (SAMPLED_COLUMNS if sampled else ())
+    summary = summarise(forecast_errors(forecast, test))
+    result = {"dataset": args.dataset, "split": args.split, "method": args.method, **{k: summary[k] for k in keys}}
     result = {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in result.items()}
     if args.json:
         print(json.dumps(result))
     else:
+        best = (f", best-of-{BEST_OF_K} ADE {result['ade_best20']:.3f} m, FDE {result['fde_best20']:.3f} m"
+                if sampled else "")
         print(f"{args.dataset}/{args.split} {args.method}: {result['n_windows']} test windows, "
               f"ADE {result['ade']:.3f} m, FDE {result['fde']:.3f} m, "
               f"NL-ADE {result['nl_ade'] if result['nl_ade'] is None else format(result['nl_ade'], '.3f')} m "
-              f"({100 * result['nl_fraction']:.1f} % non-linear)")
+              f"({100 * result['nl_fraction']:.1f} % non-linear){best}")
     return 0
+
+
+def _study_sampler():
+    """The best-of-K sampler of the study (``n_samples``, ``draws``, ``reduction`` of config/config.yaml's
+    ``base``; the code defaults where that file is absent), which rule baseline also uses."""
+    path = Path(DEFAULT_CONFIGS[0])
+    base = ((yaml.safe_load(path.read_text()) or {}).get("base") or {}) if path.is_file() else {}
+    return resolve_variant(base, {}, where=f"{path}:base").predict
 
 
 def cmd_forecast(args: argparse.Namespace) -> int:
@@ -105,15 +147,14 @@ def cmd_forecast(args: argparse.Namespace) -> int:
     from .metrics import forecast_errors
     from .predict import forecast
     from .runtime import RuntimeConfig
-    from .train import load_checkpoint
+    from .train import load_checkpoint, read_metadata
 
     metadata_path = args.metadata or str(Path(args.model).with_name("model.json"))
     for path in (args.model, metadata_path, args.windows):
         if not Path(path).is_file():
             raise SystemExit(f"error: {path}: no such file")
     windows = getattr(SplitData.load(args.windows), args.part)
-    with open(metadata_path) as fh:
-        seed = args.seed if args.seed is not None else int(json.load(fh)["seed"])
+    seed = args.seed if args.seed is not None else int(read_metadata(metadata_path)["seed"])
     device = RuntimeConfig(device=args.device).setup(threads=args.threads, seed=seed, where="--device")
     net, variant, metadata = load_checkpoint(args.model, metadata_path, device)
     scene_maps = None
@@ -179,7 +220,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--cache-dir", default="resources/windows", help="window cache folder")
     p.add_argument("--no-cache", action="store_true", help="do not read or write the window cache")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object on the last line")
+    p.add_argument("--seed", type=int, default=0, help="seed of a sampled baseline's draws (default: 0)")
     p.set_defaults(func=cmd_baseline)
+
+    p = sub.add_parser("fetch", help="make a dataset's files present and verified (re-fetch only those that differ)")
+    p.add_argument("--dataset", required=True, help="dataset entry name, e.g. eth_ucy, thor_magni")
+    p.add_argument("--config", default=None,
+                   help=f"YAML with a 'datasets:' mapping (default: first of {', '.join(DEFAULT_CONFIGS)})")
+    p.add_argument("--data-dir", default="data", help="where dataset files are kept (default: data, as config data_dir)")
+    p.add_argument("--data-mirror", default=None,
+                   help="local mirror folder to copy from (default: config data_mirror, else $MEDIRL_DATA_MIRROR)")
+    p.set_defaults(func=cmd_fetch)
 
     p = sub.add_parser("forecast", help="re-forecast a kept model (model.pt + model.json) on a windows file")
     p.add_argument("--model", required=True, help="the state dict, results/train/<run>/model.pt")

@@ -5,8 +5,11 @@ that the dataset does not define or an ablation with an unknown setting is an
 error naming its config key before any job starts.
 """
 
+import os
 import re
 
+from medirl.fileio import REBUILD_ADVICE, npz_problem
+from medirl.footprint import MODEL_JOB_MEM_MB
 from medirl.study import Cell, ModelJob, RunKey, Study
 
 STUDY = Study.from_config(config)
@@ -44,6 +47,24 @@ wildcard_constraints:
     seed=r"\d+",
 
 
+#: One split's cached windows: rule prepare_windows writes it, rule draw reads it.
+WINDOWS_NPZ = "resources/windows/{dataset}/{split}.npz"
+
+
+def check_window_files():
+    """Refuse to start when a window file of the study exists but is truncated or damaged
+    (medirl.fileio.npz_problem reads only its zip directory): rerunning the jobs that read it
+    would delete their good outputs and then fail, and with its mtime kept it would be reused."""
+    paths = [WINDOWS_NPZ.format(dataset=d, split=s) for d, s in STUDY.splits] + [c.draw_npz() for c in STUDY.cells()]
+    damaged = [(p, problem) for p in paths if os.path.isfile(p) and (problem := npz_problem(p))]
+    if damaged:
+        listed = "\n".join(f"  {p}: {problem}" for p, problem in damaged)
+        raise ValueError(f"damaged window files (nothing was run):\n{listed}\nFor each, {REBUILD_ADVICE}.")
+
+
+check_window_files()
+
+
 def subset_sizes(wildcards):
     """The ``{subset}``'s sizes (config ``subsets``), a job's ``params.subset``."""
     return STUDY.subsets[wildcards.subset]
@@ -78,3 +99,22 @@ def upstream_benchmarks():
     out += [run.benchmark("baseline") for run in STUDY.baseline_runs()]
     out += [job.benchmark("model") for job in STUDY.model_jobs()]
     return out + [rules.aggregate.benchmark]
+
+
+def scene_figure_run():
+    """The kept run the scene figures draw, or None: the configured variant on the configured
+    split, in the first subset (config order) and lowest seed that keep its checkpoint."""
+    report_cfg = config["report"]
+    split = report_cfg.get("scene_figure_split")
+    variant = report_cfg.get("scene_figure_variant") or STUDY.reference
+    order = list(STUDY.subsets)
+    runs = [r for r in STUDY.kept_runs() if r.split == split and r.method == variant]
+    return min(runs, key=lambda r: (order.index(r.subset), r.seed, r.dataset), default=None)
+
+
+SCENE_RUN = scene_figure_run()
+
+
+def scene_figures():
+    """The scene figures' PNGs (rule report embeds them); none without a kept run to draw."""
+    return list(rules.scene_figures.output) if SCENE_RUN is not None else []

@@ -149,7 +149,7 @@ properties:
     default: {}
     properties:
       headline_subset:
-        description: Subset drawn in the figures (null = full when run, else the first subset).
+        description: Subset drawn in the figures (null = the subset with the most test windows; ties, config order).
         type: [string, "null"]
       benchmark_subset: {type: string, description: Subset of the ETH/UCY benchmark table.}
       benchmark_dataset: {type: string, description: Dataset name of the ETH/UCY benchmark.}
@@ -165,9 +165,9 @@ properties:
       scene_figure_windows: {type: integer, minimum: 1, maximum: 12, description: Test windows drawn over the scene.}
 $defs:
   name:
-    description: A name used in file paths and wildcards.
+    description: A name used in file paths and wildcards (medirl.study.NAME_PATTERN, at most 64 characters).
     type: string
-    pattern: "^[A-Za-z0-9][A-Za-z0-9_]*$"
+    pattern: "^[A-Za-z0-9][A-Za-z0-9_]{0,63}$"
   subset:
     oneOf:
       - description: A built-in subset of medirl.data.subsets (seed_scale = 100/40/40, full = all).
@@ -247,7 +247,7 @@ $defs:
       mirror: {type: boolean, description: "Also train on the left-right mirror images of the training windows (agent frame; features and demonstrations flipped together)."}
       n_samples: {type: integer, minimum: 1, description: Sampled forecasts for best-of-K metrics.}
       timing: {enum: [expected_moves, observed_speed, expected, expected_arc, median], description: Timing of the deterministic forecast.}
-      oversample: {type: integer, minimum: 1, description: Draws per window before the reduction to n_samples.}
+      oversample: {type: integer, minimum: 1, description: "Draws per window before the reduction to n_samples; at least n_samples (checked when the grid is built)."}
       reduction: {enum: [none, kmeans, farthest], description: How the draws become the n_samples forecasts.}
       kde_samples: {type: integer, minimum: 3, description: "Draws per window of the KDE-NLL (not reduced; medirl.kde)."}
       temperature: {type: number, exclusiveMinimum: 0, description: "Policy temperature of the deterministic forecast (pi ∝ exp(Q / tau); 1 = the MaxEnt policy; forecast only)."}
