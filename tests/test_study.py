@@ -116,19 +116,19 @@ def test_quick_study_grid():
     assert kept_variants == [REFERENCE, "extended"]
     assert study.kept_runs() == [RunKey(d, s, "tiny", v, 0) for d, s in (("thor_magni", "scenario5"), ("eth_ucy", "zara1"))
                                  for v in (REFERENCE, "extended")]
-    # Every baseline once in each of the 4 cells, before the 15 model runs.
-    cells = [("thor_magni", "scenario5", "tiny"), ("thor_magni", "scenario5", "tiny_all"), ("eth_ucy", "zara1", "tiny"),
-             ("eth_ucy", "zara1", "tiny_all")]
+    # Every baseline once in each of the 6 cells, before the 17 model runs.
+    cells = [(d, s, sub) for d, s in (("thor_magni", "scenario5"), ("eth_ucy", "zara1"))
+             for sub in ("tiny", "tiny_all", "tiny_val")]
     assert study.baseline_runs() == [RunKey(*c, b, 0) for c in cells for b in BASELINES]
-    assert len(runs) == 15 and study.runs()[:4 * len(BASELINES)] == study.baseline_runs()
-    assert study.runs()[4 * len(BASELINES):] == runs
+    assert len(runs) == 17 and study.runs()[:6 * len(BASELINES)] == study.baseline_runs()
+    assert study.runs()[6 * len(BASELINES):] == runs
     assert study.run_variants == ["original", "no_hidden_layer", "no_state_dim", "no_discount", "leaky_relu", "mse_loss",
                                   "extended"]
     # A variant's settings: the quick base, its own override, nothing of another ablation.
     assert study.settings["no_discount"] == {
         "state_dims": ["x", "y", "z"], "hidden_sizes": [64, 32], "activation": "relu", "loss": "maxent",
         "learning_rate": 0.001, "batch_size": 8, "epochs": 2, "patience": 1, "n_samples": 20, "oversample": 40,
-        "reduction": "kmeans", "gamma": 1.0}
+        "reduction": "kmeans", "kde_samples": 2000, "gamma": 1.0}
     assert study.method_order == variant_order(config["ablations"]) + list(BASELINES)
     assert study.method_order[0] == REFERENCE
     assert study.references == list(REFERENCES) == [REFERENCE, ANCHOR]

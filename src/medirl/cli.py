@@ -104,7 +104,7 @@ def cmd_baseline(args: argparse.Namespace) -> int:
     mirror = resolve_mirror(args.data_mirror if args.data_mirror is not None else cfg.get("data_mirror"))
     fetch_dataset(ds, args.data_dir, mirror=mirror, log=log)
     baseline = BASELINES[args.method]
-    sampled = baseline.kind_spec.draws is not None
+    sampled = baseline.sampled
     roles = ("train", "test") if sampled else ("test",)  # a sampled baseline is fitted on train
     if args.no_cache:  # only the files of those parts are needed, so read only those
         parts = {role: load_part(ds, args.split, role, args.data_dir, log=log) for role in roles}
@@ -207,11 +207,11 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m medirl", description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
 
-    p = sub.add_parser("baseline", help="score a baseline (cv, linear) on a split's full test set")
+    p = sub.add_parser("baseline", help="score a baseline (cv, linear, cv_sampled, cvm_s) on a split's full test set")
     p.add_argument("--dataset", required=True, help="dataset entry name, e.g. eth_ucy, thor_magni")
     p.add_argument("--split", required=True, help="split name, e.g. eth, hotel, univ, zara1, zara2, scenario5")
-    p.add_argument("--method", choices=sorted(n for n, b in BASELINES.items() if not b.sampled), default=ANCHOR,
-                   help="deterministic baseline forecaster")
+    p.add_argument("--method", choices=sorted(BASELINES), default=ANCHOR,
+                   help="baseline forecaster (a stochastic one also reports its best-of-K and KDE-NLL)")
     p.add_argument("--config", default=None,
                    help=f"YAML with a 'datasets:' mapping (default: first of {', '.join(DEFAULT_CONFIGS)})")
     p.add_argument("--data-dir", default="data", help="where dataset files are kept (default: data)")
