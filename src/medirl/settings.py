@@ -177,8 +177,8 @@ class TrainConfig:
     runs outside a study config. Either is far from the replication's assumed 0.01: with
     gamma = 0.01 the soft policy is ``softmax(0.01 * V_{t+1})``, nearly myopic and nearly
     uniform unless rewards grow to hundreds, i.e. no longer MaxEnt planning over the
-    12-step horizon, while a gamma below 1 leaves the ablation a real change (the exact
-    path likelihood, gamma = 1, gave the lower ADE on zara1 than 0.9)."""
+    12-step horizon, while a gamma below 1 leaves the ablation a real change (gamma = 1 is
+    the exact path likelihood, which ``extended`` uses)."""
     learning_rate: float = 0.001
     """Adam step size (paper: 0.001)."""
     weight_decay: float = 0.0
