@@ -62,7 +62,7 @@ SUBMITTED_RULES = ("prepare_windows", "draw", "baseline", "model", "aggregate")
 _RULE_LINE = re.compile(r"^\s*(?:local)?rule (\w+):", re.MULTILINE)
 
 #: Wall-clock limit of one study run; far above the measured time (docs/slurm.md).
-RUN_TIMEOUT_S = 600
+RUN_TIMEOUT_S = 1200
 
 
 @pytest.fixture(scope="session")

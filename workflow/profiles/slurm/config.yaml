@@ -37,15 +37,12 @@ rerun-incomplete: true
 keep-going: true
 show-failed-logs: true
 
-# One SLURM job per cell for its windows' draw and the baselines scored on them
-# (one queue wait, one Snakemake start-up on the node); a model job already
-# trains and forecasts every seed of one variant in one cell (rule model). Such a group job asks for the
-# largest threads and mem_mb of its members (they run one after the other). Do
-# not pack several runs into one job (--group-components): their CPUs add up,
-# and a job asking for more CPUs than a node has pends forever.
-groups:
-  - draw=cell_data
-  - baseline=cell_data
+# No `groups`: each baseline of a cell is its own job (rule baseline, one per cell and
+# baseline), and the four of a cell can run in parallel, so a group job of a cell's draw and
+# baselines would ask for the sum of their CPUs and memory (4 CPUs, 4000 MB) and pend forever
+# on a 2-core node (reason PartitionConfig). A model job already trains and forecasts every
+# seed of one variant in one cell (rule model). Do not pack several jobs into one
+# (--group-components) for the same reason: their CPUs add up.
 
 # Resources every job gets unless its rule or set-resources below says otherwise.
 default-resources:
