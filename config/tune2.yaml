@@ -32,7 +32,9 @@ subsets:
 
 subset_variants:
   benchmark: null
-  tune_4000: [extended]
+  tune: [original, extended, ext_mirror, ext_cv_prior_05, ext_cv_prior_2, ext_temp_07, ext_stemp_13]
+  # pass 1: extended only; pass 2 adds the sampler temperatures at the chosen training size
+  tune_4000: [extended, ext_stemp_15, ext_stemp_20]
 subset_seeds:
   benchmark: null
 seeds: [0]
@@ -70,6 +72,10 @@ ablations:
   ext_cv_prior_2: {<<: *extended, cv_prior: 2.0}         # ... initial weight 2
   ext_temp_07: {<<: *extended, temperature: 0.7}         # sharper policy for the deterministic forecast
   ext_stemp_13: {<<: *extended, sample_temperature: 1.3} # wider policy for the sampled forecasts
+  # Pass 2 (added after pass 1): pass 1 chose 4000 training windows (-0.009 m) and tied
+  # everything else; the sampler's temperature is tried further at the chosen size.
+  ext_stemp_15: {<<: *extended, sample_temperature: 1.5}
+  ext_stemp_20: {<<: *extended, sample_temperature: 2.0}
 
 stats:
   references: [original, cv, extended]
