@@ -1,16 +1,22 @@
-# The ablation study at benchmark scale: EVERY ablation entry of config/config.yaml (the
-# paper's five, original and this project's extended) beside the baselines (cv, linear,
-# cv_sampled), trained on 2000 windows per split, scored on EVERY test window of the five
-# ETH/UCY splits and of THOR-MAGNI, 3 seeds.  The report judges the replication's
-# hypotheses here (headline subset benchmark), where the effects can be measured.
+# Two studies at benchmark scale, scored on EVERY test window of the five ETH/UCY splits
+# and of THOR-MAGNI, 3 seeds, beside the baselines (cv, linear, cv_sampled, cvm_s).
 # Deep-merged over config/config.yaml:
 #   snakemake --cores 2 --configfile config/benchmark.yaml
-# (README, "Benchmark": its wall time on 2 cores and its table.)
+# (README, "Benchmark": the wall time on 2 cores and the tables.)
+#
+# - subset `benchmark` (config.yaml's: 4000 training windows, chosen on validation by
+#   config/tune2.yaml): original and extended, the benchmark table.
+# - subset `ablation`: the paper's ablation study at scale, EVERY ablation entry of
+#   config/config.yaml (the paper's five, original and extended) on 2000 training windows
+#   (the size of the first benchmark run; at 4000 it would take twice as long). The report
+#   judges the replication's hypotheses here (headline subset), where effects can be measured.
+#   Only the benchmark table's part:
+#     snakemake --cores 2 --configfile config/benchmark.yaml config/benchmark_table_only.yaml
 subsets:
   seed_scale: null
-subset_variants:
-  benchmark: null        # config.yaml runs only original and extended on the benchmark
+  ablation: {train: 2000, val: 500, test: null}
 subset_seeds:
   benchmark: [0, 1, 2]   # config.yaml runs the benchmark on seed 0 only
 report:
-  headline_subset: benchmark   # the only subset here (config.yaml's headline is seed_scale)
+  headline_subset: ablation   # config.yaml's headline is seed_scale, not run here
+  benchmark_subset: benchmark

@@ -27,7 +27,9 @@ subsets:
   # two epochs) and EVERY test window, as the published ETH/UCY numbers are scored
   # (181, 1053, 24334, 2253, 5833 windows); only the benchmark table's variants run
   # on it (subset_variants), so the 24k univ windows are forecast twice per seed.
-  benchmark: {train: 2000, val: 500, test: null}
+  # 4000 training windows: chosen on validation windows (config/tune2.yaml, README "How
+  # extended's settings were chosen", round 2).
+  benchmark: {train: 4000, val: 500, test: null}
 
 # Subset -> the variants run on it (a subset not listed runs every variant; the
 # baselines run in every cell).  The ablation grid is the seed_scale subset.
