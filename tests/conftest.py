@@ -30,6 +30,12 @@ WORKFLOW_ENTRIES = ("Snakefile", "config", "workflow", "envs", "report")
 QUICK_TIMEOUT_S = 900
 
 
+#: Every shipped study: the overlays of config/ as the README runs them (over config.yaml).
+SHIPPED_OVERLAYS = [(), ("config/quick.yaml",), ("config/full.yaml",), ("config/benchmark.yaml",),
+                    ("config/benchmark.yaml", "config/benchmark_table_only.yaml"), ("config/tune.yaml",),
+                    ("config/tune2.yaml",)]
+
+
 def load_config(*overlays: str) -> dict:
     """The config Snakemake builds: datasets.yaml, config.yaml, then each overlay,
     deep-merged by Snakemake's own ``update_config``; null entries of the removable sections dropped

@@ -11,7 +11,7 @@ import pytest
 
 import yaml
 
-from conftest import REPO, load_config
+from conftest import REPO, SHIPPED_OVERLAYS, load_config
 from medirl.footprint import model_job_mb
 from medirl.study import (ANCHOR, BASELINES, NAME_PATTERN, REFERENCE, REFERENCES, RUN_FIELDS, Cell, ModelJob, RunKey,
                           Study, variant_order)
@@ -192,7 +192,7 @@ def test_a_64_character_name_and_the_shipped_configs_pass_the_startup_checks():
     config = copy.deepcopy(load_config("config/quick.yaml"))
     config["ablations"]["b" * 64] = {}
     assert "b" * 64 in Study.from_config(config).variants
-    for overlays in [(), ("config/quick.yaml",), ("config/full.yaml",), ("config/benchmark.yaml",)]:
+    for overlays in SHIPPED_OVERLAYS:
         Study.from_config(load_config(*overlays))
 
 

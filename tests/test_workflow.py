@@ -25,7 +25,7 @@ import pytest
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
-from conftest import REPO, copy_workflow, load_config, snakemake
+from conftest import REPO, SHIPPED_OVERLAYS, copy_workflow, load_config, snakemake
 from medirl.data.windows import SplitData
 from medirl.study import BASELINES, Cell, Study
 
@@ -92,7 +92,7 @@ def workdir(tmp_path_factory) -> Path:
 # ----------------------------------------------------------------- config schema
 
 
-@pytest.mark.parametrize("overlays", [(), ("config/quick.yaml",), ("config/full.yaml",)])
+@pytest.mark.parametrize("overlays", SHIPPED_OVERLAYS)
 def test_shipped_configs_satisfy_the_schema(overlays):
     validate(load_config(*overlays), str(SCHEMA))
 
@@ -143,9 +143,10 @@ def test_workflow_rejects_a_typo_before_running_anything(workdir):
 # ------------------------------------------------------------------ study grid
 
 
-@pytest.mark.parametrize("overlays", [(), ("config/quick.yaml",), ("config/full.yaml",)])
+@pytest.mark.parametrize("overlays", SHIPPED_OVERLAYS)
 def test_dry_run_schedules_exactly_the_grid(workdir, overlays):
-    args = [a for o in overlays for a in ("--configfile", o)]
+    # One --configfile with every overlay: a repeated flag keeps only its last value.
+    args = ["--configfile", *overlays] if overlays else []
     done = snakemake(workdir, "-n", *args, timeout=120)
     assert done.returncode == 0, done.stderr[-3000:]
     assert planned_jobs(done.stdout + done.stderr) == expected_grid(load_config(*overlays))
