@@ -12,9 +12,10 @@ import pytest
 import yaml
 
 from conftest import REPO, load_config
+from medirl.data.subsets import SubsetConfig
 from medirl.footprint import model_job_mb
 from medirl.study import (ANCHOR, BASELINES, NAME_PATTERN, REFERENCE, REFERENCES, RUN_FIELDS, Cell, ModelJob, RunKey,
-                          Study, variant_order)
+                          StatsConfig, Study, variant_order)
 from medirl.variant import resolve_variant
 
 RUN = RunKey("eth_ucy", "zara1", "tiny", "no_discount", 3)
@@ -101,7 +102,8 @@ def test_quick_study_grid():
     assert study.cells() == [Cell("thor_magni", "scenario5", sub, 0) for sub in ("tiny", "tiny_all", "tiny_val")] + \
         [Cell("eth_ucy", "zara1", sub, 0) for sub in ("tiny", "tiny_all", "tiny_val")]
     # Without z, removing z is the original model itself: left out on eth_ucy only.
-    assert [(e["dataset"], e["variant"]) for e in study.not_applicable] == [("eth_ucy", "no_state_dim")]
+    assert list(study.not_applicable) == [("eth_ucy", "no_state_dim")]
+    assert "eth_ucy (no height z recorded)" in study.not_applicable[("eth_ucy", "no_state_dim")]
     runs = study.model_runs()
     # Every variant on tiny; subset_variants gives tiny_all and tiny_val the original only.
     assert dict(study.subset_variants) == {"tiny": tuple(config["ablations"]), "tiny_all": (REFERENCE,),
@@ -170,6 +172,9 @@ def test_variant_order_puts_the_reference_first():
     (lambda c: c.update(stats={"references": [ANCHOR]}), f"stats.references: must include ['{REFERENCE}']"),
     (lambda c: c.update(stats={"references": [REFERENCE, ANCHOR, "nosuch"]}),
      "stats.references: ['nosuch'] are not methods"),
+    # The statistics' and subsets' settings are parsed with the grid, not first by the job that reads them.
+    (lambda c: c.update(stats={"ci_level": 2}), "stats.ci_level: must lie in (0.5, 1)"),
+    (lambda c: c["subsets"].update(v={"train": 4, "test": 3, "score_on": "val"}), "subsets.v.test: a subset scored"),
     (lambda c: c["ablations"].update({"a" * 300: {}}), "ablations." + "a" * 40 + "...: a name must match"),
     (lambda c: c["ablations"].update({"a" * 65: {}}), "ablations." + "a" * 40 + "...: a name must match"),
     (lambda c: c["subsets"].update({"../up": {"train": 1, "val": 1, "test": 1}}), "subsets.../up: a name must match"),
@@ -267,6 +272,24 @@ def test_job_cost_counts_the_scored_windows_of_a_val_scored_subset():
     epochs = study.variants[REFERENCE].train.epochs
     assert cost["tiny_val"] == pytest.approx(per_window * (24 * epochs + 500))   # val windows are the scored ones
     assert cost["tiny"] == pytest.approx(per_window * (24 * epochs + 12))
+
+
+def test_job_cost_counts_the_windows_of_a_built_in_subset_named_in_the_config():
+    config = load_config("config/quick.yaml")
+    config["subsets"]["named"] = "seed_scale"  # the built-in's 100 training and 40 test windows
+    study = Study.from_config(config)
+    job = ModelJob("eth_ucy", "zara1", "named", REFERENCE)
+    lattice, epochs = study.variants[REFERENCE].lattice, study.variants[REFERENCE].train.epochs
+    assert study.job_cost(job) == pytest.approx(lattice.n_states * lattice.n_actions / 1e6 * (100 * epochs + 40))
+
+
+def test_the_study_keeps_its_subsets_statistics_and_overrides_parsed():
+    config = load_config("config/quick.yaml")
+    study = Study.from_config(config)
+    assert study.subset_configs["tiny"] == SubsetConfig(train=24, val=8, test=12, name="tiny")
+    assert study.subset_configs["tiny_all"].test is None and study.scores_on("tiny_val") == "val"
+    assert study.stats == StatsConfig(n_boot=200, n_perm=200)
+    assert study.overrides["no_discount"] == {"gamma": 1.0} and study.overrides[REFERENCE] == {}
 
 
 def test_baselines_come_from_the_config_and_each_job_sees_only_its_entry():

@@ -19,6 +19,9 @@ columns fixed in docs/DESIGN.md). Two tables are derived from them:
   methods compared with that reference, Cohen's d_z and the matched-pairs
   rank-biserial correlation.
 
+The settings (replicates, CI level, references) are :class:`medirl.study.StatsConfig`, config
+``stats``, which the :class:`~medirl.study.Study` holds parsed.
+
 Sign convention everywhere: a difference is ``method - reference`` in metres, so a
 negative difference means the method has the *lower* error.
 """
@@ -28,16 +31,14 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
 from scipy import stats as sps
 
-from medirl.configuration import check, parse_config
 from medirl.fileio import atomic_write
 from medirl.metrics import COLUMNS, SAMPLED_COLUMNS, summarise
-from medirl.study import REFERENCES, RUN_FIELDS, RunKey
+from medirl.study import RUN_FIELDS, RunKey, StatsConfig
 
 #: Columns of a per-window error file, in order (docs/DESIGN.md).
 EVAL_COLUMNS = tuple(COLUMNS)
@@ -57,32 +58,6 @@ SPLIT_METRICS = ("ade", "fde", "ade_best20", "fde_best20")
 # Rows of one bootstrap chunk times windows: bounds the (rows, windows) count matrix to
 # about 32 MB of float64 whatever the number of windows (univ has 24 334 per seed).
 _CHUNK_CELLS = 1 << 22
-
-
-@dataclass(frozen=True)
-class StatsConfig:
-    """Settings of the statistics (config key ``stats``)."""
-
-    n_boot: int = 2000
-    """Hierarchical bootstrap replicates per block (percentile CIs)."""
-    n_perm: int = 2000
-    """Sign-flip permutations per block for the permutation p-value check."""
-    ci_level: float = 0.95
-    """Coverage of every confidence interval."""
-    rng_seed: int = 20240613
-    """Seed of the bootstrap/permutation generator; each block derives its own stream from it."""
-    references: tuple[str, ...] = REFERENCES
-    """Methods every other method is compared with (paired); missing ones are skipped."""
-
-    def __post_init__(self) -> None:
-        check(self.n_boot >= 100, "n_boot", f"must be >= 100 for a percentile CI, got {self.n_boot}")
-        check(self.n_perm >= 0, "n_perm", f"must be >= 0, got {self.n_perm}")
-        check(0.5 < self.ci_level < 1.0, "ci_level", f"must lie in (0.5, 1), got {self.ci_level}")
-
-    @classmethod
-    def from_dict(cls, d: Mapping | None, where: str = "stats") -> "StatsConfig":
-        """Build from a config mapping; unknown keys or bad values raise ValueError naming ``where.key``."""
-        return parse_config(cls, d, where)
 
 
 # --------------------------------------------------------------------------- loading
@@ -179,7 +154,7 @@ def aggregate_metrics(per_window: pd.DataFrame, out_csv: str | os.PathLike | Non
     table = pd.DataFrame(rows, columns=list(KEYS) + list(METRIC_COLUMNS))
     table.insert(len(KEYS), SCORED_ON, _scored_on(table["subset"], scored_on))
     if out_csv is not None:
-        _write_csv(table, out_csv)
+        write_csv(table, out_csv)
     return table
 
 
@@ -211,7 +186,7 @@ def split_table(metrics: pd.DataFrame, out_csv: str | os.PathLike | None = None)
     ordered = ["n_seeds"] + [c for m in value_cols for c in (m, f"{m}_sd")]
     table = table[ordered].reset_index()
     if out_csv is not None:
-        _write_csv(table, out_csv)
+        write_csv(table, out_csv)
     return table
 
 
@@ -518,10 +493,11 @@ def summary_table(
     table = table.reset_index(drop=True)
     table.insert(len(BLOCK), SCORED_ON, _scored_on(table["subset"], scored_on))
     if out_csv is not None:
-        _write_csv(table, out_csv)
+        write_csv(table, out_csv)
     return table
 
 
-def _write_csv(table: pd.DataFrame, path: str | os.PathLike) -> None:
-    """Atomic CSV write so an interrupted job never leaves a half table."""
+def write_csv(table: pd.DataFrame, path: str | os.PathLike) -> None:
+    """Write ``table`` as the study's tables are written (6 significant digits), atomically so that an
+    interrupted job never leaves a half table; the report writes its derived tables with it too."""
     atomic_write(path, lambda tmp: table.to_csv(tmp, index=False, float_format="%.6g"))

@@ -56,6 +56,7 @@ from types import MappingProxyType
 from typing import Any
 
 from medirl.baselines import BaselineSpec
+from medirl.configuration import check, parse_config
 from medirl.data.config import DatasetConfig, load_datasets
 from medirl.data.subsets import SubsetConfig
 from medirl.footprint import MODEL_JOB_MEM_MB, model_job_mb
@@ -65,7 +66,7 @@ from medirl.variant import Variant, not_applicable_reason, resolve_variant
 
 __all__ = ["REFERENCE", "ANCHOR", "REMOVABLE_SECTIONS", "drop_removed_entries", "BASELINES",
            "BASELINE_LABELS", "REFERENCES", "RUN_PATH", "CELL_PATH", "MODEL_JOB_PATH", "RUN_FIELDS", "Cell", "RunKey",
-           "ModelJob", "KeepModels", "Study", "variant_order"]
+           "ModelJob", "KeepModels", "StatsConfig", "Study", "variant_order"]
 
 REFERENCE = "original"
 """The variant every ablation is compared with (the paper's network and objective)."""
@@ -95,6 +96,36 @@ BASELINE_LABELS: Mapping[str, str] = MappingProxyType({name: baseline_label(name
 
 REFERENCES: tuple[str, ...] = (REFERENCE, ANCHOR)
 """Methods every other method is compared with, paired (default of ``StatsConfig.references``)."""
+
+
+@dataclass(frozen=True)
+class StatsConfig:
+    """Settings of the statistics (config key ``stats``; :mod:`medirl.stats` computes with them).
+
+    Defined here, below :mod:`medirl.stats`, so that :class:`Study` holds it parsed: the
+    aggregate job and the report read the same settings (the report labels the CIs with
+    :attr:`ci_level`)."""
+
+    n_boot: int = 2000
+    """Hierarchical bootstrap replicates per block (percentile CIs)."""
+    n_perm: int = 2000
+    """Sign-flip permutations per block for the permutation p-value check."""
+    ci_level: float = 0.95
+    """Coverage of every confidence interval."""
+    rng_seed: int = 20240613
+    """Seed of the bootstrap/permutation generator; each block derives its own stream from it."""
+    references: tuple[str, ...] = REFERENCES
+    """Methods every other method is compared with (paired); missing ones are skipped."""
+
+    def __post_init__(self) -> None:
+        check(self.n_boot >= 100, "n_boot", f"must be >= 100 for a percentile CI, got {self.n_boot}")
+        check(self.n_perm >= 0, "n_perm", f"must be >= 0, got {self.n_perm}")
+        check(0.5 < self.ci_level < 1.0, "ci_level", f"must lie in (0.5, 1), got {self.ci_level}")
+
+    @classmethod
+    def from_dict(cls, d: Mapping | None, where: str = "stats") -> "StatsConfig":
+        """Build from a config mapping; unknown keys or bad values raise ValueError naming ``where.key``."""
+        return parse_config(cls, d, where)
 
 
 @dataclass(frozen=True)
@@ -157,10 +188,10 @@ def drop_removed_entries(config: dict) -> dict:
     return config
 
 
-def variant_order(names: Iterable[str]) -> list[str]:
-    """Variant names in config order with :data:`REFERENCE` first (when present)."""
+def variant_order(names: Iterable[str], reference: str = REFERENCE) -> list[str]:
+    """Variant names in config order with ``reference`` first (when present)."""
     names = list(names)
-    return ([REFERENCE] if REFERENCE in names else []) + [n for n in names if n != REFERENCE]
+    return ([reference] if reference in names else []) + [n for n in names if n != reference]
 
 
 @dataclass(frozen=True)
@@ -176,21 +207,25 @@ class Study:
     """Dataset name -> its entry (every dataset defined, whether the study uses it or not)."""
     splits: tuple[tuple[str, str], ...]
     """(dataset, split) pairs the study runs, in config order."""
-    subsets: Mapping[str, Mapping[str, Any]]
-    """Subset name -> its sizes ``{train, val, test}`` (config key ``subsets``), in config order."""
+    subsets: Mapping[str, Any]
+    """Subset name -> its entry as the config writes it (config key ``subsets``: sizes ``{train, val, test}``,
+    a built-in name, or null), in config order; the draw jobs' params (:attr:`subset_configs` parsed)."""
     seeds: tuple[int, ...]
     """Run seeds."""
     variants: Mapping[str, Variant]
     """Variant name -> resolved variant (``base`` + its ``ablations`` entry), in config order."""
-    settings: Mapping[str, Mapping[str, Any]]
-    """Variant name -> its flat settings (``base`` merged with its overrides), as the train job gets them."""
+    base: Mapping[str, Any]
+    """The flat settings every variant starts from (config ``base``)."""
+    overrides: Mapping[str, Mapping[str, Any]]
+    """Variant name -> the settings it changes in :attr:`base` (config ``ablations.<name>``), in config order."""
     subset_variants: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
     """Subset name -> the variants run on it (config ``subset_variants``; every variant where not given)."""
     subset_seeds: Mapping[str, tuple[int, ...]] = field(default_factory=dict)
     """Subset name -> the seeds its cells run (config ``subset_seeds``; :attr:`seeds` where not given)."""
-    scored_on: Mapping[str, str] = field(default_factory=dict)
-    """Subset name -> the windows its methods are scored on, ``test`` or ``val`` (config
-    ``subsets.<name>.score_on``; ``test`` where not given)."""
+    subset_configs: Mapping[str, SubsetConfig] = field(default_factory=dict)
+    """Subset name -> its parsed entry (window counts per part and the windows it is scored on), in config order."""
+    stats: StatsConfig = StatsConfig()
+    """Settings of the statistics (config ``stats``)."""
     keep_models: KeepModels = KeepModels(enabled=False)
     """Which model runs keep their checkpoint (config ``keep_models``)."""
     baselines: Mapping[str, BaselineSpec] = field(default_factory=lambda: BASELINES)
@@ -220,9 +255,6 @@ class Study:
                 raise ValueError(f"ablations.{name}: the name is taken by a baseline method ({list(baselines)})")
         base = config["base"]
         subsets = dict(config["subsets"])
-        # Parsed here so that a bad subset (e.g. score_on: val with test windows) fails at startup.
-        scored_on = {name: SubsetConfig.from_dict(sizes, where=f"subsets.{name}").score_on
-                     for name, sizes in subsets.items()}
         subset_seeds = _subset_seeds(config.get("subset_seeds") or {}, subsets, tuple(config["seeds"]))
         study = cls(
             datasets=datasets,
@@ -230,15 +262,23 @@ class Study:
             subsets=subsets,
             seeds=tuple(config["seeds"]),
             variants={name: resolve_variant(base, o, where=f"ablations.{name}") for name, o in ablations.items()},
-            settings={name: {**base, **(o or {})} for name, o in ablations.items()},
+            base=base,
+            overrides={name: o or {} for name, o in ablations.items()},
             subset_variants=_subset_variants(config.get("subset_variants") or {}, subsets, ablations),
             subset_seeds=subset_seeds,
-            scored_on=scored_on,
+            subset_configs={name: SubsetConfig.from_dict(entry, where=f"subsets.{name}")
+                            for name, entry in subsets.items()},
+            stats=StatsConfig.from_dict(config.get("stats"), where="stats"),
             keep_models=KeepModels.from_config(config.get("keep_models"), ablations, _union(subset_seeds), subsets),
             baselines=baselines,
         )
         _check_cross_references(config, study)
         return study
+
+    @property
+    def settings(self) -> dict[str, dict[str, Any]]:
+        """Variant name -> its flat settings (:attr:`base` with its :attr:`overrides`), as the model job gets them."""
+        return {name: {**self.base, **o} for name, o in self.overrides.items()}
 
     @staticmethod
     def dataset_config(config: Mapping[str, Any], name: str) -> DatasetConfig:
@@ -279,19 +319,25 @@ class Study:
         return self.skip_reason(dataset, variant) is None
 
     @property
-    def not_applicable(self) -> list[dict[str, str]]:
-        """``{dataset, variant, reason}`` of every variant left out on a dataset of the study."""
-        return [{"dataset": d, "variant": v, "reason": self.skip_reason(d, v)}
-                for d in self.dataset_names for v in self.variants if not self.applies(d, v)]
+    def not_applicable(self) -> dict[tuple[str, str], str]:
+        """(dataset, variant) -> why that variant is left out there, for every such pair of the study."""
+        return {(d, v): self.skip_reason(d, v) for d in self.dataset_names for v in self.variants
+                if not self.applies(d, v)}
 
     def cells(self) -> list[Cell]:
         """Every (dataset, split, subset, seed) of the grid: splits, then subsets, then the subset's seeds."""
         return [Cell(d, s, subset, seed) for d, s in self.splits for subset in self.subsets
                 for seed in self.seeds_of(subset)]
 
+    @property
+    def scored_on(self) -> dict[str, str]:
+        """Subset name -> the windows its methods are scored on, ``test`` or ``val`` (config
+        ``subsets.<name>.score_on``; the ``scored_on`` column of the tables)."""
+        return {name: subset.score_on for name, subset in self.subset_configs.items()}
+
     def scores_on(self, subset: str) -> str:
         """``test`` or ``val``: the windows every method of ``subset`` is scored on (:attr:`scored_on`)."""
-        return self.scored_on.get(subset, "test")
+        return self.subset_configs[subset].score_on
 
     def seeds_of(self, subset: str) -> tuple[int, ...]:
         """The seeds the cells of ``subset`` run (config ``subset_seeds``, else ``seeds``)."""
@@ -325,15 +371,14 @@ class Study:
         benchmark subset would run alone at the end of the study.
         """
         variant = self.variants[job.variant]
-        sizes = self.subsets[job.subset]
-        counts = sizes if isinstance(sizes, Mapping) else {}
+        sizes = self.subset_configs[job.subset]
 
-        def count(key: str) -> int:
-            value = counts.get(key)
-            return UNKNOWN_COUNT if value is None else int(value)
+        def count(part: str) -> int:
+            value = getattr(sizes, part)
+            return UNKNOWN_COUNT if value is None else value
 
         lattice = variant.lattice
-        scored = count("test") if self.scores_on(job.subset) == "test" else count("val")
+        scored = count(sizes.score_on)
         per_seed = lattice.n_states * lattice.n_actions * (count("train") * variant.train.epochs + scored)
         return len(self.seeds_of(job.subset)) * per_seed / 1e6
 
@@ -364,7 +409,7 @@ class Study:
     @property
     def variant_order(self) -> list[str]:
         """Variants in config order, the reference first."""
-        return variant_order(self.variants)
+        return variant_order(self.variants, self.reference)
 
     @property
     def method_order(self) -> list[str]:
@@ -373,9 +418,9 @@ class Study:
 
     @property
     def references(self) -> list[str]:
-        """Of :data:`REFERENCES`, those with runs in this study."""
+        """Of :attr:`reference` and :data:`ANCHOR` (:data:`REFERENCES` by default), those with runs in this study."""
         present = set(self.run_variants) | set(self.baselines)
-        return [r for r in REFERENCES if r in present]
+        return [r for r in (self.reference, ANCHOR) if r in present]
 
 
 def _baselines(value: Mapping[str, Any] | None) -> Mapping[str, BaselineSpec]:
@@ -499,10 +544,8 @@ def _check_stats_references(references: Iterable[str] | None, study: Study) -> N
 def _check_memory(study: Study) -> None:
     """Each model job's memory estimate fits the rule's declared ``mem_mb`` (:mod:`medirl.footprint`)."""
     for job in study.model_jobs():
-        sizes = study.subsets[job.subset]
-        test = sizes.get("test") if isinstance(sizes, Mapping) else None
         variant = study.variants[job.variant]
-        need = model_job_mb(variant, test)
+        need = model_job_mb(variant, study.subset_configs[job.subset].test)
         if need > MODEL_JOB_MEM_MB:
             lattice = variant.lattice
             raise ValueError(
