@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import base64
+import dataclasses
 import html as htmllib
 import json
 import re
@@ -14,6 +15,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from conftest import load_config
 from medirl import report, stats, study
 from medirl.metrics import best_of_k
 from medirl.report.published import BEST_OF_20, EXTENSION_NOTE, KDE_NLL, RAW, SAMPLED_BASELINES, clustered
@@ -28,77 +30,85 @@ SHIFT = {"original": 0.0, "no_hidden_layer": 0.15, "no_state_dim": -0.15, "mse_l
          "cv": 0.05, "linear": 0.3, **{b: 0.05 for b in SAMPLED_BASELINES}}
 
 
-def make_study(root: Path, n_windows: int = 30, not_applicable=(("eth_ucy", "no_state_dim"),),
-               subset_seeds: dict | None = None, scored_on: dict | None = None) -> dict:
-    """Write eval CSVs, losses.csv + model.json for a tiny study; return render_report kwargs.
+def study_config(subset_seeds: dict | None = None, scored_on: dict | None = None, **changes) -> dict:
+    """The tiny study's config: the shipped datasets and :data:`VARIANTS` (their shipped entries) on
+    :data:`PANELS`, :data:`SUBSETS` and :data:`SEEDS`; ``subset_seeds`` gives a subset other seeds
+    (config ``subset_seeds``), ``scored_on`` maps a subset to ``val`` when it is scored on validation
+    windows; ``changes`` replace top-level keys."""
+    config = load_config()
+    subsets = {"seed_scale": {"train": 100, "val": 30, "test": 40}, "full": {"train": None, "val": None, "test": None}}
+    for name, on in (scored_on or {}).items():
+        subsets[name] = {**{k: v for k, v in subsets[name].items() if on == "test" or k != "test"}, "score_on": on}
+    config.update(splits={"eth_ucy": ["eth", "hotel"], "thor_magni": ["scenario5"]}, subsets=subsets,
+                  seeds=list(SEEDS), subset_seeds=subset_seeds or {}, subset_variants={}, keep_models=None,
+                  ablations={v: config["ablations"][v] for v in VARIANTS}, stats={"n_boot": 200, "n_perm": 200},
+                  base={**config["base"], "oversample": 200}, report={})
+    config.update(changes)
+    return config
 
-    ``full`` has ``n_windows`` test windows per seed, ``seed_scale`` half of them; the
-    (dataset, variant) pairs in ``not_applicable`` are skipped (no_state_dim needs no z);
-    ``subset_seeds`` gives a subset other seeds than :data:`SEEDS` (config ``subset_seeds``);
-    ``scored_on`` maps a subset to ``val`` when it was scored on validation windows.
+
+def make_study(root: Path, n_windows: int = 30, **config_changes) -> dict:
+    """Write eval CSVs, losses.csv + model.json of every run of a tiny study (:func:`study_config`
+    with ``config_changes``) and its tables; return render_report kwargs.
+
+    ``full`` has ``n_windows`` windows per seed, ``seed_scale`` half of them; every method of a cell
+    is scored on the same windows, its ADE shifted by :data:`SHIFT`. Without z, no_state_dim is not
+    applicable on eth_ucy (the study leaves it out).
     """
-    skip = set(not_applicable)
+    config = study_config(**config_changes)
+    grid = study.Study.from_config(config)
     rng = np.random.default_rng(7)
     eval_files, loss_files = [], []
-    for dataset, split in PANELS:
-        for subset in SUBSETS:
-            for seed in (subset_seeds or {}).get(subset, SEEDS):
-                n = n_windows if subset == "full" else n_windows // 2
-                ids = [f"{split}:{seed}:{i}" for i in range(n)]
-                base = rng.gamma(4.0, 0.1, n) + 0.2
-                nonlinear = rng.random(n) < 0.6
-                for method, shift in SHIFT.items():
-                    if (dataset, method) in skip:
-                        continue
-                    ade = np.abs(base + shift + rng.normal(0, 0.02, n))
-                    model = method not in study.BASELINES
-                    sampled = model or method in SAMPLED_BASELINES  # has best-of-20 columns
-                    df = pd.DataFrame({
-                        "window_id": ids, "ade": ade, "fde": 2.1 * ade, "nonlinear": nonlinear.astype(int),
-                        "ade_best20": 0.7 * ade if sampled else np.nan, "fde_best20": 1.3 * ade if sampled else np.nan,
-                        "ade_best20_raw": 0.8 * ade if sampled else np.nan,
-                        "fde_best20_raw": 1.5 * ade if sampled else np.nan,
-                        "kde_nll": 2.0 + ade if sampled else np.nan,
-                        "accuracy": rng.random(n) if model else np.nan,
-                    })
-                    path = root / "eval" / dataset / split / subset / method / f"seed{seed}.csv"
-                    path.parent.mkdir(parents=True, exist_ok=True)
-                    df.to_csv(path, index=False)
-                    eval_files.append(path)
-                    if not model:
-                        continue
-                    run = root / "train" / dataset / split / subset / method / f"seed{seed}"
-                    run.mkdir(parents=True, exist_ok=True)
-                    epochs = np.arange(1, 6 + seed)  # seeds stop at different epochs (early stopping)
-                    loss = (10.0 if method == "mse_loss" else 50.0) * np.exp(-0.3 * epochs) + rng.random(epochs.size)
-                    pd.DataFrame({"epoch": epochs, "train_loss": loss, "val_loss": loss * 1.1}).to_csv(
-                        run / "losses.csv", index=False)
-                    (run / "model.json").write_text(json.dumps({"seed": seed, "train_seconds": 12.5 + seed}))
-                    loss_files.append(run / "losses.csv")
+    cell_runs: dict[study.Cell, list[study.RunKey]] = {}
+    for run in grid.runs():
+        cell_runs.setdefault(run.cell(), []).append(run)
+    for cell in grid.cells():
+        n = n_windows if cell.subset == "full" else n_windows // 2
+        ids = [f"{cell.split}:{cell.seed}:{i}" for i in range(n)]
+        base = rng.gamma(4.0, 0.1, n) + 0.2
+        nonlinear = rng.random(n) < 0.6
+        for run in cell_runs[cell]:
+            ade = np.abs(base + SHIFT[run.method] + rng.normal(0, 0.02, n))
+            model = run.method in grid.variants
+            sampled = model or run.method in SAMPLED_BASELINES  # has best-of-20 columns
+            df = pd.DataFrame({
+                "window_id": ids, "ade": ade, "fde": 2.1 * ade, "nonlinear": nonlinear.astype(int),
+                "ade_best20": 0.7 * ade if sampled else np.nan, "fde_best20": 1.3 * ade if sampled else np.nan,
+                "ade_best20_raw": 0.8 * ade if sampled else np.nan,
+                "fde_best20_raw": 1.5 * ade if sampled else np.nan,
+                "kde_nll": 2.0 + ade if sampled else np.nan,
+                "accuracy": rng.random(n) if model else np.nan,
+            })
+            path = root / "eval" / f"{run.path()}.csv"
+            path.parent.mkdir(parents=True, exist_ok=True)
+            df.to_csv(path, index=False)
+            eval_files.append(path)
+            if model:
+                loss_files.append(write_training(root / "train" / run.path(), run, rng))
     tables = root / "tables"
     per_window = stats.load_per_window(eval_files)
-    stats.aggregate_metrics(per_window, tables / "metrics.csv", scored_on=scored_on)
-    stats.summary_table(per_window, stats.StatsConfig(n_boot=200, n_perm=200), tables / "summary.csv",
-                        scored_on=scored_on)
-    config = {
-        "seeds": list(SEEDS),
-        "subsets": {"seed_scale": {"train": 100, "val": 30, "test": 40}, "full": {"train": None, "val": None, "test": None}},
-        "ablations": {"original": {}, "no_hidden_layer": {"hidden_sizes": [4096]},
-                      "no_state_dim": {"state_dims": ["x", "y"]}, "mse_loss": {"loss": "mse"},
-                      "extended": {"architecture": "cellwise"}},
-        "stats": {"n_boot": 200, "n_perm": 200},
-        "base": {"oversample": 200},
-    }
+    stats.aggregate_metrics(per_window, tables / "metrics.csv", scored_on=grid.scored_on)
+    stats.summary_table(per_window, grid.stats, tables / "summary.csv", scored_on=grid.scored_on)
     checksums = root / "eth_ucy.sha256"
     checksums.write_text("ab" * 32 + "  eth_ucy_sgan_split/all_data/biwi_eth.txt\n")
     bench = root / "benchmarks" / "train.tsv"
     bench.parent.mkdir()
     bench.write_text("s\th:m:s\tmax_rss\n3.5\t0:00:03\t120.0\n")
     provenance = report.collect_provenance(config, repo_dir=root, checksum_files=[checksums], benchmark_files=[bench])
-    return dict(metrics_csv=tables / "metrics.csv", summary_csv=tables / "summary.csv", eval_files=eval_files,
-                loss_files=loss_files, config=config, out_html=root / "report.html", assets_dir=root / "assets",
-                not_applicable=[{"dataset": d, "variant": v, "reason": "no z column"} for d, v in sorted(skip)],
-                provenance=provenance)
+    return dict(study=grid, config=config, metrics_csv=tables / "metrics.csv", summary_csv=tables / "summary.csv",
+                eval_files=eval_files, loss_files=loss_files, out_html=root / "report.html",
+                assets_dir=root / "assets", provenance=provenance)
+
+
+def write_training(run_dir: Path, run: study.RunKey, rng: np.random.Generator) -> Path:
+    """A model run's losses.csv (seeds stop at different epochs, as early stopping does) and model.json."""
+    run_dir.mkdir(parents=True, exist_ok=True)
+    epochs = np.arange(1, 6 + run.seed)
+    loss = (10.0 if run.method == "mse_loss" else 50.0) * np.exp(-0.3 * epochs) + rng.random(epochs.size)
+    pd.DataFrame({"epoch": epochs, "train_loss": loss, "val_loss": loss * 1.1}).to_csv(run_dir / "losses.csv",
+                                                                                       index=False)
+    (run_dir / "model.json").write_text(json.dumps({"seed": run.seed, "train_seconds": 12.5 + run.seed}))
+    return run_dir / "losses.csv"
 
 
 class _Tags(HTMLParser):
@@ -193,15 +203,17 @@ def test_numbers_come_from_the_tables(rendered):
 
 
 def test_hypotheses_and_not_applicable(rendered):
-    _, out = rendered
+    kwargs, out = rendered
     hyp = pd.read_csv(out.tables["hypotheses"])
     get = lambda v, d, s: hyp[(hyp.variant == v) & (hyp.dataset == d) & (hyp.split == s)]["verdict"].iloc[0]  # noqa: E731
     assert get("no_state_dim", "thor_magni", "scenario5") == "held"       # constructed -0.15 m
     assert get("no_hidden_layer", "eth_ucy", "eth") == "held"             # constructed +0.15 m
     assert get("no_state_dim", "eth_ucy", "hotel") == "not applicable"
     assert get("leaky_relu", "eth_ucy", "eth") == "not run"
-    html = out.html.read_text(encoding="utf-8")
-    assert "not applicable: no z column" in html
+    html = htmllib.unescape(out.html.read_text(encoding="utf-8"))
+    # The study's reason, in the row of that variant and dataset.
+    reason = kwargs["study"].not_applicable[("eth_ucy", "no_state_dim")]
+    assert "(no height z recorded)" in reason and _row_with(html, "eth_ucy/hotel", f"not applicable: {reason}")
     # The power of each judged cell: CI half-width and the 80 %-power detectable effect (2.8 SE).
     row = hyp[(hyp.variant == "no_hidden_layer") & (hyp.split == "eth")].iloc[0]
     assert row["ci_half_width"] == pytest.approx((row["diff_hi"] - row["diff_lo"]) / 2)
@@ -262,38 +274,75 @@ def test_missing_train_seconds_is_named(tmp_path):
         report.load_histories([misplaced])
 
 
-def test_report_without_reference_on_a_dataset(tmp_path):
-    """When the reference variant itself is not applicable on a dataset, comparisons there are
-    blank and hypotheses 'not applicable', but the report still renders."""
-    na = [("eth_ucy", v) for v in VARIANTS if v != "no_state_dim"]
-    kwargs = make_study(tmp_path, n_windows=10, not_applicable=na)
-    out = report.render_report(**kwargs)
+def test_report_without_the_reference_in_the_headline_subset(tmp_path):
+    """Where the reference variant did not run (config subset_variants), comparisons with it are
+    blank and hypotheses 'no reference', but the report still renders."""
+    others = [v for v in VARIANTS if v != study.REFERENCE]
+    kwargs = make_study(tmp_path, n_windows=10, subset_variants={"full": others})
+    out = report.render_report(**kwargs, report_cfg=report.ReportConfig(headline_subset="full"))
     hyp = pd.read_csv(out.tables["hypotheses"])
+    assert set(hyp[hyp.variant == "no_hidden_layer"]["verdict"]) == {"no reference"}  # no original to pair with
     eth = hyp[(hyp.dataset == "eth_ucy")]
-    assert set(eth[eth.variant == "no_state_dim"]["verdict"]) == {"no reference"}  # no original to pair with
-    assert set(eth[eth.variant == "no_hidden_layer"]["verdict"]) == {"not applicable"}
-    assert "not applicable: no z column" in out.html.read_text(encoding="utf-8")
+    assert set(eth[eth.variant == "no_state_dim"]["verdict"]) == {"not applicable"}
+    assert "not applicable: on eth_ucy (no height z recorded)" in out.html.read_text(encoding="utf-8")
 
 
-def test_report_scope_orders_the_study(rendered):
+def test_report_scope_follows_the_study(rendered):
     kwargs, _ = rendered
     summary = pd.read_csv(kwargs["summary_csv"])
-    config = {**kwargs["config"], "ablations": {"mse_loss": {}, "original": {}, "no_hidden_layer": {}}}
-    scope = report.report_scope(summary, config, report.ReportConfig(), kwargs["not_applicable"])
-    # Reference first, then config order; only variants that ran; baselines after the variants.
+    ablations = kwargs["config"]["ablations"]
+    subsets = kwargs["config"]["subsets"]
+    grid = study.Study.from_config(study_config(
+        ablations={v: ablations[v] for v in ("mse_loss", study.REFERENCE, "no_hidden_layer")},
+        subsets={s: subsets[s] for s in reversed(SUBSETS)}))
+    scope = report.report_scope(report.study_rows(summary, grid), grid, report.ReportConfig())
+    # Reference first, then the study's order; only its variants; baselines after the variants.
     assert scope.variants == (study.REFERENCE, "mse_loss", "no_hidden_layer")
-    assert scope.methods == scope.variants + tuple(study.BASELINES)
-    assert scope.subsets == SUBSETS and scope.headline == "full"  # full has the most windows
+    assert scope.methods == scope.variants + tuple(study.BASELINES) and scope.baselines == tuple(study.BASELINES)
+    assert scope.subsets == SUBSETS[::-1] and scope.headline == "full"  # full has the most windows
     assert scope.panels == PANELS  # ETH/UCY splits in benchmark order (eth before hotel)
-    assert scope.not_applicable == {("eth_ucy", "no_state_dim"): "no z column"}
-    forced = report.report_scope(summary, config, report.ReportConfig(headline_subset="seed_scale"))
-    assert forced.headline == "seed_scale" and forced.not_applicable == {}
+    assert scope.reference == study.REFERENCE and scope.references == study.REFERENCES
+    assert scope.not_applicable == {}  # no_state_dim is not a variant of this study
+    full = report.report_scope(summary, kwargs["study"], report.ReportConfig(headline_subset="seed_scale"))
+    assert full.headline == "seed_scale" and full.not_applicable == kwargs["study"].not_applicable
+    assert list(full.not_applicable) == [("eth_ucy", "no_state_dim")]
     with pytest.raises(ValueError, match=r"report\.headline_subset: 'tiny' was not run"):
-        report.report_scope(summary, config, report.ReportConfig(headline_subset="tiny"))
-    with pytest.raises(ValueError, match=r"config\.ablations: expected a non-empty mapping"):
-        report.report_scope(summary, {**config, "ablations": {}}, report.ReportConfig())
-    with pytest.raises(ValueError, match=r"not_applicable\[0\]: needs keys"):
-        report.report_scope(summary, config, report.ReportConfig(), [{"dataset": "eth_ucy"}])
+        report.report_scope(summary, grid, report.ReportConfig(headline_subset="tiny"))
+    # A split the study does not run has no rows, nor a panel.
+    one_split = study.Study.from_config(study_config(splits={"eth_ucy": ["eth"]}))
+    assert report.report_scope(report.study_rows(summary, one_split), one_split,
+                               report.ReportConfig()).panels == (("eth_ucy", "eth"),)
+
+
+def test_the_page_covers_the_study_it_is_given(rendered, tmp_path):
+    """The study passed in, not the config printed, decides what the page shows: an ablation and a
+    subset removed from it are not on the page, and the subsets' sizes are the study's."""
+    kwargs, _ = rendered
+    subsets = {"seed_scale": {"train": 7, "val": 3, "test": 5}}  # full (the larger subset) removed
+    grid = study.Study.from_config(study_config(ablations={v: kwargs["config"]["ablations"][v]
+                                                           for v in VARIANTS if v != "mse_loss"}, subsets=subsets))
+    out = report.render_report(**{**kwargs, "study": grid, "out_html": tmp_path / "r.html",
+                                  "assets_dir": tmp_path / "assets"})
+    html = htmllib.unescape(out.html.read_text(encoding="utf-8"))
+    # (The published ranking and the paper's hypotheses still name it: they are the paper's.)
+    ours = html[:html.index('id="reproducing"')] + html[html.index('id="statistics"'):html.index('id="scene"')]
+    assert 'id="variant-mse_loss"' not in html and report.label("mse_loss") not in ours
+    assert 'id="variant-no_hidden_layer"' in html and report.label("no_hidden_layer") in ours
+    assert "mse_loss" not in set(pd.read_csv(out.tables["ranking"])["method"])
+    assert "<h3>ADE, subset full" not in html and "Figures show the\n<b>seed_scale</b> subset" in html
+    assert "Subsets: seed_scale: 7 training, 3 validation, 5 test windows per split, scored on test windows." in html
+
+
+def test_the_reference_wording_follows_the_study(tmp_path):
+    stats_cfg = {"n_boot": 200, "n_perm": 200, "references": [study.REFERENCE, study.ANCHOR, "no_hidden_layer"]}
+    kwargs = make_study(tmp_path, n_windows=10, stats=stats_cfg)
+    grid = dataclasses.replace(kwargs["study"], reference="no_hidden_layer")
+    html = htmllib.unescape(report.render_report(**{**kwargs, "study": grid}).html.read_text(encoding="utf-8"))
+    name = report.label("no_hidden_layer")
+    assert f"this run, {name}" in html and f"ADE difference to {name}" in html and f"predicted ADE vs {name}" in html
+    assert "this run, Original" not in html and "to Original" not in html and "vs Original" not in html
+    # Its section comes first (the reference's place).
+    assert html.index('id="variant-no_hidden_layer"') < html.index(f'id="variant-{study.REFERENCE}"')
 
 
 def test_read_tables_names_the_bad_table(rendered, tmp_path):

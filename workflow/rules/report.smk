@@ -119,7 +119,6 @@ rule report:
         errors=eval_tables(),
         losses=loss_tables(),
         assets=lambda w, output: os.path.dirname(output.loss_all),
-        not_applicable=STUDY.not_applicable,
         report=config["report"],
         benchmarks=upstream_benchmarks(),
     log:

@@ -7,6 +7,7 @@ from pathlib import Path
 
 from _helpers import REPO_ROOT, job_logging, mock_snakemake
 from medirl.report import ReportConfig, collect_provenance, render_report
+from medirl.study import Study
 
 if "snakemake" not in globals():
     snakemake = mock_snakemake("report")
@@ -22,14 +23,14 @@ with job_logging(snakemake):
         benchmark_files=benchmarks,
     )
     artifacts = render_report(
+        study=Study.from_config(snakemake.config),  # the grid the workflow ran (workflow/rules/common.smk's STUDY)
+        config=snakemake.config,
         metrics_csv=snakemake.input.metrics,
         summary_csv=snakemake.input.summary,
         eval_files=snakemake.params.errors,
         loss_files=snakemake.params.losses,
-        config=snakemake.config,
         out_html=snakemake.output.html,
         assets_dir=snakemake.params.assets,
-        not_applicable=snakemake.params.not_applicable,
         provenance=provenance,
         report_cfg=ReportConfig.from_dict(snakemake.params.report, where="report"),
         scene_figures=snakemake.input.scene,

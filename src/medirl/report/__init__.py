@@ -11,23 +11,24 @@ or from a derived table written here; published numbers live in
 :mod:`medirl.report.published`, labelled with their source.
 
 Modules: ``config`` (settings, artifacts), ``published`` (published numbers,
-hypotheses, display names), ``inputs`` (reading tables and histories, the page's
-scope), ``tables`` (derived tables), ``figures``, ``provenance``, ``page`` (template
-context and rendering) and ``render`` (the orchestrator).
+hypotheses, display names), ``inputs`` (reading tables and histories), ``scope`` (what
+the page covers, from the :class:`~medirl.study.Study`), ``tables`` (derived tables),
+``figures``, ``provenance``, ``page`` (template context and rendering) and ``render``
+(the orchestrator).
 """
 
 from medirl.report.config import ReportArtifacts, ReportConfig
-from medirl.report.inputs import ReportScope, load_histories, read_tables, report_scope
+from medirl.report.inputs import load_histories, read_tables
 from medirl.report.page import render_page
 from medirl.report.provenance import collect_provenance
 from medirl.report.published import label
 from medirl.report.render import render_report
+from medirl.report.scope import ReportScope, report_scope, study_rows
 from medirl.report.tables import (benchmark_table, hypotheses_table, ranking_sentence, ranking_table,
                                   reproduction_table, run_time_table)
 
 __all__ = [
     "ReportArtifacts", "ReportConfig", "ReportScope", "benchmark_table", "collect_provenance", "hypotheses_table",
     "label", "load_histories", "ranking_sentence", "ranking_table", "read_tables", "render_page", "render_report",
-    "report_scope",
-    "reproduction_table", "run_time_table",
+    "report_scope", "reproduction_table", "run_time_table", "study_rows",
 ]

@@ -24,7 +24,7 @@ import pandas as pd  # noqa: E402
 import seaborn as sns  # noqa: E402
 
 from medirl import study  # noqa: E402
-from medirl.report.inputs import ReportScope  # noqa: E402
+from medirl.report.scope import ReportScope  # noqa: E402
 from medirl.report.published import EXTENSION_MARK, EXTENSION_NOTE, EXTENSIONS, label, tag  # noqa: E402
 
 #: Grey of the anchor baseline and of the other baselines (variants get tab10 colours).
@@ -244,8 +244,7 @@ def draw_figures(scope: ReportScope, summary: pd.DataFrame, per_window: pd.DataF
             add(f"ade_{v}", _mark_extensions(fig_variant_ade(per_window, summary, v, scope.headline, panels, na,
                                                              colours), [v]))
         add("loss_all", _mark_extensions(fig_all_losses(hist, scope.variants, panels, colours), scope.variants))
-        for ref in study.REFERENCES:
-            if ref in scope.present:
-                add(f"diff_vs_{ref}", _mark_extensions(fig_differences(summary, scope.headline, ref, scope.methods,
-                                                                       panels, colours, ci_level), scope.methods))
+        for ref in scope.references:
+            add(f"diff_vs_{ref}", _mark_extensions(fig_differences(summary, scope.headline, ref, scope.methods,
+                                                                   panels, colours, ci_level), scope.methods))
     return figures, uris

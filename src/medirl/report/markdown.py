@@ -20,7 +20,7 @@ from collections.abc import Sequence
 
 import pandas as pd
 
-from medirl.report.inputs import panels
+from medirl.report.scope import panels
 
 #: Metric pairs a cell can show, by the name ``--columns`` takes.
 CELL_METRICS = {"deterministic": ("ade", "fde"), "best20": ("ade_best20", "fde_best20")}

@@ -18,14 +18,15 @@ import numpy as np
 import pandas as pd
 import yaml
 
-from medirl import stats, study
+from medirl import stats
 from medirl.data.subsets import SubsetConfig
 from medirl.report.config import SCENE_FIGURES, ReportConfig
-from medirl.report.inputs import ReportScope, shared_sampler
+from medirl.report.scope import ReportScope
 from medirl.report.published import (BASELINE_NOTES, BEST_OF_20, BEST_OF_K, KDE_NLL, CV_PROTOCOL, CV_PROTOCOL_TOLERANCE, ETH_UCY_SPLITS,
                                      EXTENSION_NOTE, EXTENSIONS, FAHAD_2018, HYPOTHESES, PUBLISHED_ETH_UCY,
                                      REPLICATION_2024, REPLICATION_2024_RANKING, SAMPLED_BASELINES, label)
 from medirl.report.tables import ranking_sentence
+from medirl.study import ANCHOR, BASELINES, Study
 
 #: The report template inside this package (``templates/``).
 TEMPLATE = "report.html.j2"
@@ -89,14 +90,14 @@ def _stats_rows(summary: pd.DataFrame, subset: str, metric: str, scope: ReportSc
             r = g.loc[m]
             rows.append({**base, "na": None, "n_seeds": int(r["n_seeds"]), "n_windows": int(r["n_windows"]),
                          "mean": fmt_ci(r["mean"], r["ci_lo"], r["ci_hi"]),
-                         **{ref: _comparison(r, ref) for ref in study.REFERENCES}})
+                         **{ref: _comparison(r, ref) for ref in (scope.reference, ANCHOR)}})
     return rows
 
 
 def _variant_rows(v: str, ade: pd.DataFrame, times: pd.DataFrame, scope: ReportScope) -> list[dict]:
     """Per panel: the variant's ADE with CI, the anchor's ADE, their difference, epochs and training time."""
     rows = []
-    anchor = study.ANCHOR
+    anchor = ANCHOR
     for dataset, split in scope.panels:
         if (dataset, v) in scope.not_applicable:
             rows.append({"panel": f"{dataset}/{split}", "na": scope.not_applicable[(dataset, v)]})
@@ -118,11 +119,12 @@ def _variant_rows(v: str, ade: pd.DataFrame, times: pd.DataFrame, scope: ReportS
     return rows
 
 
-def _variant_sections(summary: pd.DataFrame, times: pd.DataFrame, scope: ReportScope, ablations: Mapping,
-                      uris: Mapping[str, str]) -> list[dict]:
-    """One section per variant: its settings, its two figures (numbered 2i+1, 2i+2) and its rows."""
+def _variant_sections(summary: pd.DataFrame, times: pd.DataFrame, scope: ReportScope,
+                      overrides: Mapping[str, Mapping], uris: Mapping[str, str]) -> list[dict]:
+    """One section per variant: the settings it changes (``overrides``: :attr:`Study.overrides`), its two
+    figures (numbered 2i+1, 2i+2) and its rows."""
     ade = summary[(summary["subset"] == scope.headline) & (summary["metric"] == "ade")]
-    return [{"name": v, "label": label(v), "overrides": ablations.get(v) or {},
+    return [{"name": v, "label": label(v), "overrides": overrides[v],
              "loss_fig": 2 * i + 1, "ade_fig": 2 * i + 2, "loss_uri": uris[f"loss_{v}"],
              "ade_uri": uris[f"ade_{v}"], "rows": _variant_rows(v, ade, times, scope)}
             for i, v in enumerate(scope.variants)]
@@ -154,7 +156,7 @@ def _reproduction(repro: pd.DataFrame, ranking: pd.DataFrame) -> dict:
 
 def _cv_check(bench: pd.DataFrame) -> list[dict] | None:
     """The anchor's deterministic ETH/UCY numbers against the Social-GAN protocol's (None when it did not run)."""
-    row = bench[(bench["method"] == study.ANCHOR) & (bench["forecast"] == "deterministic")]
+    row = bench[(bench["method"] == ANCHOR) & (bench["forecast"] == "deterministic")]
     if not len(row):
         return None
     r = row.iloc[0]
@@ -240,59 +242,47 @@ SCORED_ON_WORDS = {"test": "test windows", "val": "validation windows of the tra
 REPLICATION_SIZE = (100, 40)
 
 
-def _subset_notes(subsets: Sequence[str], config: Mapping, scored_on: Mapping[str, str]) -> list[str]:
-    """Per subset the page covers: its window counts per split, which windows it scored, and
-    whether it is the replication's size (a grid that small judges effects of about 0.1 m only)."""
+def _subset_notes(subsets: Sequence[str], configs: Mapping[str, SubsetConfig]) -> list[str]:
+    """Per subset the page covers: its window counts per split and which windows it scored
+    (``configs``: :attr:`Study.subset_configs`), and whether it is the replication's size (a grid
+    that small judges effects of about 0.1 m only)."""
     notes = []
     for name in subsets:
-        entry = (config.get("subsets") or {}).get(name, name)
-        try:
-            sizes = SubsetConfig.from_dict(entry, where=f"subsets.{name}")
-        except ValueError:
-            notes.append(f"{name}: scored on {SCORED_ON_WORDS[scored_on.get(name, 'test')]}")
-            continue
+        sizes = configs[name]
         count = lambda n: "all" if n is None else str(n)  # noqa: E731
-        scored = SCORED_ON_WORDS[scored_on.get(name, sizes.score_on)]
         text = (f"{name}: {count(sizes.train)} training, {count(sizes.val)} validation"
                 + (f", {count(sizes.test)} test" if sizes.score_on == "test" else "")
-                + f" windows per split, scored on {scored}")
+                + f" windows per split, scored on {SCORED_ON_WORDS[sizes.score_on]}")
         if (sizes.train, sizes.test) == REPLICATION_SIZE and sizes.score_on == "test":
             text += " (the replication's size: 100 training and 40 test windows)"
         notes.append(text)
     return notes
 
 
-def _scored_on(summary: pd.DataFrame) -> dict[str, str]:
-    """Subset -> the windows it was scored on (``test`` or ``val``; ``test`` for a summary without the column)."""
-    if stats.SCORED_ON not in summary.columns:
-        return {subset: "test" for subset in summary["subset"].unique()}
-    return {subset: str(v) for subset, v in summary.groupby("subset", sort=False)[stats.SCORED_ON].first().items()}
-
-
-def page_context(*, summary: pd.DataFrame, scope: ReportScope, tables: Mapping[str, pd.DataFrame],
+def page_context(*, summary: pd.DataFrame, scope: ReportScope, study: Study, tables: Mapping[str, pd.DataFrame],
                  table_files: Mapping[str, Path], uris: Mapping[str, str], config: Mapping, cfg: ReportConfig,
                  provenance: Mapping, scene: Mapping | None = None) -> dict:
-    """The template's whole context (strings, lists and dicts of strings); ``scene`` is :func:`scene_section`'s."""
-    refs = study.REFERENCES
-    scored_on = _scored_on(summary)
+    """The template's whole context (strings, lists and dicts of strings); ``config`` is printed as YAML,
+    every other fact of the study is ``study``'s; ``scene`` is :func:`scene_section`'s."""
+    scored_on = study.scored_on
     return {
         "title": "MEDIRL ablation study: results",
         "headline": scope.headline, "subsets": list(scope.subsets),
         "scored_on": {subset: SCORED_ON_WORDS[v] for subset, v in scored_on.items()},
-        "headline_on_val": scored_on.get(scope.headline) == "val",
-        "subset_notes": _subset_notes(scope.subsets, config, scored_on),
+        "headline_on_val": scored_on[scope.headline] == "val",
+        "subset_notes": _subset_notes(scope.subsets, study.subset_configs),
         "bench_on_val": scored_on.get(cfg.benchmark_subset) == "val",
         "panels": [f"{d}/{s}" for d, s in scope.panels],
-        "reference": study.REFERENCE, "anchor": study.ANCHOR,
-        "baselines": [{"name": b, "label": label(b)} for b in study.BASELINES],
-        "sampled_baselines": [{"name": b, "label": label(b), "note": BASELINE_NOTES[study.BASELINES[b].kind]}
+        "reference": scope.reference, "reference_label": label(scope.reference), "anchor": ANCHOR,
+        "baselines": [{"name": b, "label": label(b)} for b in scope.baselines],
+        "sampled_baselines": [{"name": b, "label": label(b), "note": BASELINE_NOTES[BASELINES[b].kind]}
                               for b in SAMPLED_BASELINES],
-        "kde_samples": shared_sampler(config).kde_samples,
+        "kde_samples": study.sampler["kde_samples"],
         "best_of_k": BEST_OF_K, "best_of_20": BEST_OF_20, "extension_note": EXTENSION_NOTE,
         "extensions": [{"name": v, "label": label(v)} for v in scope.variants if v in EXTENSIONS],
-        "variants": _variant_sections(summary, tables["run_times"], scope, config["ablations"], uris),
+        "variants": _variant_sections(summary, tables["run_times"], scope, study.overrides, uris),
         "loss_all_uri": uris["loss_all"], "loss_all_fig": 2 * len(scope.variants) + 1,
-        "diff_uris": [{"ref": label(ref), "uri": uris[f"diff_vs_{ref}"]} for ref in refs if f"diff_vs_{ref}" in uris],
+        "diff_uris": [{"ref": label(ref), "uri": uris[f"diff_vs_{ref}"]} for ref in scope.references],
         "rankings": _rankings(tables["ranking"]),
         **_reproduction(tables["reproduction"], tables["ranking"]),
         "stats_tables": [{"subset": s, "metric": m, "title": METRIC_TITLES[m],

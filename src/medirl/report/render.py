@@ -3,29 +3,31 @@
 from __future__ import annotations
 
 import os
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-from medirl import stats, study
+from medirl import stats
 from medirl.fileio import atomic_write
 from medirl.report.config import ReportArtifacts, ReportConfig
 from medirl.report.figures import draw_figures
-from medirl.report.inputs import load_histories, read_tables, report_scope, shared_sampler
+from medirl.report.inputs import load_histories, read_tables
 from medirl.report.page import page_context, render_page, scene_section
 from medirl.report.provenance import collect_provenance
+from medirl.report.scope import report_scope, study_rows
 from medirl.report.tables import derived_tables
+from medirl.study import RunKey, Study
 
 
 def render_report(
     *,
+    study: Study,
+    config: Mapping,
     metrics_csv: str | os.PathLike,
     summary_csv: str | os.PathLike,
     eval_files: Sequence[str | os.PathLike],
     loss_files: Sequence[str | os.PathLike],
-    config: Mapping,
     out_html: str | os.PathLike,
     assets_dir: str | os.PathLike,
-    not_applicable: Iterable = (),
     provenance: Mapping | None = None,
     report_cfg: ReportConfig | None = None,
     template: str | os.PathLike | None = None,
@@ -33,35 +35,33 @@ def render_report(
 ) -> ReportArtifacts:
     """Render the report; returns the HTML path and the PNG/CSV files written to ``assets_dir``.
 
-    ``config`` is the study config (``ablations`` gives the variants and their order;
-    the whole mapping is printed as YAML). ``not_applicable`` lists the (dataset,
-    variant) pairs skipped, as dicts ``{dataset, variant, reason}`` or tuples.
-    ``provenance`` is :func:`collect_provenance`'s dict (None = collected here
-    without checksums or run times). ``template`` replaces the packaged template.
-    ``scene_figures`` are the PNGs of rule scene_figures (:mod:`medirl.report.scene_figures`;
-    file stems from :data:`~medirl.report.config.SCENE_FIGURES`), embedded as they are.
+    ``study`` is the study the tables come from (:meth:`Study.from_config` of ``config``): its
+    variants, baselines, subsets and splits, in its order, are what the page covers (rows of
+    the tables outside it are left out), with its not-applicable cells, reference, subset sizes
+    and statistics settings. ``config`` is the merged config, printed on the page as YAML.
+    ``provenance`` is :func:`collect_provenance`'s dict (None = collected here without
+    checksums or run times). ``template`` replaces the packaged template. ``scene_figures`` are
+    the PNGs of rule scene_figures (:mod:`medirl.report.scene_figures`; file stems from
+    :data:`~medirl.report.config.SCENE_FIGURES`), embedded as they are.
     """
     cfg = report_cfg or ReportConfig()
-    # The level summary.csv was computed with (same config key the aggregate job read).
-    ci_level = stats.StatsConfig.from_dict(config.get("stats"), where="stats").ci_level
     out_html, assets = Path(out_html), Path(assets_dir)
     assets.mkdir(parents=True, exist_ok=True)
-    metrics, summary = read_tables(metrics_csv, summary_csv)
-    scope = report_scope(summary, config, cfg, not_applicable)
+    metrics, summary = (study_rows(table, study) for table in read_tables(metrics_csv, summary_csv))
+    scope = report_scope(summary, study, cfg)
 
     # Distributions are drawn for the headline subset only: read just those files.
-    per_window = stats.load_per_window([f for f in eval_files
-                                        if study.RunKey.from_eval_csv(f).subset == scope.headline])
+    per_window = stats.load_per_window([f for f in eval_files if RunKey.from_eval_csv(f).subset == scope.headline])
     hist, runs = load_histories(loss_files)
     figures, uris = draw_figures(scope, summary, per_window, hist[hist["subset"] == scope.headline],
-                                 ci_level, assets, cfg.dpi)
-    tables = derived_tables(summary, metrics, runs, scope, cfg, shared_sampler(config).draws)
+                                 study.stats.ci_level, assets, cfg.dpi)
+    tables = derived_tables(summary, metrics, runs, scope, cfg, study.sampler["draws"])
     table_files = {name: assets / f"{name}.csv" for name in tables}
     for name, df in tables.items():
-        stats._write_csv(df, table_files[name])
+        stats.write_csv(df, table_files[name])
 
-    context = page_context(summary=summary, scope=scope, tables=tables, table_files=table_files, uris=uris,
-                           config=config, cfg=cfg, scene=scene_section(scene_figures, cfg),
+    context = page_context(summary=summary, scope=scope, study=study, tables=tables, table_files=table_files,
+                           uris=uris, config=config, cfg=cfg, scene=scene_section(scene_figures, cfg),
                            provenance=collect_provenance(config) if provenance is None else provenance)
     html = render_page(context, template)
     atomic_write(out_html, lambda tmp: tmp.write_text(html, encoding="utf-8"))

@@ -16,7 +16,7 @@ from scipy.stats import norm
 
 from medirl import study
 from medirl.report.config import ReportConfig
-from medirl.report.inputs import ReportScope, panels
+from medirl.report.scope import ReportScope, panels
 from medirl.report.published import (CLUSTERED_BASELINES, ETH_UCY_SPLITS, EXTENSIONS, HYPOTHESES, KDE_NLL, RAW,
                                      SAMPLED_BASELINES, clustered, label)
 
@@ -105,8 +105,8 @@ def detectable_effect(diff_lo: float, diff_hi: float, ci_level: float = 0.95) ->
 
 
 def hypotheses_table(summary: pd.DataFrame, subset: str, variants: Sequence[str],
-                     not_applicable: Mapping[tuple[str, str], str]) -> pd.DataFrame:
-    """Verdict per (hypothesis, dataset, split) from the CI of ADE(variant) - ADE(reference).
+                     not_applicable: Mapping[tuple[str, str], str], reference: str) -> pd.DataFrame:
+    """Verdict per (hypothesis, dataset, split) from the CI of ADE(variant) - ADE(``reference``).
 
     held: the CI lies wholly on the predicted side of 0; did not hold: wholly on the
     other side; inconclusive: it includes 0. Also listed: not applicable, not run, and
@@ -115,7 +115,7 @@ def hypotheses_table(summary: pd.DataFrame, subset: str, variants: Sequence[str]
     and ``mde80``, the smallest difference it would detect with 80 % power.
     """
     ade = _ade(summary, subset)
-    ref = f"vs_{study.REFERENCE}_"
+    ref = f"vs_{reference}_"
     rows = []
     for h in HYPOTHESES:
         for dataset, split in panels(summary):
@@ -217,7 +217,8 @@ def derived_tables(summary: pd.DataFrame, metrics: pd.DataFrame, runs: pd.DataFr
     the trajectories per window the shared sampler reduces to K (``base: oversample``)."""
     return {
         "ranking": ranking_table(summary, scope.headline, scope.variants),
-        "hypotheses": hypotheses_table(summary, scope.headline, scope.variants, scope.not_applicable),
+        "hypotheses": hypotheses_table(summary, scope.headline, scope.variants, scope.not_applicable,
+                                       scope.reference),
         "benchmark": benchmark_table(metrics, cfg, scope.variants, draws),
         "reproduction": reproduction_table(summary, metrics, scope.headline, scope.variants),
         "run_times": run_time_table(runs),

@@ -1,0 +1,85 @@
+"""What the page covers: the study's runs, in the study's order.
+
+The :class:`~medirl.study.Study` says which variants, baselines, subsets and splits there
+are, which (dataset, variant) cells are not applicable and which variant is the
+reference; ``summary.csv`` says which of them ran. :func:`study_rows` keeps the rows of
+a table that belong to the study, and :func:`report_scope` settles the page's scope.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import pandas as pd
+
+from medirl.report.config import ReportConfig
+from medirl.report.published import ETH_UCY_SPLITS
+from medirl.study import Study
+
+
+@dataclass(frozen=True)
+class ReportScope:
+    """What the report covers, each in the order the page shows it."""
+
+    variants: tuple[str, ...]
+    """Variants that ran, in study order (the reference variant first)."""
+    baselines: tuple[str, ...]
+    """Baselines that ran, in study order."""
+    methods: tuple[str, ...]
+    """The variants, then the baselines."""
+    subsets: tuple[str, ...]
+    """Subsets that ran, in study order."""
+    headline: str
+    """Subset drawn in the figures and used for ranking, hypotheses and reproduction."""
+    panels: tuple[tuple[str, str], ...]
+    """(dataset, split) panels: datasets sorted, ETH/UCY splits in benchmark order."""
+    not_applicable: Mapping[tuple[str, str], str]
+    """(dataset, variant) -> why that variant was not run there (:attr:`medirl.study.Study.not_applicable`)."""
+    present: frozenset[str]
+    """Every method with a row in summary.csv."""
+    reference: str
+    """The variant every ablation is compared with (:attr:`medirl.study.Study.reference`)."""
+    references: tuple[str, ...]
+    """The methods every other method is compared with that ran (:attr:`medirl.study.Study.references`)."""
+
+
+def study_rows(table: pd.DataFrame, study: Study) -> pd.DataFrame:
+    """The rows of ``table`` (``metrics.csv`` or ``summary.csv``) that belong to ``study``: a
+    (dataset, split), subset and method of its grid (tables of a larger study can be reported
+    for a part of it)."""
+    cells = pd.MultiIndex.from_frame(table[["dataset", "split"]])
+    keep = (cells.isin(list(study.splits)) & table["subset"].isin(list(study.subsets))
+            & table["method"].isin(study.method_order))
+    return table[keep]
+
+
+def panels(summary: pd.DataFrame) -> list[tuple[str, str]]:
+    """(dataset, split) panels in a stable order: datasets sorted, ETH/UCY splits in benchmark order."""
+    pairs = summary[["dataset", "split"]].drop_duplicates().itertuples(index=False)
+    rank = {s: i for i, s in enumerate(ETH_UCY_SPLITS)}
+    return sorted(((d, s) for d, s in pairs), key=lambda p: (p[0], rank.get(p[1], len(rank)), p[1]))
+
+
+def report_scope(summary: pd.DataFrame, study: Study, cfg: ReportConfig) -> ReportScope:
+    """The scope of the page: the methods, subsets and panels of ``study`` that have rows in
+    ``summary`` (the study's rows, :func:`study_rows`), in the study's order, and the headline subset."""
+    present = frozenset(summary["method"])
+    variants = tuple(v for v in study.variant_order if v in present)
+    ran = set(summary["subset"])
+    subsets = [s for s in study.subsets if s in ran]
+    if not subsets:
+        raise ValueError(f"summary.csv: no rows of the study's subsets {list(study.subsets)}")
+    if cfg.headline_subset is None:
+        # The most test windows make the most informative figures (full when it was run).
+        size = summary.groupby("subset")["n_windows"].sum()
+        headline = max(subsets, key=lambda x: (size.get(x, 0), -subsets.index(x)))
+    else:
+        headline = cfg.headline_subset
+    if headline not in subsets:
+        raise ValueError(f"report.headline_subset: {headline!r} was not run (subsets: {subsets})")
+    baselines = tuple(b for b in study.baselines if b in present)
+    return ReportScope(variants=variants, baselines=baselines, methods=variants + baselines, subsets=tuple(subsets),
+                       headline=headline, panels=tuple(panels(summary)), not_applicable=study.not_applicable,
+                       present=present, reference=study.reference,
+                       references=tuple(r for r in study.references if r in present))
