@@ -16,7 +16,7 @@ import yaml
 from conftest import REPO
 from medirl import settings
 from medirl.report.config import ReportConfig
-from medirl.stats import StatsConfig
+from medirl.study import StatsConfig
 from medirl.variant import CONCEPTS, resolve_variant
 
 SCHEMA = yaml.safe_load((REPO / "workflow/schemas/config.schema.yaml").read_text())

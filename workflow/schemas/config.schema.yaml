@@ -128,7 +128,7 @@ properties:
       if: {not: {properties: {kind: {const: cvm_s}}}}
       then: {not: {required: [heading_sd_deg]}}
   stats:
-    description: Statistics of summary.csv (medirl.stats.StatsConfig).
+    description: Statistics of summary.csv (medirl.study.StatsConfig).
     type: object
     additionalProperties: false
     default: {}
