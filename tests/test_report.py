@@ -221,6 +221,13 @@ def test_hypotheses_and_not_applicable(rendered):
     assert f"detectable: {row['mde80']:.3f} m" in html
 
 
+def test_the_detectable_effect_reads_the_study_s_ci_level(tmp_path):
+    kwargs = make_study(tmp_path, n_windows=10, stats={"n_boot": 200, "n_perm": 200, "ci_level": 0.9})
+    hyp = pd.read_csv(report.render_report(**kwargs).tables["hypotheses"])
+    row = hyp[(hyp.variant == "no_hidden_layer") & (hyp.split == "eth")].iloc[0]
+    assert row["mde80"] == pytest.approx(2.8016 * row["ci_half_width"] / 1.64485, rel=1e-4)  # a 90 % CI: 1.645 SE
+
+
 def test_detectable_effect_hand_computed():
     from medirl.report.tables import detectable_effect
     half, mde = detectable_effect(-0.0196, 0.0196)    # a 95 % CI of +-1.96 SE with SE = 0.01

@@ -55,7 +55,7 @@ def render_report(
     hist, runs = load_histories(loss_files)
     figures, uris = draw_figures(scope, summary, per_window, hist[hist["subset"] == scope.headline],
                                  study.stats.ci_level, assets, cfg.dpi)
-    tables = derived_tables(summary, metrics, runs, scope, cfg, study.sampler["draws"])
+    tables = derived_tables(summary, metrics, runs, scope, cfg, study.sampler["draws"], study.stats.ci_level)
     table_files = {name: assets / f"{name}.csv" for name in tables}
     for name, df in tables.items():
         stats.write_csv(df, table_files[name])

@@ -105,14 +105,16 @@ def detectable_effect(diff_lo: float, diff_hi: float, ci_level: float = 0.95) ->
 
 
 def hypotheses_table(summary: pd.DataFrame, subset: str, variants: Sequence[str],
-                     not_applicable: Mapping[tuple[str, str], str], reference: str) -> pd.DataFrame:
+                     not_applicable: Mapping[tuple[str, str], str], reference: str,
+                     ci_level: float) -> pd.DataFrame:
     """Verdict per (hypothesis, dataset, split) from the CI of ADE(variant) - ADE(``reference``).
 
     held: the CI lies wholly on the predicted side of 0; did not hold: wholly on the
     other side; inconclusive: it includes 0. Also listed: not applicable, not run, and
     no reference (the variant ran but the reference did not, so there is nothing to pair with).
-    Each judged row states the study's power (:func:`detectable_effect`): ``ci_half_width``
-    and ``mde80``, the smallest difference it would detect with 80 % power.
+    Each judged row states the study's power (:func:`detectable_effect` of the CI, whose
+    coverage is ``ci_level``): ``ci_half_width`` and ``mde80``, the smallest difference it
+    would detect with 80 % power.
     """
     ade = _ade(summary, subset)
     ref = f"vs_{reference}_"
@@ -131,7 +133,7 @@ def hypotheses_table(summary: pd.DataFrame, subset: str, variants: Sequence[str]
                 found = r[ref + "direction"]
                 verdict = ("inconclusive" if found == "inconclusive" else "held" if found == h.expected
                            else "did not hold" if found in ("lower", "higher") else "no reference")
-                half, mde = detectable_effect(r[ref + "diff_lo"], r[ref + "diff_hi"])
+                half, mde = detectable_effect(r[ref + "diff_lo"], r[ref + "diff_hi"], ci_level)
                 rows.append({**base, "diff": r[ref + "diff"], "diff_lo": r[ref + "diff_lo"],
                              "diff_hi": r[ref + "diff_hi"], "p_holm": r[ref + "p_holm"],
                              "ci_half_width": half, "mde80": mde, "verdict": verdict})
@@ -212,13 +214,14 @@ def run_time_table(runs: pd.DataFrame) -> pd.DataFrame:
 
 
 def derived_tables(summary: pd.DataFrame, metrics: pd.DataFrame, runs: pd.DataFrame, scope: ReportScope,
-                   cfg: ReportConfig, draws: int) -> dict[str, pd.DataFrame]:
+                   cfg: ReportConfig, draws: int, ci_level: float) -> dict[str, pd.DataFrame]:
     """Every derived table by name (each written as ``{name}.csv``), for the headline subset; ``draws``:
-    the trajectories per window the shared sampler reduces to K (``base: oversample``)."""
+    the trajectories per window the shared sampler reduces to K (``base: oversample``), ``ci_level``:
+    the coverage of summary.csv's CIs (:attr:`medirl.study.StatsConfig.ci_level`)."""
     return {
         "ranking": ranking_table(summary, scope.headline, scope.variants),
         "hypotheses": hypotheses_table(summary, scope.headline, scope.variants, scope.not_applicable,
-                                       scope.reference),
+                                       scope.reference, ci_level),
         "benchmark": benchmark_table(metrics, cfg, scope.variants, draws),
         "reproduction": reproduction_table(summary, metrics, scope.headline, scope.variants),
         "run_times": run_time_table(runs),
