@@ -1,11 +1,15 @@
-"""Where a study's results live: the path layout of cells, runs and model jobs (no torch, no config).
+"""Where a study's files live: the path layout of datasets, splits, cells, runs and model jobs (no torch, no config).
 
-:class:`Cell` (one dataset split x subset x seed: every method in it sees the same
-windows), :class:`RunKey` (one method in one cell) and :class:`ModelJob` (one
-variant on every seed of one subset) format their paths below the roots
-``results/train``, ``results/eval``, ``logs/{rule}`` and ``benchmarks/{rule}``,
-also as Snakemake wildcard patterns, and parse them back. :mod:`medirl.study`
-builds the grid of them from a config (and re-exports them).
+:class:`DatasetKey` (one dataset: its verified checksums), :class:`SplitKey` (one
+dataset split: its cut windows), :class:`Cell` (one dataset split x subset x seed:
+every method in it sees the same windows), :class:`RunKey` (one method in one cell:
+its train folder's files, its errors) and :class:`ModelJob` (one variant on every
+seed of one subset) format their paths below the roots ``resources/...``,
+``results/train``, ``results/eval``, ``logs/{rule}`` and ``benchmarks/{rule}``, also
+as Snakemake wildcard patterns, and parse them back; the file names of a run's train
+folder are spelled here once (:data:`MODEL_JSON`, :data:`MODEL_PT`,
+:data:`LOSSES_CSV`). :mod:`medirl.study` builds the grid of them from a config (and
+re-exports them).
 """
 
 from __future__ import annotations
@@ -16,7 +20,8 @@ from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
 
-__all__ = ["RUN_PATH", "CELL_PATH", "MODEL_JOB_PATH", "RUN_FIELDS", "Cell", "RunKey", "ModelJob"]
+__all__ = ["RUN_PATH", "CELL_PATH", "MODEL_JOB_PATH", "RUN_FIELDS", "MODEL_JSON", "MODEL_PT", "LOSSES_CSV",
+           "WINDOWS_ROOT", "DatasetKey", "SplitKey", "Cell", "RunKey", "ModelJob"]
 
 RUN_PATH = "{dataset}/{split}/{subset}/{method}/seed{seed}"
 """Layout of one run's results below a root (``results/eval``, ``logs/train``, ...)."""
@@ -24,6 +29,10 @@ CELL_PATH = "{dataset}/{split}/{subset}/seed{seed}"
 """Layout of a job that serves every method of one cell (rule ``baseline``)."""
 MODEL_JOB_PATH = "{dataset}/{split}/{subset}/{variant}"
 """Layout of a model job (rule ``model``): one variant on every seed of one (dataset, split, subset)."""
+SPLIT_PATH = "{dataset}/{split}"
+"""Layout of a split's cut windows and of its job (rule ``prepare_windows``)."""
+DATASET_PATH = "{dataset}"
+"""Layout of a dataset's checksums and of its job (rule ``fetch_data``)."""
 
 TRAIN_ROOT = "results/train"
 """Root of the trained runs (:meth:`RunKey.train_dir`, :meth:`ModelJob.train_dir`)."""
@@ -31,12 +40,23 @@ EVAL_ROOT = "results/eval"
 """Root of the per-window error files (:meth:`RunKey.eval_csv`, :meth:`ModelJob.eval_dir`)."""
 DRAW_ROOT = "resources/draws"
 """Root of the cells' windows (:meth:`Cell.draw_npz`)."""
+WINDOWS_ROOT = "resources/windows"
+"""Root of the splits' cut windows (:meth:`SplitKey.windows_npz`; the data layer's ``cache_dir``)."""
+CHECKSUMS_ROOT = "resources/checksums"
+"""Root of the datasets' verified checksums (:meth:`DatasetKey.checksums`)."""
+
+MODEL_JSON = "model.json"
+"""A run's record (:class:`medirl.record.RunRecord`), in its train folder."""
+MODEL_PT = "model.pt"
+"""A kept run's state dict (config ``keep_models``), in its train folder."""
+LOSSES_CSV = "losses.csv"
+"""A run's per-epoch losses (:data:`medirl.record.LOSS_COLUMNS`), in its train folder."""
 
 _SEED = re.compile(r"seed(\d+)")
 
 
 class _Layout:
-    """Path formatting shared by :class:`Cell`, :class:`RunKey` and :class:`ModelJob` (a frozen dataclass each)."""
+    """Path formatting shared by the keys below (a frozen dataclass each)."""
 
     TEMPLATE: str = ""
 
@@ -62,6 +82,33 @@ class _Layout:
         its paths are the rules' patterns (``RunKey.wildcards(method="{variant}").eval_csv()``
         is ``results/eval/{dataset}/{split}/{subset}/{variant}/seed{seed}.csv``)."""
         return cls(**({f.name: "{" + f.name + "}" for f in fields(cls)} | fixed))
+
+
+@dataclass(frozen=True, order=True)
+class DatasetKey(_Layout):
+    """One dataset: its verified checksums (rule ``fetch_data``), its log and benchmark."""
+
+    TEMPLATE = DATASET_PATH
+
+    dataset: str
+
+    def checksums(self) -> str:
+        """The dataset's verified files, ``<sha256>  <path>`` per line (``sha256sum -c`` format)."""
+        return self.under(CHECKSUMS_ROOT, ".sha256")
+
+
+@dataclass(frozen=True, order=True)
+class SplitKey(_Layout):
+    """One split of a dataset: its cut windows (rule ``prepare_windows``), its log and benchmark."""
+
+    TEMPLATE = SPLIT_PATH
+
+    dataset: str
+    split: str
+
+    def windows_npz(self, root: str | os.PathLike = WINDOWS_ROOT) -> str:
+        """The split's train/val/test windows (``SplitData`` npz) below ``root`` (the data layer's cache folder)."""
+        return self.under(os.fspath(root), ".npz")
 
 
 @dataclass(frozen=True, order=True)
@@ -92,7 +139,8 @@ class RunKey(_Layout):
     """One run: (dataset, split, subset, method, seed); formats and parses its result paths.
 
     ``method`` is a variant name (trained model) or a baseline name. Formatting:
-    :meth:`path`, :meth:`train_dir`, :meth:`eval_csv`, :meth:`log`, :meth:`benchmark`;
+    :meth:`path`, :meth:`train_dir` (and its files :meth:`model_json`, :meth:`model_pt`,
+    :meth:`losses_csv`), :meth:`eval_csv`, :meth:`log`, :meth:`benchmark`;
     the Snakemake patterns are the same methods on :meth:`wildcards`. Parsing
     (root-agnostic: only the trailing components are read): :meth:`from_eval_csv`, :meth:`from_run_file`,
     :meth:`from_train_file`.
@@ -119,8 +167,20 @@ class RunKey(_Layout):
         return ModelJob(self.dataset, self.split, self.subset, self.method)
 
     def train_dir(self) -> str:
-        """Folder of a trained model: ``model.json``, ``losses.csv`` and, where kept, ``model.pt``."""
+        """Folder of a trained model: :meth:`model_json`, :meth:`losses_csv` and, where kept, :meth:`model_pt`."""
         return self.under(TRAIN_ROOT)
+
+    def model_json(self) -> str:
+        """The run's record (:data:`MODEL_JSON`)."""
+        return f"{self.train_dir()}/{MODEL_JSON}"
+
+    def model_pt(self) -> str:
+        """The run's state dict (:data:`MODEL_PT`), written where config ``keep_models`` keeps it."""
+        return f"{self.train_dir()}/{MODEL_PT}"
+
+    def losses_csv(self) -> str:
+        """The run's per-epoch losses (:data:`LOSSES_CSV`)."""
+        return f"{self.train_dir()}/{LOSSES_CSV}"
 
     def eval_csv(self) -> str:
         """Per-window error file of the run (models and baselines alike)."""

@@ -10,12 +10,16 @@ import re
 
 from medirl.fileio import REBUILD_ADVICE, npz_problem
 from medirl.footprint import MODEL_JOB_MEM_MB
+from medirl.layout import DatasetKey, SplitKey
 from medirl.study import Cell, ModelJob, RunKey, Study
 
 STUDY = Study.from_config(config)
 
-#: Wildcard patterns of one model job (a variant on every seed of a subset), of one cell and
-#: of one baseline run (a ``{baseline}`` wildcard, so that the model rules' ``{method}`` never matches it).
+#: Wildcard patterns of one dataset, one split, one model job (a variant on every seed of a
+#: subset), one cell and one baseline run (a ``{baseline}`` wildcard, so that the model rules'
+#: ``{method}`` never matches it).
+DATASET = DatasetKey.wildcards()
+SPLIT = SplitKey.wildcards()
 MODEL_JOB = ModelJob.wildcards()
 CELL = Cell.wildcards()
 BASELINE_RUN = RunKey.wildcards(method="{baseline}")
@@ -47,15 +51,11 @@ wildcard_constraints:
     seed=r"\d+",
 
 
-#: One split's cached windows: rule prepare_windows writes it, rule draw reads it.
-WINDOWS_NPZ = "resources/windows/{dataset}/{split}.npz"
-
-
 def check_window_files():
     """Refuse to start when a window file of the study exists but is truncated or damaged
     (medirl.fileio.npz_problem reads only its zip directory): rerunning the jobs that read it
     would delete their good outputs and then fail, and with its mtime kept it would be reused."""
-    paths = [WINDOWS_NPZ.format(dataset=d, split=s) for d, s in STUDY.splits] + [c.draw_npz() for c in STUDY.cells()]
+    paths = [SplitKey(d, s).windows_npz() for d, s in STUDY.splits] + [c.draw_npz() for c in STUDY.cells()]
     damaged = [(p, problem) for p in paths if os.path.isfile(p) and (problem := npz_problem(p))]
     if damaged:
         listed = "\n".join(f"  {p}: {problem}" for p, problem in damaged)
@@ -82,12 +82,12 @@ def eval_inputs():
 
 
 def loss_tables():
-    """Training histories (losses.csv) of every model run (inside the model jobs' train folders)."""
-    return [f"{run.train_dir()}/losses.csv" for run in STUDY.model_runs()]
+    """Training histories of every model run (inside the model jobs' train folders)."""
+    return [run.losses_csv() for run in STUDY.model_runs()]
 
 
 def train_inputs():
-    """Every model job's train folder, as a rule input (the losses.csv files are inside)."""
+    """Every model job's train folder, as a rule input (the runs' losses and records are inside)."""
     return [job.train_dir() for job in STUDY.model_jobs()]
 
 

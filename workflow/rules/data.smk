@@ -11,16 +11,16 @@ rule fetch_data:
     MEDIRL_DATA_MIRROR) or download it from its public source, verify every
     file's SHA-256, and write the verified checksums (sha256sum format)."""
     output:
-        checksums="resources/checksums/{dataset}.sha256",
+        checksums=DATASET.checksums(),
     params:
         # What the fetched files are (their checksums), not how they are parsed: a
         # re-fetch rewrites the checksum file and so re-runs everything downstream.
         files=lambda w: dataset_files(w.dataset),
         data_dir=config["data_dir"],
     log:
-        "logs/fetch_data/{dataset}.log",
+        DATASET.log("fetch_data"),
     benchmark:
-        "benchmarks/fetch_data/{dataset}.tsv"
+        DATASET.benchmark("fetch_data")
     threads: 1
     resources:
         mem_mb=500,
@@ -34,16 +34,16 @@ rule fetch_data:
 rule prepare_windows:
     """Cut one split's train/val/test windows (8 observed + 12 future) and cache them."""
     input:
-        checksums="resources/checksums/{dataset}.sha256",
+        checksums=DATASET.checksums(),
     output:
-        windows=WINDOWS_NPZ,
+        windows=SPLIT.windows_npz(),
     params:
         dataset=lambda w: dataset_entry(w.dataset),
         data_dir=config["data_dir"],
     log:
-        "logs/prepare_windows/{dataset}/{split}.log",
+        SPLIT.log("prepare_windows"),
     benchmark:
-        "benchmarks/prepare_windows/{dataset}/{split}.tsv"
+        SPLIT.benchmark("prepare_windows")
     threads: 1
     resources:
         mem_mb=4000,
@@ -58,7 +58,7 @@ rule draw:
     """Draw one cell's windows: the subset's train/val/test counts, reproducibly from
     the seed (medirl.data.select_subset). Every method of the cell reads this file."""
     input:
-        windows=WINDOWS_NPZ,
+        windows=SPLIT.windows_npz(),
     output:
         draw=CELL.draw_npz(),
     params:

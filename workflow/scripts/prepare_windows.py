@@ -8,6 +8,7 @@ from pathlib import Path
 from _helpers import job_logging, mock_snakemake
 from medirl.data.config import DatasetConfig
 from medirl.data.splits import load_split
+from medirl.layout import WINDOWS_ROOT
 
 if "snakemake" not in globals():
     snakemake = mock_snakemake("prepare_windows", dataset="thor_magni", split="scenario5")
@@ -15,10 +16,9 @@ if "snakemake" not in globals():
 with job_logging(snakemake):
     w = snakemake.wildcards
     dataset = DatasetConfig.from_dict(snakemake.params.dataset, where=f"datasets.{w.dataset}", name=w.dataset)
-    # The rule's output is the data layer's own cache file <cache_dir>/<dataset>/<split>.npz
-    # (with its cache key), so `python -m medirl` reuses what the workflow built.
+    # The rule's output is the data layer's own cache file (medirl.layout.SplitKey.windows_npz,
+    # with its cache key), so `python -m medirl` reuses what the workflow built.
     out = Path(snakemake.output.windows)
-    cache_dir = out.parents[1]
-    load_split(dataset, w.split, snakemake.params.data_dir, cache_dir=cache_dir)
+    load_split(dataset, w.split, snakemake.params.data_dir, cache_dir=WINDOWS_ROOT)
     if not out.is_file():
         raise RuntimeError(f"load_split did not write the cache file {out}")

@@ -15,7 +15,7 @@ shuffled with the fixed split seed; the first ``test_fraction`` (rounded) form
 the test set, then ``val_fraction`` of the rest the validation set, the remainder
 the training set. Splitting by track keeps all windows of one track together.
 
-The cache file ``<cache_dir>/<dataset>/<split>.npz`` stores the three parts and a
+The cache file ``<cache_dir>/<dataset>/<split>.npz`` (:meth:`medirl.layout.SplitKey.windows_npz`) stores the three parts and a
 key = SHA-256 of (dataset config, split name, checksums of the files read, source
 of this subpackage); a different key means the file is rebuilt.
 """
@@ -31,6 +31,7 @@ from typing import Callable
 import numpy as np
 
 from medirl.fileio import CorruptFileError
+from medirl.layout import SplitKey
 
 from .config import DatasetConfig, RandomSplit
 from .cutting import cut_windows
@@ -154,7 +155,7 @@ def load_split(dataset_cfg: DatasetConfig, split_name: str, data_dir: str | Path
     started = time.perf_counter()
     path = None
     if cache_dir is not None:
-        path = Path(cache_dir) / dataset_cfg.name / f"{split_name}.npz"
+        path = Path(SplitKey(dataset_cfg.name, split_name).windows_npz(cache_dir))
         key = cache_key(dataset_cfg, split_name)
         if path.is_file():
             try:
