@@ -1,10 +1,13 @@
-"""Synthetic ``medirl.data.Windows`` for unit tests (straight and turning walkers with neighbours)."""
+"""Synthetic ``medirl.data.Windows`` for unit tests (straight and turning walkers with neighbours), and run records."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from medirl.data.windows import Windows
+from medirl.layout import RunKey
+from medirl.record import RunRecord, lattice_digest
+from medirl.variant import Variant, resolve_variant
 
 DT = 0.4
 
@@ -58,3 +61,20 @@ def random_walkers(n: int, seed: int, turn_scale: float = 0.05, with_neighbours:
                            start=start + rng.uniform(-3, 3, size=2)) for _ in range(count)])
     heights = list(rng.uniform(1.5, 1.9, size=n)) if has_z else None
     return make_windows(tracks, nbs, heights)
+
+
+def run_key(seed: int = 0, method: str = "test") -> RunKey:
+    """A run of a made-up cell (training takes one to name its record)."""
+    return RunKey("synthetic", "split", "subset", method, seed)
+
+
+def run_record(run: RunKey | None = None, train_seconds: float = 1.0, variant: Variant | None = None,
+               **fields) -> RunRecord:
+    """A run record as training writes it, without training (the report and the job-time tests read
+    records only), of ``variant`` (default: the code's defaults); ``fields`` override any other field."""
+    variant = variant or resolve_variant({}, {}, "base")
+    values = dict(run=run or run_key(), variant=variant, channel_names=("coords_x", "coords_y"), n_states=100,
+                  state_dict_sha256="0" * 64, lattice_sha256=lattice_digest(variant), epochs_run=2, best_epoch=1,
+                  best_loss=1.5, monitored="val_loss", n_train=24, n_val=8, train_seconds=train_seconds,
+                  epoch_seconds=(0.4, 0.5), torch_version="2", device="cpu", n_test=12, forecast_seconds=0.3)
+    return RunRecord(**(values | fields))

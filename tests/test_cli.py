@@ -132,6 +132,33 @@ def test_forecast_names_an_invalid_model_record_or_a_truncated_windows_file(tmp_
     assert f"{windows}: cannot read the windows" in err and "delete it" in err
 
 
+def test_forecast_works_from_what_training_alone_wrote(tmp_path, capsys):
+    # No model job: a record without scoring fields, and no key the job script could have added.
+    import torch
+
+    from factories import random_walkers, run_key
+    from medirl.data.windows import SplitData
+    from medirl.layout import MODEL_PT
+    from medirl.scoring import score_run
+    from medirl.train import save_run, train_variant
+    from medirl.variant import resolve_variant
+
+    v = resolve_variant({"state_dims": ["x", "y"], "hidden_sizes": [16], "cells_forward": 10, "cells_back": 1,
+                         "cells_side": 3, "epochs": 1, "n_samples": 5, "oversample": 10, "kde_samples": 10}, {}, "t")
+    w = random_walkers(24, seed=0)
+    result = train_variant(w, w.take(range(8)), v, run_key(seed=2), torch.device("cpu"), progress=lambda m: None)
+    save_run(result, tmp_path / "run", keep_weights=True)
+    test = random_walkers(6, seed=1)
+    SplitData(train=w, val=w, test=test).save(tmp_path / "windows.npz")
+    out = tmp_path / "errors.csv"
+    assert main(["forecast", "--model", str(tmp_path / "run" / MODEL_PT), "--windows", str(tmp_path / "windows.npz"),
+                 "--out", str(out)]) == 0
+    printed = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert printed["seed"] == 2 and printed["n_windows"] == 6  # the run's seed, from its record
+    score_run(result.model, test, torch.device("cpu")).write_errors(tmp_path / "expected.csv")
+    assert out.read_bytes() == (tmp_path / "expected.csv").read_bytes()
+
+
 @needs_data
 def test_a_sampled_baseline_reports_its_best_of_k(tmp_path, capsys):
     rc = main(args(tmp_path, "--dataset", "thor_magni", "--split", "scenario5", "--method", "cv_sampled",

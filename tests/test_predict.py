@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import torch
 
-from factories import make_windows, random_walkers, walker
+from factories import make_windows, random_walkers, run_key, walker
 from medirl.lattice import build_lattice
 from medirl.model import build_reward_net
 from medirl.predict import forecast, retime
@@ -15,6 +15,8 @@ from medirl.variant import resolve_variant
 CPU = torch.device("cpu")
 SMALL = {"state_dims": ["x", "y"], "hidden_sizes": [32], "cells_forward": 12, "cells_back": 1, "cells_side": 3,
          "batch_size": 16}
+LAT = build_lattice(resolve_variant(SMALL, {}, "test").lattice)
+"""The lattice of every SMALL variant (they differ in other settings): a run builds its lattice once."""
 
 
 def untrained(variant, n_channels):
@@ -26,9 +28,9 @@ def test_shapes_and_seeded_samples():
     v = resolve_variant(SMALL, {"n_samples": 5}, "test")
     windows = random_walkers(7, seed=0)
     net = untrained(v, 31)
-    a = forecast(net, v, windows, seed=1, device=CPU)
-    b = forecast(net, v, windows, seed=1, device=CPU)
-    c = forecast(net, v, windows, seed=2, device=CPU)
+    a = forecast(net, v, LAT, windows, seed=1, device=CPU)
+    b = forecast(net, v, LAT, windows, seed=1, device=CPU)
+    c = forecast(net, v, LAT, windows, seed=2, device=CPU)
     assert a.mean.shape == (7, 12, 2) and a.samples.shape == (7, 5, 12, 2) and a.move_accuracy.shape == (7,)
     np.testing.assert_array_equal(a.samples, b.samples)
     assert not np.array_equal(a.samples, c.samples)
@@ -39,7 +41,7 @@ def test_shapes_and_seeded_samples():
 def test_expected_timing_is_the_expectation_of_the_samples():
     v = resolve_variant(SMALL, {"n_samples": 4000, "timing": "expected"}, "test")
     windows = random_walkers(2, seed=5)
-    f = forecast(untrained(v, 31), v, windows, seed=0, device=CPU)
+    f = forecast(untrained(v, 31), v, LAT, windows, seed=0, device=CPU)
     np.testing.assert_allclose(f.samples.mean(axis=1), f.mean, atol=0.05)
 
 
@@ -49,12 +51,10 @@ def test_straight_walkers_after_training_follow_constant_velocity():
     tracks = [walker(speed=rng.uniform(0.8, 1.5), heading=rng.uniform(-np.pi, np.pi), start=rng.uniform(-5, 5, 2))
               for _ in range(80)]
     windows = make_windows(tracks)
-    result = train_variant(windows.take(range(64)), windows.take(range(64, 80)), v, seed=0, device=CPU,
-                           progress=lambda m: None)
-    net = untrained(v, result.metadata["n_channels"])
-    net.load_state_dict(result.state_dict)
+    model = train_variant(windows.take(range(64)), windows.take(range(64, 80)), v, run_key(0), device=CPU,
+                          progress=lambda m: None).model
     test = make_windows([walker(speed=1.1, heading=0.7, start=(1.0, 2.0)), walker(speed=0.9, heading=-2.0)])
-    f = forecast(net, v, test, seed=0, device=CPU)
+    f = forecast(model.net, model.variant, model.lattice, test, seed=0, device=CPU)
     cv = test.fut[..., :2]  # these walkers are exactly constant velocity
     ade = np.linalg.norm(f.mean - cv, axis=-1).mean()
     assert ade < 0.1, ade
@@ -99,7 +99,7 @@ def test_a_forward_reward_forecasts_constant_velocity_under_every_timing(timing)
     coords = build_lattice(v.lattice).coords
     net = FixedReward(20.0 * coords[:, 0] - 20.0 * np.abs(coords[:, 1]))  # forward moves only, in effect
     test = make_windows([walker(speed=1.1, heading=0.7, start=(1.0, 2.0)), walker(speed=0.6, heading=-2.0)])
-    f = forecast(net, v, test, seed=0, device=CPU)
+    f = forecast(net, v, LAT, test, seed=0, device=CPU)
     np.testing.assert_allclose(f.mean, test.fut[..., :2], atol=1e-3)
 
 
@@ -108,8 +108,9 @@ def test_expected_moves_timing_slows_down_where_the_policy_stays():
     coords = build_lattice(v.lattice).coords
     net = FixedReward(np.where((coords == 0).all(axis=1), 0.0, -8.0))  # staying at the origin is best
     test = make_windows([walker(speed=1.0, heading=0.3)])
-    moves = forecast(net, v, test, seed=0, device=CPU).mean
-    speed = forecast(net, resolve_variant(SMALL, {"timing": "observed_speed"}, "test"), test, seed=0, device=CPU).mean
+    moves = forecast(net, v, LAT, test, seed=0, device=CPU).mean
+    speed = forecast(net, resolve_variant(SMALL, {"timing": "observed_speed"}, "test"), LAT, test, seed=0,
+                     device=CPU).mean
     origin = test.obs[:, -1, :2]
     step = np.linalg.norm(test.obs[0, -1, :2] - test.obs[0, -2, :2])
     # observed_speed keeps walking 12 steps along the (short, straight) expected path; expected_moves nearly stops.
@@ -121,7 +122,7 @@ def test_deterministic_forecast_is_reproducible():
     v = resolve_variant(SMALL, {"n_samples": 3}, "test")
     windows = random_walkers(5, seed=3)
     net = untrained(v, 31)
-    a, b = (forecast(net, v, windows, seed=s, device=CPU) for s in (0, 0))
+    a, b = (forecast(net, v, LAT, windows, seed=s, device=CPU) for s in (0, 0))
     np.testing.assert_array_equal(a.mean, b.mean)
     np.testing.assert_array_equal(a.samples, b.samples)
     # The re-timed forecast starts next to the last observed position, at most one observed step away.
@@ -151,20 +152,20 @@ def test_temperature_one_is_todays_forecast_and_a_low_one_narrows_the_samples():
     windows = random_walkers(4, seed=8)
     base = resolve_variant(SMALL, {"n_samples": 30, "timing": "median"}, "test")
     net = FixedReward(np.random.default_rng(0).normal(size=build_lattice(base.lattice).n_states))
-    today = forecast(net, base, windows, seed=3, device=CPU)
+    today = forecast(net, base, LAT, windows, seed=3, device=CPU)
     explicit = resolve_variant(SMALL, {"n_samples": 30, "timing": "median", "temperature": 1.0,
                                        "sample_temperature": 1.0}, "test")
-    again = forecast(net, explicit, windows, seed=3, device=CPU)
+    again = forecast(net, explicit, LAT, windows, seed=3, device=CPU)
     np.testing.assert_array_equal(today.mean, again.mean)
     np.testing.assert_array_equal(today.samples, again.samples)
     # Only the deterministic forecast is tempered: the samples stay those of tau = 1.
     sharp = resolve_variant(SMALL, {"n_samples": 30, "timing": "median", "temperature": 0.2}, "test")
-    tempered = forecast(net, sharp, windows, seed=3, device=CPU)
+    tempered = forecast(net, sharp, LAT, windows, seed=3, device=CPU)
     np.testing.assert_array_equal(tempered.samples, today.samples)
     assert not np.allclose(tempered.mean, today.mean)
     # A low sampling temperature concentrates the rollouts (smaller spread about their mean).
     narrow = forecast(net, resolve_variant(SMALL, {"n_samples": 30, "timing": "median", "sample_temperature": 0.2},
-                                           "test"), windows, seed=3, device=CPU)
+                                           "test"), LAT, windows, seed=3, device=CPU)
 
     def spread(samples):
         return np.linalg.norm(samples - samples.mean(axis=1, keepdims=True), axis=-1).mean()
@@ -180,9 +181,9 @@ def test_a_near_zero_temperature_follows_the_greedy_path(timing):
     # takes the best move every step, i.e. constant velocity.
     net = FixedReward(0.5 * coords[:, 0] - 0.3 * np.abs(coords[:, 1]))
     test = make_windows([walker(speed=1.0, heading=0.4)])
-    greedy = forecast(net, v, test, seed=0, device=CPU).mean
+    greedy = forecast(net, v, LAT, test, seed=0, device=CPU).mean
     np.testing.assert_allclose(greedy, test.fut[..., :2], atol=1e-3)
-    soft = forecast(net, resolve_variant(SMALL, {"timing": timing}, "test"), test, seed=0, device=CPU).mean
+    soft = forecast(net, resolve_variant(SMALL, {"timing": timing}, "test"), LAT, test, seed=0, device=CPU).mean
     assert np.abs(soft - test.fut[..., :2]).max() > 0.05
 
 
@@ -202,5 +203,5 @@ def test_a_strong_cv_prior_forecasts_constant_velocity_from_an_untrained_net():
         lattice = build_lattice(v.lattice)
         torch.manual_seed(0)
         net = build_reward_net(v.model, 31, lattice.coords, len(lattice.actions), lattice.cv_move_distance).eval()
-        errors[weight] = np.abs(forecast(net, v, test, seed=0, device=CPU).mean - test.fut[..., :2]).max()
+        errors[weight] = np.abs(forecast(net, v, lattice, test, seed=0, device=CPU).mean - test.fut[..., :2]).max()
     assert errors[30.0] < 1e-3 < 0.1 < errors[0.0]

@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from factories import run_record
 from medirl import report, stats, study
 from medirl.metrics import best_of_k
 from medirl.report.published import BEST_OF_20, EXTENSION_NOTE, KDE_NLL, RAW, SAMPLED_BASELINES, clustered
@@ -73,7 +74,7 @@ def make_study(root: Path, n_windows: int = 30, not_applicable=(("eth_ucy", "no_
                     loss = (10.0 if method == "mse_loss" else 50.0) * np.exp(-0.3 * epochs) + rng.random(epochs.size)
                     pd.DataFrame({"epoch": epochs, "train_loss": loss, "val_loss": loss * 1.1}).to_csv(
                         run / "losses.csv", index=False)
-                    (run / "model.json").write_text(json.dumps({"seed": seed, "train_seconds": 12.5 + seed}))
+                    (run / "model.json").write_text(run_record(train_seconds=12.5 + seed).to_json())
                     loss_files.append(run / "losses.csv")
     tables = root / "tables"
     per_window = stats.load_per_window(eval_files)
@@ -244,14 +245,14 @@ def test_report_config_errors():
         report.ReportConfig.from_dict({"dpi": 5})
 
 
-def test_missing_train_seconds_is_named(tmp_path):
+def test_an_old_run_record_is_refused_naming_the_file(tmp_path):
     run = tmp_path / "train" / "eth_ucy" / "eth" / "full" / "original" / "seed0"
     run.mkdir(parents=True)
     pd.DataFrame({"epoch": [1], "train_loss": [1.0], "val_loss": [1.0]}).to_csv(run / "losses.csv", index=False)
-    (run / "model.json").write_text("{}")
-    with pytest.raises(ValueError, match="model.json: needs a numeric 'train_seconds'"):
+    (run / "model.json").write_text(json.dumps({"seed": 0, "train_seconds": 2.5}))  # a record before RunRecord
+    with pytest.raises(ValueError, match=f"{run / 'model.json'}: not a run record of this version.*rerun the run"):
         report.load_histories([run / "losses.csv"])
-    (run / "model.json").write_text('{"train_seconds": 2.5}')
+    (run / "model.json").write_text(run_record(train_seconds=2.5).to_json())
     hist, runs = report.load_histories([run / "losses.csv"])
     assert runs.to_dict("records") == [{"dataset": "eth_ucy", "split": "eth", "subset": "full", "method": "original",
                                         "seed": 0, "epochs": 1, "train_seconds": 2.5}]

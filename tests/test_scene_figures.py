@@ -11,6 +11,7 @@ import pytest
 import torch
 import yaml
 
+from factories import run_record
 from medirl.data import load_datasets
 from medirl.data.splits import load_split
 from medirl.data.windows import SplitData
@@ -20,6 +21,7 @@ from medirl.model import build_reward_net
 from medirl.report.config import SCENE_FIGURES
 from medirl.report.scene_figures import MIN_TRAVEL, draw_scene_figures, load_reference_frames, pick_windows
 from medirl.scene import load_scene_maps
+from medirl.train import TrainedModel
 from medirl.variant import resolve_variant
 
 MIRROR = Path(os.environ.get("MEDIRL_DATA_MIRROR", "../shared/data"))
@@ -92,16 +94,19 @@ def test_draw_scene_figures_writes_both_pngs(zara1, maps, frames, tmp_path):
     config = yaml.safe_load((REPO / "config/config.yaml").read_text())
     variant = resolve_variant(config["base"], config["ablations"]["extended"], "ablations.extended").for_data(False)
     lattice = build_lattice(variant.lattice)
+    names = channel_names(variant.features)
     torch.manual_seed(0)
-    net = build_reward_net(variant.model, len(channel_names(variant.features)), lattice.coords, len(lattice.actions))
+    net = build_reward_net(variant.model, len(names), lattice.coords, len(lattice.actions))
+    model = TrainedModel(net=net.eval(), lattice=lattice,
+                         record=run_record(variant=variant, channel_names=tuple(names), n_states=lattice.n_states))
     out = {name: tmp_path / f"{name}.png" for name in SCENE_FIGURES}
-    rows = draw_scene_figures(net.eval(), variant, zara1, maps, frames, seed=0, device=torch.device("cpu"),
+    rows = draw_scene_figures(model, zara1, maps, frames, seed=0, device=torch.device("cpu"),
                               n_windows=2, out=out, title="untrained")
     assert len(rows) == 2
     for path in out.values():
         assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and path.stat().st_size > 5000
     with pytest.raises(ValueError, match=r"no output path for \['scene_reward'\]"):
-        draw_scene_figures(net, variant, zara1, maps, frames, seed=0, device=torch.device("cpu"), n_windows=1,
+        draw_scene_figures(model, zara1, maps, frames, seed=0, device=torch.device("cpu"), n_windows=1,
                            out={"scene_forecasts": out["scene_forecasts"]}, title="x")
 
 

@@ -3,13 +3,16 @@
 import json
 
 import numpy as np
+import pandas as pd
 import pytest
 import torch
 
-from factories import random_walkers
+from factories import random_walkers, run_key
+from medirl.layout import LOSSES_CSV, MODEL_JSON, MODEL_PT
 from medirl.lattice import HORIZON, build_lattice, expert_states, window_geometry
 from medirl.mdp import soft_value_iteration, state_visitation
-from medirl.train import batch_loss, load_checkpoint, save_checkpoint, train_variant
+from medirl.record import LOSS_COLUMNS, read_record
+from medirl.train import batch_loss, load_checkpoint, save_run, train_variant
 from medirl.variant import resolve_variant
 
 CPU = torch.device("cpu")
@@ -28,17 +31,18 @@ def quiet(_msg):
 
 def test_same_seed_same_history_and_weights(data):
     v = resolve_variant(SMALL, {}, "test")
-    a = train_variant(*data, v, seed=3, device=CPU, progress=quiet)
-    b = train_variant(*data, v, seed=3, device=CPU, progress=quiet)
+    a = train_variant(*data, v, run_key(3), device=CPU, progress=quiet)
+    b = train_variant(*data, v, run_key(3), device=CPU, progress=quiet)
+    weights = a.model.state_dict()
     assert a.history == b.history
-    assert all(torch.equal(a.state_dict[k], b.state_dict[k]) for k in a.state_dict)
-    c = train_variant(*data, v, seed=4, device=CPU, progress=quiet)
+    assert all(torch.equal(weights[k], t) for k, t in b.model.state_dict().items())
+    c = train_variant(*data, v, run_key(4), device=CPU, progress=quiet)
     assert c.history != a.history
     # A model job trains its seeds one after another in one process: an earlier run
     # (and anything else that moved the global generators) must not change a later one.
     torch.rand(5), np.random.rand(5)
-    d = train_variant(*data, v, seed=3, device=CPU, progress=quiet)
-    assert d.history == a.history and all(torch.equal(a.state_dict[k], d.state_dict[k]) for k in a.state_dict)
+    d = train_variant(*data, v, run_key(3), device=CPU, progress=quiet)
+    assert d.history == a.history and all(torch.equal(weights[k], t) for k, t in d.model.state_dict().items())
     assert [row["epoch"] for row in a.history] == [1, 2, 3]
 
 
@@ -46,7 +50,7 @@ def test_same_seed_same_history_and_weights(data):
 def test_loss_decreases(data, loss):
     v = resolve_variant(SMALL, {"loss": loss, "epochs": 4}, "test")
     lines = []
-    result = train_variant(*data, v, seed=0, device=CPU, progress=lines.append)
+    result = train_variant(*data, v, run_key(0), device=CPU, progress=lines.append)
     train_losses = [row["train_loss"] for row in result.history]
     assert train_losses[-1] < train_losses[0]
     assert result.history[-1]["val_loss"] < result.history[0]["val_loss"]
@@ -82,36 +86,44 @@ def test_maxent_gradient_is_expected_minus_demonstrated_visitation(data):
 def test_early_stopping_restores_best(data):
     # A large learning rate makes the validation loss rise quickly; patience 1 stops there.
     v = resolve_variant(SMALL, {"epochs": 8, "patience": 1, "learning_rate": 0.3}, "test")
-    result = train_variant(*data, v, seed=0, device=CPU, progress=quiet)
+    result = train_variant(*data, v, run_key(0), device=CPU, progress=quiet)
     vals = [row["val_loss"] for row in result.history]
     best = int(np.argmin(vals)) + 1
-    assert result.metadata["best_epoch"] == best
-    assert result.metadata["epochs_run"] == len(vals) == min(best + 1, 8)
+    assert result.model.record.best_epoch == best
+    assert result.model.record.epochs_run == len(vals) == min(best + 1, 8)
+    # The model carries the kept (best) weights, not the last epoch's.
+    assert result.model.record.best_loss == min(vals) and not result.model.net.training
 
 
-def test_checkpoint_round_trip_weights_only(tmp_path, data):
+def test_run_files_round_trip_weights_only(tmp_path, data):
     v = resolve_variant(SMALL, {"epochs": 1}, "test")
-    result = train_variant(*data, v, seed=0, device=CPU, progress=quiet)
-    pt, js = tmp_path / "m" / "model.pt", tmp_path / "m" / "model.json"
-    save_checkpoint(result, pt, js)
-    assert sorted(p.name for p in pt.parent.iterdir()) == ["model.json", "model.pt"]  # no temp files left
-    meta = json.loads(js.read_text())
-    assert meta["seed"] == 0 and meta["epochs_run"] == 1 and meta["n_states"] == build_lattice(v.lattice).n_states
-    assert len(meta["channel_names"]) == meta["n_channels"] and meta["train_seconds"] > 0
-    torch.load(pt, weights_only=True)  # loadable with the safe unpickler
-    net, variant, meta2 = load_checkpoint(pt, js, CPU)
-    assert variant == v and meta2 == meta
-    for k, tensor in net.state_dict().items():
-        assert torch.equal(tensor, result.state_dict[k]), k
-    assert net.feature_std.ne(1).any()  # normalisation statistics came back with the weights
+    result = train_variant(*data, v, run_key(0), device=CPU, progress=quiet)
+    folder = tmp_path / "m"
+    record = save_run(result, folder, keep_weights=True, n_test=7, forecast_seconds=0.25)
+    assert sorted(p.name for p in folder.iterdir()) == sorted([LOSSES_CSV, MODEL_JSON, MODEL_PT])  # no temp files
+    assert record == read_record(folder / MODEL_JSON)
+    assert record.run == run_key(0) and record.epochs_run == 1 and record.n_states == build_lattice(v.lattice).n_states
+    assert record.n_test == 7 and record.forecast_seconds == 0.25 and record.train_seconds > 0
+    assert result.model.record.n_test is None  # the trained model's own record is not changed by saving
+    losses = pd.read_csv(folder / LOSSES_CSV)
+    assert tuple(losses.columns) == LOSS_COLUMNS and losses.to_dict("records") == list(result.history)
+    torch.load(folder / MODEL_PT, weights_only=True)  # loadable with the safe unpickler
+    model = load_checkpoint(folder / MODEL_PT, folder / MODEL_JSON, CPU)
+    assert model.variant == v and model.record == record and not model.net.training
+    assert model.lattice.n_states == result.model.lattice.n_states
+    for k, tensor in model.net.state_dict().items():
+        assert torch.equal(tensor, result.model.net.state_dict()[k]), k
+    assert model.net.feature_std.ne(1).any()  # normalisation statistics came back with the weights
+    save_run(result, tmp_path / "unkept", keep_weights=False)
+    assert sorted(p.name for p in (tmp_path / "unkept").iterdir()) == sorted([LOSSES_CSV, MODEL_JSON])
 
 
 @pytest.mark.parametrize("architecture", ["cellwise", "dense"])
 def test_a_record_that_does_not_match_its_weights_or_lattice_is_refused(tmp_path, data, architecture):
     v = resolve_variant({**SMALL, "architecture": architecture}, {"epochs": 1}, "test")
-    result = train_variant(*data, v, seed=0, device=CPU, progress=quiet)
-    pt, js = tmp_path / "model.pt", tmp_path / "model.json"
-    save_checkpoint(result, pt, js)
+    result = train_variant(*data, v, run_key(0), device=CPU, progress=quiet)
+    pt, js = tmp_path / MODEL_PT, tmp_path / MODEL_JSON
+    save_run(result, tmp_path, keep_weights=True)
     load_checkpoint(pt, js, CPU)
     meta = json.loads(js.read_text())
     # Another lattice, edited consistently (n_states too): a cellwise net has the same weights on any lattice.
@@ -123,7 +135,7 @@ def test_a_record_that_does_not_match_its_weights_or_lattice_is_refused(tmp_path
         load_checkpoint(pt, js, CPU)
     # Other weights (one value changed) under the original record.
     js.write_text(json.dumps(meta))
-    weights = {k: t.clone() for k, t in result.state_dict.items()}
+    weights = {k: t.clone() for k, t in result.model.state_dict().items()}
     first = next(k for k, t in weights.items() if t.is_floating_point() and t.numel())
     weights[first].view(-1)[0] += 1.0
     torch.save(weights, pt)
@@ -133,9 +145,9 @@ def test_a_record_that_does_not_match_its_weights_or_lattice_is_refused(tmp_path
 
 def test_invalid_model_files_are_errors_naming_the_file(tmp_path, data):
     v = resolve_variant(SMALL, {"epochs": 1}, "test")
-    result = train_variant(*data, v, seed=0, device=CPU, progress=quiet)
-    pt, js = tmp_path / "model.pt", tmp_path / "model.json"
-    save_checkpoint(result, pt, js)
+    result = train_variant(*data, v, run_key(0), device=CPU, progress=quiet)
+    pt, js = tmp_path / MODEL_PT, tmp_path / MODEL_JSON
+    save_run(result, tmp_path, keep_weights=True)
     good = js.read_text()
     js.write_text(good[: len(good) // 2])
     with pytest.raises(ValueError, match=rf"{js}: not a readable model record"):
@@ -149,7 +161,7 @@ def test_invalid_model_files_are_errors_naming_the_file(tmp_path, data):
 def test_z_variant_on_data_without_z_is_refused(data):
     v = resolve_variant({**SMALL, "state_dims": ["x", "y", "z"]}, {}, "test")
     with pytest.raises(ValueError, match="height z"):
-        train_variant(*data, v, seed=0, device=CPU, progress=quiet)
+        train_variant(*data, v, run_key(0), device=CPU, progress=quiet)
 
 
 def test_mirror_trains_on_each_window_and_its_mirror_image(data):
@@ -173,6 +185,6 @@ def test_mirror_trains_on_each_window_and_its_mirror_image(data):
     assert abs(float(net.feature_mean[names.index("coords_y")])) < 1e-6
     # The validation windows are not mirrored.
     assert len(_demonstrations(net, train, lattice, v, CPU, None)[0]) == n
-    result = train_variant(train, data[1], resolve_variant(SMALL, {"mirror": True, "epochs": 2}, "test"), 0, CPU,
-                           progress=quiet)
+    result = train_variant(train, data[1], resolve_variant(SMALL, {"mirror": True, "epochs": 2}, "test"), run_key(0),
+                           CPU, progress=quiet)
     assert all(np.isfinite(row["train_loss"]) for row in result.history)

@@ -27,6 +27,7 @@ from snakemake.utils import validate
 
 from conftest import REPO, copy_workflow, load_config, snakemake
 from medirl.data.windows import SplitData
+from medirl.record import read_record
 from medirl.study import BASELINES, Cell, Study
 
 SCHEMA = REPO / "workflow" / "schemas" / "config.schema.yaml"
@@ -381,13 +382,14 @@ def test_only_kept_runs_have_a_checkpoint_and_it_re_forecasts_the_same_errors(qu
     study = Study.from_config(load_config("config/quick.yaml"))
     kept = study.kept_runs()
     assert kept and set(kept) < set(study.model_runs())
-    assert sorted(wd.glob("results/train/**/model.pt")) == sorted(wd / r.train_dir() / "model.pt" for r in kept)
+    assert sorted(wd.glob("results/train/**/model.pt")) == sorted(wd / r.model_pt() for r in kept)
     for run in study.model_runs():  # every run keeps what the tables read, and its timings
-        meta = json.loads((wd / run.train_dir() / "model.json").read_text())
-        assert len(meta["epoch_seconds"]) == meta["epochs_run"] and meta["forecast_seconds"] > 0
+        record = read_record(wd / run.model_json())
+        assert record.run == run and len(record.epoch_seconds) == record.epochs_run and record.forecast_seconds > 0
+        assert record.n_test == len(SplitData.load(wd / run.cell().draw_npz()).test)
     run = kept[0]
     out = wd / "reforecast.csv"
-    done = subprocess.run([sys.executable, "-m", "medirl", "forecast", "--model", run.train_dir() + "/model.pt",
+    done = subprocess.run([sys.executable, "-m", "medirl", "forecast", "--model", run.model_pt(),
                            "--windows", Cell(run.dataset, run.split, run.subset, run.seed).draw_npz(),
                            "--out", str(out)], cwd=wd, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-3000:]

@@ -49,14 +49,22 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
+import pandas as pd
 import yaml
 
-from .data import DataFetchError, fetch_dataset, load_datasets, load_split, resolve_mirror
+from .data import DataFetchError, SplitData, fetch_dataset, load_datasets, load_split, resolve_mirror
 from .data.splits import load_part
+from .fileio import atomic_write
+from .lattice import build_lattice, lattice_floor, projection_errors, window_geometry
+from .layout import MODEL_JSON, MODEL_PT, WINDOWS_ROOT
 from .metrics import SAMPLED_COLUMNS, forecast_errors, summarise
-from .scoring import baseline_forecast
+from .record import read_record
+from .runtime import RuntimeConfig
+from .scene import load_scene_maps
+from .scoring import baseline_forecast, score_run
 from .settings import BEST_OF_K
 from .study import ANCHOR, BASELINES
+from .train import load_checkpoint
 from .variant import resolve_variant
 
 DEFAULT_CONFIGS = ("config/config.yaml", "config/datasets.yaml")
@@ -141,46 +149,35 @@ def _study_sampler():
 
 
 def cmd_forecast(args: argparse.Namespace) -> int:
-    # Lazy: torch only for this subcommand (``baseline`` runs without it).
-    from .data.windows import SplitData
-    from .fileio import atomic_write
-    from .metrics import forecast_errors
-    from .predict import forecast
-    from .runtime import RuntimeConfig
-    from .train import load_checkpoint, read_metadata
-
-    metadata_path = args.metadata or str(Path(args.model).with_name("model.json"))
-    for path in (args.model, metadata_path, args.windows):
+    record_path = args.metadata or str(Path(args.model).with_name(MODEL_JSON))
+    for path in (args.model, record_path, args.windows):
         if not Path(path).is_file():
             raise SystemExit(f"error: {path}: no such file")
     windows = getattr(SplitData.load(args.windows), args.part)
-    seed = args.seed if args.seed is not None else int(read_metadata(metadata_path)["seed"])
+    seed = args.seed if args.seed is not None else read_record(record_path).run.seed
     device = RuntimeConfig(device=args.device).setup(threads=args.threads, seed=seed, where="--device")
-    net, variant, metadata = load_checkpoint(args.model, metadata_path, device)
-    scene_maps = None
-    if "scene" in variant.features.channels:  # the maps of the dataset the model was trained on
-        from .scene import load_scene_maps
-
-        cfg, _ = _read_config(args.config)
-        scene_maps = load_scene_maps(load_datasets(cfg["datasets"])[metadata["dataset"]], args.data_dir)
-    errors = forecast_errors(forecast(net, variant, windows, seed, device, scene_maps=scene_maps), windows)
+    model = load_checkpoint(args.model, record_path, device)
+    scene_maps = _scene_maps(args, model.record.run.dataset) if "scene" in model.variant.features.channels else None
+    score = score_run(model, windows, device, scene_maps=scene_maps, seed=seed)
     if args.out:
-        atomic_write(args.out, lambda tmp: errors.to_csv(tmp, index=False))
-    summary = summarise(errors)
+        score.write_errors(args.out)
+    summary = summarise(score.errors)
     print(json.dumps({"model": args.model, "windows": args.windows, "part": args.part, "seed": seed,
                       **{k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in summary.items()}}))
     return 0
 
 
+def _scene_maps(args: argparse.Namespace, dataset: str):
+    """The scene maps of ``dataset`` (the one the model was trained on) under ``--data-dir``."""
+    cfg, cfg_path = _read_config(args.config)
+    datasets = load_datasets(cfg["datasets"])
+    if dataset not in datasets:
+        raise SystemExit(f"error: the model was trained on {dataset!r}, which {cfg_path} does not define "
+                         "(its scene maps feed the model's scene channels)")
+    return load_scene_maps(datasets[dataset], args.data_dir)
+
+
 def cmd_lattice_floor(args: argparse.Namespace) -> int:
-    # Lazy: the lattice imports torch (``baseline`` runs without it).
-    import pandas as pd
-
-    from .data.windows import SplitData
-    from .fileio import atomic_write
-    from .lattice import build_lattice, lattice_floor, projection_errors, window_geometry
-    from .variant import resolve_variant
-
     for path in (args.config, args.windows):
         if not Path(path).is_file():
             raise SystemExit(f"error: {path}: no such file")
@@ -217,7 +214,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--data-dir", default="data", help="where dataset files are kept (default: data)")
     p.add_argument("--data-mirror", default=None,
                    help="local mirror folder to copy from (default: config data_mirror, else $MEDIRL_DATA_MIRROR)")
-    p.add_argument("--cache-dir", default="resources/windows", help="window cache folder")
+    p.add_argument("--cache-dir", default=WINDOWS_ROOT, help=f"window cache folder (default: {WINDOWS_ROOT})")
     p.add_argument("--no-cache", action="store_true", help="do not read or write the window cache")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object on the last line")
     p.add_argument("--seed", type=int, default=0, help="seed of a sampled baseline's draws (default: 0)")
@@ -232,9 +229,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="local mirror folder to copy from (default: config data_mirror, else $MEDIRL_DATA_MIRROR)")
     p.set_defaults(func=cmd_fetch)
 
-    p = sub.add_parser("forecast", help="re-forecast a kept model (model.pt + model.json) on a windows file")
-    p.add_argument("--model", required=True, help="the state dict, results/train/<run>/model.pt")
-    p.add_argument("--metadata", default=None, help="its model.json (default: beside --model)")
+    p = sub.add_parser("forecast", help=f"re-forecast a kept model ({MODEL_PT} + {MODEL_JSON}) on a windows file")
+    p.add_argument("--model", required=True, help=f"the state dict, results/train/<run>/{MODEL_PT}")
+    p.add_argument("--metadata", default=None, help=f"its run record {MODEL_JSON} (default: beside --model)")
     p.add_argument("--windows", required=True,
                    help="windows npz: a cell's draw resources/draws/<cell>.npz or a split resources/windows/<d>/<s>.npz")
     p.add_argument("--part", choices=("train", "val", "test"), default="test", help="which part to forecast")

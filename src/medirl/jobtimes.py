@@ -3,9 +3,9 @@
 Read from what a run leaves behind (no config needed): Snakemake's
 ``benchmarks/{rule}/<path>.tsv`` (column ``s``: the job's wall seconds, from the
 start of its process to its end; ``cpu_time``: CPU seconds Snakemake sampled) and
-each model run's ``results/train/<run>/model.json`` (``epoch_seconds``, the wall
-seconds of each training epoch, and ``forecast_seconds``, forecasting and scoring
-the test windows; ``n_train``).
+each model run's record (:class:`medirl.record.RunRecord`, :meth:`RunKey.model_json`:
+``epoch_seconds``, the wall seconds of each training epoch, and ``forecast_seconds``,
+forecasting and scoring the test windows; ``n_train``).
 
 Overhead of a model job (rule ``model``: one variant, every seed of its subset, in
 one process; :class:`medirl.study.ModelJob`)::
@@ -26,12 +26,12 @@ the overhead, grow with the load; ``cpu_time`` is shown beside it.
 
 from __future__ import annotations
 
-import json
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import pandas as pd
 
+from medirl.record import read_record
 from medirl.study import Cell, ModelJob, RunKey
 
 __all__ = ["MODEL_RULES", "OverheadSummary", "job_times", "model_overhead", "job_type_table", "report_lines"]
@@ -76,27 +76,24 @@ def job_times(study_dir: str | Path) -> pd.DataFrame:
 
 
 def _model_rows(study_dir: Path, times: pd.DataFrame) -> pd.DataFrame:
-    """The model jobs' benchmark rows with their ``model.json`` timings and the overhead."""
+    """The model jobs' benchmark rows with their run records' timings and the overhead."""
     models = times[times["rule"].isin(MODEL_RULES)].copy()
     if models.empty:
         raise ValueError(f"{study_dir / 'benchmarks'}: no model job benchmarks (rules {MODEL_RULES})")
     extra = []
     for row in models.itertuples(index=False):
-        job_dir = study_dir / ModelJob(row.dataset, row.split, row.subset, row.method).train_dir()
-        runs = sorted(job_dir.glob("seed*/model.json"))
-        if not runs:
-            raise ValueError(f"{job_dir}: no seed*/model.json (the model job's runs)")
-        n_train, epoch_s, forecast_s = [], 0.0, 0.0
-        for path in runs:
-            try:
-                meta = json.loads(path.read_text())
-                n_train.append(int(meta["n_train"]))
-                epoch_s += float(sum(meta["epoch_seconds"]))
-                forecast_s += float(meta["forecast_seconds"])
-            except (OSError, ValueError, KeyError, TypeError) as exc:
-                raise ValueError(f"{path}: needs n_train, epoch_seconds and forecast_seconds ({exc!r})") from None
-        extra.append({"runs": len(runs), "n_train": sum(n_train) / len(runs), "epoch_s": epoch_s,
-                      "forecast_s": forecast_s})
+        # Seed "*": the glob of the records of every run the job wrote (no config says which seeds).
+        pattern = ModelJob(row.dataset, row.split, row.subset, row.method).run("*").model_json()
+        paths = sorted(study_dir.glob(pattern))
+        if not paths:
+            raise ValueError(f"{study_dir / pattern}: no such file (the model job's run records)")
+        records = [read_record(path) for path in paths]
+        unscored = [str(path) for path, r in zip(paths, records) if r.forecast_seconds is None]
+        if unscored:
+            raise ValueError(f"{unscored[0]}: the run was not scored in its job (no forecast_seconds)")
+        extra.append({"runs": len(records), "n_train": sum(r.n_train for r in records) / len(records),
+                      "epoch_s": sum(sum(r.epoch_seconds) for r in records),
+                      "forecast_s": sum(r.forecast_seconds for r in records)})
     models = pd.concat([models.reset_index(drop=True), pd.DataFrame(extra)], axis=1)
     overhead = models["s"] - models["epoch_s"] - models["forecast_s"]
     return models.assign(overhead_s=overhead, overhead_per_run_s=overhead / models["runs"])

@@ -80,7 +80,7 @@ import torch
 from medirl.features import compute_features
 from medirl.footprint import FORECAST_CHUNK
 from medirl.kde import kde_nll
-from medirl.lattice import ACTIONS, HORIZON, build_lattice, expert_states, window_geometry
+from medirl.lattice import ACTIONS, HORIZON, Lattice, expert_states, window_geometry
 from medirl.mdp import sample_paths, soft_value_iteration, state_distribution_per_step, temper
 from medirl.sampling import reduce_samples
 
@@ -194,12 +194,12 @@ def geometric_median(points: np.ndarray) -> np.ndarray:
     return median.double().numpy()
 
 
-def forecast(net: RewardNet, variant: Variant, windows: "Windows", seed: int, device: torch.device,
-             scene_maps: "SceneMaps | None" = None) -> Forecast:
+def forecast(net: RewardNet, variant: Variant, lattice: Lattice, windows: "Windows", seed: int,
+             device: torch.device, scene_maps: "SceneMaps | None" = None) -> Forecast:
     """Deterministic, sampled and move-accuracy forecasts of ``windows`` (module docstring).
 
+    ``lattice`` is the variant's, built once per run (:attr:`medirl.train.TrainedModel.lattice`);
     ``scene_maps`` (:func:`medirl.scene.load_scene_maps`) feeds the ``scene`` channels."""
-    lattice = build_lattice(variant.lattice)
     next_state = lattice.next_state.to(device)
     coords = torch.from_numpy(lattice.coords.astype(np.float64)).to(device)
     coords32 = coords.float()

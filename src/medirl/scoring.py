@@ -1,5 +1,12 @@
-"""A baseline entry's forecasts of a cell's test windows, in the form of a model's (:class:`medirl.predict.Forecast`).
+"""Scoring: a trained model's run (:func:`score_run`), and a baseline entry's forecasts in the form of a model's.
 
+:func:`score_run` is the one forecast-then-errors sequence of a trained model
+(:class:`medirl.train.TrainedModel`, on the lattice it was trained with): the model job
+scores its run with it, ``python -m medirl forecast`` re-scores a kept model, the scene
+figures draw its forecasts.
+
+:func:`baseline_forecast` gives a baseline entry's forecasts of a cell's test windows as a
+model's (:class:`medirl.predict.Forecast`).
 A deterministic kind gives its forecast alone. A stochastic kind draws
 ``max(draws, kde_samples)`` trajectories per window once (the study's shared sampler,
 :attr:`medirl.study.Study.sampler`), like :func:`medirl.predict.forecast`: the first
@@ -12,21 +19,64 @@ univ windows would be 9 GB at once), chunk ``i`` drawing from the generator seed
 
 from __future__ import annotations
 
+import os
+import time
 from collections.abc import Mapping
-from typing import Any
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import pandas as pd
 
 from medirl.baselines import BaselineSpec
 from medirl.data.windows import Windows
+from medirl.fileio import atomic_write
 from medirl.kde import kde_nll
-from medirl.predict import Forecast
+from medirl.metrics import forecast_errors
+from medirl.predict import Forecast, forecast
 from medirl.sampling import reduce_samples
+from medirl.train import TrainedModel
 
-__all__ = ["baseline_forecast"]
+if TYPE_CHECKING:
+    import torch
+
+    from medirl.scene import SceneMaps
+
+__all__ = ["RunScore", "score_run", "baseline_forecast"]
 
 CHUNK = 512
 """Test windows drawn, reduced and scored together."""
+
+
+@dataclass(frozen=True)
+class RunScore:
+    """What :func:`score_run` returns."""
+
+    forecast: Forecast
+    """The model's forecasts of the windows."""
+    errors: pd.DataFrame
+    """Per-window errors (:func:`medirl.metrics.forecast_errors`): the run's eval file."""
+    seconds: float
+    """Wall seconds of the forecast and the errors (the record's ``forecast_seconds``)."""
+
+    def write_errors(self, path: str | os.PathLike) -> None:
+        """Write :attr:`errors` as a per-window error CSV (atomically)."""
+        atomic_write(path, lambda tmp: self.errors.to_csv(tmp, index=False))
+
+
+def score_run(model: TrainedModel, windows: Windows, device: "torch.device", scene_maps: "SceneMaps | None" = None,
+              seed: int | None = None) -> RunScore:
+    """Forecast ``windows`` with ``model`` (on its own lattice) and score every window.
+
+    ``seed`` seeds the sampled forecasts' generator; None takes the run's seed, as its model
+    job scored it (so a kept model re-scores its own test windows to the same errors).
+    ``scene_maps`` (:func:`medirl.scene.load_scene_maps`) feeds the ``scene`` channels.
+    """
+    started = time.perf_counter()
+    fc = forecast(model.net, model.variant, model.lattice, windows, model.record.run.seed if seed is None else seed,
+                  device, scene_maps=scene_maps)
+    errors = forecast_errors(fc, windows)
+    return RunScore(forecast=fc, errors=errors, seconds=time.perf_counter() - started)
 
 
 def baseline_forecast(entry: BaselineSpec, train: Windows, test: Windows, sampler: Mapping[str, Any],

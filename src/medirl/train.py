@@ -24,14 +24,20 @@ validation loss, best weights restored. Determinism: the initialisation is drawn
 from ``torch.manual_seed(seed)`` inside a forked RNG (the caller's global state is
 untouched) on the CPU, shuffling from its own ``torch.Generator``; on CPU the same
 seed and thread count give bit-identical losses.
+
+What training gives: a :class:`TrainedModel` (the network with its kept weights, the
+lattice built once for the run, the run's :class:`~medirl.record.RunRecord`), which
+forecasting takes as it is (:func:`medirl.scoring.score_run`); :func:`save_run` writes a
+run's files and :func:`load_checkpoint` gives the same object back from them.
 """
 
 from __future__ import annotations
 
 import copy
+import dataclasses
 import hashlib
-import json
 import math
+import os
 import pickle
 import time
 from dataclasses import dataclass
@@ -39,14 +45,17 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Callable
 
 import numpy as np
+import pandas as pd
 import torch
 
 from medirl.features import channel_names, compute_features, mirror_features
 from medirl.fileio import atomic_write
 from medirl.lattice import HORIZON, Geometry, Lattice, build_lattice, expert_states, mirror_path, window_geometry
+from medirl.layout import LOSSES_CSV, MODEL_JSON, MODEL_PT, RunKey
 from medirl.mdp import soft_value_iteration, state_visitation
 from medirl.model import RewardNet, build_reward_net
 from medirl.optim import FusedAdam
+from medirl.record import LOSS_COLUMNS, RunRecord, lattice_digest, read_record
 from medirl.settings import FeatureConfig, TrainConfig
 from medirl.variant import Variant
 
@@ -54,8 +63,8 @@ if TYPE_CHECKING:
     from medirl.scene import SceneMaps
     from medirl.data.windows import Windows
 
-__all__ = ["TrainResult", "train_variant", "save_checkpoint", "load_checkpoint", "restore_network",
-           "prepare_inputs", "batch_loss", "read_metadata", "state_dict_digest", "lattice_digest"]
+__all__ = ["TrainedModel", "TrainResult", "train_variant", "save_run", "load_checkpoint", "prepare_inputs",
+           "batch_loss", "state_dict_digest"]
 
 FEATURE_CHUNK = 2048
 """Windows per feature chunk (bounds the (windows × states × channels) temporaries)."""
@@ -63,17 +72,36 @@ EVAL_CHUNK = 1024
 """Windows per forward pass when computing the validation loss."""
 
 
-@dataclass
+@dataclass(frozen=True)
+class TrainedModel:
+    """A trained reward network and what forecasting with it needs: returned by
+    :func:`train_variant` and :func:`load_checkpoint`, forecast by :func:`medirl.scoring.score_run`."""
+
+    net: RewardNet
+    """The network with its kept (best) weights, in eval mode on its device."""
+    lattice: Lattice
+    """The variant's lattice, built once per run: training, forecasting and the figures all use this one."""
+    record: RunRecord
+    """The run's record (``model.json``)."""
+
+    @property
+    def variant(self) -> Variant:
+        """The variant the network was trained as (:attr:`RunRecord.variant`)."""
+        return self.record.variant
+
+    def state_dict(self) -> dict[str, torch.Tensor]:
+        """The weights and normalisation buffers on the CPU (what ``model.pt`` holds)."""
+        return {k: v.detach().cpu() for k, v in self.net.state_dict().items()}
+
+
+@dataclass(frozen=True)
 class TrainResult:
     """What :func:`train_variant` returns."""
 
-    state_dict: dict[str, torch.Tensor]
-    """Best weights (and normalisation buffers), on the CPU."""
-    metadata: dict
-    """JSON-able: variant, channel_names, n_states, seed, epochs_run, best_epoch, train_seconds,
-    epoch_seconds (wall seconds of each epoch: its training pass and validation loss), ..."""
-    history: list[dict]
-    """One row per epoch: ``epoch`` (1-based), ``train_loss``, ``val_loss``."""
+    model: TrainedModel
+    """The trained model (its record has no scoring fields yet)."""
+    history: tuple[dict, ...]
+    """One row per epoch: ``epoch`` (1-based), ``train_loss``, ``val_loss`` (:data:`medirl.record.LOSS_COLUMNS`)."""
 
 
 def prepare_inputs(net: RewardNet, windows: "Windows", lattice: Lattice, geometry: Geometry,
@@ -167,14 +195,19 @@ def _train_epoch(net: RewardNet, optimiser: FusedAdam, data: tuple[torch.Tensor,
     return total / len(order)
 
 
-def train_variant(train: "Windows", val: "Windows", variant: Variant, seed: int, device: torch.device,
+def _build_net(variant: Variant, n_channels: int, lattice: Lattice) -> RewardNet:
+    """The variant's reward network on ``lattice`` (weights drawn from torch's global generator)."""
+    return build_reward_net(variant.model, n_channels, lattice.coords, len(lattice.actions), lattice.cv_move_distance)
+
+
+def train_variant(train: "Windows", val: "Windows", variant: Variant, run: RunKey, device: torch.device,
                   progress: Callable[[str], None] = print, scene_maps: "SceneMaps | None" = None) -> TrainResult:
-    """Train ``variant``'s reward network on ``train``, early-stopping on ``val``.
+    """Train ``variant``'s reward network on ``train`` as run ``run`` (its seed seeds everything), early-stopping on ``val``.
 
     ``scene_maps`` (:func:`medirl.scene.load_scene_maps`) feeds the ``scene`` channels.
 
-    Returns the best-validation weights (training loss decides when ``val`` is empty),
-    the metadata for ``model.json`` and the per-epoch history.
+    Returns the model with its best-validation weights (training loss decides when ``val`` is
+    empty), its lattice and its record, and the per-epoch history.
     """
     if len(train) == 0:
         raise ValueError("train_variant: the training set is empty")
@@ -182,12 +215,11 @@ def train_variant(train: "Windows", val: "Windows", variant: Variant, seed: int,
         raise ValueError("train_variant: the variant needs the height z (state_dims has z) but the data has none")
     cfg = variant.train
     started = time.perf_counter()
-    lattice = build_lattice(variant.lattice)  # once per run: every window set shares it
+    lattice = build_lattice(variant.lattice)  # once per run: every window set, the forecast and the figures share it
     names = channel_names(variant.features)
     with torch.random.fork_rng(devices=[]):
-        torch.manual_seed(seed)
-        net = build_reward_net(variant.model, len(names), lattice.coords, len(lattice.actions),
-                               lattice.cv_move_distance)
+        torch.manual_seed(run.seed)
+        net = _build_net(variant, len(names), lattice)
     net.to(device)
     train_data = _demonstrations(net, train, lattice, variant, device, scene_maps, fit_normalisation=True)
     has_val = len(val) > 0
@@ -197,7 +229,7 @@ def train_variant(train: "Windows", val: "Windows", variant: Variant, seed: int,
     # (the paper-width layers) and is elementwise, hence just as deterministic;
     # FusedAdam runs it without torch.optim's 1.3 s compiler-stack import (medirl.optim).
     optimiser = FusedAdam(net.parameters(), lr=cfg.learning_rate, weight_decay=cfg.weight_decay)
-    generator = torch.Generator().manual_seed(seed)
+    generator = torch.Generator().manual_seed(run.seed)
     history: list[dict] = []
     epoch_seconds: list[float] = []
     best = (math.inf, 0, copy.deepcopy(net.state_dict()))
@@ -219,55 +251,38 @@ def train_variant(train: "Windows", val: "Windows", variant: Variant, seed: int,
         if epoch - best[1] >= cfg.patience:
             progress(f"early stop: no lower {'validation' if has_val else 'training'} loss for {cfg.patience} epochs")
             break
-    state_dict = {k: v.detach().cpu().clone() for k, v in best[2].items()}
-    metadata = {
-        "variant": variant.to_dict(),
-        "state_dict_sha256": state_dict_digest(state_dict),
-        "lattice_sha256": lattice_digest(variant),
-        "channel_names": names,
-        "n_channels": len(names),
-        "n_states": lattice.n_states,
-        "seed": seed,
-        "epochs_run": len(history),
-        "best_epoch": best[1],
-        "best_loss": best[0],
-        "monitored": "val_loss" if has_val else "train_loss",
-        "n_train": len(train),
-        "n_val": len(val),
-        "train_seconds": time.perf_counter() - started,
-        "epoch_seconds": epoch_seconds,
-        "torch_version": torch.__version__,
-        "device": str(device),
-    }
-    return TrainResult(state_dict=state_dict, metadata=metadata, history=history)
+    net.load_state_dict(best[2])
+    net.eval()
+    record = RunRecord(
+        run=run, variant=variant, channel_names=tuple(names), n_states=lattice.n_states,
+        state_dict_sha256=state_dict_digest(net.state_dict()), lattice_sha256=lattice_digest(variant),
+        epochs_run=len(history), best_epoch=best[1], best_loss=best[0],
+        monitored="val_loss" if has_val else "train_loss", n_train=len(train), n_val=len(val),
+        train_seconds=time.perf_counter() - started, epoch_seconds=tuple(epoch_seconds),
+        torch_version=torch.__version__, device=str(device), n_test=None, forecast_seconds=None)
+    return TrainResult(model=TrainedModel(net=net, lattice=lattice, record=record), history=tuple(history))
 
 
-def save_checkpoint(result: TrainResult, pt_path: str | Path | None, json_path: str | Path) -> None:
-    """Write the state dict (``torch.save``; skipped when ``pt_path`` is None) and the metadata (JSON), each atomically."""
-    if pt_path is not None:
-        atomic_write(pt_path, lambda tmp: torch.save(result.state_dict, tmp))
-    atomic_write(json_path, lambda tmp: tmp.write_text(json.dumps(result.metadata, indent=2, sort_keys=True)))
-
-
-def restore_network(variant: Variant, metadata: dict, state_dict: dict[str, torch.Tensor], device: torch.device,
-                    where: str = "metadata") -> RewardNet:
-    """The trained network of ``variant`` with ``state_dict`` loaded, in eval mode on ``device``.
-
-    ``metadata`` is a :class:`TrainResult`'s (``channel_names``, ``n_states``); ``where``
-    names it in errors.
-    """
-    lattice = build_lattice(variant.lattice)
-    if lattice.n_states != metadata["n_states"]:
-        raise ValueError(f"{where}: n_states {metadata['n_states']} does not match the lattice "
-                         f"of its variant ({lattice.n_states})")
-    net = build_reward_net(variant.model, len(metadata["channel_names"]), lattice.coords, len(lattice.actions),
-                           lattice.cv_move_distance)
-    net.load_state_dict(state_dict)
-    return net.to(device).eval()
+def save_run(result: TrainResult, folder: str | os.PathLike, *, keep_weights: bool, n_test: int | None = None,
+             forecast_seconds: float | None = None) -> RunRecord:
+    """Write a run's files into ``folder`` (its :meth:`~medirl.layout.RunKey.train_dir`), each atomically:
+    the per-epoch losses (:data:`~medirl.layout.LOSSES_CSV`), with ``keep_weights`` the state dict
+    (:data:`~medirl.layout.MODEL_PT`), and the record (:data:`~medirl.layout.MODEL_JSON`) with the
+    scoring's ``n_test`` and ``forecast_seconds`` (None: not scored). The one writer of a run record;
+    returns it."""
+    folder = Path(folder)
+    record = dataclasses.replace(result.model.record, n_test=n_test, forecast_seconds=forecast_seconds)
+    losses = pd.DataFrame(list(result.history), columns=list(LOSS_COLUMNS))
+    atomic_write(folder / LOSSES_CSV, lambda tmp: losses.to_csv(tmp, index=False))
+    if keep_weights:
+        atomic_write(folder / MODEL_PT, lambda tmp: torch.save(result.model.state_dict(), tmp))
+    # The record last: a folder with a record has every file the record describes.
+    atomic_write(folder / MODEL_JSON, lambda tmp: tmp.write_text(record.to_json()))
+    return record
 
 
 def state_dict_digest(state_dict: dict[str, torch.Tensor]) -> str:
-    """SHA-256 over a state dict's names, dtypes, shapes and bytes, in name order (``model.json``
+    """SHA-256 over a state dict's names, dtypes, shapes and bytes, in name order (the run record
     stores it, so a ``model.pt`` that is not the one trained with the record is refused)."""
     h = hashlib.sha256()
     for name in sorted(state_dict):
@@ -277,43 +292,32 @@ def state_dict_digest(state_dict: dict[str, torch.Tensor]) -> str:
     return h.hexdigest()
 
 
-def lattice_digest(variant: Variant) -> str:
-    """SHA-256 of the variant's lattice settings (sorted JSON): ``model.json`` stores it beside the
-    variant, so a record whose lattice was edited (another lattice, the same number of weights) is refused."""
-    return hashlib.sha256(json.dumps(variant.to_dict()["lattice"], sort_keys=True).encode()).hexdigest()
-
-
-def read_metadata(json_path: str | Path) -> dict:
-    """A run's ``model.json``; unreadable or invalid JSON is a ValueError naming the file."""
+def _read_state_dict(pt_path: str | os.PathLike) -> dict[str, torch.Tensor]:
+    """The state dict in ``pt_path`` (``weights_only=True``); an unreadable file is a ValueError naming it."""
     try:
-        with open(json_path, encoding="utf-8") as fh:
-            metadata = json.load(fh)
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ValueError(f"{json_path}: not a readable model record ({exc})") from None
-    if not isinstance(metadata, dict):
-        raise ValueError(f"{json_path}: a model record is a JSON object, got {type(metadata).__name__}")
-    return metadata
-
-
-def load_checkpoint(pt_path: str | Path, json_path: str | Path, device: torch.device
-                    ) -> tuple[RewardNet, Variant, dict]:
-    """Rebuild the network from the JSON metadata and load the weights with ``weights_only=True``.
-
-    The record must match the weights and its own lattice (``state_dict_sha256``,
-    ``lattice_sha256``); an unreadable file or a mismatch is a ValueError naming the file."""
-    metadata = read_metadata(json_path)
-    for key in ("variant", "channel_names", "n_states", "state_dict_sha256", "lattice_sha256"):
-        if key not in metadata:
-            raise ValueError(f"{json_path}: checkpoint metadata lacks {key!r}")
-    variant = Variant.from_dict(metadata["variant"], where=f"{json_path}:variant")
-    if lattice_digest(variant) != metadata["lattice_sha256"]:
-        raise ValueError(f"{json_path}: the variant's lattice is not the lattice the model was trained on "
-                         "(lattice_sha256 differs): the record was edited")
-    try:
-        state_dict = torch.load(pt_path, map_location="cpu", weights_only=True)
+        return torch.load(pt_path, map_location="cpu", weights_only=True)
     except (OSError, EOFError, RuntimeError, ValueError, pickle.UnpicklingError) as exc:
         raise ValueError(f"{pt_path}: cannot read the state dict ({type(exc).__name__}: {exc}); the file is "
                          "truncated or damaged") from None
-    if state_dict_digest(state_dict) != metadata["state_dict_sha256"]:
+
+
+def load_checkpoint(pt_path: str | os.PathLike, json_path: str | os.PathLike, device: torch.device) -> TrainedModel:
+    """The kept model of a run: its record (:func:`medirl.record.read_record`), the network rebuilt
+    on the record's lattice with the weights loaded with ``weights_only=True``, in eval mode on ``device``.
+
+    The record must match the weights and its own lattice (``state_dict_sha256``,
+    ``lattice_sha256``, ``n_states``); an unreadable file or a mismatch is a ValueError naming the file."""
+    record = read_record(json_path)
+    if lattice_digest(record.variant) != record.lattice_sha256:
+        raise ValueError(f"{json_path}: the variant's lattice is not the lattice the model was trained on "
+                         "(lattice_sha256 differs): the record was edited")
+    state_dict = _read_state_dict(pt_path)
+    if state_dict_digest(state_dict) != record.state_dict_sha256:
         raise ValueError(f"{pt_path}: its weights are not the ones {json_path} records (state_dict_sha256 differs)")
-    return restore_network(variant, metadata, state_dict, device, where=str(json_path)), variant, metadata
+    lattice = build_lattice(record.variant.lattice)
+    if lattice.n_states != record.n_states:
+        raise ValueError(f"{json_path}: n_states {record.n_states} does not match the lattice "
+                         f"of its variant ({lattice.n_states})")
+    net = _build_net(record.variant, len(record.channel_names), lattice)
+    net.load_state_dict(state_dict)
+    return TrainedModel(net=net.to(device).eval(), lattice=lattice, record=record)

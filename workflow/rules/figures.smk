@@ -14,7 +14,8 @@ if SCENE_RUN is not None:
         """Draw a few test windows of the kept run over the scene (observed, truth,
         deterministic forecast, the K samples) and one window's reward map."""
         input:
-            # The model job's folder (rule model); the run's files are inside it (params).
+            # The model job's folder (rule model); the run's files are inside it
+            # (the script finds them with the run's RunKey).
             runs=SCENE_RUN.job().train_dir(),
             draw=SCENE_RUN.cell().draw_npz(),
             # The scene maps and reference frames are fetched and verified with the dataset.
@@ -34,8 +35,6 @@ if SCENE_RUN is not None:
             ),
         params:
             run=SCENE_RUN.as_dict(),
-            model=f"{SCENE_RUN.train_dir()}/model.pt",
-            metadata=f"{SCENE_RUN.train_dir()}/model.json",
             report=config["report"],
             data_dir=config["data_dir"],
         log:

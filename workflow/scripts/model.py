@@ -2,38 +2,35 @@
 
 One job per (dataset, split, subset, variant) (:class:`medirl.study.ModelJob`); its
 seeds run one after the other in this process, so torch starts once per job and each
-trained network goes straight to the forecast without a checkpoint on disk. Per seed:
-:func:`medirl.train.train_variant` on the cell's train/val windows, then
-:func:`medirl.predict.forecast` on its test windows, which are the very windows the
-baselines of the cell are scored on (rule draw), so every comparison is paired. Each
+trained model (with the lattice it was trained on) goes straight to the forecast without
+a checkpoint on disk. Per seed: :func:`medirl.train.train_variant` on the cell's
+train/val windows, then :func:`medirl.scoring.score_run` on its test windows, which are
+the very windows the baselines of the cell are scored on (rule draw), so every
+comparison is paired. Each
 run is seeded again (:func:`medirl.runtime.seed_everything`), and training and
 forecasting draw from generators seeded by the run's seed, so a run's numbers do
 not depend on which other seeds share its job.
 
 Writes, per run (:class:`medirl.study.RunKey` paths, inside the job's two output
-folders): the per-window errors, the per-epoch losses (losses.csv) and the metadata
-(model.json: the variant as run on these data, feature channels, seed, run
-identity, and the run's timings ``epoch_seconds``, ``train_seconds`` and
-``forecast_seconds``, read by ``python -m medirl.bench overhead``); the runs config
-``keep_models`` names (``params.keep``) also write the state dict (model.pt), which
+folders): the per-window errors, and with :func:`medirl.train.save_run` the per-epoch
+losses and the run record (:class:`medirl.record.RunRecord`: the variant as run on these
+data, feature channels, run identity, and the run's timings ``epoch_seconds``,
+``train_seconds`` and ``forecast_seconds``, read by ``python -m medirl.bench overhead``);
+the runs config ``keep_models`` names (``params.keep``) also write the state dict, which
 ``python -m medirl forecast`` re-forecasts.
 
 Debug outside Snakemake: ``.venv/bin/python workflow/scripts/model.py``.
 """
 
-import time
 from pathlib import Path
-
-import pandas as pd
 
 from _helpers import job_device, job_logging, mock_snakemake
 from medirl.data.windows import SplitData
-from medirl.metrics import forecast_errors
-from medirl.predict import forecast
 from medirl.runtime import seed_everything
 from medirl.scene import load_scene_maps
+from medirl.scoring import score_run
 from medirl.study import ModelJob, Study
-from medirl.train import restore_network, save_checkpoint, train_variant
+from medirl.train import save_run, train_variant
 from medirl.variant import resolve_variant
 
 if "snakemake" not in globals():
@@ -58,21 +55,12 @@ with job_logging(snakemake):
         data = SplitData.load(draw)
         variant = resolved.for_data(data.train.has_z)
         print(f"{run.path()}: {len(data.train)} train, {len(data.val)} val, {len(data.test)} test windows on {device}")
-        result = train_variant(data.train, data.val, variant, seed, device, progress=print, scene_maps=scene_maps)
-        net = restore_network(variant, result.metadata, result.state_dict, device)
-        started = time.perf_counter()
-        errors = forecast_errors(forecast(net, variant, data.test, seed, device, scene_maps=scene_maps), data.test)
-        forecast_seconds = time.perf_counter() - started
-
-        train_dir = Path(run.train_dir())
-        train_dir.mkdir(parents=True, exist_ok=True)
-        errors.to_csv(run.eval_csv(), index=False)
-        pd.DataFrame(result.history, columns=["epoch", "train_loss", "val_loss"]).to_csv(
-            train_dir / "losses.csv", index=False
-        )
-        result.metadata.update(dataset=run.dataset, split=run.split, subset=run.subset, variant_name=run.method,
-                               n_test=len(data.test), forecast_seconds=forecast_seconds)
-        save_checkpoint(result, train_dir / "model.pt" if seed in keep else None, train_dir / "model.json")
-        print(f"{run.path()}: {len(errors)} windows in {forecast_seconds:.1f} s: ADE {errors['ade'].mean():.3f} m, "
+        result = train_variant(data.train, data.val, variant, run, device, progress=print, scene_maps=scene_maps)
+        score = score_run(result.model, data.test, device, scene_maps=scene_maps)
+        score.write_errors(run.eval_csv())
+        save_run(result, run.train_dir(), keep_weights=seed in keep, n_test=len(data.test),
+                 forecast_seconds=score.seconds)
+        errors = score.errors
+        print(f"{run.path()}: {len(errors)} windows in {score.seconds:.1f} s: ADE {errors['ade'].mean():.3f} m, "
               f"FDE {errors['fde'].mean():.3f} m, best-of-{variant.predict.n_samples} ADE "
               f"{errors['ade_best20'].mean():.3f} m, accuracy {errors['accuracy'].mean():.3f}")

@@ -29,9 +29,9 @@ with job_logging(snakemake):
     dataset = Study.dataset_config(snakemake.config, run.dataset)
     scene_maps = load_scene_maps(dataset, snakemake.params.data_dir)
     frames = load_reference_frames(dataset, snakemake.params.data_dir, scene_maps)
-    net, variant, _ = load_checkpoint(snakemake.params.model, snakemake.params.metadata, device)
+    model = load_checkpoint(run.model_pt(), run.model_json(), device)
     rows = draw_scene_figures(
-        net, variant, SplitData.load(snakemake.input.draw), scene_maps, frames, seed=run.seed, device=device,
+        model, SplitData.load(snakemake.input.draw), scene_maps, frames, seed=run.seed, device=device,
         n_windows=cfg.scene_figure_windows, dpi=cfg.dpi, title=f"{label(run.method)}, {run.path()}",
         out={"scene_forecasts": snakemake.output.forecasts, "scene_reward": snakemake.output.reward},
     )

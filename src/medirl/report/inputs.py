@@ -8,7 +8,6 @@ in the study's order.
 
 from __future__ import annotations
 
-import json
 import os
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
@@ -17,13 +16,15 @@ from pathlib import Path
 import pandas as pd
 
 from medirl import stats, study
+from medirl.layout import LOSSES_CSV, MODEL_JSON
+from medirl.record import LOSS_COLUMNS, read_record
 from medirl.report.config import ReportConfig
 from medirl.report.published import ETH_UCY_SPLITS
 from medirl.settings import PredictConfig
 from medirl.variant import resolve_variant
 
 #: Columns of the per-epoch history frame and of the per-run frame of :func:`load_histories`.
-HISTORY_COLUMNS = ("epoch", "train_loss", "val_loss") + study.RUN_FIELDS
+HISTORY_COLUMNS = LOSS_COLUMNS + study.RUN_FIELDS
 RUN_COLUMNS = study.RUN_FIELDS + ("epochs", "train_seconds")
 
 
@@ -59,25 +60,20 @@ def read_tables(metrics_csv: str | os.PathLike, summary_csv: str | os.PathLike) 
 
 
 def load_histories(loss_files: Iterable[str | os.PathLike]) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """Training histories and run metadata.
+    """Training histories and run records.
 
-    ``loss_files`` are ``.../{dataset}/{split}/{subset}/{variant}/seed{seed}/losses.csv``
-    (columns ``epoch, train_loss, val_loss``) with ``model.json`` beside each (key
-    ``train_seconds``). Returns (per-epoch long frame, one row per run with
+    ``loss_files`` are runs' per-epoch losses (:meth:`medirl.layout.RunKey.losses_csv`, columns
+    :data:`medirl.record.LOSS_COLUMNS`) with the run's record beside each
+    (:data:`medirl.layout.MODEL_JSON`). Returns (per-epoch long frame, one row per run with
     ``epochs`` and ``train_seconds``).
     """
     curves, runs = [], []
     for path in map(Path, loss_files):
-        key = study.RunKey.from_train_file(path, "losses.csv").as_dict()
+        key = study.RunKey.from_train_file(path, LOSSES_CSV).as_dict()
         df = pd.read_csv(path)
-        if list(df.columns) != ["epoch", "train_loss", "val_loss"] or df.empty:
-            raise ValueError(f"{path}: expected columns epoch,train_loss,val_loss and at least one row")
-        meta_path = path.with_name("model.json")
-        try:
-            meta = json.loads(meta_path.read_text())
-            seconds = float(meta["train_seconds"])
-        except (OSError, ValueError, KeyError, TypeError) as exc:
-            raise ValueError(f"{meta_path}: needs a numeric 'train_seconds' ({exc!r})") from None
+        if tuple(df.columns) != LOSS_COLUMNS or df.empty:
+            raise ValueError(f"{path}: expected columns {','.join(LOSS_COLUMNS)} and at least one row")
+        seconds = read_record(path.with_name(MODEL_JSON)).train_seconds
         curves.append(df.assign(**key))
         runs.append({**key, "epochs": int(df["epoch"].max()), "train_seconds": seconds})
     hist = pd.concat(curves, ignore_index=True) if curves else pd.DataFrame(columns=list(HISTORY_COLUMNS))

@@ -44,14 +44,13 @@ from medirl.data.config import DatasetConfig  # noqa: E402
 from medirl.data.windows import SplitData, Windows  # noqa: E402
 from medirl.features import compute_features  # noqa: E402
 from medirl.fileio import atomic_write  # noqa: E402
-from medirl.lattice import build_lattice, window_geometry  # noqa: E402
-from medirl.model import RewardNet  # noqa: E402
-from medirl.predict import Forecast, forecast  # noqa: E402
+from medirl.lattice import window_geometry  # noqa: E402
+from medirl.predict import Forecast  # noqa: E402
 from medirl.report.config import SCENE_FIGURES  # noqa: E402
 from medirl.report.published import SAMPLED_BASELINES, label  # noqa: E402
 from medirl.scene import SceneMap, SceneMaps  # noqa: E402
-from medirl.scoring import baseline_forecast  # noqa: E402
-from medirl.variant import Variant  # noqa: E402
+from medirl.scoring import RunScore, baseline_forecast, score_run  # noqa: E402
+from medirl.train import TrainedModel  # noqa: E402
 
 __all__ = ["MIN_TRAVEL", "ReferenceFrame", "load_reference_frames", "pick_windows", "draw_scene_figures"]
 
@@ -126,15 +125,15 @@ def _sampled_baselines(data: SplitData, part: Windows, sampler: Mapping, seed: i
             for b in SAMPLED_BASELINES}
 
 
-def _title(part: Windows, i: int, fc: Forecast, baseline_samples: Mapping[str, np.ndarray]) -> str:
-    """Window id, its deterministic ADE / FDE and the best-of-K of the model and of each sampled baseline."""
-    fut = part.fut[i:i + 1, :, :2]
-    ade, fde = metrics.ade(fc.mean[i:i + 1], fut)[0], metrics.fde(fc.mean[i:i + 1], fut)[0]
-    lines = [f"{part.window_id[i]}: ADE / FDE {ade:.2f} / {fde:.2f} m"]
-    for name, samples in (("model", fc.samples), *baseline_samples.items()):
-        best_ade, best_fde = metrics.best_of_k(samples[i:i + 1], fut)
-        lines.append(f"best-of-{samples.shape[1]} {'model' if name == 'model' else label(name).lower()}: "
-                     f"{best_ade[0]:.2f} / {best_fde[0]:.2f} m")
+def _title(part: Windows, i: int, score: RunScore, baseline_samples: Mapping[str, np.ndarray]) -> str:
+    """Window id, the model's ADE / FDE and best-of-K (its scored errors), and each sampled baseline's best-of-K."""
+    row = score.errors.iloc[i]
+    k = score.forecast.samples.shape[1]
+    lines = [f"{part.window_id[i]}: ADE / FDE {row['ade']:.2f} / {row['fde']:.2f} m",
+             f"best-of-{k} model: {row['ade_best20']:.2f} / {row['fde_best20']:.2f} m"]
+    for name, samples in baseline_samples.items():
+        best_ade, best_fde = metrics.best_of_k(samples[i:i + 1], part.fut[i:i + 1, :, :2])
+        lines.append(f"best-of-{samples.shape[1]} {label(name).lower()}: {best_ade[0]:.2f} / {best_fde[0]:.2f} m")
     return "\n".join(lines)
 
 
@@ -170,15 +169,15 @@ def _cell_grid(coords: np.ndarray, values: np.ndarray, cell: float) -> tuple[np.
     return np.append(i - 0.5, i[-1] + 0.5) * cell, np.append(j - 0.5, j[-1] + 0.5) * cell, grid
 
 
-def _reward_panel(fig, ax, net: RewardNet, variant: Variant, part: Windows, fc: Forecast,
-                  scene_maps: SceneMaps, device: torch.device) -> None:
+def _reward_panel(fig, ax, model: TrainedModel, part: Windows, fc: Forecast, scene_maps: SceneMaps,
+                  device: torch.device) -> None:
     """The state reward of window 0 of ``part`` per lattice cell, and its paths, in the agent frame (m)."""
     one = part.take(np.array([0]))
-    lattice = build_lattice(variant.lattice)
-    geometry = window_geometry(one, variant.lattice)
-    features, _ = compute_features(one, lattice, geometry, variant.features, scene_maps=scene_maps)
+    lattice = model.lattice
+    geometry = window_geometry(one, model.variant.lattice)
+    features, _ = compute_features(one, lattice, geometry, model.variant.features, scene_maps=scene_maps)
     with torch.no_grad():
-        reward, _ = net.rewards(torch.from_numpy(features).to(device))
+        reward, _ = model.net.rewards(torch.from_numpy(features).to(device))
     cell = float(geometry.cell_size[0])
     points = ax.pcolormesh(*_cell_grid(lattice.coords, reward[0].cpu().numpy(), cell), cmap="viridis",
                            shading="flat")
@@ -212,23 +211,23 @@ def _save(fig: plt.Figure, path: str | Path, dpi: int) -> None:
     plt.close(fig)
 
 
-def draw_scene_figures(net: RewardNet, variant: Variant, data: SplitData, scene_maps: SceneMaps,
+def draw_scene_figures(model: TrainedModel, data: SplitData, scene_maps: SceneMaps,
                        frames: Mapping[str, ReferenceFrame | None], *, seed: int, device: torch.device,
                        n_windows: int, out: Mapping[str, str | Path], title: str, dpi: int = 80) -> np.ndarray:
     """Draw :data:`~medirl.report.config.SCENE_FIGURES` (``out``: figure name -> PNG path) for
     ``n_windows`` test windows of ``data``.
 
-    ``net``/``variant`` are a kept model (:func:`medirl.train.load_checkpoint`), ``data``
-    the cell's draw it was trained and scored on, ``title`` names the run. Returns the
-    test rows drawn.
+    ``model`` is a kept model (:func:`medirl.train.load_checkpoint`), ``data`` the cell's
+    draw it was trained and scored on, ``title`` names the run. Returns the test rows drawn.
     """
     missing = sorted(set(SCENE_FIGURES) - set(out))
     if missing:
         raise ValueError(f"draw_scene_figures: no output path for {missing}")
     rows = pick_windows(data.test, frames, n_windows)
     part = data.test.take(rows)
-    fc = forecast(net, variant, part, seed, device, scene_maps=scene_maps)
-    baseline_samples = _sampled_baselines(data, part, variant.predict.sampler, seed)
+    score = score_run(model, part, device, scene_maps=scene_maps, seed=seed)
+    fc = score.forecast
+    baseline_samples = _sampled_baselines(data, part, model.variant.predict.sampler, seed)
     ncols = min(2, len(part))
     nrows = -(-len(part) // ncols)
     fig, axes = plt.subplots(nrows, ncols, figsize=(5.2 * ncols, 4.4 * nrows), squeeze=False)
@@ -236,13 +235,13 @@ def draw_scene_figures(net: RewardNet, variant: Variant, data: SplitData, scene_
         ax.set_visible(False)
     for i, ax in enumerate(axes.ravel()[:len(part)]):
         scene = str(part.scene[i])
-        _forecast_panel(ax, frames[scene], scene_maps[scene], part, i, fc, _title(part, i, fc, baseline_samples))
+        _forecast_panel(ax, frames[scene], scene_maps[scene], part, i, fc, _title(part, i, score, baseline_samples))
     axes[0, 0].legend(fontsize=7, loc="lower right")
     figure_title(fig, f"Forecasts over the scene: {title}")
     fig.tight_layout()
     _save(fig, out["scene_forecasts"], dpi)
     fig, ax = plt.subplots(figsize=(8.0, 4.6))
-    _reward_panel(fig, ax, net, variant, part, fc, scene_maps, device)
+    _reward_panel(fig, ax, model, part, fc, scene_maps, device)
     figure_title(fig, f"Learned reward: {title}")
     fig.tight_layout()
     _save(fig, out["scene_reward"], dpi)

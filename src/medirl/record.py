@@ -1,0 +1,105 @@
+"""A run's record, ``model.json``: what a model run was trained as, how it went, and its scoring time.
+
+One typed object (:class:`RunRecord`), written once by :func:`medirl.train.save_run` (the
+model job writes it after scoring the run; a model trained alone has no scoring fields) and
+read with :func:`read_record` by everything that reads it: :func:`medirl.train.load_checkpoint`,
+``python -m medirl forecast``, the report's training histories and :mod:`medirl.jobtimes`.
+No torch here: the report and the job-time summary read records without importing it.
+
+A record is refused, naming its file, when it is not JSON, lacks a field or has one of the
+wrong type: a ``model.json`` written before the record gained its present fields is not read
+as if it were one (rerun the run).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import os
+from dataclasses import dataclass
+from typing import Literal
+
+from medirl.configuration import parse_config
+from medirl.layout import RunKey
+from medirl.variant import Variant
+
+__all__ = ["LOSS_COLUMNS", "RunRecord", "read_record", "lattice_digest"]
+
+LOSS_COLUMNS = ("epoch", "train_loss", "val_loss")
+"""Columns of a run's per-epoch losses (:data:`medirl.layout.LOSSES_CSV`): epoch 1-based, then the two mean losses."""
+
+
+@dataclass(frozen=True)
+class RunRecord:
+    """One model run's ``model.json`` (module docstring)."""
+
+    run: RunKey
+    """The run: dataset, split, subset, method (the variant's name) and seed (of the network's
+    initialisation, the shuffling and the sampled forecasts)."""
+    variant: Variant
+    """Every setting of the variant as it ran on these data (:meth:`medirl.variant.Variant.for_data`)."""
+    channel_names: tuple[str, ...]
+    """The network's input channels, in order (:func:`medirl.features.channel_names`)."""
+    n_states: int
+    """States of the variant's lattice (the number of outputs of a cellwise network)."""
+    state_dict_sha256: str
+    """:func:`medirl.train.state_dict_digest` of the trained weights: a ``model.pt`` that is not them is refused."""
+    lattice_sha256: str
+    """:func:`lattice_digest` of ``variant``: a record whose lattice was edited is refused."""
+    epochs_run: int
+    """Epochs trained (early stopping may end before ``TrainConfig.epochs``)."""
+    best_epoch: int
+    """The epoch (1-based) whose weights were kept: the lowest monitored loss."""
+    best_loss: float
+    """That lowest monitored loss."""
+    monitored: Literal["val_loss", "train_loss"]
+    """The loss early stopping watched: the validation loss, or the training loss where there are no validation windows."""
+    n_train: int
+    """Training windows (before any mirror images)."""
+    n_val: int
+    """Validation windows."""
+    train_seconds: float
+    """Wall seconds of the whole training: features, epochs and validation."""
+    epoch_seconds: tuple[float, ...]
+    """Wall seconds of each epoch: its training pass and its validation loss."""
+    torch_version: str
+    """``torch.__version__`` of the training process."""
+    device: str
+    """The torch device it trained on (``cpu``, ``cuda:0``)."""
+    n_test: int | None
+    """Windows the run was scored on in its job; None for a model trained without scoring."""
+    forecast_seconds: float | None
+    """Wall seconds of forecasting and scoring those windows (:func:`medirl.scoring.score_run`); None like ``n_test``."""
+
+    def to_json(self) -> str:
+        """The record as ``model.json`` text (sorted keys; :func:`read_record` reads it back)."""
+        return json.dumps({**dataclasses.asdict(self), "variant": self.variant.to_dict()}, indent=2, sort_keys=True)
+
+    @classmethod
+    def from_dict(cls, d: object, where: str) -> "RunRecord":
+        """The record of mapping ``d``; ``where`` (its file) names it in every error."""
+        if not isinstance(d, dict):
+            raise ValueError(f"{where}: a run record is a JSON object, got {type(d).__name__}")
+        missing = [f.name for f in dataclasses.fields(cls) if f.name not in d]
+        if missing:
+            raise ValueError(f"{where}: not a run record of this version of medirl (no {', '.join(missing)}); "
+                             "it was written before the record had these fields: rerun the run (delete its "
+                             "model job's folders under results/train and results/eval, then run the workflow)")
+        return parse_config(cls, d, f"{where}: record")
+
+
+def read_record(path: str | os.PathLike) -> RunRecord:
+    """The run record in file ``path``; an unreadable file, invalid JSON or a bad record is a ValueError naming it."""
+    try:
+        with open(path, encoding="utf-8") as fh:
+            d = json.load(fh)
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"{path}: not a readable model record ({exc})") from None
+    return RunRecord.from_dict(d, where=str(path))
+
+
+def lattice_digest(variant: Variant) -> str:
+    """SHA-256 of the variant's lattice settings (sorted JSON): the record stores it beside the
+    variant, so a record whose lattice was edited (another lattice, the same number of weights) is refused."""
+    return hashlib.sha256(json.dumps(variant.to_dict()["lattice"], sort_keys=True).encode()).hexdigest()
