@@ -16,7 +16,9 @@ import pandas as pd
 import pytest
 
 from conftest import load_config
+from factories import run_record
 from medirl import report, stats, study
+from medirl.layout import LOSSES_CSV, MODEL_JSON
 from medirl.metrics import best_of_k
 from medirl.report.published import BEST_OF_20, EXTENSION_NOTE, KDE_NLL, RAW, SAMPLED_BASELINES, clustered
 
@@ -105,10 +107,10 @@ def write_training(run_dir: Path, run: study.RunKey, rng: np.random.Generator) -
     run_dir.mkdir(parents=True, exist_ok=True)
     epochs = np.arange(1, 6 + run.seed)
     loss = (10.0 if run.method == "mse_loss" else 50.0) * np.exp(-0.3 * epochs) + rng.random(epochs.size)
-    pd.DataFrame({"epoch": epochs, "train_loss": loss, "val_loss": loss * 1.1}).to_csv(run_dir / "losses.csv",
+    pd.DataFrame({"epoch": epochs, "train_loss": loss, "val_loss": loss * 1.1}).to_csv(run_dir / LOSSES_CSV,
                                                                                        index=False)
-    (run_dir / "model.json").write_text(json.dumps({"seed": run.seed, "train_seconds": 12.5 + run.seed}))
-    return run_dir / "losses.csv"
+    (run_dir / MODEL_JSON).write_text(run_record(train_seconds=12.5 + run.seed).to_json())
+    return run_dir / LOSSES_CSV
 
 
 class _Tags(HTMLParser):
@@ -263,14 +265,14 @@ def test_report_config_errors():
         report.ReportConfig.from_dict({"dpi": 5})
 
 
-def test_missing_train_seconds_is_named(tmp_path):
+def test_an_old_run_record_is_refused_naming_the_file(tmp_path):
     run = tmp_path / "train" / "eth_ucy" / "eth" / "full" / "original" / "seed0"
     run.mkdir(parents=True)
     pd.DataFrame({"epoch": [1], "train_loss": [1.0], "val_loss": [1.0]}).to_csv(run / "losses.csv", index=False)
-    (run / "model.json").write_text("{}")
-    with pytest.raises(ValueError, match="model.json: needs a numeric 'train_seconds'"):
+    (run / "model.json").write_text(json.dumps({"seed": 0, "train_seconds": 2.5}))  # a record before RunRecord
+    with pytest.raises(ValueError, match=f"{run / 'model.json'}: not a run record of this version.*rerun the run"):
         report.load_histories([run / "losses.csv"])
-    (run / "model.json").write_text('{"train_seconds": 2.5}')
+    (run / "model.json").write_text(run_record(train_seconds=2.5).to_json())
     hist, runs = report.load_histories([run / "losses.csv"])
     assert runs.to_dict("records") == [{"dataset": "eth_ucy", "split": "eth", "subset": "full", "method": "original",
                                         "seed": 0, "epochs": 1, "train_seconds": 2.5}]
