@@ -23,12 +23,12 @@ splits:
 # Named data subsets, drawn reproducibly from the run seed (null count = every window).
 subsets:
   seed_scale: {train: 100, val: 40, test: 40}    # the replication's 100 training / 40 test windows
-  # The larger subset: 2000 training windows (the paper-width net overfits 500 after
-  # two epochs) and EVERY test window, as the published ETH/UCY numbers are scored
-  # (181, 1053, 24334, 2253, 5833 windows); only the benchmark table's variants run
-  # on it (subset_variants), so the 24k univ windows are forecast twice per seed.
-  # 4000 training windows: chosen on validation windows (config/tune2.yaml, README "How
-  # extended's settings were chosen", round 2).
+  # The larger subset: 4000 training windows (chosen on validation windows against 1000:
+  # config/tune2.yaml, README "How extended's settings were chosen", round 2; the
+  # paper-width net overfits 500 after two epochs) and EVERY test window, as the published
+  # ETH/UCY numbers are scored (181, 1053, 24334, 2253, 5833 windows); only the benchmark
+  # table's variants run on it (subset_variants), so the 24k univ windows are forecast
+  # twice per seed.
   benchmark: {train: 4000, val: 500, test: null}
 
 # Subset -> the variants run on it (a subset not listed runs every variant; the
