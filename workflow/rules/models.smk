@@ -4,8 +4,8 @@
 rule model:
     """Train the reward network of one variant (MaxEnt deep IRL or the mse ablation) on
     each seed's train/val windows of the cell, then forecast that cell's test windows:
-    per-window errors, losses and metadata per run, and the state dict (model.pt) of
-    the runs config keep_models names. The seeds run one after the other in one
+    per-window errors, losses and the run record per run (medirl.train.save_run), and
+    the state dict of the runs config keep_models names. The seeds run one after the other in one
     process (medirl.study.ModelJob), so the start-up is paid once per job; the two
     output folders hold exactly the runs' files (medirl.study.RunKey paths)."""
     input:
