@@ -26,8 +26,6 @@ class ReportScope:
     """Variants that ran, in study order (the reference variant first)."""
     baselines: tuple[str, ...]
     """Baselines that ran, in study order."""
-    methods: tuple[str, ...]
-    """The variants, then the baselines."""
     subsets: tuple[str, ...]
     """Subsets that ran, in study order."""
     headline: str
@@ -42,6 +40,11 @@ class ReportScope:
     """The variant every ablation is compared with (:attr:`medirl.study.Study.reference`)."""
     references: tuple[str, ...]
     """The methods every other method is compared with that ran (:attr:`medirl.study.Study.references`)."""
+
+    @property
+    def methods(self) -> tuple[str, ...]:
+        """The variants, then the baselines."""
+        return self.variants + self.baselines
 
 
 def study_rows(table: pd.DataFrame, study: Study) -> pd.DataFrame:
@@ -79,7 +82,7 @@ def report_scope(summary: pd.DataFrame, study: Study, cfg: ReportConfig) -> Repo
     if headline not in subsets:
         raise ValueError(f"report.headline_subset: {headline!r} was not run (subsets: {subsets})")
     baselines = tuple(b for b in study.baselines if b in present)
-    return ReportScope(variants=variants, baselines=baselines, methods=variants + baselines, subsets=tuple(subsets),
+    return ReportScope(variants=variants, baselines=baselines, subsets=tuple(subsets),
                        headline=headline, panels=tuple(panels(summary)), not_applicable=study.not_applicable,
                        present=present, reference=study.reference,
                        references=tuple(r for r in study.references if r in present))
