@@ -5,6 +5,7 @@ import pytest
 import torch
 
 from factories import make_windows, random_walkers, run_key, walker
+from medirl.baselines import constant_velocity
 from medirl.lattice import build_lattice
 from medirl.model import build_reward_net
 from medirl.predict import forecast, retime
@@ -185,6 +186,29 @@ def test_a_near_zero_temperature_follows_the_greedy_path(timing):
     np.testing.assert_allclose(greedy, test.fut[..., :2], atol=1e-3)
     soft = forecast(net, resolve_variant(SMALL, {"timing": timing}, "test"), LAT, test, seed=0, device=CPU).mean
     assert np.abs(soft - test.fut[..., :2]).max() > 0.05
+
+
+def test_cv_blend_mixes_the_deterministic_forecast_with_constant_velocity_only():
+    windows = random_walkers(5, seed=11)
+    settings = {"n_samples": 10, "oversample": 40, "reduction": "kmeans", "timing": "median"}
+    base = resolve_variant(SMALL, settings, "test")
+    net = FixedReward(np.random.default_rng(2).normal(size=LAT.n_states))
+    policy = forecast(net, base, LAT, windows, seed=4, device=CPU)
+    cv = constant_velocity(windows.obs)
+    assert np.abs(policy.mean - cv).max() > 0.05  # the random reward does not forecast CV by itself
+    blends = {w: forecast(net, resolve_variant(SMALL, {**settings, "cv_blend": w}, "test"), LAT, windows, seed=4,
+                          device=CPU) for w in (0.0, 0.25, 1.0)}
+    np.testing.assert_array_equal(blends[0.0].mean, policy.mean)
+    np.testing.assert_allclose(blends[1.0].mean, cv, atol=1e-12)  # exactly the cv baseline
+    np.testing.assert_allclose(blends[0.25].mean, 0.75 * policy.mean + 0.25 * cv, atol=1e-12)
+    for blended in blends.values():
+        # The draws are untouched; the reduced set's deterministic member is the blend.
+        np.testing.assert_array_equal(blended.raw_samples, policy.raw_samples)
+        np.testing.assert_array_equal(blended.kde_nll, policy.kde_nll)
+        np.testing.assert_allclose(blended.samples[:, 0], blended.mean, atol=1e-12)
+    for bad in (-0.1, 1.5):
+        with pytest.raises(ValueError, match="cv_blend"):
+            resolve_variant(SMALL, {"cv_blend": bad}, "test")
 
 
 def test_temperatures_are_validated():

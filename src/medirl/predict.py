@@ -39,6 +39,15 @@ decides *where along that path* the pedestrian is at future sample ``t``:
     follows from the MDP, which on a lattice with several step lengths
     (:mod:`medirl.lattice`, ``forward_moves``) is the learned speed.
 
+Constant-velocity blend (``PredictConfig.cv_blend``, ``w``)
+    after the timing model, the deterministic forecast becomes ``(1 - w) · f_t + w · c_t``
+    per step, ``c_t = p_obs + t · (p_obs - p_prev)`` the constant-velocity forecast
+    (:func:`medirl.baselines.constant_velocity`, in world metres). Why: the policy and constant
+    velocity err differently (the policy bends and slows where its rewards say so, CV never
+    does), so a convex mixture of two forecasts is never worse than the worse of the two in
+    ADE and FDE (the norm is convex) and is a hedge where the rewards meet scenes unlike the
+    training ones. ``w`` is one number for every split, chosen on validation windows.
+
 Re-timing (:func:`retime`) walks the polyline ``m_0 .. m_12`` and extrapolates past its
 end along the direction of its last non-degenerate segment (the heading +x when the
 path has zero length), so a pedestrian whose policy keeps moving is never frozen at the
@@ -77,6 +86,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import torch
 
+from medirl.baselines import constant_velocity
 from medirl.features import compute_features
 from medirl.footprint import FORECAST_CHUNK
 from medirl.kde import kde_nll
@@ -247,6 +257,8 @@ def forecast(net: RewardNet, variant: Variant, lattice: Lattice, windows: "Windo
             best_action = log_policy[rows, steps, states[:, :HORIZON]].argmax(dim=-1)  # (n, H)
             accuracy.append((best_action == actions).double().mean(dim=1).cpu().numpy())
         mean_world = geometry.to_world(mean_cells)
+        if cfg.cv_blend:
+            mean_world = (1.0 - cfg.cv_blend) * mean_world + cfg.cv_blend * constant_velocity(part.obs, HORIZON)
         means.append(mean_world)
         drawn_world = geometry.to_world(path_cells)
         samples.append(reduce_samples(drawn_world, mean_world, k, cfg.reduction))

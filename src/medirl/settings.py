@@ -239,6 +239,11 @@ class PredictConfig:
     1 = the trained MaxEnt policy. Forecast only: training keeps tau = 1 (the likelihood)."""
     sample_temperature: float = 1.0
     """Policy temperature of the sampled forecasts (the ``oversample`` rollouts), > 0; 1 = the MaxEnt policy."""
+    cv_blend: float = 0.0
+    """Weight ``w`` in [0, 1] of constant velocity in the deterministic forecast,
+    ``(1 - w) · policy forecast + w · constant velocity`` per step (:mod:`medirl.predict`);
+    0 = the policy's forecast alone, 1 = exactly the ``cv`` baseline. Forecast only: training
+    and the sampled forecasts are unchanged (the blend is the K-means set's deterministic member)."""
 
     def __post_init__(self) -> None:
         _at_least(self, n_samples=1, kde_samples=3)
@@ -248,6 +253,7 @@ class PredictConfig:
         check(self.reduction in REDUCTIONS, "reduction", f"allowed {list(REDUCTIONS)}, got {self.reduction!r}")
         for name in ("temperature", "sample_temperature"):
             check(getattr(self, name) > 0, name, f"must be > 0, got {getattr(self, name)}")
+        check(0.0 <= self.cv_blend <= 1.0, "cv_blend", f"must be in [0, 1], got {self.cv_blend}")
 
     @property
     def draws(self) -> int:

@@ -12,7 +12,7 @@ concept config         keys
 ``FeatureConfig``      state_dims, channels, sam_sectors, sam_ring_edges
 ``ModelConfig``        architecture, hidden_sizes, activation, dense_pool, action_reward, dropout, cv_prior
 ``TrainConfig``        loss, gamma, learning_rate, weight_decay, batch_size, epochs, patience, mirror
-``PredictConfig``      n_samples, timing, oversample, reduction, kde_samples, temperature, sample_temperature
+``PredictConfig``      n_samples, timing, oversample, reduction, kde_samples, temperature, sample_temperature, cv_blend
 =====================  ==========================================================================
 
 (the configs, and each key's meaning, are in :mod:`medirl.settings`; the table is

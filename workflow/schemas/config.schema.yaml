@@ -252,3 +252,4 @@ $defs:
       kde_samples: {type: integer, minimum: 3, description: "Draws per window of the KDE-NLL (not reduced; medirl.kde)."}
       temperature: {type: number, exclusiveMinimum: 0, description: "Policy temperature of the deterministic forecast (pi ∝ exp(Q / tau); 1 = the MaxEnt policy; forecast only)."}
       sample_temperature: {type: number, exclusiveMinimum: 0, description: "Policy temperature of the sampled forecasts (1 = the MaxEnt policy; forecast only)."}
+      cv_blend: {type: number, minimum: 0, maximum: 1, description: "Weight w of constant velocity in the deterministic forecast, (1 - w) policy forecast + w CV per step (0 = the policy alone; forecast only)."}
