@@ -91,8 +91,10 @@ ablations:
   # (shared weights: less overfitting than the dense net), the exact path likelihood
   # (gamma 1), and as deterministic forecast the point of least expected distance to the
   # pedestrian at each step under the policy (geometric median of its rollouts).
-  # Its settings were chosen on validation windows only (config/tune.yaml; the rule and
-  # the table: README, "How extended's settings were chosen").
+  # The deterministic forecast is then mixed half and half with constant velocity
+  # (cv_blend: forecast only; the samples stay the policy's).
+  # Its settings were chosen on validation windows only (config/tune.yaml, tune2.yaml,
+  # tune3.yaml; the rule and the tables: README, "How extended's settings were chosen").
   extended:
     cell_scale: 0.5
     forward_moves: 3
@@ -106,6 +108,7 @@ ablations:
     channels: [coords, sam, motion, history, scene]
     gamma: 1.0
     timing: median         # per-step geometric median of the rollouts
+    cv_blend: 0.5          # (1 - 0.5) x that median + 0.5 x constant velocity, per step
     learning_rate: 0.001
     epochs: 20
 
