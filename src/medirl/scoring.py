@@ -35,12 +35,12 @@ from medirl.kde import kde_nll
 from medirl.metrics import forecast_errors
 from medirl.predict import Forecast, forecast
 from medirl.sampling import reduce_samples
-from medirl.train import TrainedModel
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # annotations only: a baseline job scores without importing training
     import torch
 
     from medirl.scene import SceneMaps
+    from medirl.train import TrainedModel
 
 __all__ = ["RunScore", "score_run", "baseline_forecast"]
 
