@@ -111,6 +111,17 @@ datasets:
       univ: {kind: leave_out, test_scenes: [students001, students003]}
       zara1: {kind: leave_out, test_scenes: [crowds_zara01]}
       zara2: {kind: leave_out, test_scenes: [crowds_zara02]}
+      # Leave-one-scene-out validation (config/tune4.yaml): the same test scenes, and one more
+      # benchmark scene held out of training whose val/ file (the frames the benchmark splits
+      # validate on, so no frame is used that they do not use) is the validation set: a setting
+      # is judged on a scene the net never saw, as the test is. The held-out scene is the next
+      # benchmark scene in the fixed order eth, hotel, univ, zara1, zara2, eth, so each validates
+      # once; the nets trained on these splits are for choosing settings only.
+      eth_loso: {kind: leave_out, test_scenes: [biwi_eth], val_scenes: [biwi_hotel]}
+      hotel_loso: {kind: leave_out, test_scenes: [biwi_hotel], val_scenes: [students001, students003]}
+      univ_loso: {kind: leave_out, test_scenes: [students001, students003], val_scenes: [crowds_zara01]}
+      zara1_loso: {kind: leave_out, test_scenes: [crowds_zara01], val_scenes: [crowds_zara02]}
+      zara2_loso: {kind: leave_out, test_scenes: [crowds_zara02], val_scenes: [biwi_eth]}
     # Walkable-area masks and homographies of the five benchmark scenes (scene channels,
     # medirl.scene), fetched and verified like the trajectories. Masks: Neural Social
     # Physics (BSD-2-style notice of the University of Leeds, kept in masks/README);

@@ -33,7 +33,8 @@ QUICK_TIMEOUT_S = 900
 #: Every shipped study: the overlays of config/ as the README runs them (over config.yaml).
 SHIPPED_OVERLAYS = [(), ("config/quick.yaml",), ("config/full.yaml",), ("config/benchmark.yaml",),
                     ("config/benchmark.yaml", "config/benchmark_table_only.yaml"), ("config/tune.yaml",),
-                    ("config/tune2.yaml",), ("config/tune3.yaml",)]
+                    ("config/tune2.yaml",), ("config/tune3.yaml",),
+                    ("config/tune4.yaml",)]
 
 
 def load_config(*overlays: str) -> dict:

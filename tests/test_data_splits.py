@@ -104,7 +104,68 @@ def test_schema_accepts_the_carved_split_and_the_shipped_entries():
         jsonschema.validate(copy.deepcopy(entry), SCHEMA)
 
 
+def shipped_eth_ucy() -> DatasetConfig:
+    return load_datasets(yaml.safe_load((REPO / "config" / "datasets.yaml").read_text())["datasets"])["eth_ucy"]
+
+
+BENCHMARK_SPLITS = ("eth", "hotel", "univ", "zara1", "zara2")
+
+
 def test_shipped_eth_ucy_splits_keep_their_val_files():
-    shipped = load_datasets(yaml.safe_load((REPO / "config" / "datasets.yaml").read_text())["datasets"])["eth_ucy"]
-    assert {s.val_part for s in shipped.splits.values()} == {"val"}
+    shipped = shipped_eth_ucy()
+    assert {shipped.splits[s].val_part for s in BENCHMARK_SPLITS} == {"val"}
+    assert all(shipped.splits[s].val_scenes == () for s in BENCHMARK_SPLITS)
     assert all(s.val_fraction is None and s.val_seed is None for s in shipped.splits.values())
+
+
+def test_shipped_leave_one_scene_out_splits_hold_out_the_next_benchmark_scene():
+    """Each ``<split>_loso`` keeps its benchmark split's test scenes and holds out the next
+    benchmark split's test scenes (eth, hotel, univ, zara1, zara2, eth), whose val/ files alone
+    validate, so every benchmark scene validates once."""
+    shipped = shipped_eth_ucy()
+    for split, following in zip(BENCHMARK_SPLITS, BENCHMARK_SPLITS[1:] + BENCHMARK_SPLITS[:1]):
+        loso = shipped.splits[f"{split}_loso"]
+        assert loso.test_scenes == shipped.splits[split].test_scenes and loso.test_part == "all"
+        assert loso.val_scenes == shipped.splits[following].test_scenes and loso.val_part == "val"
+
+
+def test_leave_one_scene_out_validation_is_a_scene_the_training_set_lacks(data_mirror):
+    """``eth_loso``: its validation windows are exactly the hotel scene's windows of the eth
+    split's validation set, and its training windows the eth split's without the hotel scene's."""
+    shipped = shipped_eth_ucy()
+    for role in ("train", "val"):
+        loso = load_part(shipped, "eth_loso", role, data_mirror, **QUIET)
+        full = load_part(shipped, "eth", role, data_mirror, **QUIET)
+        hotel = full.scene == "biwi_hotel"
+        kept = full.take(np.flatnonzero(hotel if role == "val" else ~hotel))
+        assert 0 < len(loso) < len(full)
+        np.testing.assert_array_equal(loso.window_id, kept.window_id)
+        np.testing.assert_array_equal(loso.fut, kept.fut)
+    test = load_part(shipped, "eth_loso", "test", data_mirror, **QUIET)
+    np.testing.assert_array_equal(test.window_id, load_part(shipped, "eth", "test", data_mirror, **QUIET).window_id)
+
+
+@pytest.mark.parametrize("over, message", [
+    ({"val_scenes": ["biwi_hotel"]}, r"datasets.d.splits.held_out.val_scenes\[0\]: 'biwi_hotel' is a test scene"),
+    ({"val_scenes": ["nowhere"]}, r"datasets.d.splits.held_out.val_scenes: unknown scene 'nowhere'"),
+    ({"val_scenes": ["uni_examples", "uni_examples"]}, r"datasets.d.splits.held_out.val_scenes: duplicate scenes"),
+    ({"val_scenes": ["crowds_zara01", "uni_examples"]}, r"datasets.d.splits.held_out: no scene is left for training"),
+    ({"val_scenes": ["uni_examples"], "val_fraction": 0.2, "val_seed": 7},
+     r"datasets.d.splits.held_out.val_scenes: give val_scenes or val_fraction, not both"),
+])
+def test_bad_val_scenes_name_the_key(over, message):
+    split = {**{k: v for k, v in CARVED.items() if not k.startswith("val_")}, "val_part": "all", **over}
+    if "val_fraction" in over:
+        del split["val_part"]
+    with pytest.raises(ValueError, match=message):
+        DatasetConfig.from_dict(one_file_entry(split), "datasets.d")
+    if "duplicate" in message or "not both" in message:  # the schema knows no scene names
+        with pytest.raises(jsonschema.ValidationError):
+            jsonschema.validate(one_file_entry(split), SCHEMA)
+
+
+def test_schema_accepts_a_leave_one_scene_out_split():
+    split = {**{k: v for k, v in CARVED.items() if not k.startswith("val_")}, "val_part": "all",
+             "val_scenes": ["uni_examples"]}
+    jsonschema.validate(one_file_entry(split), SCHEMA)
+    assert DatasetConfig.from_dict(one_file_entry(split), "datasets.d").splits["held_out"].val_scenes == ("uni_examples",)

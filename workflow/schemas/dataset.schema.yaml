@@ -101,7 +101,7 @@ properties:
           additionalProperties: false
           required: [kind, test_scenes]
           # validation from val_part (default val), or carved from train_part by track
-          not: {required: [val_part, val_fraction]}
+          not: {anyOf: [{required: [val_part, val_fraction]}, {required: [val_scenes, val_fraction]}]}
           dependentRequired: {val_fraction: [val_seed], val_seed: [val_fraction]}
           properties:
             kind: {const: leave_out}
@@ -115,6 +115,12 @@ properties:
               exclusiveMaximum: 1
               description: fraction of the training part's tracks carved off for validation (instead of val_part)
             val_seed: {type: integer, minimum: 0, description: seed of the val_fraction draw}
+            val_scenes:
+              type: array
+              uniqueItems: true
+              items: {type: string}
+              description: >-
+                leave-one-scene-out validation: scenes held out of training whose val_part alone validates
         - type: object
           additionalProperties: false
           required: [kind, seed]

@@ -239,10 +239,19 @@ class LeaveOutSplit:
     training part is carved off for validation, so no pedestrian is in both (``medirl.data.splits``)."""
     val_seed: int | None = None
     """Seed of the ``val_fraction`` draw (required with it; fixed, independent of the run seed)."""
+    val_scenes: tuple[str, ...] = ()
+    """Leave-one-scene-out validation: these scenes (not test scenes) are held out of training
+    and their ``val_part`` alone is the validation set, so a choice made on validation is
+    judged on a scene the model never saw, as the test is. Empty: every training scene
+    gives its ``val_part`` (or its carved tracks)."""
 
     def __post_init__(self) -> None:
         _check_nonempty(self, "test_scenes", "test_part", "train_part")
         carved = self.val_fraction is not None
+        check(not (carved and self.val_scenes), "val_scenes", "give val_scenes or val_fraction, not both")
+        for i, scene in enumerate(self.val_scenes):
+            check(scene not in self.test_scenes, f"val_scenes[{i}]", f"{scene!r} is a test scene")
+        check(len(set(self.val_scenes)) == len(self.val_scenes), "val_scenes", "duplicate scenes")
         check(not (carved and self.val_part is not None), "val_part", "give val_part or val_fraction, not both")
         check(not carved or 0 < self.val_fraction < 1, "val_fraction",
               f"expected a fraction in (0, 1), got {self.val_fraction!r}")
@@ -278,6 +287,8 @@ class RandomSplit:
 
     test_scenes = ()
     """Every scene gives test tracks; none is held out whole."""
+    val_scenes = ()
+    """Every scene gives validation tracks; none is held out whole."""
 
     def __post_init__(self) -> None:
         check(self.seed >= 0, "seed", f"expected a non-negative integer, got {self.seed!r}")
@@ -344,8 +355,11 @@ class DatasetConfig:
             for field, part in spec.part_fields().items():
                 check(part in self.parts, f"splits.{split_name}.{field}",
                       f"part {part!r} is not defined in parts ({sorted(self.parts)})")
-            for scene in spec.test_scenes:
-                check(scene in self.scenes, f"splits.{split_name}.test_scenes", f"unknown scene {scene!r}")
+            for field in ("test_scenes", "val_scenes"):
+                for scene in getattr(spec, field):
+                    check(scene in self.scenes, f"splits.{split_name}.{field}", f"unknown scene {scene!r}")
+            training = set(self.scenes) - set(spec.test_scenes) - set(spec.val_scenes)
+            check(bool(training), f"splits.{split_name}", "no scene is left for training")
         check(self.min_peds >= 0, "min_peds", f"expected a non-negative integer, got {self.min_peds!r}")
         check(self.neighbours != "thor_recordings"
               or (self.format.columns.agent is not None and self.format.columns.time is not None),

@@ -8,7 +8,9 @@ each), the validation set is carved out of the other scenes' ``train_part`` by
 track: the tracks (pedestrian id per file) are shuffled with ``val_seed`` and
 ``round(val_fraction × tracks)`` of them validate, so no pedestrian has windows
 in both train and val (a validation pedestrian may still be a neighbour in a
-training window, as in any split of one recording).
+training window, as in any split of one recording). With ``val_scenes`` (leave-one-scene-out
+validation), those scenes are held out of training and their ``val_part`` alone validates:
+a setting chosen on them is judged on a scene the net never saw, as the test scenes are.
 
 ``random`` (THÖR-MAGNI ``scenario5``): the tracks of every scene's ``part`` are
 shuffled with the fixed split seed; the first ``test_fraction`` (rounded) form
@@ -58,12 +60,13 @@ def _files_for(cfg: DatasetConfig, split_name: str) -> dict[str, list[tuple[str,
     spec = cfg.splits[split_name]
     if isinstance(spec, RandomSplit):
         return {"all": [(s, cfg.parts[spec.part].format(scene=s)) for s in cfg.scenes]}
-    others = [s for s in cfg.scenes if s not in spec.test_scenes]
+    others = [s for s in cfg.scenes if s not in spec.test_scenes and s not in spec.val_scenes]
     files = {"test": [(s, cfg.parts[spec.test_part].format(scene=s)) for s in spec.test_scenes]}
     train = [(s, cfg.parts[spec.train_part].format(scene=s)) for s in others]
     if spec.val_fraction is not None:
         return {**files, "train_val": train}
-    return {**files, "train": train, "val": [(s, cfg.parts[spec.val_part].format(scene=s)) for s in others]}
+    val_from = spec.val_scenes or others  # held-out scenes, or the later frames of every training scene
+    return {**files, "train": train, "val": [(s, cfg.parts[spec.val_part].format(scene=s)) for s in val_from]}
 
 
 def _source(files: dict[str, list[tuple[str, str]]], role: str) -> str:
