@@ -20,7 +20,10 @@ def _metrics() -> pd.DataFrame:
                 rows.append({"dataset": "eth_ucy", "split": split, "subset": "benchmark", "scored_on": "test",
                              "method": method, "seed": seed, "ade": a, "fde": 2 * a,
                              "ade_best20": math.nan if method == "cv" else a / 2,
-                             "fde_best20": math.nan if method == "cv" else a})
+                             "fde_best20": math.nan if method == "cv" else a,
+                             "ade_best20_raw": math.nan if method == "cv" else 0.8 * a,
+                             "fde_best20_raw": math.nan if method == "cv" else 1.6 * a,
+                             "kde_nll": math.nan if method == "cv" else a})
     return pd.DataFrame(rows)
 
 
@@ -33,6 +36,8 @@ def test_split_markdown_cells_are_seed_mean_and_spread():
     assert lines[3].startswith("| original | 1.110 ± 0.014 / 2.220 ± 0.028 |")
     best = split_markdown(stats.split_table(_metrics()), "eth_ucy", "benchmark", cell="best20")
     assert "| cv |" not in best and "| original | 0.555 ± 0.007 / 1.110 ± 0.014 |" in best
+    raw = split_markdown(stats.split_table(_metrics()), "eth_ucy", "benchmark", cell="best20_raw")
+    assert "| cv |" not in raw and "| original | 0.888 ± 0.011 / 1.776 ± 0.023 |" in raw
     with pytest.raises(ValueError, match="no rows for dataset 'eth_ucy', subset 'nosuch'"):
         split_markdown(stats.split_table(_metrics()), "eth_ucy", "nosuch")
 

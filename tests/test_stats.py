@@ -184,7 +184,8 @@ def test_seed_count_note_names_what_trained_the_seeds():
 def _metrics_rows(values: dict) -> pd.DataFrame:
     """metrics.csv-shaped rows: (split, method, seed) -> ade (fde = 2 ade, best-of-20 = ade / 2)."""
     rows = [{"dataset": "d", "split": sp, "subset": "sub", "method": m, "seed": seed, "scored_on": "val",
-             "ade": a, "fde": 2 * a, "ade_best20": a / 2, "fde_best20": a} for (sp, m, seed), a in values.items()]
+             "ade": a, "fde": 2 * a, "ade_best20": a / 2, "fde_best20": a, "ade_best20_raw": 0.6 * a,
+             "fde_best20_raw": 1.2 * a, "kde_nll": a - 1} for (sp, m, seed), a in values.items()]
     return pd.DataFrame(rows)
 
 
@@ -198,5 +199,8 @@ def test_split_table_seed_mean_and_spread_hand_computed():
     # per seed over the two splits: seed 0 -> 1.5, seed 1 -> 4.5; mean 3.0, sd sqrt(4.5)
     mean = t.loc[("m", "mean")]
     assert mean["ade"] == 3.0 and mean["ade_sd"] == pytest.approx(np.sqrt(4.5))
+    # every sampled column of metrics.csv is there too: raw best-of-20 and KDE-NLL
+    assert mean["ade_best20_raw"] == pytest.approx(1.8) and mean["fde_best20_raw"] == pytest.approx(3.6)
+    assert mean["kde_nll"] == 2.0 and mean["kde_nll_sd"] == pytest.approx(np.sqrt(4.5))
     assert math.isnan(t.loc[("cv", "s1")]["ade_sd"])           # one seed: no spread
     assert ("cv", "mean") not in t.index                       # cv ran on one of the two splits only

@@ -95,6 +95,24 @@ def test_early_stopping_restores_best(data):
     assert result.model.record.best_loss == min(vals) and not result.model.net.training
 
 
+def test_without_early_stopping_every_epoch_runs_and_the_last_weights_are_kept(data):
+    # The same rising validation loss as above: without early stopping nothing stops or rewinds.
+    stopped = resolve_variant(SMALL, {"epochs": 4, "patience": 1, "learning_rate": 0.3}, "test")
+    fixed = resolve_variant(SMALL, {"epochs": 4, "patience": 1, "learning_rate": 0.3, "early_stopping": False}, "test")
+    result = train_variant(*data, fixed, run_key(0), device=CPU, progress=quiet)
+    vals = [row["val_loss"] for row in result.history]
+    assert result.model.record.epochs_run == len(vals) == 4 and result.model.record.best_epoch == 4
+    assert result.model.record.best_loss == vals[-1] > min(vals)  # the rise the early-stopped run stops at
+    # the same seed and epochs: the same training as the early-stopped run up to its stop
+    early = train_variant(*data, stopped, run_key(0), device=CPU, progress=quiet)
+    assert early.history == result.history[:len(early.history)] and len(early.history) < 4
+    # the kept weights are the fourth epoch's: one more epoch from the third's gives them
+    three = train_variant(*data, resolve_variant(SMALL, {"epochs": 3, "learning_rate": 0.3, "early_stopping": False},
+                                                 "test"), run_key(0), device=CPU, progress=quiet)
+    assert three.history == result.history[:3]
+    assert not all(torch.equal(three.model.net.state_dict()[k], t) for k, t in result.model.net.state_dict().items())
+
+
 def test_run_files_round_trip_weights_only(tmp_path, data):
     v = resolve_variant(SMALL, {"epochs": 1}, "test")
     result = train_variant(*data, v, run_key(0), device=CPU, progress=quiet)

@@ -188,7 +188,14 @@ class TrainConfig:
     epochs: int = 50
     """Most epochs (paper appendix: 50, with early stopping)."""
     patience: int = 5
-    """Stop after this many epochs without a lower validation loss."""
+    """Stop after this many epochs without a lower validation loss (with ``early_stopping``)."""
+    early_stopping: bool = True
+    """True: stop after ``patience`` epochs without a lower validation loss and keep the
+    weights of the lowest. False: train exactly ``epochs`` epochs and keep the last epoch's
+    weights; the validation loss is still logged but chooses nothing, so the validation
+    windows are only scored, and the epoch count itself is a setting chosen on validation
+    (leave-one-scene-out validation, where stopping on the held-out scene would tune the
+    net on the very windows that judge it)."""
     mirror: bool = False
     """Augment the training windows with their left-right mirror images in the agent frame
     (features and demonstrations flipped together, :func:`medirl.features.mirror_features`,

@@ -53,7 +53,7 @@ METRIC_COLUMNS = ("n_windows", "ade", "fde", "nl_ade", "nl_fraction", *SAMPLED_C
 #: Column naming the windows a row was scored on (``test`` or ``val``), after the keys.
 SCORED_ON = "scored_on"
 #: Metrics of ``splits.csv`` (seed mean and seed standard deviation each).
-SPLIT_METRICS = ("ade", "fde", "ade_best20", "fde_best20")
+SPLIT_METRICS = ("ade", "fde", *SAMPLED_COLUMNS)
 
 # Rows of one bootstrap chunk times windows: bounds the (rows, windows) count matrix to
 # about 32 MB of float64 whatever the number of windows (univ has 24 334 per seed).

@@ -243,12 +243,12 @@ def train_variant(train: "Windows", val: "Windows", variant: Variant, run: RunKe
         monitored = val_loss if has_val else train_loss
         if not math.isfinite(monitored):
             raise FloatingPointError(f"train_variant: non-finite loss at epoch {epoch} ({monitored})")
-        if monitored < best[0]:
+        if monitored < best[0] or not cfg.early_stopping:  # without early stopping: the last epoch's
             best = (monitored, epoch, copy.deepcopy(net.state_dict()))
         epoch_seconds.append(time.perf_counter() - epoch_start)
         progress(f"epoch {epoch}/{cfg.epochs} train_loss {train_loss:.4f} val_loss {val_loss:.4f} "
                  f"best_epoch {best[1]} ({epoch_seconds[-1]:.1f} s)")
-        if epoch - best[1] >= cfg.patience:
+        if cfg.early_stopping and epoch - best[1] >= cfg.patience:
             progress(f"early stop: no lower {'validation' if has_val else 'training'} loss for {cfg.patience} epochs")
             break
     net.load_state_dict(best[2])

@@ -243,7 +243,8 @@ $defs:
       weight_decay: {type: number, minimum: 0, description: L2 penalty (the log P(theta) prior).}
       batch_size: {type: integer, minimum: 1, description: Windows per optimiser step.}
       epochs: {type: integer, minimum: 1, description: Maximum training epochs.}
-      patience: {type: integer, minimum: 1, description: Stop after this many epochs without a lower validation loss.}
+      patience: {type: integer, minimum: 1, description: Stop after this many epochs without a lower validation loss (with early_stopping).}
+      early_stopping: {type: boolean, description: "true: stop on the validation loss and keep the best weights; false: train exactly epochs epochs and keep the last weights."}
       mirror: {type: boolean, description: "Also train on the left-right mirror images of the training windows (agent frame; features and demonstrations flipped together)."}
       n_samples: {type: integer, minimum: 1, description: Sampled forecasts for best-of-K metrics.}
       timing: {enum: [expected_moves, observed_speed, expected, expected_arc, median], description: Timing of the deterministic forecast.}

@@ -23,7 +23,8 @@ import pandas as pd
 from medirl.report.scope import panels
 
 #: Metric pairs a cell can show, by the name ``--columns`` takes.
-CELL_METRICS = {"deterministic": ("ade", "fde"), "best20": ("ade_best20", "fde_best20")}
+CELL_METRICS = {"deterministic": ("ade", "fde"), "best20": ("ade_best20", "fde_best20"),
+                "best20_raw": ("ade_best20_raw", "fde_best20_raw")}
 
 
 def _value(row: pd.Series, metric: str) -> str:
