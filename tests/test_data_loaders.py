@@ -155,6 +155,14 @@ def test_cache_key_depends_on_config_and_checksums(tmp_path):
     changed = dataset(tmp_path, {"a.csv": walkers_csv(0.4, 10.4, 1.0)}, {**CSV_FMT, "native_dt": 0.4})
     keys = {cache_key(c, "s") for c in (cfg, other, changed)}
     assert len(keys) == 3 and cache_key(cfg, "s") == cache_key(cfg, "s")
+    # Another split added leaves the key alone; this split's own spec changed does not.
+    s = {"kind": "random", "seed": 1, "test_fraction": 0.34, "val_fraction": 0.5}
+    more = dataset(tmp_path, {"a.csv": walkers_csv(0.4, 10.0, 1.0)}, {**CSV_FMT, "native_dt": 0.4},
+                   splits={"s": s, "t": {**s, "seed": 2}})
+    assert cache_key(more, "s") == cache_key(cfg, "s") != cache_key(more, "t")
+    reseeded = dataset(tmp_path, {"a.csv": walkers_csv(0.4, 10.0, 1.0)}, {**CSV_FMT, "native_dt": 0.4},
+                       splits={"s": {**s, "seed": 2}})
+    assert cache_key(reseeded, "s") != cache_key(cfg, "s")
 
 
 def test_a_truncated_window_cache_is_rebuilt_and_logged(tmp_path):

@@ -328,6 +328,13 @@ def test_rerun_does_nothing_and_a_new_ablation_adds_only_its_jobs(quick_study):
     # The new variant runs on tiny only: subset_variants lists the variants of tiny_all.
     assert job_counts(done.stdout) == {"model": n_splits, "aggregate": 1, "report": 1, "all": 1}
 
+    # A split added to a dataset (not run) re-cuts no window of the others: nothing to do.
+    extra.write_text("datasets:\n  eth_ucy:\n    splits:\n"
+                     "      extra_loso: {kind: leave_out, test_scenes: [biwi_eth], val_scenes: [biwi_hotel]}\n")
+    done = snakemake(wd, "-n", "--configfile", "config/quick.yaml", str(extra), timeout=120)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "Nothing to be done" in done.stdout + done.stderr
+
     extra.write_text("baselines:\n  cvm_s_10: {kind: cvm_s, heading_sd_deg: 10}\n")
     done = snakemake(wd, "-n", "--configfile", "config/quick.yaml", str(extra), timeout=120)
     assert done.returncode == 0, done.stderr[-3000:]

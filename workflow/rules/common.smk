@@ -25,10 +25,12 @@ CELL = Cell.wildcards()
 BASELINE_RUN = RunKey.wildcards(method="{baseline}")
 
 
-def dataset_entry(dataset):
-    """A dataset's config entry without its free-text description: editing the
-    description must not re-cut the windows (and so re-run the study)."""
-    return {k: v for k, v in config["datasets"][dataset].items() if k != "description"}
+def split_entry(dataset, split):
+    """A dataset's config entry as one split reads it: without the free-text description
+    and without the other splits, so editing the description or adding or changing another
+    split does not re-cut this split's windows (and so re-run everything drawn from them)."""
+    entry = {k: v for k, v in config["datasets"][dataset].items() if k != "description"}
+    return {**entry, "splits": {split: entry["splits"][split]}}
 
 
 def dataset_files(dataset):

@@ -38,7 +38,7 @@ rule prepare_windows:
     output:
         windows=SPLIT.windows_npz(),
     params:
-        dataset=lambda w: dataset_entry(w.dataset),
+        dataset=lambda w: split_entry(w.dataset, w.split),
         data_dir=config["data_dir"],
     log:
         SPLIT.log("prepare_windows"),

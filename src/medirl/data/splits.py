@@ -18,12 +18,14 @@ the test set, then ``val_fraction`` of the rest the validation set, the remainde
 the training set. Splitting by track keeps all windows of one track together.
 
 The cache file ``<cache_dir>/<dataset>/<split>.npz`` (:meth:`medirl.layout.SplitKey.windows_npz`) stores the three parts and a
-key = SHA-256 of (dataset config, split name, checksums of the files read, source
-of this subpackage); a different key means the file is rebuilt.
+key = SHA-256 of (dataset config with this split's spec alone, split name, checksums of
+the files read, source of this subpackage); a different key means the file is rebuilt,
+and another split added to the dataset leaves it alone.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import time
@@ -75,8 +77,11 @@ def _source(files: dict[str, list[tuple[str, str]]], role: str) -> str:
 
 
 def cache_key(cfg: DatasetConfig, split_name: str) -> str:
+    """Key of a split's cache file: the dataset config with this split's spec only (another
+    split added or changed leaves it alone), the checksums of the files read, this code."""
     files = sorted({p for lst in _files_for(cfg, split_name).values() for _, p in lst})
-    payload = {"dataset": cfg.to_dict(), "split": split_name,
+    dataset = {**cfg.to_dict(), "splits": {split_name: dataclasses.asdict(cfg.splits[split_name])}}
+    payload = {"dataset": dataset, "split": split_name,
                "files": {p: cfg.file_entry(p).sha256 for p in files}, "code": _code_version()}
     return hashlib.sha256(json.dumps(payload, sort_keys=True, default=str).encode()).hexdigest()
 
