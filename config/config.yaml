@@ -93,8 +93,9 @@ ablations:
   # pedestrian at each step under the policy (geometric median of its rollouts).
   # The deterministic forecast is then mixed half and half with constant velocity
   # (cv_blend: forecast only; the samples stay the policy's).
-  # Its settings were chosen on validation windows only (config/tune.yaml, tune2.yaml,
-  # tune3.yaml; the rule and the tables: README, "How extended's settings were chosen").
+  # Its settings were chosen on validation windows only (config/tune.yaml to tune6.yaml;
+  # 4 to 6 on leave-one-scene-out validation; the rule and the tables: README, "How
+  # extended's settings were chosen").
   extended:
     cell_scale: 0.5
     forward_moves: 3
@@ -110,7 +111,8 @@ ablations:
     timing: median         # per-step geometric median of the rollouts
     cv_blend: 0.5          # (1 - 0.5) x that median + 0.5 x constant velocity, per step
     learning_rate: 0.001
-    epochs: 20
+    epochs: 10
+    early_stopping: false  # exactly 10 epochs, the last weights kept (leave-one-scene-out validation, config/tune6.yaml)
 
 # Baselines: name -> {kind, parameters}, scored in every cell on the models' test windows
 # (medirl.baselines.BASELINE_KINDS).  Adding an entry plans only its jobs (one per cell);
