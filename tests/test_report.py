@@ -20,7 +20,10 @@ from factories import run_record
 from medirl import report, stats, study
 from medirl.layout import LOSSES_CSV, MODEL_JSON
 from medirl.metrics import best_of_k
-from medirl.report.published import BEST_OF_20, EXTENSION_NOTE, KDE_NLL, RAW, SAMPLED_BASELINES, clustered
+from medirl.report.figures import BASELINE_GREY, palette
+from medirl.report.published import BEST_OF_20, EXTENSION_NOTE, KDE_NLL, RAW, clustered, sampled_baselines
+
+SAMPLED_BASELINES = sampled_baselines(study.BASELINES)  # the default study's, config/config.yaml's
 
 VARIANTS = ("original", "no_hidden_layer", "no_state_dim", "mse_loss", "extended")
 PANELS = (("eth_ucy", "eth"), ("eth_ucy", "hotel"), ("thor_magni", "scenario5"))
@@ -70,9 +73,9 @@ def make_study(root: Path, n_windows: int = 30, **config_changes) -> dict:
         base = rng.gamma(4.0, 0.1, n) + 0.2
         nonlinear = rng.random(n) < 0.6
         for run in cell_runs[cell]:
-            ade = np.abs(base + SHIFT[run.method] + rng.normal(0, 0.02, n))
+            ade = np.abs(base + SHIFT.get(run.method, 0.05) + rng.normal(0, 0.02, n))
             model = run.method in grid.variants
-            sampled = model or run.method in SAMPLED_BASELINES  # has best-of-20 columns
+            sampled = model or run.method in sampled_baselines(grid.baselines)  # has best-of-20 columns
             df = pd.DataFrame({
                 "window_id": ids, "ade": ade, "fde": 2.1 * ade, "nonlinear": nonlinear.astype(int),
                 "ade_best20": 0.7 * ade if sampled else np.nan, "fde_best20": 1.3 * ade if sampled else np.nan,
@@ -419,6 +422,28 @@ def test_best_of_20_is_labelled_per_agent(rendered):
     assert ("reported by others: Social-GAN (SGAN-20VP-20), best-of-20: minimum over a whole scene's joint sample, "
             "not comparable with per-agent numbers") in html
     assert "reported by others: CVM-S, best-of-20 raw draws, scored on windows with partial futures" in html
+
+
+def test_the_tables_and_the_page_show_the_study_s_own_baselines(tmp_path):
+    """A baseline added in the config (a second CVM-S) is in every table its forecasts belong to,
+    and one removed (linear, the default CVM-S) in none: the report reads the study's entries."""
+    baselines = {"cv": {"kind": "cv"}, "cv_sampled": {"kind": "cv_sampled"},
+                 "cvm_s_10": {"kind": "cvm_s", "heading_sd_deg": 10}}
+    kwargs = make_study(tmp_path, n_windows=10, baselines=baselines)
+    out = report.render_report(**kwargs)
+    bench = pd.read_csv(out.tables["benchmark"])
+    variants = [v for v in VARIANTS if v != "no_state_dim"]
+    methods = {g: list(bench[bench.forecast == g]["method"]) for g in dict.fromkeys(bench.forecast)}
+    assert methods["deterministic"] == ["cv", "cv_sampled", "cvm_s_10"] + variants
+    assert methods[RAW] == methods[KDE_NLL] == ["cv_sampled", "cvm_s_10"] + variants
+    assert methods[clustered(200)] == ["cv_sampled"] + variants  # CVM-S keeps its raw draws
+    ranking = pd.read_csv(out.tables["ranking"])
+    assert set(ranking[ranking.kind == "baseline"]["method"]) == {"cv", "cv_sampled", "cvm_s_10"}
+    assert "linear" not in set(pd.read_csv(out.tables["reproduction"])["method"])
+    html = htmllib.unescape(out.html.read_text(encoding="utf-8"))
+    assert f"this run: {report.label('cvm_s_10')}, {RAW}" in html
+    colours = palette(["original", "cvm_s_10", "cv"], ("cv", "cvm_s_10"))
+    assert colours["cvm_s_10"] == BASELINE_GREY and colours["original"] != BASELINE_GREY
 
 
 def test_benchmark_cells_are_seed_means_with_their_standard_deviation(rendered):

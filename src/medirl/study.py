@@ -249,7 +249,7 @@ class Study:
         if not splits:
             raise ValueError("splits: the study selects no dataset split")
         ablations = config["ablations"]
-        baselines = _baselines(config.get("baselines"))
+        baselines = cls.baseline_specs(config)
         for name in ablations:
             if name in baselines:
                 raise ValueError(f"ablations.{name}: the name is taken by a baseline method ({list(baselines)})")
@@ -279,6 +279,11 @@ class Study:
     def settings(self) -> dict[str, dict[str, Any]]:
         """Variant name -> its flat settings (:attr:`base` with its :attr:`overrides`), as the model job gets them."""
         return {name: {**self.base, **o} for name, o in self.overrides.items()}
+
+    @staticmethod
+    def baseline_specs(config: Mapping[str, Any]) -> Mapping[str, BaselineSpec]:
+        """The parsed config ``baselines`` of a workflow config (for one job; no grid)."""
+        return _baselines(config.get("baselines"))
 
     @staticmethod
     def dataset_config(config: Mapping[str, Any], name: str) -> DatasetConfig:

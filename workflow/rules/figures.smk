@@ -36,6 +36,7 @@ if SCENE_RUN is not None:
         params:
             run=SCENE_RUN.as_dict(),
             report=config["report"],
+            baselines=config["baselines"],
             data_dir=config["data_dir"],
         log:
             "logs/scene_figures.log",

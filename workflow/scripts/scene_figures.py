@@ -34,5 +34,6 @@ with job_logging(snakemake):
         model, SplitData.load(snakemake.input.draw), scene_maps, frames, seed=run.seed, device=device,
         n_windows=cfg.scene_figure_windows, dpi=cfg.dpi, title=f"{label(run.method)}, {run.path()}",
         out={"scene_forecasts": snakemake.output.forecasts, "scene_reward": snakemake.output.reward},
+        baselines=Study.baseline_specs({"baselines": snakemake.params.baselines}),
     )
     print(f"{run.path()}: drew test windows {list(rows)}")

@@ -31,12 +31,12 @@ from medirl.report.published import EXTENSION_MARK, EXTENSION_NOTE, EXTENSIONS, 
 ANCHOR_GREY, BASELINE_GREY = (0.35, 0.35, 0.35), (0.65, 0.65, 0.65)
 
 
-def palette(methods: Sequence[str]) -> dict[str, tuple]:
-    """One fixed colour per method across all figures (baselines in greys)."""
+def palette(methods: Sequence[str], baselines: Sequence[str]) -> dict[str, tuple]:
+    """One fixed colour per method across all figures (``baselines`` in greys)."""
     colours = sns.color_palette("tab10", n_colors=max(10, len(methods)))
     out, i = {}, 0
     for m in methods:
-        if m in study.BASELINES:
+        if m in baselines:
             out[m] = ANCHOR_GREY if m == study.ANCHOR else BASELINE_GREY
         else:
             out[m] = colours[i % len(colours)]
@@ -229,7 +229,7 @@ def draw_figures(scope: ReportScope, summary: pd.DataFrame, per_window: pd.DataF
     Per variant ``loss_{v}`` and ``ade_{v}``; ``loss_all``; ``diff_vs_{ref}`` for each
     comparison reference that ran. ``per_window`` and ``hist`` hold the headline subset.
     """
-    colours = palette(scope.methods)
+    colours = palette(scope.methods, scope.baselines)
     na, panels = scope.not_applicable, scope.panels
     figures, uris = {}, {}
 

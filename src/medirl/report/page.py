@@ -24,9 +24,9 @@ from medirl.report.config import SCENE_FIGURES, ReportConfig
 from medirl.report.scope import ReportScope
 from medirl.report.published import (BASELINE_NOTES, BEST_OF_20, BEST_OF_K, KDE_NLL, CV_PROTOCOL, CV_PROTOCOL_TOLERANCE, ETH_UCY_SPLITS,
                                      EXTENSION_NOTE, EXTENSIONS, FAHAD_2018, HYPOTHESES, PUBLISHED_ETH_UCY,
-                                     REPLICATION_2024, REPLICATION_2024_RANKING, SAMPLED_BASELINES, label)
+                                     REPLICATION_2024, REPLICATION_2024_RANKING, label)
 from medirl.report.tables import ranking_sentence
-from medirl.study import ANCHOR, BASELINES, Study
+from medirl.study import ANCHOR, Study
 
 #: The report template inside this package (``templates/``).
 TEMPLATE = "report.html.j2"
@@ -275,8 +275,8 @@ def page_context(*, summary: pd.DataFrame, scope: ReportScope, study: Study, tab
         "panels": [f"{d}/{s}" for d, s in scope.panels],
         "reference": scope.reference, "reference_label": label(scope.reference), "anchor": ANCHOR,
         "baselines": [{"name": b, "label": label(b)} for b in scope.baselines],
-        "sampled_baselines": [{"name": b, "label": label(b), "note": BASELINE_NOTES[BASELINES[b].kind]}
-                              for b in SAMPLED_BASELINES],
+        "sampled_baselines": [{"name": b, "label": label(b), "note": BASELINE_NOTES[study.baselines[b].kind]}
+                              for b in scope.sampled_baselines],
         "kde_samples": study.sampler["kde_samples"],
         "best_of_k": BEST_OF_K, "best_of_20": BEST_OF_20, "extension_note": EXTENSION_NOTE,
         "extensions": [{"name": v, "label": label(v)} for v in scope.variants if v in EXTENSIONS],

@@ -7,9 +7,11 @@ which variant is the reference) is :mod:`medirl.study`'s.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 from medirl import study
+from medirl.baselines import BaselineSpec
 from medirl.settings import BEST_OF_K  # noqa: F401  (K of every best-of-K score; the page reads it here)
 
 #: Display names of the variants: the paper's wording; a new ablation shows its own name.
@@ -31,10 +33,16 @@ EXTENSIONS = ("extended",)
 EXTENSION_NOTE = "this project's extension (not the paper's model)"
 EXTENSION_MARK = "†"
 
-#: Baselines with sampled forecasts (best-of-K and KDE-NLL scores), in :data:`medirl.study.BASELINES` order.
-SAMPLED_BASELINES = tuple(name for name, b in study.BASELINES.items() if b.sampled)
-#: Of those, the ones whose K forecasts are the shared reduction of their draws (not a kind's own raw draws).
-CLUSTERED_BASELINES = tuple(name for name in SAMPLED_BASELINES if study.BASELINES[name].kind_spec.reduction is None)
+def sampled_baselines(baselines: Mapping[str, BaselineSpec]) -> tuple[str, ...]:
+    """The names of ``baselines`` (a study's, :attr:`medirl.study.Study.baselines`) with sampled
+    forecasts (best-of-K and KDE-NLL scores), in their order."""
+    return tuple(name for name, b in baselines.items() if b.sampled)
+
+
+def clustered_baselines(baselines: Mapping[str, BaselineSpec]) -> tuple[str, ...]:
+    """Of :func:`sampled_baselines`, the ones whose K forecasts are the shared reduction of their
+    draws (not a kind's own raw draws, as CVM-S keeps)."""
+    return tuple(name for name in sampled_baselines(baselines) if baselines[name].kind_spec.reduction is None)
 
 #: How a best-of-20 number of this run is labelled: a minimum per agent (Trajectron++ convention).
 BEST_OF_20 = f"best-of-{BEST_OF_K}: per-agent minimum over K = {BEST_OF_K} samples, Trajectron++ convention"

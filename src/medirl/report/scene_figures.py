@@ -12,8 +12,8 @@ ETH/UCY split (``report.scene_figure_split``):
     rows_ref / rows_mask`` and ``col_ref = col_mask × cols_ref / cols_mask``
     (:class:`ReferenceFrame`). The panel title gives the window's ADE / FDE and its
     best-of-20 (per-agent minimum over its own K = 20 samples) beside that of each
-    sampled baseline (:data:`medirl.report.published.SAMPLED_BASELINES`), fitted on
-    the cell's training windows as in the study.
+    sampled baseline of the study (:func:`medirl.report.published.sampled_baselines`), fitted
+    on the cell's training windows as in the study.
 ``scene_reward``
     the state reward ``R(s)`` of the first of those windows over the lattice cells, in
     the agent frame (metres along the observed heading and to its left; cell centres
@@ -47,7 +47,8 @@ from medirl.fileio import atomic_write  # noqa: E402
 from medirl.lattice import window_geometry  # noqa: E402
 from medirl.predict import Forecast  # noqa: E402
 from medirl.report.config import SCENE_FIGURES  # noqa: E402
-from medirl.report.published import SAMPLED_BASELINES, label  # noqa: E402
+from medirl.baselines import BaselineSpec  # noqa: E402
+from medirl.report.published import label, sampled_baselines  # noqa: E402
 from medirl.scene import SceneMap, SceneMaps  # noqa: E402
 from medirl.scoring import RunScore, baseline_forecast, score_run  # noqa: E402
 from medirl.train import TrainedModel  # noqa: E402
@@ -119,10 +120,11 @@ def pick_windows(test: Windows, frames: Mapping[str, ReferenceFrame | None], n: 
     return rows[np.unique(np.linspace(0, len(rows) - 1, min(n, len(rows))).round().astype(int))]
 
 
-def _sampled_baselines(data: SplitData, part: Windows, sampler: Mapping, seed: int) -> dict[str, np.ndarray]:
+def _sampled_baselines(baselines: Mapping[str, BaselineSpec], data: SplitData, part: Windows, sampler: Mapping,
+                       seed: int) -> dict[str, np.ndarray]:
     """Each sampled baseline's K samples ``(n, K, 12, 2)`` of ``part``, fitted on the cell's training windows."""
-    return {b: baseline_forecast(study.BASELINES[b], data.train, part, sampler, seed)[0].samples
-            for b in SAMPLED_BASELINES}
+    return {b: baseline_forecast(baselines[b], data.train, part, sampler, seed)[0].samples
+            for b in sampled_baselines(baselines)}
 
 
 def _title(part: Windows, i: int, score: RunScore, baseline_samples: Mapping[str, np.ndarray]) -> str:
@@ -213,12 +215,15 @@ def _save(fig: plt.Figure, path: str | Path, dpi: int) -> None:
 
 def draw_scene_figures(model: TrainedModel, data: SplitData, scene_maps: SceneMaps,
                        frames: Mapping[str, ReferenceFrame | None], *, seed: int, device: torch.device,
-                       n_windows: int, out: Mapping[str, str | Path], title: str, dpi: int = 80) -> np.ndarray:
+                       n_windows: int, out: Mapping[str, str | Path], title: str, dpi: int = 80,
+                       baselines: Mapping[str, BaselineSpec] = study.BASELINES) -> np.ndarray:
     """Draw :data:`~medirl.report.config.SCENE_FIGURES` (``out``: figure name -> PNG path) for
     ``n_windows`` test windows of ``data``.
 
     ``model`` is a kept model (:func:`medirl.train.load_checkpoint`), ``data`` the cell's
-    draw it was trained and scored on, ``title`` names the run. Returns the test rows drawn.
+    draw it was trained and scored on, ``title`` names the run, ``baselines`` the study's
+    baseline entries (:attr:`medirl.study.Study.baselines`), whose sampled ones are drawn beside
+    the model. Returns the test rows drawn.
     """
     missing = sorted(set(SCENE_FIGURES) - set(out))
     if missing:
@@ -227,7 +232,7 @@ def draw_scene_figures(model: TrainedModel, data: SplitData, scene_maps: SceneMa
     part = data.test.take(rows)
     score = score_run(model, part, device, scene_maps=scene_maps, seed=seed)
     fc = score.forecast
-    baseline_samples = _sampled_baselines(data, part, model.variant.predict.sampler, seed)
+    baseline_samples = _sampled_baselines(baselines, data, part, model.variant.predict.sampler, seed)
     ncols = min(2, len(part))
     nrows = -(-len(part) // ncols)
     fig, axes = plt.subplots(nrows, ncols, figsize=(5.2 * ncols, 4.4 * nrows), squeeze=False)

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import pandas as pd
 
 from medirl.report.config import ReportConfig
-from medirl.report.published import ETH_UCY_SPLITS
+from medirl.report.published import ETH_UCY_SPLITS, clustered_baselines, sampled_baselines
 from medirl.study import Study
 
 
@@ -25,7 +25,11 @@ class ReportScope:
     variants: tuple[str, ...]
     """Variants that ran, in study order (the reference variant first)."""
     baselines: tuple[str, ...]
-    """Baselines that ran, in study order."""
+    """Baselines that ran, in study order (the study's entries, config ``baselines``)."""
+    sampled_baselines: tuple[str, ...]
+    """Of those, the ones with sampled forecasts (best-of-K and KDE-NLL rows)."""
+    clustered_baselines: tuple[str, ...]
+    """Of those, the ones whose K forecasts are the shared reduction of their draws (clustered best-of-K rows)."""
     subsets: tuple[str, ...]
     """Subsets that ran, in study order."""
     headline: str
@@ -82,7 +86,9 @@ def report_scope(summary: pd.DataFrame, study: Study, cfg: ReportConfig) -> Repo
     if headline not in subsets:
         raise ValueError(f"report.headline_subset: {headline!r} was not run (subsets: {subsets})")
     baselines = tuple(b for b in study.baselines if b in present)
-    return ReportScope(variants=variants, baselines=baselines, subsets=tuple(subsets),
+    ran = {b: study.baselines[b] for b in baselines}
+    return ReportScope(variants=variants, baselines=baselines, sampled_baselines=sampled_baselines(ran),
+                       clustered_baselines=clustered_baselines(ran), subsets=tuple(subsets),
                        headline=headline, panels=tuple(panels(summary)), not_applicable=study.not_applicable,
                        present=present, reference=study.reference,
                        references=tuple(r for r in study.references if r in present))

@@ -17,8 +17,7 @@ from scipy.stats import norm
 from medirl import study
 from medirl.report.config import ReportConfig
 from medirl.report.scope import ReportScope, panels
-from medirl.report.published import (CLUSTERED_BASELINES, ETH_UCY_SPLITS, EXTENSIONS, HYPOTHESES, KDE_NLL, RAW,
-                                     SAMPLED_BASELINES, clustered, label)
+from medirl.report.published import ETH_UCY_SPLITS, EXTENSIONS, HYPOTHESES, KDE_NLL, RAW, clustered, label
 
 #: Columns of the benchmark table after method, forecast and n_seeds: per split and for the mean over the
 #: splits, ADE and FDE (or, on a KDE-NLL row, kde_nll), each with its standard deviation over seeds (NaN: one seed).
@@ -31,7 +30,7 @@ def _ade(summary: pd.DataFrame, subset: str) -> pd.DataFrame:
     return summary[(summary["subset"] == subset) & (summary["metric"] == "ade")]
 
 
-def ranking_table(summary: pd.DataFrame, subset: str, variants: Sequence[str]) -> pd.DataFrame:
+def ranking_table(summary: pd.DataFrame, subset: str, variants: Sequence[str], baselines: Sequence[str]) -> pd.DataFrame:
     """Variants ranked by mean ADE, lowest first, per (dataset, split) and per dataset.
 
     A dataset-level row ("mean" split) averages the split means and ranks only variants
@@ -49,19 +48,20 @@ def ranking_table(summary: pd.DataFrame, subset: str, variants: Sequence[str]) -
             wide = block.pivot(index="method", columns="split", values="mean").dropna()
             groups.append(("mean", wide.mean(axis=1).rename("mean").reset_index()))
         for split, g in groups:
-            g = g[g["method"].isin(list(variants) + list(study.BASELINES))].sort_values(["mean", "method"])
+            g = g[g["method"].isin(list(variants) + list(baselines))].sort_values(["mean", "method"])
             rank = 0
             for method, value in zip(g["method"], g["mean"]):
-                kind = _kind(method)
+                kind = _kind(method, baselines)
                 rank += kind == "variant"
                 rows.append({"dataset": dataset, "split": split, "subset": subset, "kind": kind,
                              "rank": rank if kind == "variant" else pd.NA, "method": method, "ade": value})
     return pd.DataFrame(rows, columns=["dataset", "split", "subset", "kind", "rank", "method", "ade"])
 
 
-def _kind(method: str) -> str:
-    """``baseline``, ``extension`` (this project's, not the paper's) or ``variant`` (the paper's ablations)."""
-    return "baseline" if method in study.BASELINES else "extension" if method in EXTENSIONS else "variant"
+def _kind(method: str, baselines: Sequence[str]) -> str:
+    """``baseline`` (one of ``baselines``), ``extension`` (this project's, not the paper's) or ``variant``
+    (the paper's ablations)."""
+    return "baseline" if method in baselines else "extension" if method in EXTENSIONS else "variant"
 
 
 def ranking_sentence(ranking: pd.DataFrame, dataset: str, split: str) -> str:
@@ -141,7 +141,7 @@ def hypotheses_table(summary: pd.DataFrame, subset: str, variants: Sequence[str]
                                        "diff", "diff_lo", "diff_hi", "p_holm", "ci_half_width", "mde80", "verdict"])
 
 
-def benchmark_rows(variants: Sequence[str], draws: int) -> list[tuple[str, tuple[str, ...], list[str]]]:
+def benchmark_rows(scope: ReportScope, draws: int) -> list[tuple[str, tuple[str, ...], list[str]]]:
     """The benchmark table's row groups: (forecast label, its metrics.csv columns, the methods with such rows).
 
     The deterministic forecasts (baselines, then variants); best-of-20 over the first K raw draws
@@ -149,13 +149,14 @@ def benchmark_rows(variants: Sequence[str], draws: int) -> list[tuple[str, tuple
     where the forecaster uses the shared reduction: a baseline that keeps raw draws, as CVM-S, has
     none); the KDE-NLL of the draws. Each best-of-20 row sits beside the stochastic baselines it must beat.
     """
-    return [("deterministic", ("ade", "fde"), list(study.BASELINES) + list(variants)),
-            (RAW, ("ade_best20_raw", "fde_best20_raw"), list(SAMPLED_BASELINES) + list(variants)),
-            (clustered(draws), ("ade_best20", "fde_best20"), list(CLUSTERED_BASELINES) + list(variants)),
-            (KDE_NLL, ("kde_nll",), list(SAMPLED_BASELINES) + list(variants))]
+    variants = list(scope.variants)
+    return [("deterministic", ("ade", "fde"), list(scope.baselines) + variants),
+            (RAW, ("ade_best20_raw", "fde_best20_raw"), list(scope.sampled_baselines) + variants),
+            (clustered(draws), ("ade_best20", "fde_best20"), list(scope.clustered_baselines) + variants),
+            (KDE_NLL, ("kde_nll",), list(scope.sampled_baselines) + variants)]
 
 
-def benchmark_table(metrics: pd.DataFrame, cfg: ReportConfig, variants: Sequence[str], draws: int) -> pd.DataFrame:
+def benchmark_table(metrics: pd.DataFrame, cfg: ReportConfig, scope: ReportScope, draws: int) -> pd.DataFrame:
     """ETH/UCY numbers of this run per split and their mean over the five splits (:func:`benchmark_rows`).
 
     Each cell is the mean over seeds of a seed's mean over the split's test windows (``metrics.csv``)
@@ -164,7 +165,7 @@ def benchmark_table(metrics: pd.DataFrame, cfg: ReportConfig, variants: Sequence
     """
     sel = metrics[(metrics["dataset"] == cfg.benchmark_dataset) & (metrics["subset"] == cfg.benchmark_subset)]
     rows = []
-    for kind, columns, methods in benchmark_rows(variants, draws):
+    for kind, columns, methods in benchmark_rows(scope, draws):
         names = ("kde_nll",) if len(columns) == 1 else ("ade", "fde")
         for method in methods:
             per_seed = sel[sel["method"] == method].pivot_table(index="seed", columns="split", values=list(columns))
@@ -185,7 +186,7 @@ def benchmark_table(metrics: pd.DataFrame, cfg: ReportConfig, variants: Sequence
 
 
 def reproduction_table(summary: pd.DataFrame, metrics: pd.DataFrame, subset: str,
-                       variants: Sequence[str]) -> pd.DataFrame:
+                       variants: Sequence[str], baselines: Sequence[str]) -> pd.DataFrame:
     """This run's ADE, FDE, NL-ADE (+flagged fraction) and accuracy per dataset, per variant.
 
     ADE/FDE are the summary means; NL-ADE, flagged fraction and accuracy are the seed
@@ -199,7 +200,7 @@ def reproduction_table(summary: pd.DataFrame, metrics: pd.DataFrame, subset: str
     out = both.groupby(["dataset", "method"])[["ade", "fde", "nl_ade", "nl_fraction", "accuracy"]].mean()
     out["n_splits"] = both.groupby(["dataset", "method"])["split"].nunique()
     out = out.reset_index()
-    out = out[out["method"].isin(list(variants) + list(study.BASELINES))]
+    out = out[out["method"].isin(list(variants) + list(baselines))]
     out["subset"] = subset
     return out[["dataset", "subset", "method", "n_splits", "ade", "fde", "nl_ade", "nl_fraction", "accuracy"]]
 
@@ -219,10 +220,10 @@ def derived_tables(summary: pd.DataFrame, metrics: pd.DataFrame, runs: pd.DataFr
     the trajectories per window the shared sampler reduces to K (``base: oversample``), ``ci_level``:
     the coverage of summary.csv's CIs (:attr:`medirl.study.StatsConfig.ci_level`)."""
     return {
-        "ranking": ranking_table(summary, scope.headline, scope.variants),
+        "ranking": ranking_table(summary, scope.headline, scope.variants, scope.baselines),
         "hypotheses": hypotheses_table(summary, scope.headline, scope.variants, scope.not_applicable,
                                        scope.reference, ci_level),
-        "benchmark": benchmark_table(metrics, cfg, scope.variants, draws),
-        "reproduction": reproduction_table(summary, metrics, scope.headline, scope.variants),
+        "benchmark": benchmark_table(metrics, cfg, scope, draws),
+        "reproduction": reproduction_table(summary, metrics, scope.headline, scope.variants, scope.baselines),
         "run_times": run_time_table(runs),
     }
