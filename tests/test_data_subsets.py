@@ -87,7 +87,8 @@ def test_empty_part_is_an_error_naming_the_subset():
 def test_shipped_dataset_config_parses():
     with open(REPO / "config" / "datasets.yaml") as fh:
         cfgs = load_datasets(yaml.safe_load(fh)["datasets"])
-    assert set(cfgs["eth_ucy"].splits) == {"eth", "hotel", "univ", "zara1", "zara2"}
+    benchmark = {"eth", "hotel", "univ", "zara1", "zara2"}
+    assert set(cfgs["eth_ucy"].splits) == benchmark | {f"{s}_loso" for s in benchmark}
     assert set(cfgs["thor_magni"].splits) == {"scenario5"}
     assert cfgs["thor_magni"].has_z and not cfgs["eth_ucy"].has_z
     assert all(f.url.startswith("https://raw.githubusercontent.com/") for c in cfgs.values() for f in c.files)

@@ -340,9 +340,10 @@ def test_rerun_does_nothing_and_a_new_ablation_adds_only_its_jobs(quick_study):
     assert done.returncode == 0, done.stderr[-3000:]
     planned = planned_jobs(done.stdout + done.stderr)
     cells = Study.from_config(load_config("config/quick.yaml")).cells()
-    # One job per cell for the new entry, none for the baselines or models already run.
+    # One job per cell for the new entry, none for the baselines or models already run; the scene
+    # figures again, since they draw every sampled baseline of the study beside the model.
     assert planned == {"baseline": sorted((c.dataset, c.split, c.subset, "cvm_s_10", str(c.seed)) for c in cells),
-                       "aggregate": [()], "report": [()], "all": [()]}
+                       "scene_figures": [()], "aggregate": [()], "report": [()], "all": [()]}
 
 
 @pytest.mark.e2e

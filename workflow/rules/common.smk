@@ -5,6 +5,7 @@ that the dataset does not define or an ablation with an unknown setting is an
 error naming its config key before any job starts.
 """
 
+import json
 import os
 import re
 
@@ -30,7 +31,9 @@ def split_entry(dataset, split):
     and without the other splits, so editing the description or adding or changing another
     split does not re-cut this split's windows (and so re-run everything drawn from them)."""
     entry = {k: v for k, v in config["datasets"][dataset].items() if k != "description"}
-    return {**entry, "splits": {split: entry["splits"][split]}}
+    # Keys sorted at every level: Snakemake compares params as text, and an overlay that
+    # merges into the entry reorders its keys without changing it.
+    return json.loads(json.dumps({**entry, "splits": {split: entry["splits"][split]}}, sort_keys=True))
 
 
 def dataset_files(dataset):
