@@ -232,7 +232,7 @@ def train_variant(train: "Windows", val: "Windows", variant: Variant, run: RunKe
     generator = torch.Generator().manual_seed(run.seed)
     history: list[dict] = []
     epoch_seconds: list[float] = []
-    best = (math.inf, 0, copy.deepcopy(net.state_dict()))
+    best = (math.inf, 0, copy.deepcopy(net.state_dict()) if cfg.early_stopping else None)
     for epoch in range(1, cfg.epochs + 1):
         epoch_start = time.perf_counter()
         order = torch.randperm(len(train_data[0]), generator=generator).to(device)  # 2 N with mirror
@@ -243,7 +243,9 @@ def train_variant(train: "Windows", val: "Windows", variant: Variant, run: RunKe
         monitored = val_loss if has_val else train_loss
         if not math.isfinite(monitored):
             raise FloatingPointError(f"train_variant: non-finite loss at epoch {epoch} ({monitored})")
-        if monitored < best[0] or not cfg.early_stopping:  # without early stopping: the last epoch's
+        if not cfg.early_stopping:  # the last epoch's weights are kept as they are: nothing to copy
+            best = (monitored, epoch, None)
+        elif monitored < best[0]:
             best = (monitored, epoch, copy.deepcopy(net.state_dict()))
         epoch_seconds.append(time.perf_counter() - epoch_start)
         progress(f"epoch {epoch}/{cfg.epochs} train_loss {train_loss:.4f} val_loss {val_loss:.4f} "
@@ -251,7 +253,8 @@ def train_variant(train: "Windows", val: "Windows", variant: Variant, run: RunKe
         if cfg.early_stopping and epoch - best[1] >= cfg.patience:
             progress(f"early stop: no lower {'validation' if has_val else 'training'} loss for {cfg.patience} epochs")
             break
-    net.load_state_dict(best[2])
+    if best[2] is not None:
+        net.load_state_dict(best[2])
     net.eval()
     record = RunRecord(
         run=run, variant=variant, channel_names=tuple(names), n_states=lattice.n_states,

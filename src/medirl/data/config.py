@@ -263,6 +263,10 @@ class LeaveOutSplit:
             object.__setattr__(self, "val_part", "val")  # the default part, resolved once here
         _check_nonempty(self, *(["val_part"] if self.val_part is not None else []))
 
+    def training_scenes(self, scenes: tuple[str, ...]) -> list[str]:
+        """The scenes of ``scenes`` that train: neither test nor held-out validation scenes."""
+        return [s for s in scenes if s not in self.test_scenes and s not in self.val_scenes]
+
     def part_fields(self) -> dict[str, str]:
         """Field name -> part name for every part this split reads."""
         fields = {"test_part": self.test_part, "train_part": self.train_part, "val_part": self.val_part}
@@ -358,8 +362,8 @@ class DatasetConfig:
             for field in ("test_scenes", "val_scenes"):
                 for scene in getattr(spec, field):
                     check(scene in self.scenes, f"splits.{split_name}.{field}", f"unknown scene {scene!r}")
-            training = set(self.scenes) - set(spec.test_scenes) - set(spec.val_scenes)
-            check(bool(training), f"splits.{split_name}", "no scene is left for training")
+            if isinstance(spec, LeaveOutSplit):
+                check(bool(spec.training_scenes(self.scenes)), f"splits.{split_name}", "no scene is left for training")
         check(self.min_peds >= 0, "min_peds", f"expected a non-negative integer, got {self.min_peds!r}")
         check(self.neighbours != "thor_recordings"
               or (self.format.columns.agent is not None and self.format.columns.time is not None),

@@ -62,7 +62,7 @@ def _files_for(cfg: DatasetConfig, split_name: str) -> dict[str, list[tuple[str,
     spec = cfg.splits[split_name]
     if isinstance(spec, RandomSplit):
         return {"all": [(s, cfg.parts[spec.part].format(scene=s)) for s in cfg.scenes]}
-    others = [s for s in cfg.scenes if s not in spec.test_scenes and s not in spec.val_scenes]
+    others = spec.training_scenes(cfg.scenes)
     files = {"test": [(s, cfg.parts[spec.test_part].format(scene=s)) for s in spec.test_scenes]}
     train = [(s, cfg.parts[spec.train_part].format(scene=s)) for s in others]
     if spec.val_fraction is not None:

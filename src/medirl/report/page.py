@@ -275,7 +275,7 @@ def page_context(*, summary: pd.DataFrame, scope: ReportScope, study: Study, tab
         "panels": [f"{d}/{s}" for d, s in scope.panels],
         "reference": scope.reference, "reference_label": label(scope.reference), "anchor": ANCHOR,
         "baselines": [{"name": b, "label": label(b)} for b in scope.baselines],
-        "sampled_baselines": [{"name": b, "label": label(b), "note": BASELINE_NOTES[study.baselines[b].kind]}
+        "sampled_baselines": [{"name": b, "label": label(b), "note": BASELINE_NOTES[scope.baseline_specs[b].kind]}
                               for b in scope.sampled_baselines],
         "kde_samples": study.sampler["kde_samples"],
         "best_of_k": BEST_OF_K, "best_of_20": BEST_OF_20, "extension_note": EXTENSION_NOTE,

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import pandas as pd
 
+from medirl.baselines import BaselineSpec
 from medirl.report.config import ReportConfig
 from medirl.report.published import ETH_UCY_SPLITS, clustered_baselines, sampled_baselines
 from medirl.study import Study
@@ -24,12 +25,8 @@ class ReportScope:
 
     variants: tuple[str, ...]
     """Variants that ran, in study order (the reference variant first)."""
-    baselines: tuple[str, ...]
-    """Baselines that ran, in study order (the study's entries, config ``baselines``)."""
-    sampled_baselines: tuple[str, ...]
-    """Of those, the ones with sampled forecasts (best-of-K and KDE-NLL rows)."""
-    clustered_baselines: tuple[str, ...]
-    """Of those, the ones whose K forecasts are the shared reduction of their draws (clustered best-of-K rows)."""
+    baseline_specs: Mapping[str, BaselineSpec]
+    """Baselines that ran -> their entries (the study's, config ``baselines``), in study order."""
     subsets: tuple[str, ...]
     """Subsets that ran, in study order."""
     headline: str
@@ -44,6 +41,21 @@ class ReportScope:
     """The variant every ablation is compared with (:attr:`medirl.study.Study.reference`)."""
     references: tuple[str, ...]
     """The methods every other method is compared with that ran (:attr:`medirl.study.Study.references`)."""
+
+    @property
+    def baselines(self) -> tuple[str, ...]:
+        """Baselines that ran, in study order."""
+        return tuple(self.baseline_specs)
+
+    @property
+    def sampled_baselines(self) -> tuple[str, ...]:
+        """Of those, the ones with sampled forecasts (best-of-K and KDE-NLL rows)."""
+        return sampled_baselines(self.baseline_specs)
+
+    @property
+    def clustered_baselines(self) -> tuple[str, ...]:
+        """Of those, the ones whose K forecasts are the shared reduction of their draws (clustered best-of-K rows)."""
+        return clustered_baselines(self.baseline_specs)
 
     @property
     def methods(self) -> tuple[str, ...]:
@@ -85,10 +97,8 @@ def report_scope(summary: pd.DataFrame, study: Study, cfg: ReportConfig) -> Repo
         headline = cfg.headline_subset
     if headline not in subsets:
         raise ValueError(f"report.headline_subset: {headline!r} was not run (subsets: {subsets})")
-    baselines = tuple(b for b in study.baselines if b in present)
-    ran = {b: study.baselines[b] for b in baselines}
-    return ReportScope(variants=variants, baselines=baselines, sampled_baselines=sampled_baselines(ran),
-                       clustered_baselines=clustered_baselines(ran), subsets=tuple(subsets),
+    ran = {b: spec for b, spec in study.baselines.items() if b in present}
+    return ReportScope(variants=variants, baseline_specs=ran, subsets=tuple(subsets),
                        headline=headline, panels=tuple(panels(summary)), not_applicable=study.not_applicable,
                        present=present, reference=study.reference,
                        references=tuple(r for r in study.references if r in present))
