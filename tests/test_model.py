@@ -5,7 +5,7 @@ import pytest
 import torch
 
 from medirl.lattice import build_lattice
-from medirl.model import build_reward_net, pooling_matrix
+from medirl.model import RewardEnsemble, build_reward_net, pooling_matrix
 from medirl.settings import LatticeConfig, ModelConfig
 
 LAT = build_lattice(LatticeConfig(cells_forward=6, cells_back=1, cells_side=2))
@@ -156,3 +156,28 @@ def test_cv_prior_weight_gradient_matches_finite_differences_and_the_maxent_iden
         expected = (d * (log_policy.exp() * f).sum(dim=-1)).sum(dim=(1, 2))
     demonstrated = FINE.cv_move_distance[actions].sum(axis=1)
     assert float(grad) == pytest.approx(float((torch.from_numpy(demonstrated) - expected).mean()), rel=1e-6)
+
+
+@pytest.mark.parametrize("architecture", ["dense", "cellwise"])
+def test_an_ensemble_s_rewards_are_the_mean_of_its_members_and_it_normalises_them_alike(architecture):
+    cfg = ModelConfig(architecture=architecture, hidden_sizes=(8,), dense_pool=2, action_reward=True)
+    members = []
+    for seed in (0, 1, 2):
+        torch.manual_seed(seed)
+        members.append(build_reward_net(cfg, 4, LAT.coords, len(LAT.actions)))
+    ensemble = RewardEnsemble(members)
+    mean, std = torch.tensor([0.5, -1.0, 2.0, 0.0]), torch.tensor([2.0, 1.0, 0.5, 3.0])
+    ensemble.set_normalisation(mean, std)
+    assert all(torch.equal(m.feature_mean, mean) and torch.equal(m.feature_std, std) for m in members)
+    features = torch.randn(5, LAT.n_states, 4)
+    reward, action_reward = ensemble.rewards(features)
+    parts = [m.rewards(features) for m in members]
+    torch.testing.assert_close(reward, (parts[0][0] + parts[1][0] + parts[2][0]) / 3)
+    torch.testing.assert_close(action_reward, (parts[0][1] + parts[1][1] + parts[2][1]) / 3)
+    torch.testing.assert_close(ensemble(features), reward)
+    assert not torch.equal(parts[0][0], parts[1][0])  # members from different seeds differ
+    assert sorted({k.split(".")[1] for k in ensemble.state_dict()}) == ["0", "1", "2"]
+    without_head = RewardEnsemble([build_reward_net(ModelConfig(hidden_sizes=(8,)), 4, LAT.coords) for _ in range(2)])
+    assert without_head.rewards(features)[1] is None
+    with pytest.raises(ValueError, match="at least two members"):
+        RewardEnsemble(members[:1])

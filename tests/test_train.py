@@ -12,7 +12,9 @@ from medirl.layout import LOSSES_CSV, MODEL_JSON, MODEL_PT
 from medirl.lattice import HORIZON, build_lattice, expert_states, window_geometry
 from medirl.mdp import soft_value_iteration, state_visitation
 from medirl.record import LOSS_COLUMNS, read_record
-from medirl.train import batch_loss, load_checkpoint, save_run, train_variant
+from medirl.features import compute_features
+from medirl.model import RewardEnsemble, RewardNet
+from medirl.train import batch_loss, load_checkpoint, member_seeds, save_run, train_variant
 from medirl.variant import resolve_variant
 
 CPU = torch.device("cpu")
@@ -206,3 +208,42 @@ def test_mirror_trains_on_each_window_and_its_mirror_image(data):
     result = train_variant(train, data[1], resolve_variant(SMALL, {"mirror": True, "epochs": 2}, "test"), run_key(0),
                            CPU, progress=quiet)
     assert all(np.isfinite(row["train_loss"]) for row in result.history)
+
+
+def test_an_ensemble_trains_its_members_independently_and_scores_their_mean_reward(tmp_path, data):
+    single = resolve_variant(SMALL, {"early_stopping": False}, "test")
+    triple = resolve_variant(SMALL, {"early_stopping": False, "ensemble_size": 3}, "test")
+    one = train_variant(*data, single, run_key(5), device=CPU, progress=quiet)
+    three = train_variant(*data, triple, run_key(5), device=CPU, progress=quiet)
+    assert isinstance(one.model.net, RewardNet) and isinstance(three.model.net, RewardEnsemble)
+    assert member_seeds(5, 3)[0] == 5 and len(set(member_seeds(5, 3))) == 3
+    assert not set(member_seeds(5, 3)[1:]) & {0, 1, 2, 3, 4, 5, 6}  # no member shares a seed with another run
+    members = three.model.net.members
+    # member 0 is, weight for weight, the network the run without an ensemble trains
+    for key, tensor in one.model.net.state_dict().items():
+        assert torch.equal(members[0].state_dict()[key], tensor), key
+    assert not torch.equal(members[1].body[0].weight, members[0].body[0].weight)
+    # an ensemble of two members trained alone gives members 0 and 1 of the three: each trains on its own
+    two = train_variant(*data, resolve_variant(SMALL, {"early_stopping": False, "ensemble_size": 2}, "test"),
+                        run_key(5), device=CPU, progress=quiet)
+    assert all(torch.equal(two.model.net.members[1].state_dict()[k], t) for k, t in members[1].state_dict().items())
+    # the validation loss is the averaged reward's, not a member's
+    train, val = data
+    lattice, v = three.model.lattice, triple
+    geometry = window_geometry(val, v.lattice)
+    states, actions = (torch.from_numpy(a) for a in expert_states(val, lattice, geometry))
+    features = torch.from_numpy(compute_features(val, lattice, geometry, v.features)[0])
+    with torch.no_grad():
+        encoded = three.model.net.normalise(three.model.net.reduce(features))
+        loss = batch_loss(three.model.net, encoded, states, actions, lattice.next_state, lattice.start_index, v.train)
+        member_loss = batch_loss(members[0], encoded, states, actions, lattice.next_state, lattice.start_index, v.train)
+    assert three.history[-1]["val_loss"] == pytest.approx(float(loss), rel=1e-5)
+    assert float(loss) != pytest.approx(float(member_loss), rel=1e-3)
+    # the same seed: the same ensemble; the saved ensemble loads back with weights_only
+    again = train_variant(*data, triple, run_key(5), device=CPU, progress=quiet)
+    assert again.history == three.history
+    save_run(three, tmp_path / "m", keep_weights=True)
+    model = load_checkpoint(tmp_path / "m" / MODEL_PT, tmp_path / "m" / MODEL_JSON, CPU)
+    assert isinstance(model.net, RewardEnsemble) and len(model.net.members) == 3
+    with torch.no_grad():
+        torch.testing.assert_close(model.net.rewards(features)[0], three.model.net.rewards(features)[0])

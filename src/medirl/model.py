@@ -25,6 +25,15 @@ Constant-velocity prior (``ModelConfig.cv_prior`` = the initial ``w``)
     For the MaxEnt loss at gamma = 1, ``dL/dw = sum_t |a_t - a_cv|`` over the demonstrated moves
     minus its expectation under the policy, ``E_pi[sum_t |a_t - a_cv|]``.
 
+Seed ensembles (``ModelConfig.ensemble_size`` = K > 1, :class:`RewardEnsemble`)
+    K networks of the same architecture, initialised from K seeds and trained
+    independently on the same windows (:func:`medirl.train.train_variant`), whose state and
+    move rewards are averaged: ``R(s) = (1/K) sum_k R_k(s)``, ``r(a) = (1/K) sum_k r_k(a)``.
+    Under the MaxEnt path distribution ``P(path) ∝ exp(sum_t R(s_t) + sum_t r(a_t))`` this is
+    the normalised geometric mean (product of experts) of the members' path
+    distributions: a path keeps its probability only where every member gives it some,
+    and what one seed's initialisation invents alone is damped by the others.
+
 Both normalise the input with per-channel mean and standard deviation of the training
 features, held as buffers (``feature_mean``, ``feature_std``) so they travel in the
 state dict and load with ``torch.load(weights_only=True)``. Pooling with weights that
@@ -41,7 +50,7 @@ from torch import nn
 
 from medirl.settings import ACTIVATIONS, ModelConfig
 
-__all__ = ["RewardNet", "build_reward_net", "pooling_matrix"]
+__all__ = ["RewardNet", "RewardEnsemble", "RewardModel", "build_reward_net", "pooling_matrix"]
 
 ACTIVATION_LAYERS = {"relu": nn.ReLU, "leaky_relu": nn.LeakyReLU}
 """``ModelConfig.activation`` name -> torch layer."""
@@ -79,7 +88,21 @@ ACTION_HEAD_WIDTH = 32
 """Hidden width of the move-reward head (``ModelConfig.action_reward``)."""
 
 
-class RewardNet(nn.Module):
+class _RewardModel(nn.Module):
+    """What forecasting and training read from a reward model: the rewards of raw features,
+    via ``reduce``, ``normalise``, ``reward_from_encoded`` and ``action_reward_from_encoded``."""
+
+    def forward(self, features: torch.Tensor) -> torch.Tensor:
+        """Features ``(N, S, C)`` -> state reward ``(N, S)``."""
+        return self.reward_from_encoded(self.normalise(self.reduce(features)))
+
+    def rewards(self, features: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """Features ``(N, S, C)`` -> state reward ``(N, S)`` and move reward ``(N, A)`` (None without a head)."""
+        encoded = self.normalise(self.reduce(features))
+        return self.reward_from_encoded(encoded), self.action_reward_from_encoded(encoded)
+
+
+class RewardNet(_RewardModel):
     """Per-window reward over the lattice states from per-state features (module docstring)."""
 
     def __init__(self, cfg: ModelConfig, n_channels: int, state_coords: np.ndarray, n_actions: int | None,
@@ -157,14 +180,53 @@ class RewardNet(nn.Module):
         prior = (-self.cv_prior_weight * self.cv_move_distance).expand(len(encoded), -1)
         return prior if head is None else head + prior
 
-    def forward(self, features: torch.Tensor) -> torch.Tensor:
-        """Features ``(N, S, C)`` -> state reward ``(N, S)``."""
-        return self.reward_from_encoded(self.normalise(self.reduce(features)))
 
-    def rewards(self, features: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
-        """Features ``(N, S, C)`` -> state reward ``(N, S)`` and move reward ``(N, A)`` (None without a head)."""
-        encoded = self.normalise(self.reduce(features))
-        return self.reward_from_encoded(encoded), self.action_reward_from_encoded(encoded)
+class RewardEnsemble(_RewardModel):
+    """K :class:`RewardNet` members of one architecture whose rewards are averaged (module docstring).
+
+    The members read the same normalised input: they share the lattice (so ``reduce`` is the
+    same) and are trained on the same windows, whose channel statistics
+    :meth:`set_normalisation` gives to every member. Their state-dict keys are
+    ``members.<k>.…``; a single network (K = 1) is a plain :class:`RewardNet`, so models
+    without an ensemble keep their keys.
+    """
+
+    def __init__(self, members: list[RewardNet]) -> None:
+        super().__init__()
+        if len(members) < 2:
+            raise ValueError(f"an ensemble needs at least two members, got {len(members)}")
+        self.members = nn.ModuleList(members)
+
+    @property
+    def feature_mean(self) -> torch.Tensor:
+        """The members' (common) channel means: where the inputs live."""
+        return self.members[0].feature_mean
+
+    def set_normalisation(self, mean: torch.Tensor, std: torch.Tensor) -> None:
+        """The same training-set channel statistics for every member (:meth:`RewardNet.set_normalisation`)."""
+        for member in self.members:
+            member.set_normalisation(mean, std)
+
+    def reduce(self, features: torch.Tensor) -> torch.Tensor:
+        """The members' common :meth:`RewardNet.reduce`."""
+        return self.members[0].reduce(features)
+
+    def normalise(self, reduced: torch.Tensor) -> torch.Tensor:
+        """The members' common :meth:`RewardNet.normalise`."""
+        return self.members[0].normalise(reduced)
+
+    def reward_from_encoded(self, encoded: torch.Tensor) -> torch.Tensor:
+        """The mean of the members' state rewards ``(N, S)``."""
+        return torch.stack([member.reward_from_encoded(encoded) for member in self.members]).mean(dim=0)
+
+    def action_reward_from_encoded(self, encoded: torch.Tensor) -> torch.Tensor | None:
+        """The mean of the members' move rewards ``(N, A)``, None when they have none."""
+        parts = [member.action_reward_from_encoded(encoded) for member in self.members]
+        return None if parts[0] is None else torch.stack(parts).mean(dim=0)
+
+
+RewardModel = RewardNet | RewardEnsemble
+"""What a run trains and forecasts with: one network or an ensemble (``ModelConfig.ensemble_size``)."""
 
 
 def build_reward_net(model_cfg: ModelConfig, n_channels: int, state_coords: np.ndarray,
@@ -173,8 +235,9 @@ def build_reward_net(model_cfg: ModelConfig, n_channels: int, state_coords: np.n
     of a lattice with ``n_actions`` moves (used by the move-reward head only) whose distances
     from the constant-velocity move are ``cv_move_distance`` (A,) (used by ``cv_prior`` only).
 
-    Parameters are initialised from torch's global generator: seed it first
-    (``torch.manual_seed``) for a reproducible initialisation.
+    One network, whatever ``model_cfg.ensemble_size`` (:func:`medirl.train.build_model` builds the
+    members of an ensemble, each from its own seed). Parameters are initialised from torch's
+    global generator: seed it first (``torch.manual_seed``) for a reproducible initialisation.
     """
     if n_channels < 1:
         raise ValueError(f"n_channels must be >= 1, got {n_channels}")

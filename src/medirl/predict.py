@@ -94,7 +94,7 @@ from medirl.lattice import ACTIONS, HORIZON, Lattice, expert_states, window_geom
 from medirl.mdp import sample_paths, soft_value_iteration, state_distribution_per_step, temper
 from medirl.sampling import reduce_samples
 
-from medirl.model import RewardNet
+from medirl.model import RewardModel
 from medirl.variant import Variant
 
 if TYPE_CHECKING:
@@ -204,7 +204,7 @@ def geometric_median(points: np.ndarray) -> np.ndarray:
     return median.double().numpy()
 
 
-def forecast(net: RewardNet, variant: Variant, lattice: Lattice, windows: "Windows", seed: int,
+def forecast(net: RewardModel, variant: Variant, lattice: Lattice, windows: "Windows", seed: int,
              device: torch.device, scene_maps: "SceneMaps | None" = None) -> Forecast:
     """Deterministic, sampled and move-accuracy forecasts of ``windows`` (module docstring).
 

@@ -150,8 +150,15 @@ class ModelConfig:
     (:attr:`medirl.lattice.Lattice.cv_move_distance`): the constant-velocity path is the
     default the state and move rewards must argue against (:mod:`medirl.model`).
     0 = no prior term (no parameter: the model is the one without it)."""
+    ensemble_size: int = 1
+    """Networks trained independently, each from its own seed (member 0 from the run's seed,
+    so it is the network a run without an ensemble trains), whose state and move rewards
+    are averaged (:class:`medirl.model.RewardEnsemble`): a product of the members' MaxEnt
+    path distributions. K times the training cost; forecasting runs one soft value
+    iteration on the averaged reward, as for one network. 1 = one network."""
 
     def __post_init__(self) -> None:
+        _at_least(self, ensemble_size=1)
         check(0.0 <= self.dropout < 1.0, "dropout", f"must lie in [0, 1), got {self.dropout}")
         check(self.cv_prior >= 0.0, "cv_prior", f"must be >= 0 (a weight towards constant velocity), got {self.cv_prior}")
         check(self.architecture in ARCHITECTURES, "architecture", f"allowed {list(ARCHITECTURES)}, got {self.architecture!r}")
