@@ -3,10 +3,12 @@
 #
 #   snakemake --cores 2 --configfile config/tune7.yaml
 #
-# Two of issue 16's options not tried before, each against today's extended (10 fixed
+# Three of issue 16's options not tried before, each against today's extended (10 fixed
 # epochs, round 6):
 # - a seed ensemble (`ensemble_size: 3`): three networks trained independently from their
 #   own seeds, their rewards averaged (medirl.model.RewardEnsemble); three times the training;
+# - a goal (`goal_reward: true`): a learned reward of the state the path ends in after the
+#   12 moves, beside the rewards along the path (medirl.model, "Goal reward");
 # - more training data: 8000 training windows instead of 4000 (subset loso_8000; the
 #   validation draw does not depend on the training size, so both subsets score the same
 #   windows; a pool smaller than 8000 is taken whole); about twice the training.
@@ -17,8 +19,8 @@
 #
 # The rule (written here before the run, round 1's): a candidate replaces today's extended
 # only if its 5-split mean validation ADE is lower by 0.005 m or more (smaller differences
-# are ties, which go to the cheaper setting, today's); if both candidates pass, the lower
-# wins, and the two together are left to a later round.
+# are ties, which go to the cheaper setting, today's); if more than one passes, the lowest
+# wins, and combinations are left to a later round.
 splits:
   thor_magni: []
   eth_ucy: [eth_loso, hotel_loso, univ_loso, zara1_loso, zara2_loso]
@@ -31,7 +33,7 @@ subsets:
 
 subset_variants:
   benchmark: null
-  loso_4000: [extended, ext_ensemble_3]
+  loso_4000: [extended, ext_ensemble_3, ext_goal]
   loso_8000: [extended]
 subset_seeds:
   benchmark: null
@@ -68,6 +70,7 @@ ablations:
   mse_loss: null
   original: null
   ext_ensemble_3: {<<: *extended, ensemble_size: 3}
+  ext_goal: {<<: *extended, goal_reward: true}
 
 stats:
   references: [cv, extended]

@@ -57,10 +57,12 @@ def lattice_table(side: int) -> torch.Tensor:
     return table
 
 
-def enumerate_paths(reward: np.ndarray, table: np.ndarray, s0: int, horizon: int, action_reward=None):
+def enumerate_paths(reward: np.ndarray, table: np.ndarray, s0: int, horizon: int, action_reward=None,
+                    terminal_reward=None):
     """All feasible action sequences from s0 with their MaxEnt probability (gamma = 1):
-    P ∝ exp(sum_t R(s_t) + sum_t r(a_t)), r = ``action_reward`` (0 when None)."""
+    P ∝ exp(sum_t R(s_t) + sum_t r(a_t) + G(s_H)), r = ``action_reward``, G = ``terminal_reward`` (0 when None)."""
     bonus = np.zeros(table.shape[1]) if action_reward is None else np.asarray(action_reward)
+    goal = np.zeros(table.shape[0]) if terminal_reward is None else np.asarray(terminal_reward)
     paths = []
     for actions in itertools.product(range(table.shape[1]), repeat=horizon):
         states = [s0]
@@ -70,7 +72,8 @@ def enumerate_paths(reward: np.ndarray, table: np.ndarray, s0: int, horizon: int
                 break
             states.append(int(nxt))
         else:
-            paths.append((actions, states, sum(reward[s] for s in states) + sum(bonus[a] for a in actions)))
+            paths.append((actions, states,
+                          sum(reward[s] for s in states) + sum(bonus[a] for a in actions) + goal[states[-1]]))
     top = max(score for _, _, score in paths)
     z = sum(math.exp(score - top) for _, _, score in paths)
     return [(actions, states, math.exp(score - top) / z) for actions, states, score in paths]
@@ -591,3 +594,85 @@ def test_temper_at_one_is_the_policy_itself_and_tends_to_the_greedy_policy():
     np.testing.assert_allclose(mdp.temper(log_policy, tau).exp().numpy(), expected.numpy(), atol=1e-12)
     with pytest.raises(ValueError, match="temperature"):
         mdp.temper(log_policy, 0.0)
+
+
+# --- terminal rewards G(s): V_H(s) = R(s) + G(s), a goal earned by the final state only ------------
+
+
+@pytest.mark.parametrize(("n_states", "n_actions", "horizon"), [(2, 2, 3), (4, 3, 2), (5, 3, 3), (6, 4, 3)])
+@pytest.mark.parametrize("seed", [0, 1])
+def test_terminal_reward_matches_enumeration(n_states, n_actions, horizon, seed):
+    rng = np.random.default_rng(seed + 20)
+    table = random_table(rng, n_states, n_actions)
+    reward, action_reward, terminal = (rng.normal(scale=2.0, size=n) for n in (n_states, n_actions, n_states))
+    log_policy = soft_value_iteration(torch.tensor(reward), table, horizon, 1.0, torch.tensor(action_reward),
+                                      torch.tensor(terminal))
+    for s0 in range(n_states):
+        for actions, states, prob in enumerate_paths(reward, table.numpy(), s0, horizon, action_reward, terminal):
+            path_log_prob = sum(float(log_policy[t, states[t], a]) for t, a in enumerate(actions))
+            assert math.exp(path_log_prob) == pytest.approx(prob, rel=1e-9, abs=1e-12)
+
+
+@pytest.mark.parametrize("gamma", [0.5, 1.0])
+def test_terminal_reward_matches_loops_and_zero_is_no_terminal_reward(gamma):
+    rng = np.random.default_rng(12)
+    table = lattice_table(4)
+    reward, terminal = rng.normal(scale=2.0, size=(2, 3, table.shape[0]))
+    log_policy = soft_value_iteration(torch.tensor(reward), table, 4, gamma, terminal_reward=torch.tensor(terminal))
+    for row in range(3):
+        expected = np.array(soft_value_iteration_loops(reward[row].tolist(), table.tolist(), 4, gamma,
+                                                       terminal_reward=terminal[row].tolist()))
+        available = ~np.isneginf(expected)
+        np.testing.assert_allclose(log_policy[row].numpy()[available], expected[available], rtol=1e-10, atol=1e-12)
+    zero = soft_value_iteration(torch.tensor(reward), table, 4, gamma, terminal_reward=torch.zeros(3, table.shape[0],
+                                                                                                  dtype=DOUBLE))
+    torch.testing.assert_close(zero, soft_value_iteration(torch.tensor(reward), table, 4, gamma))
+    # a goal on one state pulls the final-step flow towards it
+    start = torch.zeros(table.shape[0], dtype=DOUBLE)
+    start[0] = 1.0
+    goal = torch.zeros(table.shape[0], dtype=DOUBLE)
+    goal[5] = 4.0
+    plain = state_distribution_per_step(soft_value_iteration(torch.zeros(table.shape[0], dtype=DOUBLE), table, 4, 1.0),
+                                        table, start)
+    pulled = state_distribution_per_step(soft_value_iteration(torch.zeros(table.shape[0], dtype=DOUBLE), table, 4, 1.0,
+                                                              terminal_reward=goal), table, start)
+    assert float(pulled[-1, 5]) > float(plain[-1, 5]) > 0
+
+
+def test_terminal_reward_gradient_is_expected_minus_demonstrated_final_state():
+    """d/dG of the path NLL = P(s_H = s) under the policy minus the demonstration's final-state indicator (gamma = 1)."""
+    rng = np.random.default_rng(6)
+    table = lattice_table(3)
+    n_states, horizon, s0 = table.shape[0], 3, 4
+    reward = torch.tensor(rng.normal(size=n_states))
+    terminal = torch.tensor(rng.normal(size=n_states), requires_grad=True)
+    actions = [1, 3, 5]
+    states = [s0]
+    for a in actions:
+        states.append(int(table[states[-1], a]))
+    assert min(states) >= 0
+    log_policy = soft_value_iteration(reward, table, horizon, 1.0, terminal_reward=terminal)
+    nll = -sum(log_policy[t, states[t], a] for t, a in enumerate(actions))
+    (gradient,) = torch.autograd.grad(nll, terminal)
+    expected = torch.zeros(n_states, dtype=DOUBLE)
+    for _, path_states, prob in enumerate_paths(reward.numpy(), table.numpy(), s0, horizon,
+                                                terminal_reward=terminal.detach().numpy()):
+        expected[path_states[-1]] += prob
+    expected[states[-1]] -= 1.0
+    torch.testing.assert_close(gradient, expected, rtol=1e-9, atol=1e-12)
+
+
+def test_terminal_reward_gradcheck_and_shape_error():
+    table = random_table(np.random.default_rng(13), 5, 3)
+    start = torch.full((5,), 0.2, dtype=DOUBLE)
+    weights = torch.linspace(-1.0, 1.0, 5, dtype=DOUBLE)
+
+    def objective(reward, action_reward, terminal):
+        log_policy = soft_value_iteration(reward, table, 3, 0.8, action_reward, terminal)
+        return (state_visitation(log_policy, table, start) * weights).sum()
+
+    rng = np.random.default_rng(14)
+    inputs = tuple(torch.tensor(rng.normal(size=shape), requires_grad=True) for shape in ((2, 5), (2, 3), (2, 5)))
+    assert torch.autograd.gradcheck(objective, inputs)
+    with pytest.raises(ValueError, match="terminal_reward must have the shape of reward"):
+        soft_value_iteration(inputs[0].detach(), table, 3, 0.8, terminal_reward=torch.zeros(2, 4, dtype=DOUBLE))

@@ -160,7 +160,7 @@ def test_cv_prior_weight_gradient_matches_finite_differences_and_the_maxent_iden
 
 @pytest.mark.parametrize("architecture", ["dense", "cellwise"])
 def test_an_ensemble_s_rewards_are_the_mean_of_its_members_and_it_normalises_them_alike(architecture):
-    cfg = ModelConfig(architecture=architecture, hidden_sizes=(8,), dense_pool=2, action_reward=True)
+    cfg = ModelConfig(architecture=architecture, hidden_sizes=(8,), dense_pool=2, action_reward=True, goal_reward=True)
     members = []
     for seed in (0, 1, 2):
         torch.manual_seed(seed)
@@ -170,14 +170,17 @@ def test_an_ensemble_s_rewards_are_the_mean_of_its_members_and_it_normalises_the
     ensemble.set_normalisation(mean, std)
     assert all(torch.equal(m.feature_mean, mean) and torch.equal(m.feature_std, std) for m in members)
     features = torch.randn(5, LAT.n_states, 4)
-    reward, action_reward = ensemble.rewards(features)
+    for member in members:  # goal heads start at zero: give them weights to average
+        torch.nn.init.normal_(member.goal_head[-1].weight)
+    reward, action_reward, terminal_reward = ensemble.rewards(features)
     parts = [m.rewards(features) for m in members]
-    torch.testing.assert_close(reward, (parts[0][0] + parts[1][0] + parts[2][0]) / 3)
-    torch.testing.assert_close(action_reward, (parts[0][1] + parts[1][1] + parts[2][1]) / 3)
+    for averaged, k in ((reward, 0), (action_reward, 1), (terminal_reward, 2)):
+        torch.testing.assert_close(averaged, (parts[0][k] + parts[1][k] + parts[2][k]) / 3)
+    assert terminal_reward.shape == reward.shape
     torch.testing.assert_close(ensemble(features), reward)
     assert not torch.equal(parts[0][0], parts[1][0])  # members from different seeds differ
     assert sorted({k.split(".")[1] for k in ensemble.state_dict()}) == ["0", "1", "2"]
     without_head = RewardEnsemble([build_reward_net(ModelConfig(hidden_sizes=(8,)), 4, LAT.coords) for _ in range(2)])
-    assert without_head.rewards(features)[1] is None
+    assert without_head.rewards(features)[1:] == (None, None)
     with pytest.raises(ValueError, match="at least two members"):
         RewardEnsemble(members[:1])

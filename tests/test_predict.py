@@ -73,7 +73,7 @@ class FixedReward(torch.nn.Module):
         return self.reward.expand(len(features), -1)
 
     def rewards(self, features):
-        return self.forward(features), None
+        return self.forward(features), None, None
 
 
 def test_retime_walks_the_arc_length_of_a_hand_built_curve():

@@ -14,7 +14,8 @@ from medirl.mdp import soft_value_iteration, state_visitation
 from medirl.record import LOSS_COLUMNS, read_record
 from medirl.features import compute_features
 from medirl.model import RewardEnsemble, RewardNet
-from medirl.train import batch_loss, load_checkpoint, member_seeds, save_run, train_variant
+from medirl.predict import forecast
+from medirl.train import batch_loss, build_model, load_checkpoint, member_seeds, save_run, train_variant
 from medirl.variant import resolve_variant
 
 CPU = torch.device("cpu")
@@ -72,6 +73,9 @@ def test_maxent_gradient_is_expected_minus_demonstrated_visitation(data):
             return reward
 
         def action_reward_from_encoded(self, encoded):
+            return None
+
+        def terminal_reward_from_encoded(self, encoded):
             return None
 
     loss = batch_loss(Fixed(), None, states, actions, lattice.next_state, lattice.start_index, v.train)
@@ -247,3 +251,27 @@ def test_an_ensemble_trains_its_members_independently_and_scores_their_mean_rewa
     assert isinstance(model.net, RewardEnsemble) and len(model.net.members) == 3
     with torch.no_grad():
         torch.testing.assert_close(model.net.rewards(features)[0], three.model.net.rewards(features)[0])
+
+
+def test_a_goal_reward_is_learned_from_zero_and_changes_no_other_initial_weight(data):
+    plain = resolve_variant(SMALL, {"epochs": 2, "action_reward": True}, "test")
+    goal = resolve_variant(SMALL, {"epochs": 2, "action_reward": True, "goal_reward": True}, "test")
+    lattice = build_lattice(goal.lattice)
+    without, with_goal = (build_model(v, 9, lattice, seed=3) for v in (plain, goal))
+    assert not any(k.startswith("goal_head") for k in without.state_dict())
+    for key, tensor in without.state_dict().items():  # the head is built last: the rest starts the same
+        assert torch.equal(with_goal.state_dict()[key], tensor), key
+    encoded = with_goal.normalise(with_goal.reduce(torch.randn(4, lattice.n_states, 9)))  # dense: pooled
+    assert without.terminal_reward_from_encoded(encoded) is None
+    assert torch.equal(with_goal.terminal_reward_from_encoded(encoded), torch.zeros(4, lattice.n_states))
+    result = train_variant(*data, goal, run_key(0), device=CPU, progress=quiet)
+    head = result.model.net.goal_head[-1]
+    assert head.weight.abs().sum() > 0  # the MaxEnt gradient reaches the goal head
+    train_losses = [row["train_loss"] for row in result.history]
+    assert train_losses[-1] < train_losses[0]
+    # the forecast reads the goal: the same net with its goal zeroed forecasts otherwise
+    learned = forecast(result.model.net, goal, result.model.lattice, data[1], seed=0, device=CPU)
+    torch.nn.init.zeros_(head.weight)
+    torch.nn.init.zeros_(head.bias)
+    zeroed = forecast(result.model.net, goal, result.model.lattice, data[1], seed=0, device=CPU)
+    assert np.abs(learned.mean - zeroed.mean).max() > 1e-4

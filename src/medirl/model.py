@@ -34,6 +34,13 @@ Seed ensembles (``ModelConfig.ensemble_size`` = K > 1, :class:`RewardEnsemble`)
     distributions: a path keeps its probability only where every member gives it some,
     and what one seed's initialisation invents alone is damped by the others.
 
+Goal reward (``ModelConfig.goal_reward``)
+    a second head giving a reward ``G(s)`` earned only by the state the path ends in after
+    the 12 moves (:func:`medirl.mdp.soft_value_iteration`'s ``terminal_reward``), from the same
+    normalised input as ``R``: where a pedestrian ends up, apart from what it passes on the
+    way (Ziebart et al. 2009's destinations; P2T's goals, Deo & Trivedi 2020). At gamma = 1
+    ``dL/dG(s) = P(s_H = s) - [s = demonstrated s_H]``.
+
 Both normalise the input with per-channel mean and standard deviation of the training
 features, held as buffers (``feature_mean``, ``feature_std``) so they travel in the
 state dict and load with ``torch.load(weights_only=True)``. Pooling with weights that
@@ -96,10 +103,12 @@ class _RewardModel(nn.Module):
         """Features ``(N, S, C)`` -> state reward ``(N, S)``."""
         return self.reward_from_encoded(self.normalise(self.reduce(features)))
 
-    def rewards(self, features: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
-        """Features ``(N, S, C)`` -> state reward ``(N, S)`` and move reward ``(N, A)`` (None without a head)."""
+    def rewards(self, features: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None, torch.Tensor | None]:
+        """Features ``(N, S, C)`` -> state reward ``(N, S)``, move reward ``(N, A)`` and terminal
+        reward ``(N, S)`` (None without their heads), the arguments of :func:`medirl.mdp.soft_value_iteration`."""
         encoded = self.normalise(self.reduce(features))
-        return self.reward_from_encoded(encoded), self.action_reward_from_encoded(encoded)
+        return (self.reward_from_encoded(encoded), self.action_reward_from_encoded(encoded),
+                self.terminal_reward_from_encoded(encoded))
 
 
 class RewardNet(_RewardModel):
@@ -143,6 +152,16 @@ class RewardNet(_RewardModel):
             # A parameter and a buffer of their own, after the rest: no other weight's initialisation changes.
             self.register_buffer("cv_move_distance", torch.as_tensor(cv_move_distance, dtype=torch.float32))
             self.cv_prior_weight = nn.Parameter(torch.tensor(float(cfg.cv_prior)))
+        self.goal_head: nn.Sequential | None = None
+        if cfg.goal_reward:
+            # Built last, so no other weight's initialisation depends on this option; the zero last
+            # layer starts training from no goal (the path rewards alone).
+            if self.pool is None:
+                self.goal_head = _mlp(n_channels, (ACTION_HEAD_WIDTH,), 1, activation)
+            else:
+                self.goal_head = _mlp(self.pool.shape[0] * n_channels, (ACTION_HEAD_WIDTH,), self.n_states, activation)
+            nn.init.zeros_(self.goal_head[-1].weight)
+            nn.init.zeros_(self.goal_head[-1].bias)
 
     def set_normalisation(self, mean: torch.Tensor, std: torch.Tensor) -> None:
         """Store training-set channel statistics; a constant channel (std 0) is only centred."""
@@ -179,6 +198,15 @@ class RewardNet(_RewardModel):
             return head
         prior = (-self.cv_prior_weight * self.cv_move_distance).expand(len(encoded), -1)
         return prior if head is None else head + prior
+
+    def terminal_reward_from_encoded(self, encoded: torch.Tensor) -> torch.Tensor | None:
+        """``normalise(reduce(features))`` -> goal reward ``G(s)`` of the final state ``(N, S)``, None without a head
+        (``ModelConfig.goal_reward``; cellwise: the same small MLP per state, dense: one over the whole input)."""
+        if self.goal_head is None:
+            return None
+        if self.pool is None:
+            return self.goal_head(encoded).squeeze(-1)
+        return self.goal_head(encoded.flatten(1))
 
 
 class RewardEnsemble(_RewardModel):
@@ -221,7 +249,14 @@ class RewardEnsemble(_RewardModel):
 
     def action_reward_from_encoded(self, encoded: torch.Tensor) -> torch.Tensor | None:
         """The mean of the members' move rewards ``(N, A)``, None when they have none."""
-        parts = [member.action_reward_from_encoded(encoded) for member in self.members]
+        return self._mean([member.action_reward_from_encoded(encoded) for member in self.members])
+
+    def terminal_reward_from_encoded(self, encoded: torch.Tensor) -> torch.Tensor | None:
+        """The mean of the members' goal rewards ``(N, S)``, None when they have none."""
+        return self._mean([member.terminal_reward_from_encoded(encoded) for member in self.members])
+
+    @staticmethod
+    def _mean(parts: list[torch.Tensor | None]) -> torch.Tensor | None:
         return None if parts[0] is None else torch.stack(parts).mean(dim=0)
 
 

@@ -228,8 +228,9 @@ def forecast(net: RewardModel, variant: Variant, lattice: Lattice, windows: "Win
         # Observed step |p_7 - p_6| in cells (1 / cell_scale unless min_cell_size clamps the cell).
         step_cells = np.linalg.norm(part.obs[:, -1, :2] - part.obs[:, -2, :2], axis=-1) / geometry.cell_size
         with torch.no_grad():
-            reward, action_reward = net.rewards(torch.from_numpy(features).to(device))
-            log_policy = soft_value_iteration(reward, next_state, HORIZON, variant.train.gamma, action_reward)
+            reward, action_reward, terminal_reward = net.rewards(torch.from_numpy(features).to(device))
+            log_policy = soft_value_iteration(reward, next_state, HORIZON, variant.train.gamma, action_reward,
+                                              terminal_reward)
             start_state = torch.full((len(part),), lattice.start_index, dtype=torch.long, device=device)
 
             def rollouts(temperature: float, draws: int) -> torch.Tensor:

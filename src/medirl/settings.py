@@ -150,6 +150,10 @@ class ModelConfig:
     (:attr:`medirl.lattice.Lattice.cv_move_distance`): the constant-velocity path is the
     default the state and move rewards must argue against (:mod:`medirl.model`).
     0 = no prior term (no parameter: the model is the one without it)."""
+    goal_reward: bool = False
+    """Also learn a goal reward ``G(s)`` earned only by the final state of the path (a head
+    beside the state reward; :mod:`medirl.model`), the ``terminal_reward`` of
+    :func:`medirl.mdp.soft_value_iteration`; False = rewards along the path only."""
     ensemble_size: int = 1
     """Networks trained independently, each from its own seed (member 0 from the run's seed,
     so it is the network a run without an ensemble trains), whose state and move rewards

@@ -154,8 +154,8 @@ def batch_loss(net: RewardModel, encoded: torch.Tensor, states: torch.Tensor, ac
                next_state: torch.Tensor, start_index: int, cfg: TrainConfig) -> torch.Tensor:
     """Mean objective over a batch (module docstring); ``states`` (B, H+1), ``actions`` (B, H)."""
     reward = net.reward_from_encoded(encoded)
-    log_policy = soft_value_iteration(reward, next_state, HORIZON, cfg.gamma,
-                                      net.action_reward_from_encoded(encoded))  # (B, H, S, A)
+    log_policy = soft_value_iteration(reward, next_state, HORIZON, cfg.gamma, net.action_reward_from_encoded(encoded),
+                                      net.terminal_reward_from_encoded(encoded))  # (B, H, S, A)
     batch = torch.arange(len(states), device=states.device)[:, None]
     if cfg.loss == "maxent":
         steps = torch.arange(HORIZON, device=states.device)[None, :]

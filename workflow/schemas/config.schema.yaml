@@ -237,6 +237,7 @@ $defs:
       action_reward: {type: boolean, description: Also learn a per-window reward for each move.}
       dropout: {type: number, minimum: 0, exclusiveMaximum: 1, description: Dropout after every hidden activation.}
       cv_prior: {type: number, minimum: 0, description: "Initial weight of the learned constant-velocity move prior -w |a - a_cv| (0 = none)."}
+      goal_reward: {type: boolean, description: "Also learn a goal reward earned only by the final state of the path."}
       ensemble_size: {type: integer, minimum: 1, description: "Reward networks trained independently from their own seeds, their rewards averaged (1 = one network)."}
       loss: {enum: [maxent, mse], description: Training objective.}
       gamma: {type: number, exclusiveMinimum: 0, maximum: 1, description: Discount factor of soft value iteration.}

@@ -179,7 +179,7 @@ def _reward_panel(fig, ax, model: TrainedModel, part: Windows, fc: Forecast, sce
     geometry = window_geometry(one, model.variant.lattice)
     features, _ = compute_features(one, lattice, geometry, model.variant.features, scene_maps=scene_maps)
     with torch.no_grad():
-        reward, _ = model.net.rewards(torch.from_numpy(features).to(device))
+        reward = model.net.rewards(torch.from_numpy(features).to(device))[0]
     cell = float(geometry.cell_size[0])
     points = ax.pcolormesh(*_cell_grid(lattice.coords, reward[0].cpu().numpy(), cell), cmap="viridis",
                            shading="flat")
