@@ -458,14 +458,18 @@ def test_argument_checks():
 
 @pytest.mark.parametrize(("n_states", "n_actions", "horizon"), [(2, 2, 3), (4, 3, 2), (5, 3, 3), (6, 4, 3)])
 @pytest.mark.parametrize("seed", [0, 1])
-def test_action_reward_matches_enumeration(n_states, n_actions, horizon, seed):
+@pytest.mark.parametrize("goal", [False, True], ids=["action_reward", "action_and_terminal_reward"])
+def test_action_and_terminal_rewards_match_enumeration(n_states, n_actions, horizon, seed, goal):
+    """P(path) ∝ exp(sum_t R(s_t) + sum_t r(a_t) [+ G(s_H)]) for every path of a random MDP."""
     rng = np.random.default_rng(seed)
     table = random_table(rng, n_states, n_actions)
     reward = rng.normal(scale=2.0, size=n_states)
     action_reward = rng.normal(scale=2.0, size=n_actions)
-    log_policy = soft_value_iteration(torch.tensor(reward), table, horizon, 1.0, torch.tensor(action_reward))
+    terminal = rng.normal(scale=2.0, size=n_states) if goal else None
+    log_policy = soft_value_iteration(torch.tensor(reward), table, horizon, 1.0, torch.tensor(action_reward),
+                                      None if terminal is None else torch.tensor(terminal))
     for s0 in range(n_states):
-        for actions, states, prob in enumerate_paths(reward, table.numpy(), s0, horizon, action_reward):
+        for actions, states, prob in enumerate_paths(reward, table.numpy(), s0, horizon, action_reward, terminal):
             path_log_prob = sum(float(log_policy[t, states[t], a]) for t, a in enumerate(actions))
             assert math.exp(path_log_prob) == pytest.approx(prob, rel=1e-9, abs=1e-12)
 
@@ -487,29 +491,35 @@ def test_action_reward_matches_loops_and_zero_is_no_action_reward(gamma):
     torch.testing.assert_close(zero, soft_value_iteration(torch.tensor(reward), table, 4, gamma))
 
 
-def test_action_reward_gradient_is_expected_minus_demonstrated_action_counts():
-    """d/dr of the path NLL = expected minus demonstrated counts of each action (gamma = 1)."""
+def test_action_and_terminal_reward_gradients_are_expected_minus_demonstrated_counts():
+    """At gamma = 1, d/dr of the path NLL = expected minus demonstrated counts of each action, and
+    d/dG = P(s_H = s) under the policy minus the demonstration's final-state indicator."""
     rng = np.random.default_rng(5)
     table = lattice_table(3)
     n_states, n_actions, horizon, s0 = table.shape[0], table.shape[1], 3, 4
     reward = torch.tensor(rng.normal(size=n_states))
     action_reward = torch.tensor(rng.normal(size=n_actions), requires_grad=True)
+    terminal = torch.tensor(rng.normal(size=n_states), requires_grad=True)
     actions = [1, 3, 5]
     states = [s0]
     for a in actions:
         states.append(int(table[states[-1], a]))
     assert min(states) >= 0
-    log_policy = soft_value_iteration(reward, table, horizon, 1.0, action_reward)
+    log_policy = soft_value_iteration(reward, table, horizon, 1.0, action_reward, terminal)
     nll = -sum(log_policy[t, states[t], a] for t, a in enumerate(actions))
-    (gradient,) = torch.autograd.grad(nll, action_reward)
-    expected = torch.zeros(n_actions, dtype=DOUBLE)
-    for path_actions, _, prob in enumerate_paths(reward.numpy(), table.numpy(), s0, horizon,
-                                                 action_reward.detach().numpy()):
+    action_gradient, terminal_gradient = torch.autograd.grad(nll, (action_reward, terminal))
+    expected_actions = torch.zeros(n_actions, dtype=DOUBLE)
+    expected_final = torch.zeros(n_states, dtype=DOUBLE)
+    for path_actions, path_states, prob in enumerate_paths(reward.numpy(), table.numpy(), s0, horizon,
+                                                           action_reward.detach().numpy(), terminal.detach().numpy()):
         for a in path_actions:
-            expected[a] += prob
+            expected_actions[a] += prob
+        expected_final[path_states[-1]] += prob
     for a in actions:
-        expected[a] -= 1.0
-    torch.testing.assert_close(gradient, expected, rtol=1e-9, atol=1e-12)
+        expected_actions[a] -= 1.0
+    expected_final[states[-1]] -= 1.0
+    torch.testing.assert_close(action_gradient, expected_actions, rtol=1e-9, atol=1e-12)
+    torch.testing.assert_close(terminal_gradient, expected_final, rtol=1e-9, atol=1e-12)
 
 
 def test_action_reward_gradcheck_and_shape_error():
@@ -599,20 +609,6 @@ def test_temper_at_one_is_the_policy_itself_and_tends_to_the_greedy_policy():
 # --- terminal rewards G(s): V_H(s) = R(s) + G(s), a goal earned by the final state only ------------
 
 
-@pytest.mark.parametrize(("n_states", "n_actions", "horizon"), [(2, 2, 3), (4, 3, 2), (5, 3, 3), (6, 4, 3)])
-@pytest.mark.parametrize("seed", [0, 1])
-def test_terminal_reward_matches_enumeration(n_states, n_actions, horizon, seed):
-    rng = np.random.default_rng(seed + 20)
-    table = random_table(rng, n_states, n_actions)
-    reward, action_reward, terminal = (rng.normal(scale=2.0, size=n) for n in (n_states, n_actions, n_states))
-    log_policy = soft_value_iteration(torch.tensor(reward), table, horizon, 1.0, torch.tensor(action_reward),
-                                      torch.tensor(terminal))
-    for s0 in range(n_states):
-        for actions, states, prob in enumerate_paths(reward, table.numpy(), s0, horizon, action_reward, terminal):
-            path_log_prob = sum(float(log_policy[t, states[t], a]) for t, a in enumerate(actions))
-            assert math.exp(path_log_prob) == pytest.approx(prob, rel=1e-9, abs=1e-12)
-
-
 @pytest.mark.parametrize("gamma", [0.5, 1.0])
 def test_terminal_reward_matches_loops_and_zero_is_no_terminal_reward(gamma):
     rng = np.random.default_rng(12)
@@ -637,29 +633,6 @@ def test_terminal_reward_matches_loops_and_zero_is_no_terminal_reward(gamma):
     pulled = state_distribution_per_step(soft_value_iteration(torch.zeros(table.shape[0], dtype=DOUBLE), table, 4, 1.0,
                                                               terminal_reward=goal), table, start)
     assert float(pulled[-1, 5]) > float(plain[-1, 5]) > 0
-
-
-def test_terminal_reward_gradient_is_expected_minus_demonstrated_final_state():
-    """d/dG of the path NLL = P(s_H = s) under the policy minus the demonstration's final-state indicator (gamma = 1)."""
-    rng = np.random.default_rng(6)
-    table = lattice_table(3)
-    n_states, horizon, s0 = table.shape[0], 3, 4
-    reward = torch.tensor(rng.normal(size=n_states))
-    terminal = torch.tensor(rng.normal(size=n_states), requires_grad=True)
-    actions = [1, 3, 5]
-    states = [s0]
-    for a in actions:
-        states.append(int(table[states[-1], a]))
-    assert min(states) >= 0
-    log_policy = soft_value_iteration(reward, table, horizon, 1.0, terminal_reward=terminal)
-    nll = -sum(log_policy[t, states[t], a] for t, a in enumerate(actions))
-    (gradient,) = torch.autograd.grad(nll, terminal)
-    expected = torch.zeros(n_states, dtype=DOUBLE)
-    for _, path_states, prob in enumerate_paths(reward.numpy(), table.numpy(), s0, horizon,
-                                                terminal_reward=terminal.detach().numpy()):
-        expected[path_states[-1]] += prob
-    expected[states[-1]] -= 1.0
-    torch.testing.assert_close(gradient, expected, rtol=1e-9, atol=1e-12)
 
 
 def test_terminal_reward_gradcheck_and_shape_error():
