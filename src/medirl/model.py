@@ -181,11 +181,15 @@ class RewardNet(_RewardModel):
         """Per-channel standardisation of :meth:`reduce`'s output (last axis = channels)."""
         return (reduced - self.feature_mean) / self.feature_std
 
+    def _per_state(self, mlp: nn.Sequential, encoded: torch.Tensor) -> torch.Tensor:
+        """``(N, S)`` from ``mlp``: cellwise applied to each state's input, dense to the flattened whole."""
+        if self.pool is None:
+            return mlp(encoded).squeeze(-1)
+        return mlp(encoded.flatten(1))
+
     def reward_from_encoded(self, encoded: torch.Tensor) -> torch.Tensor:
         """``normalise(reduce(features))`` -> reward ``(N, S)``."""
-        if self.pool is None:
-            return self.body(encoded).squeeze(-1)
-        return self.body(encoded.flatten(1))
+        return self._per_state(self.body, encoded)
 
     def action_reward_from_encoded(self, encoded: torch.Tensor) -> torch.Tensor | None:
         """``normalise(reduce(features))`` -> per-window move reward ``(N, A)``, None without a head.
@@ -202,11 +206,7 @@ class RewardNet(_RewardModel):
     def terminal_reward_from_encoded(self, encoded: torch.Tensor) -> torch.Tensor | None:
         """``normalise(reduce(features))`` -> goal reward ``G(s)`` of the final state ``(N, S)``, None without a head
         (``ModelConfig.goal_reward``; cellwise: the same small MLP per state, dense: one over the whole input)."""
-        if self.goal_head is None:
-            return None
-        if self.pool is None:
-            return self.goal_head(encoded).squeeze(-1)
-        return self.goal_head(encoded.flatten(1))
+        return None if self.goal_head is None else self._per_state(self.goal_head, encoded)
 
 
 class RewardEnsemble(_RewardModel):
@@ -245,7 +245,7 @@ class RewardEnsemble(_RewardModel):
 
     def reward_from_encoded(self, encoded: torch.Tensor) -> torch.Tensor:
         """The mean of the members' state rewards ``(N, S)``."""
-        return torch.stack([member.reward_from_encoded(encoded) for member in self.members]).mean(dim=0)
+        return self._mean([member.reward_from_encoded(encoded) for member in self.members])
 
     def action_reward_from_encoded(self, encoded: torch.Tensor) -> torch.Tensor | None:
         """The mean of the members' move rewards ``(N, A)``, None when they have none."""
