@@ -35,7 +35,8 @@ SHIPPED_OVERLAYS = [(), ("config/quick.yaml",), ("config/full.yaml",), ("config/
                     ("config/benchmark.yaml", "config/benchmark_table_only.yaml"), ("config/tune.yaml",),
                     ("config/tune2.yaml",), ("config/tune3.yaml",),
                     ("config/tune4.yaml",), ("config/tune5.yaml",),
-                    ("config/tune6.yaml",), ("config/tune7.yaml",), ("config/round7_test.yaml",)]
+                    ("config/tune6.yaml",), ("config/tune7.yaml",), ("config/round7_test.yaml",),
+                    ("config/tune8.yaml",)]
 
 
 def load_config(*overlays: str) -> dict:
