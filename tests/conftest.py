@@ -15,6 +15,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+import pandas as pd
 import pytest
 import yaml
 from snakemake.utils import update_config
@@ -36,7 +37,12 @@ SHIPPED_OVERLAYS = [(), ("config/quick.yaml",), ("config/full.yaml",), ("config/
                     ("config/tune2.yaml",), ("config/tune3.yaml",),
                     ("config/tune4.yaml",), ("config/tune5.yaml",),
                     ("config/tune6.yaml",), ("config/tune7.yaml",), ("config/round7_test.yaml",),
-                    ("config/tune8.yaml",)]
+                    ("config/tune8.yaml",), ("config/tune9.yaml",), ("config/tune10.yaml",),
+                    ("config/quick.yaml", "config/quick_slim.yaml")]
+
+#: The quick study's one ETH/UCY cell (config/quick_slim.yaml over config/quick.yaml): the
+#: study the SLURM and resume tests run a second time, to compare with ``quick_study``.
+QUICK_SLIM = ("--configfile", "config/quick.yaml", "config/quick_slim.yaml")
 
 
 def load_config(*overlays: str) -> dict:
@@ -59,6 +65,18 @@ def copy_workflow(dest: Path) -> Path:
         elif src.is_file():
             shutil.copy2(src, dest / entry)
     return dest
+
+
+def rows_with_keys_of(table: pd.DataFrame, reference: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
+    """The rows of ``reference`` whose ``keys`` are those of ``table``'s rows, in ``table``'s
+    order (a study whose jobs are a subset of another's, compared with it row for row);
+    fails if ``table`` has a key ``reference`` lacks, a repeated key, or no row."""
+    assert len(table) > 0, "no rows to compare"
+    assert not table.duplicated(keys).any(), f"repeated keys {keys}"
+    merged = table[keys].merge(reference, on=keys, how="left", indicator=True, validate="one_to_one")
+    missing = merged[merged["_merge"] != "both"]
+    assert missing.empty, f"keys not in the reference:\n{missing[keys]}"
+    return merged.drop(columns="_merge")[list(table.columns)]
 
 
 def snakemake(workdir: Path, *args: str, env: dict | None = None, timeout: float = 300) -> subprocess.CompletedProcess:

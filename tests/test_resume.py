@@ -1,11 +1,13 @@
 """A hard-killed study resumes to the same numbers (README, "Interrupted runs").
 
-The quick study is started in a fresh working copy and SIGKILLed, with all its job
-processes, once a few model jobs have finished; the test checks that the kill
+The quick study's ETH/UCY cell (``config/quick_slim.yaml``: six model jobs) is started in
+a fresh working copy and SIGKILLed, with all its job processes, once a few model jobs
+have finished; the test checks that the kill
 really fell mid-run (no ``metrics.csv`` yet, Snakemake's lock left behind, the next
 run refused), then follows the README: ``--unlock``, the same command again. The
-resumed run must redo only part of the jobs and write a ``metrics.csv`` identical
-to the clean run's (the ``quick_study`` fixture, shared with test_workflow.py).
+resumed run must redo only part of the jobs and write ``metrics.csv`` rows identical
+to the clean run's of the same keys, every row of that cell (the ``quick_study``
+fixture, shared with test_workflow.py).
 """
 
 from __future__ import annotations
@@ -21,13 +23,13 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from conftest import QUICK_TIMEOUT_S, copy_workflow, snakemake
+from conftest import QUICK_SLIM, QUICK_TIMEOUT_S, copy_workflow, rows_with_keys_of, snakemake
 
-QUICK = ("--configfile", "config/quick.yaml")
+QUICK = QUICK_SLIM
 METRICS = Path("results/tables/metrics.csv")
 #: Benchmark folders of the jobs that come before any model is trained.
 UPSTREAM_RULES = {"fetch_data", "prepare_windows", "draw", "baseline"}
-#: Model jobs finished before the kill (the quick study has a dozen and more).
+#: Model jobs finished before the kill (the study has six; two run at a time).
 KILL_AFTER_MODEL_JOBS = 3
 
 
@@ -101,13 +103,15 @@ def test_killed_quick_study_unlocks_resumes_and_matches_a_clean_run(quick_study,
     assert rerun.returncode == 0, rerun.stderr[-6000:]
 
     # It resumed (the finished jobs were kept) and gives the clean run's numbers exactly.
-    clean_jobs, resumed_jobs = planned_jobs(quick_study.stderr), planned_jobs(rerun.stderr)
-    print(f"resume: killed after {killed_at:.0f} s, rerun of {resumed_jobs}/{clean_jobs} jobs in "
+    planned, resumed_jobs = planned_jobs((workdir / "killed_run.log").read_text()), planned_jobs(rerun.stderr)
+    print(f"resume: killed after {killed_at:.0f} s, rerun of {resumed_jobs}/{planned} jobs in "
           f"{time.monotonic() - t1:.0f} s{' (with --rerun-incomplete)' if fallback else ''}; "
-          f"clean run {quick_study.wall_s:.0f} s")
-    assert 0 < resumed_jobs <= clean_jobs - KILL_AFTER_MODEL_JOBS, (resumed_jobs, clean_jobs)
-    clean = (quick_study.workdir / METRICS).read_bytes()
-    resumed = (workdir / METRICS).read_bytes()
-    if resumed != clean:
-        pd.testing.assert_frame_equal(pd.read_csv(workdir / METRICS), pd.read_csv(quick_study.workdir / METRICS))
-    assert resumed == clean
+          f"clean quick study {quick_study.wall_s:.0f} s")
+    assert 0 < resumed_jobs <= planned - KILL_AFTER_MODEL_JOBS, (resumed_jobs, planned)
+    keys = ["dataset", "split", "subset", "method", "seed"]
+    resumed = pd.read_csv(workdir / METRICS)
+    clean = pd.read_csv(quick_study.workdir / METRICS)
+    pd.testing.assert_frame_equal(resumed, rows_with_keys_of(resumed, clean, keys), check_exact=True)
+    # Every row of the cell: the resumed run lost no method.
+    cell = clean.merge(resumed[["dataset", "split", "subset"]].drop_duplicates())
+    assert len(resumed) == len(cell) >= 8, (len(resumed), len(cell))

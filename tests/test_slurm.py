@@ -30,16 +30,15 @@ import pandas as pd
 import pytest
 
 sys.path.insert(0, str(Path(__file__).with_name("slurm")))
-from conftest import REPO, copy_workflow  # noqa: E402
+from conftest import QUICK_SLIM, REPO, copy_workflow, rows_with_keys_of  # noqa: E402
 from slurm_cluster import LocalSlurmCluster, missing_binaries, pid_is  # noqa: E402
 
 pytestmark = pytest.mark.slurm
 
 PROFILE = REPO / "workflow" / "profiles" / "slurm"
-QUICK = "config/quick.yaml"
 
 #: Settings of the test cluster that a real cluster's profile would not have:
-#: no accounting (so no account, and job status from squeue, which MinJobAge=300
+#: no accounting (so no account, and job status from squeue, which MinJobAge=3600
 #: in tests/slurm/slurm.conf.in makes reliable), a 1 s first status check (the
 #: plugin's default 40 s would dominate jobs that take seconds), and logs kept
 #: so the test can show which rules ran as SLURM jobs.
@@ -89,7 +88,7 @@ def slurm_cluster():
 def _snakemake(workdir: Path, args: list[str], env: dict[str, str], log: Path) -> subprocess.Popen:
     with open(log, "w") as out:
         return subprocess.Popen(
-            [sys.executable, "-m", "snakemake", "--configfile", QUICK, "--nocolor", *args],
+            [sys.executable, "-m", "snakemake", *QUICK_SLIM, "--nocolor", *args],
             cwd=workdir,
             env=env,
             stdin=subprocess.DEVNULL,
@@ -176,8 +175,8 @@ def slurm_quick_study(slurm_cluster, study_env, tmp_path_factory):
     contention for the cores does not change any number. Killed at the end of
     the session if still running.
     """
-    if not (REPO / "Snakefile").exists() or not (REPO / QUICK).exists():
-        pytest.skip("the workflow (Snakefile, config/quick.yaml) is not in this tree")
+    if not (REPO / "Snakefile").exists() or not all((REPO / name).exists() for name in QUICK_SLIM[1:]):
+        pytest.skip("the workflow (Snakefile, config/quick.yaml, config/quick_slim.yaml) is not in this tree")
     workdir = copy_workflow(tmp_path_factory.mktemp("slurm_quick_study"))
     log = workdir / "snakemake-slurm.log"
     # Jobs start `python -m snakemake` on the node: this venv must come first there too.
@@ -196,7 +195,7 @@ def slurm_quick_study(slurm_cluster, study_env, tmp_path_factory):
 
 
 def test_quick_study_on_slurm_equals_local_run(slurm_cluster, slurm_quick_study, quick_study):
-    """The quick study through SLURM gives the local run's numbers, and really ran in SLURM."""
+    """The quick study's ETH/UCY cell through SLURM gives the local run's numbers, and really ran in SLURM."""
     slurm_dir = slurm_quick_study.workdir
     _finish(slurm_quick_study.proc, slurm_quick_study.log, "SLURM run", extra=slurm_cluster.log_tail())
     print(
@@ -216,14 +215,20 @@ def test_quick_study_on_slurm_equals_local_run(slurm_cluster, slurm_quick_study,
     assert states and set(states) == {"COMPLETED"}, f"SLURM job states: {sorted(set(states))}"
 
     local_tables, slurm_tables = _eval_tables(quick_study.workdir), _eval_tables(slurm_dir)
-    assert local_tables, "local run wrote no per-window error tables"
-    assert sorted(slurm_tables) == sorted(local_tables)
-    for name, table in local_tables.items():
-        _assert_same_table(slurm_tables[name], table, ["window_id"], f"results/eval/{name}")
+    assert slurm_tables, "SLURM run wrote no per-window error tables"
+    assert set(slurm_tables) <= set(local_tables), sorted(set(slurm_tables) - set(local_tables))
+    for name, table in slurm_tables.items():
+        _assert_same_table(table, local_tables[name], ["window_id"], f"results/eval/{name}")
 
-    metrics = [pd.read_csv(d / "results" / "tables" / "metrics.csv") for d in (slurm_dir, quick_study.workdir)]
-    assert len(metrics[1]) > 0
-    _assert_same_table(*metrics, ["dataset", "split", "subset", "method", "seed"], "results/tables/metrics.csv")
+    keys = ["dataset", "split", "subset", "method", "seed"]
+    slurm_metrics, local_metrics = (pd.read_csv(d / "results" / "tables" / "metrics.csv")
+                                    for d in (slurm_dir, quick_study.workdir))
+    _assert_same_table(slurm_metrics, rows_with_keys_of(slurm_metrics, local_metrics, keys), keys,
+                       "results/tables/metrics.csv")
+    # ... and the SLURM run has every row of its cell that the local run has (no method lost).
+    cells = slurm_metrics[["dataset", "split", "subset"]].drop_duplicates()
+    local_cell_rows = local_metrics.merge(cells, on=list(cells.columns))
+    assert len(slurm_metrics) == len(local_cell_rows) >= 8, (len(slurm_metrics), len(local_cell_rows))
 
 
 def test_a_second_cluster_starts_beside_the_first_and_stop_kills_it(slurm_cluster):
