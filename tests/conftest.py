@@ -37,7 +37,7 @@ SHIPPED_OVERLAYS = [(), ("config/quick.yaml",), ("config/full.yaml",), ("config/
                     ("config/tune2.yaml",), ("config/tune3.yaml",),
                     ("config/tune4.yaml",), ("config/tune5.yaml",),
                     ("config/tune6.yaml",), ("config/tune7.yaml",), ("config/round7_test.yaml",),
-                    ("config/tune8.yaml",), ("config/tune9.yaml",), ("config/tune10.yaml",), ("config/tune11.yaml",),
+                    ("config/tune8.yaml",), ("config/tune9.yaml",), ("config/tune10.yaml",), ("config/tune11.yaml",), ("config/tune12.yaml",),
                     ("config/quick.yaml", "config/quick_slim.yaml")]
 
 #: The quick study's one ETH/UCY cell (config/quick_slim.yaml over config/quick.yaml): the
