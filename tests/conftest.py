@@ -19,6 +19,7 @@ import pandas as pd
 import pytest
 import yaml
 from snakemake.utils import update_config
+from medirl.stats import BLOCK, KEYS
 from medirl.study import drop_removed_entries
 
 REPO = Path(__file__).resolve().parents[1]
@@ -37,7 +38,8 @@ SHIPPED_OVERLAYS = [(), ("config/quick.yaml",), ("config/full.yaml",), ("config/
                     ("config/tune2.yaml",), ("config/tune3.yaml",),
                     ("config/tune4.yaml",), ("config/tune5.yaml",),
                     ("config/tune6.yaml",), ("config/tune7.yaml",), ("config/round7_test.yaml",),
-                    ("config/tune8.yaml",), ("config/tune9.yaml",), ("config/tune10.yaml",), ("config/tune11.yaml",), ("config/tune12.yaml",),
+                    ("config/tune8.yaml",), ("config/tune9.yaml",), ("config/tune10.yaml",),
+                    ("config/tune11.yaml",), ("config/tune12.yaml",),
                     ("config/quick.yaml", "config/quick_slim.yaml")]
 
 #: The quick study's one ETH/UCY cell (config/quick_slim.yaml over config/quick.yaml): the
@@ -67,15 +69,20 @@ def copy_workflow(dest: Path) -> Path:
     return dest
 
 
-def rows_with_keys_of(table: pd.DataFrame, reference: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
-    """The rows of ``reference`` whose ``keys`` are those of ``table``'s rows, in ``table``'s
-    order (a study whose jobs are a subset of another's, compared with it row for row);
-    fails if ``table`` has a key ``reference`` lacks, a repeated key, or no row."""
+def reference_rows(table: pd.DataFrame, reference: pd.DataFrame) -> pd.DataFrame:
+    """The rows of the ``metrics.csv`` table ``reference`` with the keys (:data:`medirl.stats.KEYS`)
+    of ``table``'s rows, in ``table``'s order: a study whose jobs are a subset of another's,
+    compared with it row for row. Fails if ``table`` has no row, a repeated key or a key
+    ``reference`` lacks, or lacks a row ``reference`` has in one of ``table``'s blocks
+    (:data:`medirl.stats.BLOCK`: a method lost)."""
+    keys, block = list(KEYS), list(BLOCK)
     assert len(table) > 0, "no rows to compare"
     assert not table.duplicated(keys).any(), f"repeated keys {keys}"
     merged = table[keys].merge(reference, on=keys, how="left", indicator=True, validate="one_to_one")
     missing = merged[merged["_merge"] != "both"]
     assert missing.empty, f"keys not in the reference:\n{missing[keys]}"
+    in_blocks = reference.merge(table[block].drop_duplicates(), on=block)
+    assert len(in_blocks) == len(table), f"{len(table)} rows, the reference has {len(in_blocks)} in their blocks"
     return merged.drop(columns="_merge")[list(table.columns)]
 
 

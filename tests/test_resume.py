@@ -23,9 +23,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from conftest import QUICK_SLIM, QUICK_TIMEOUT_S, copy_workflow, rows_with_keys_of, snakemake
+from conftest import QUICK_SLIM, QUICK_TIMEOUT_S, copy_workflow, reference_rows, snakemake
 
-QUICK = QUICK_SLIM
 METRICS = Path("results/tables/metrics.csv")
 #: Benchmark folders of the jobs that come before any model is trained.
 UPSTREAM_RULES = {"fetch_data", "prepare_windows", "draw", "baseline"}
@@ -53,7 +52,7 @@ def kill_mid_run(workdir: Path, env: dict) -> None:
     """Start the quick study in its own process group and SIGKILL the whole group once
     ``KILL_AFTER_MODEL_JOBS`` model jobs have finished."""
     with open(workdir / "killed_run.log", "w") as log:
-        proc = subprocess.Popen([sys.executable, "-m", "snakemake", "--cores", "2", *QUICK], cwd=workdir, env=env,
+        proc = subprocess.Popen([sys.executable, "-m", "snakemake", "--cores", "2", *QUICK_SLIM], cwd=workdir, env=env,
                                 stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
         deadline = time.monotonic() + QUICK_TIMEOUT_S
         try:
@@ -84,7 +83,7 @@ def test_killed_quick_study_unlocks_resumes_and_matches_a_clean_run(quick_study,
     # The kill fell mid-run: no table yet, the lock left behind, and the next run refused.
     assert not (workdir / METRICS).exists()
     assert list((workdir / ".snakemake" / "locks").iterdir())
-    refused = snakemake(workdir, "--cores", "2", *QUICK, env=study_env, timeout=300)
+    refused = snakemake(workdir, "--cores", "2", *QUICK_SLIM, env=study_env, timeout=300)
     assert refused.returncode != 0
     # Snakemake checks for incomplete outputs before the lock: a job cut off after
     # writing all its outputs (but before Snakemake recorded it) is reported first.
@@ -92,13 +91,13 @@ def test_killed_quick_study_unlocks_resumes_and_matches_a_clean_run(quick_study,
     assert "Directory cannot be locked" in said or "seem to be incomplete" in said, said[-3000:]
 
     # The README's recipe: unlock with the same config, then the same command.
-    unlocked = snakemake(workdir, "--unlock", *QUICK, env=study_env, timeout=300)
+    unlocked = snakemake(workdir, "--unlock", *QUICK_SLIM, env=study_env, timeout=300)
     assert unlocked.returncode == 0, unlocked.stderr[-3000:]
     t1 = time.monotonic()
-    rerun = snakemake(workdir, "--cores", "2", *QUICK, env=study_env, timeout=QUICK_TIMEOUT_S)
+    rerun = snakemake(workdir, "--cores", "2", *QUICK_SLIM, env=study_env, timeout=QUICK_TIMEOUT_S)
     fallback = rerun.returncode != 0 and "seem to be incomplete" in rerun.stderr
     if fallback:  # a job cut off after writing all its outputs: the README's --rerun-incomplete
-        rerun = snakemake(workdir, "--cores", "2", *QUICK, "--rerun-incomplete", env=study_env,
+        rerun = snakemake(workdir, "--cores", "2", *QUICK_SLIM, "--rerun-incomplete", env=study_env,
                           timeout=QUICK_TIMEOUT_S)
     assert rerun.returncode == 0, rerun.stderr[-6000:]
 
@@ -108,10 +107,8 @@ def test_killed_quick_study_unlocks_resumes_and_matches_a_clean_run(quick_study,
           f"{time.monotonic() - t1:.0f} s{' (with --rerun-incomplete)' if fallback else ''}; "
           f"clean quick study {quick_study.wall_s:.0f} s")
     assert 0 < resumed_jobs <= planned - KILL_AFTER_MODEL_JOBS, (resumed_jobs, planned)
-    keys = ["dataset", "split", "subset", "method", "seed"]
+    # Every row of its cell (reference_rows: no method lost), equal to the clean run's.
     resumed = pd.read_csv(workdir / METRICS)
-    clean = pd.read_csv(quick_study.workdir / METRICS)
-    pd.testing.assert_frame_equal(resumed, rows_with_keys_of(resumed, clean, keys), check_exact=True)
-    # Every row of the cell: the resumed run lost no method.
-    cell = clean.merge(resumed[["dataset", "split", "subset"]].drop_duplicates())
-    assert len(resumed) == len(cell) >= 8, (len(resumed), len(cell))
+    pd.testing.assert_frame_equal(resumed, reference_rows(resumed, pd.read_csv(quick_study.workdir / METRICS)),
+                                  check_exact=True)
+    assert len(resumed) >= 8, len(resumed)

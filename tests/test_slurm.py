@@ -29,8 +29,10 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from medirl.stats import KEYS
+
 sys.path.insert(0, str(Path(__file__).with_name("slurm")))
-from conftest import QUICK_SLIM, REPO, copy_workflow, rows_with_keys_of  # noqa: E402
+from conftest import QUICK_SLIM, REPO, copy_workflow, reference_rows  # noqa: E402
 from slurm_cluster import LocalSlurmCluster, missing_binaries, pid_is  # noqa: E402
 
 pytestmark = pytest.mark.slurm
@@ -214,21 +216,20 @@ def test_quick_study_on_slurm_equals_local_run(slurm_cluster, slurm_quick_study,
     states = slurm_cluster.run("squeue", "--states=all", "--noheader", "--format=%T", check=False).stdout.split()
     assert states and set(states) == {"COMPLETED"}, f"SLURM job states: {sorted(set(states))}"
 
-    local_tables, slurm_tables = _eval_tables(quick_study.workdir), _eval_tables(slurm_dir)
+    slurm_tables = _eval_tables(slurm_dir)
     assert slurm_tables, "SLURM run wrote no per-window error tables"
-    assert set(slurm_tables) <= set(local_tables), sorted(set(slurm_tables) - set(local_tables))
+    local_eval = quick_study.workdir / "results" / "eval"
+    missing = sorted(name for name in slurm_tables if not (local_eval / name).is_file())
+    assert not missing, missing
     for name, table in slurm_tables.items():
-        _assert_same_table(table, local_tables[name], ["window_id"], f"results/eval/{name}")
+        _assert_same_table(table, pd.read_csv(local_eval / name), ["window_id"], f"results/eval/{name}")
 
-    keys = ["dataset", "split", "subset", "method", "seed"]
+    # Every row of its cell (reference_rows: no method lost), equal to the local run's.
     slurm_metrics, local_metrics = (pd.read_csv(d / "results" / "tables" / "metrics.csv")
                                     for d in (slurm_dir, quick_study.workdir))
-    _assert_same_table(slurm_metrics, rows_with_keys_of(slurm_metrics, local_metrics, keys), keys,
-                       "results/tables/metrics.csv")
-    # ... and the SLURM run has every row of its cell that the local run has (no method lost).
-    cells = slurm_metrics[["dataset", "split", "subset"]].drop_duplicates()
-    local_cell_rows = local_metrics.merge(cells, on=list(cells.columns))
-    assert len(slurm_metrics) == len(local_cell_rows) >= 8, (len(slurm_metrics), len(local_cell_rows))
+    _assert_same_table(slurm_metrics, reference_rows(slurm_metrics, local_metrics),
+                       list(KEYS), "results/tables/metrics.csv")
+    assert len(slurm_metrics) >= 8, len(slurm_metrics)
 
 
 def test_a_second_cluster_starts_beside_the_first_and_stop_kills_it(slurm_cluster):
