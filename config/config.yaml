@@ -69,10 +69,12 @@ base:
   patience: 3                  # (the best epoch is typically 2-3 at these sizes)
   n_samples: 20                # sampled forecasts for best-of-20
   # One best-of-K sampler for every variant and the cv_sampled baseline (medirl.sampling):
-  # 200 draws per window, reduced to the deterministic forecast + 19 K-means representatives.
-  oversample: 200
+  # 1000 draws per window, reduced to the deterministic forecast + 19 K-means representatives
+  # (1000 rather than 200: chosen for extended on leave-one-scene-out validation windows,
+  # config/tune9.yaml and tune12.yaml; set here so every forecaster shares the sampler).
+  oversample: 1000
   reduction: kmeans
-  kde_samples: 2000            # draws per window of the KDE-NLL (not reduced; the first 200 are the ones reduced)
+  kde_samples: 2000            # draws per window of the KDE-NLL (not reduced; the first 1000 are the ones reduced)
   gamma: 0.9                   # discount of soft value iteration (no_discount sets 1.0)
 
 # Ablations: name -> overrides of base.  Exactly these variants run.  Adding an
@@ -93,8 +95,9 @@ ablations:
   # pedestrian at each step under the policy (geometric median of its rollouts).
   # The deterministic forecast is then mixed half and half with constant velocity
   # (cv_blend: forecast only; the samples stay the policy's).
-  # Its settings were chosen on validation windows only (config/tune.yaml to tune6.yaml;
-  # 4 to 6 on leave-one-scene-out validation; the rule and the tables: README, "How
+  # Training also sees each window's left-right mirror image (mirror: true).
+  # Its settings were chosen on validation windows only (config/tune.yaml to tune12.yaml;
+  # 4 to 12 on leave-one-scene-out validation; the rule and the tables: README, "How
   # extended's settings were chosen").
   extended:
     cell_scale: 0.5
@@ -113,6 +116,7 @@ ablations:
     learning_rate: 0.001
     epochs: 10
     early_stopping: false  # exactly 10 epochs, the last weights kept (leave-one-scene-out validation, config/tune6.yaml)
+    mirror: true           # train on each window and its left-right mirror image (config/tune8.yaml, tune12.yaml)
 
 # Baselines: name -> {kind, parameters}, scored in every cell on the models' test windows
 # (medirl.baselines.BASELINE_KINDS).  Adding an entry plans only its jobs (one per cell);
