@@ -7,7 +7,7 @@
 #
 # Seed 0, the benchmark subset of config/config.yaml (4000 training windows, every test
 # window) and its 8000-window twin, THÖR-MAGNI included (never tuned on); extended restated
-# as in config/config.yaml, so its rows equal the default study's.
+# as config/config.yaml had it then, so its rows equal that commit's default study's.
 subsets:
   seed_scale: null
   benchmark_8000: {train: 8000, val: 500, test: null}
@@ -23,6 +23,10 @@ keep_models: null
 baselines:
   linear: null
   cvm_s: null
+
+# The sampler the round ran with (config/config.yaml's base has 1000 draws since round 12).
+base:
+  oversample: 200
 
 ablations:
   # config/config.yaml's extended, anchored for the candidates.
@@ -43,6 +47,7 @@ ablations:
     learning_rate: 0.001
     epochs: 10
     early_stopping: false
+    mirror: false  # frozen: the round ran without it (config/config.yaml's extended has it since)
   no_hidden_layer: null
   no_state_dim: null
   no_discount: null

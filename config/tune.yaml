@@ -38,6 +38,10 @@ subset_seeds:
 seeds: [0]
 keep_models: null
 
+# The sampler the round ran with (config/config.yaml's base has 1000 draws since round 12).
+base:
+  oversample: 200
+
 ablations:
   # extended as it was before this tuning (restated, so that this overlay reproduces the
   # README's validation table whatever config/config.yaml's extended says now), so that
@@ -58,6 +62,10 @@ ablations:
     timing: median
     learning_rate: 0.002
     epochs: 12
+    # frozen: the round ran without these (config/config.yaml's extended has them since)
+    cv_blend: 0.0
+    early_stopping: true
+    mirror: false
   no_hidden_layer: null
   no_state_dim: null
   no_discount: null

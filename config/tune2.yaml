@@ -44,6 +44,10 @@ baselines:
   linear: null
   cvm_s: null
 
+# The sampler the round ran with (config/config.yaml's base has 1000 draws since round 12).
+base:
+  oversample: 200
+
 ablations:
   # Round 1's choice (config/config.yaml's extended at the commit that added this file).
   extended: &extended
@@ -61,6 +65,10 @@ ablations:
     timing: median
     learning_rate: 0.001
     epochs: 20
+    # frozen: the round ran without these (config/config.yaml's extended has them since)
+    cv_blend: 0.0
+    early_stopping: true
+    mirror: false
   no_hidden_layer: null
   no_state_dim: null
   no_discount: null

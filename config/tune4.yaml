@@ -43,6 +43,10 @@ baselines:
   linear: null
   cvm_s: null
 
+# The sampler the round ran with (config/config.yaml's base has 1000 draws since round 12).
+base:
+  oversample: 200
+
 ablations:
   # Today's extended (config/config.yaml's at the commit that added this file).
   extended: &extended
@@ -61,6 +65,9 @@ ablations:
     cv_blend: 0.5
     learning_rate: 0.001
     epochs: 20
+    # frozen: the round ran without these (config/config.yaml's extended has them since)
+    early_stopping: true
+    mirror: false
   original: null
   no_hidden_layer: null
   no_state_dim: null

@@ -45,6 +45,10 @@ baselines:
   linear: null
   cvm_s: null
 
+# The sampler the round ran with (config/config.yaml's base has 1000 draws since round 12).
+base:
+  oversample: 200
+
 ablations:
   # Today's extended (config/config.yaml's at the commit that added this file).
   extended: &extended
@@ -64,6 +68,7 @@ ablations:
     learning_rate: 0.001
     epochs: 10
     early_stopping: false
+    mirror: false  # frozen: the round ran without it (config/config.yaml's extended has it since)
   no_hidden_layer: null
   no_state_dim: null
   no_discount: null

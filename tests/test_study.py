@@ -201,6 +201,23 @@ def test_a_64_character_name_and_the_shipped_configs_pass_the_startup_checks():
         Study.from_config(load_config(*overlays))
 
 
+#: The tuning rounds' overlays: each freezes the settings its round judged.
+ROUND_OVERLAYS = sorted(str(p.relative_to(REPO)) for p in (REPO / "config").glob("tune*.yaml")) + ["config/round7_test.yaml"]
+
+
+@pytest.mark.parametrize("overlay", ROUND_OVERLAYS)
+def test_a_tuning_round_reruns_the_settings_it_judged(overlay):
+    """An overlay's ablation entry merges into config/config.yaml's entry of the same name, so a
+    setting config.yaml's `extended` gains after a round would leak into that round's reference
+    variant: each round spells out every setting of each entry it defines, and its own sampler."""
+    own = yaml.safe_load((REPO / overlay).read_text())
+    merged = load_config(overlay)
+    for name, entry in own["ablations"].items():
+        if entry is not None:
+            assert merged["ablations"][name] == entry, f"{overlay}: ablations.{name} inherits settings"
+    assert "oversample" in own.get("base", {}), f"{overlay}: base.oversample not frozen"
+
+
 def test_the_memory_estimate_grows_with_the_lattice_and_counts_the_dense_pooling_matrix():
     config = load_config()
     small, large = (resolve_variant(config["base"], {"cells_forward": f, "cells_side": s}, "t") for f, s in ((12, 6), (48, 24)))
