@@ -220,10 +220,14 @@ def test_a_tuning_round_reruns_the_settings_it_judged(overlay):
 
 def test_the_memory_estimate_grows_with_the_lattice_and_counts_the_dense_pooling_matrix():
     config = load_config()
-    small, large = (resolve_variant(config["base"], {"cells_forward": f, "cells_side": s}, "t") for f, s in ((12, 6), (48, 24)))
+    # 200 rollouts per window: the rollouts' memory does not grow with the lattice (at the default
+    # 1000 it is most of the small lattice's estimate, and the ratio below measures the sampler).
+    small, large = (resolve_variant(config["base"], {"cells_forward": f, "cells_side": s, "oversample": 200}, "t")
+                    for f, s in ((12, 6), (48, 24)))
     # 13x the states: the (rows, H, S, A) policy 13x, the (blocks, S) pooling matrix ~160x; the rollouts stay.
     assert model_job_mb(large, 40) > 10 * model_job_mb(small, 40)
-    cellwise = resolve_variant(config["base"], {"architecture": "cellwise", "cells_forward": 48, "cells_side": 24}, "t")
+    cellwise = resolve_variant(config["base"], {"architecture": "cellwise", "cells_forward": 48, "cells_side": 24,
+                                                "oversample": 200}, "t")
     assert model_job_mb(cellwise, 40) < model_job_mb(large, 40)
     # A chunk of the forecast holds at most FORECAST_CHUNK windows, however many are scored.
     assert model_job_mb(small, None) == model_job_mb(small, 24334) > model_job_mb(small, 12)
