@@ -32,14 +32,14 @@ WORKFLOW_ENTRIES = ("Snakefile", "config", "workflow", "envs", "report")
 QUICK_TIMEOUT_S = 900
 
 
+#: The tuning rounds' overlays (config/tune*.yaml and round 7's test scoring): each freezes the
+#: settings its round judged.
+ROUND_OVERLAYS = sorted(str(p.relative_to(REPO)) for p in (REPO / "config").glob("tune*.yaml")) + ["config/round7_test.yaml"]
+
 #: Every shipped study: the overlays of config/ as the README runs them (over config.yaml).
 SHIPPED_OVERLAYS = [(), ("config/quick.yaml",), ("config/full.yaml",), ("config/benchmark.yaml",),
-                    ("config/benchmark.yaml", "config/benchmark_table_only.yaml"), ("config/tune.yaml",),
-                    ("config/tune2.yaml",), ("config/tune3.yaml",),
-                    ("config/tune4.yaml",), ("config/tune5.yaml",),
-                    ("config/tune6.yaml",), ("config/tune7.yaml",), ("config/round7_test.yaml",),
-                    ("config/tune8.yaml",), ("config/tune9.yaml",), ("config/tune10.yaml",),
-                    ("config/tune11.yaml",), ("config/tune12.yaml",),
+                    ("config/benchmark.yaml", "config/benchmark_table_only.yaml"),
+                    *((overlay,) for overlay in ROUND_OVERLAYS),
                     ("config/quick.yaml", "config/quick_slim.yaml")]
 
 #: The quick study's one ETH/UCY cell (config/quick_slim.yaml over config/quick.yaml): the

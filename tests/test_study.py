@@ -11,7 +11,7 @@ import pytest
 
 import yaml
 
-from conftest import REPO, SHIPPED_OVERLAYS, load_config
+from conftest import REPO, ROUND_OVERLAYS, SHIPPED_OVERLAYS, load_config
 from medirl.data.subsets import SubsetConfig
 from medirl.footprint import model_job_mb
 from medirl.study import (ANCHOR, BASELINES, NAME_PATTERN, REFERENCE, REFERENCES, RUN_FIELDS, Cell, ModelJob, RunKey,
@@ -201,10 +201,6 @@ def test_a_64_character_name_and_the_shipped_configs_pass_the_startup_checks():
         Study.from_config(load_config(*overlays))
 
 
-#: The tuning rounds' overlays: each freezes the settings its round judged.
-ROUND_OVERLAYS = sorted(str(p.relative_to(REPO)) for p in (REPO / "config").glob("tune*.yaml")) + ["config/round7_test.yaml"]
-
-
 @pytest.mark.parametrize("overlay", ROUND_OVERLAYS)
 def test_a_tuning_round_reruns_the_settings_it_judged(overlay):
     """An overlay's ablation entry merges into config/config.yaml's entry of the same name, so a
@@ -220,14 +216,13 @@ def test_a_tuning_round_reruns_the_settings_it_judged(overlay):
 
 def test_the_memory_estimate_grows_with_the_lattice_and_counts_the_dense_pooling_matrix():
     config = load_config()
-    # 200 rollouts per window: the rollouts' memory does not grow with the lattice (at the default
-    # 1000 it is most of the small lattice's estimate, and the ratio below measures the sampler).
-    small, large = (resolve_variant(config["base"], {"cells_forward": f, "cells_side": s, "oversample": 200}, "t")
-                    for f, s in ((12, 6), (48, 24)))
+    # The base with 200 rollouts per window: the rollouts' memory does not grow with the lattice (at the
+    # default 1000 it is most of the small lattice's estimate, and the ratio below measures the sampler).
+    base = {**config["base"], "oversample": 200}
+    small, large = (resolve_variant(base, {"cells_forward": f, "cells_side": s}, "t") for f, s in ((12, 6), (48, 24)))
     # 13x the states: the (rows, H, S, A) policy 13x, the (blocks, S) pooling matrix ~160x; the rollouts stay.
     assert model_job_mb(large, 40) > 10 * model_job_mb(small, 40)
-    cellwise = resolve_variant(config["base"], {"architecture": "cellwise", "cells_forward": 48, "cells_side": 24,
-                                                "oversample": 200}, "t")
+    cellwise = resolve_variant(base, {"architecture": "cellwise", "cells_forward": 48, "cells_side": 24}, "t")
     assert model_job_mb(cellwise, 40) < model_job_mb(large, 40)
     # A chunk of the forecast holds at most FORECAST_CHUNK windows, however many are scored.
     assert model_job_mb(small, None) == model_job_mb(small, 24334) > model_job_mb(small, 12)
