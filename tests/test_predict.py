@@ -8,7 +8,7 @@ from factories import make_windows, random_walkers, run_key, walker
 from medirl.baselines import constant_velocity
 from medirl.lattice import build_lattice
 from medirl.model import build_reward_net
-from medirl.predict import forecast, retime
+from medirl.predict import WEISZFELD_ITERATIONS, forecast, geometric_median, retime
 from medirl.settings import TIMINGS, PredictConfig
 from medirl.train import train_variant
 from medirl.variant import resolve_variant
@@ -131,22 +131,43 @@ def test_deterministic_forecast_is_reproducible():
     assert (np.linalg.norm(a.mean[:, 0] - windows.obs[:, -1, :2], axis=-1) <= step + 1e-9).all()
 
 
-def test_geometric_median_is_the_l1_optimal_point():
-    from medirl.predict import geometric_median
+def _median_of(points: np.ndarray) -> np.ndarray:
+    """:func:`medirl.predict.geometric_median` of ``(N, M, T, 2)`` points, handed over as lattice
+    states (every distinct point a state of its own)."""
+    table, states = np.unique(points.reshape(-1, 2), axis=0, return_inverse=True)
+    return geometric_median(torch.from_numpy(states.reshape(points.shape[:-1])), torch.from_numpy(table))
 
+
+def test_geometric_median_is_the_l1_optimal_point():
     # Collinear points: the geometric median is the ordinary median, however far the outlier.
-    points = np.array([[[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [3.0, 0.0], [100.0, 0.0]]])
-    np.testing.assert_allclose(geometric_median(points), [[2.0, 0.0]], atol=0.05)
-    # Four corners of a square: the centre; batched over a trailing time axis as in predict.
+    points = np.array([[[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [3.0, 0.0], [100.0, 0.0]]])[:, :, None]
+    np.testing.assert_allclose(_median_of(points), [[[2.0, 0.0]]], atol=0.05)
+    # Four corners of a square: the centre; batched over the time axis as in predict.
     square = np.array([[0.0, 0.0], [2.0, 0.0], [0.0, 2.0], [2.0, 2.0]])
     batch = np.stack([square, square + 5.0], axis=1)[None]  # (1, M=4, T=2, 2)
-    np.testing.assert_allclose(geometric_median(batch), [[[1.0, 1.0], [6.0, 6.0]]], atol=1e-6)
+    np.testing.assert_allclose(_median_of(batch), [[[1.0, 1.0], [6.0, 6.0]]], atol=1e-6)
     rng = np.random.default_rng(0)
-    cloud = rng.normal(size=(1, 200, 2)) * [3.0, 1.0]
-    median = geometric_median(cloud)
-    total = lambda y: np.linalg.norm(cloud[0] - y, axis=-1).sum()
+    cloud = (rng.normal(size=(1, 200, 1, 2)) * [3.0, 1.0])
+    median = _median_of(cloud)[0, 0]
+    total = lambda y: np.linalg.norm(cloud[0, :, 0] - y, axis=-1).sum()
     for shift in ([0.05, 0], [0, 0.05], [-0.05, 0], [0, -0.05]):
-        assert total(median[0]) <= total(median[0] + np.array(shift))
+        assert total(median) <= total(median + np.array(shift))
+
+
+def test_geometric_median_over_visited_states_is_weiszfeld_over_every_rollout():
+    """The sums over the distinct states, weighted by their counts, are the sums over the rollouts."""
+    rng = np.random.default_rng(3)
+    coords = rng.normal(size=(9, 2))
+    states = rng.integers(0, 9, size=(3, 40, 4))  # 40 rollouts over 9 states: many repeats
+    states[1, :, 2] = 5  # every rollout in one state: the median is that state
+    points = coords[states]  # (N, M, H, 2)
+    median = points.mean(axis=1)
+    for _ in range(WEISZFELD_ITERATIONS):  # the textbook iteration over all M points
+        weight = 1.0 / np.maximum(np.linalg.norm(points - median[:, None], axis=-1), 1e-9)
+        median = (points * weight[..., None]).sum(axis=1) / weight.sum(axis=1)[..., None]
+    got = geometric_median(torch.from_numpy(states), torch.from_numpy(coords))
+    np.testing.assert_allclose(got, median, atol=1e-12)
+    np.testing.assert_allclose(got[1, 2], coords[5], atol=1e-9)
 
 
 def test_temperature_one_is_todays_forecast_and_a_low_one_narrows_the_samples():

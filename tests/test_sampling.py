@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import torch
+
 from medirl.sampling import reduce_samples
 
 
@@ -48,3 +50,32 @@ def test_reduction_is_deterministic_given_the_draws_and_checks_its_input():
         reduce_samples(draws[:, :5], mean, 20, "kmeans")
     with pytest.raises(ValueError, match="reduction must be one of"):
         reduce_samples(draws, mean, 20, "median")
+
+
+def _lattice_draws(seed: int, n: int = 5, m: int = 300):
+    """Lattice paths (integer cells) and the similarity map of each window into metres (rotated,
+    scaled, shifted)."""
+    rng = np.random.default_rng(seed)
+    steps = rng.integers(-1, 2, size=(n, m, 12, 2)) + np.array([1, 0])
+    cells = steps.cumsum(axis=2).astype(np.float64)
+    angle, scale, shift = rng.uniform(0, 6.3, n), rng.uniform(0.2, 0.6, n), rng.normal(0, 5, (n, 2))
+    rotation = np.stack([np.stack([np.cos(angle), -np.sin(angle)], -1), np.stack([np.sin(angle), np.cos(angle)], -1)], 1)
+
+    def to_world(xy):
+        flat = xy.reshape(n, -1, 2) * scale[:, None, None]
+        return (np.einsum("nij,nkj->nki", rotation, flat) + shift[:, None]).reshape(xy.shape)
+
+    return cells, to_world
+
+
+@pytest.mark.parametrize("reduction", ["kmeans", "farthest", "none"])
+def test_clustering_endpoints_in_metres_and_averaging_in_cells_is_the_reduction_in_metres(reduction):
+    """What medirl.predict hands over (the paths in cells, their endpoints in metres, the map)
+    gives the reduction of the paths in metres, up to rounding."""
+    cells, to_world = _lattice_draws(1)
+    world = to_world(cells)
+    deterministic = world.mean(axis=1)
+    plain = reduce_samples(world, deterministic, 20, reduction)
+    lattice = reduce_samples(torch.from_numpy(cells), deterministic, 20, reduction,
+                             endpoints=to_world(cells[:, :, -1]), to_frame=to_world)
+    np.testing.assert_allclose(lattice, plain, atol=1e-9)

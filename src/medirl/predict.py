@@ -60,7 +60,9 @@ Other outputs
   :func:`medirl.mdp.sample_paths` with a generator seeded by ``seed``, one lattice move
   per sample, reduced to K by :func:`medirl.sampling.reduce_samples` (``reduction``:
   ``none`` keeps the first K raw rollouts; the rollouts are not re-timed: re-timing an
-  individual zig-zag rollout with the observed speed shortens it).
+  individual zig-zag rollout with the observed speed shortens it). The rollouts are clustered
+  by their endpoints in metres and averaged in cells, and only the K - 1 representatives are
+  mapped into metres (the mean commutes with that similarity map).
   One set of ``max(oversample, kde_samples)`` rollouts per window serves everything: the
   first ``oversample`` are reduced (and give the ``median`` timing), the first K are also kept
   as drawn (``raw_samples``: best-of-K without a reduction), and the first ``kde_samples``
@@ -188,20 +190,27 @@ WEISZFELD_ITERATIONS = 20
 """Weiszfeld steps of :func:`geometric_median` (from the mean; 20 move the median by < 1e-3 cells)."""
 
 
-def geometric_median(points: np.ndarray) -> np.ndarray:
-    """Geometric median over axis 1 of ``(N, M, ..., 2)`` points -> ``(N, ..., 2)`` (Weiszfeld 1937).
+def geometric_median(states: torch.Tensor, coords: torch.Tensor) -> np.ndarray:
+    """Per-step geometric median ``(N, H, 2)`` of rollouts ``states`` ``(N, M, H)`` on a lattice
+    whose states lie at ``coords`` ``(S, 2)`` (Weiszfeld 1937).
 
     ``y <- sum_m x_m / |x_m - y| / sum_m 1 / |x_m - y|``, started from the mean; the
-    distances are floored at 1e-9 so a median that lands on a draw stays finite. In float32
-    torch with in-place steps (the points are lattice cells, a few tens at most): 3.5x the
-    float64 numpy loop on 256 windows x 200 rollouts, the result within 1e-6 cells of it.
+    distances are floored at 1e-9 so a median that lands on a draw stays finite. The sums run
+    over the states each step visits, weighted by how many rollouts are there: a few tens
+    of 1000, so the float64 iteration costs a twentieth of one over every rollout.
     """
-    p = torch.from_numpy(np.ascontiguousarray(points, dtype=np.float32))
-    median = p.mean(dim=1)
+    n, m, h = states.shape
+    flat = states.transpose(1, 2).reshape(n * h, m)
+    coords = coords.double()
+    counts = coords.new_zeros(n * h, len(coords)).scatter_add_(1, flat, coords.new_ones(n * h, m))
+    row, state = counts.nonzero(as_tuple=True)  # the states each step visits, row by row
+    weight, points = counts[row, state], coords[state]
+    median = counts @ coords / m
     for _ in range(WEISZFELD_ITERATIONS):
-        weight = (p - median[:, None]).square_().sum(dim=-1).sqrt_().clamp_min_(1e-9).reciprocal_()  # (N, M, ...)
-        median = (p * weight[..., None]).sum(dim=1) / weight.sum(dim=1)[..., None]
-    return median.double().numpy()
+        coefficient = weight / (points - median[row]).norm(dim=-1).clamp_min_(1e-9)
+        numerator = coords.new_zeros(n * h, 2).index_add_(0, row, points * coefficient[:, None])
+        median = numerator / coords.new_zeros(n * h).index_add_(0, row, coefficient)[:, None]
+    return median.reshape(n, h, 2).cpu().numpy()
 
 
 def forecast(net: RewardModel, variant: Variant, lattice: Lattice, windows: "Windows", seed: int,
@@ -239,14 +248,13 @@ def forecast(net: RewardModel, variant: Variant, lattice: Lattice, windows: "Win
 
             # Drawn first: the samples and the KDE's draws do not depend on `temperature`.
             paths = rollouts(cfg.sample_temperature, n_draws)
-            path_cells = coords[paths[:, :cfg.draws]].cpu().numpy()  # (n, oversample, H, 2)
+            drawn = paths[:, :cfg.draws]  # (n, oversample, H) the rollouts that are reduced
             # The KDE in lattice cells (medirl.kde: same numbers as in metres, without converting 2000 draws).
             nll.append(kde_nll(coords32[paths[:, :cfg.kde_samples]], geometry.to_cells(part.fut[..., :2]),
                                scale=geometry.cell_size))
             if cfg.timing == "median":  # from the rollouts alone: no forward pass needed
                 same = cfg.temperature == cfg.sample_temperature
-                mean_cells = geometric_median(
-                    path_cells if same else coords[rollouts(cfg.temperature, cfg.draws)].cpu().numpy())
+                mean_cells = geometric_median(drawn if same else rollouts(cfg.temperature, cfg.draws), coords)
             else:
                 deterministic_policy = temper(log_policy, cfg.temperature)
                 distribution = state_distribution_per_step(deterministic_policy, next_state, start)  # (n, H+1, S)
@@ -261,9 +269,13 @@ def forecast(net: RewardModel, variant: Variant, lattice: Lattice, windows: "Win
         if cfg.cv_blend:
             mean_world = (1.0 - cfg.cv_blend) * mean_world + cfg.cv_blend * constant_velocity(part.obs, HORIZON)
         means.append(mean_world)
-        drawn_world = geometry.to_world(path_cells)
-        samples.append(reduce_samples(drawn_world, mean_world, k, cfg.reduction))
-        raw.append(drawn_world[:, :k])
+        # Clustered in metres by their endpoints, averaged in cells (medirl.sampling.reduce_samples):
+        # only the endpoints and the representatives are mapped into the world, not every rollout.
+        drawn_cells = coords[drawn].cpu()  # (n, oversample, H, 2)
+        samples.append(reduce_samples(drawn_cells, mean_world, k, cfg.reduction,
+                                      endpoints=geometry.to_world(drawn_cells[:, :, -1].numpy()),
+                                      to_frame=geometry.to_world))
+        raw.append(geometry.to_world(drawn_cells[:, :k].numpy()))
     if not means:
         empty = np.zeros((0, k, HORIZON, 2))
         return Forecast(np.zeros((0, HORIZON, 2)), empty, empty, np.zeros(0), np.zeros(0))

@@ -23,9 +23,16 @@ Reduction (``PredictConfig.reduction``; ``PredictConfig.oversample`` draws per w
 
 With ``kmeans`` and ``farthest`` the deterministic forecast is one of the K, so best-of-K
 is never worse than the deterministic error.
+
+The clusters are those of the endpoints in the deterministic forecast's frame (metres); the
+representatives may be averaged in another frame that a similarity map takes there (a lattice
+forecaster's cells): the mean commutes with the map, so only the K - 1 representatives are
+mapped, not every draw.
 """
 
 from __future__ import annotations
+
+from typing import Callable
 
 import numpy as np
 import torch
@@ -63,10 +70,9 @@ def _cluster_means(values: torch.Tensor, assign: torch.Tensor, k: int) -> tuple[
     return sums, counts
 
 
-def _kmeans(trajectories: torch.Tensor, k: int) -> torch.Tensor:
-    """Member-mean trajectories ``(N, k, H, 2)`` of K-means clusters of the endpoints."""
+def _kmeans(trajectories: torch.Tensor, end: torch.Tensor, k: int) -> torch.Tensor:
+    """Member-mean trajectories ``(N, k, H, 2)`` of K-means clusters of the endpoints ``end`` ``(N, M, 2)``."""
     n, m, h, _ = trajectories.shape
-    end = trajectories[:, :, -1]
     rows = torch.arange(n)[:, None]
     centres = end[rows, _seed_indices(end, k)]  # (N, k, 2)
     for _ in range(KMEANS_ITERATIONS):
@@ -80,34 +86,40 @@ def _kmeans(trajectories: torch.Tensor, k: int) -> torch.Tensor:
     return torch.where(counts[..., None] > 0, means, fallback).reshape(n, k, h, 2)
 
 
-def reduce_samples(trajectories: np.ndarray, deterministic: np.ndarray, n_samples: int, reduction: str) -> np.ndarray:
+def reduce_samples(trajectories: np.ndarray | torch.Tensor, deterministic: np.ndarray, n_samples: int, reduction: str,
+                   endpoints: np.ndarray | None = None,
+                   to_frame: Callable[[np.ndarray], np.ndarray] | None = None) -> np.ndarray:
     """Reduce ``(N, M, H, 2)`` drawn trajectories to ``(N, K, H, 2)`` forecasts, K = ``n_samples``.
 
     ``deterministic`` ``(N, H, 2)`` is the forecaster's deterministic forecast, kept as the
     first of the K by ``kmeans`` and ``farthest`` (module docstring). The reduction draws
     nothing: the randomness is all in the (seeded) draws, so the same draws give the same K.
+    The clusters are those of ``endpoints`` ``(N, M, 2)`` (default: the trajectories' last
+    points); the representatives are made from ``trajectories`` and mapped by ``to_frame``
+    (default: as they are) into the frame of ``deterministic`` and ``endpoints``.
     """
+    trajectories = torch.as_tensor(trajectories, dtype=torch.float64)
     n, m, h, d = trajectories.shape
     if reduction not in REDUCTIONS:
         raise ValueError(f"reduce_samples: reduction must be one of {list(REDUCTIONS)}, got {reduction!r}")
     if m < n_samples:
         raise ValueError(f"reduce_samples: {m} draws per window, need at least n_samples = {n_samples}")
+    to_frame = to_frame or (lambda xy: xy)
     if reduction == "none":
-        return trajectories[:, :n_samples].copy()
+        return to_frame(trajectories[:, :n_samples].numpy().copy())
     if deterministic.shape != (n, h, d):
         raise ValueError(f"reduce_samples: deterministic has shape {deterministic.shape}, expected {(n, h, d)}")
     k = n_samples - 1
     if k == 0:
         return deterministic[:, None].copy()
-    out = np.empty((n, n_samples, h, d))
-    out[:, 0] = deterministic
+    end = trajectories[:, :, -1] if endpoints is None else torch.from_numpy(np.ascontiguousarray(endpoints, dtype=np.float64))
+    picked = torch.empty(n, k, h, d, dtype=torch.float64)
     # Chunks of windows keep the (windows, draws, clusters) temporaries in cache: one pass over
     # 24 334 windows x 500 draws at once took 110 s, in chunks of 256 about 10 s.
     for lo in range(0, n, REDUCE_CHUNK):
-        traj = torch.from_numpy(np.ascontiguousarray(trajectories[lo:lo + REDUCE_CHUNK], dtype=np.float64))
+        part, part_end = trajectories[lo:lo + REDUCE_CHUNK], end[lo:lo + REDUCE_CHUNK]
         if reduction == "farthest":
-            picked = traj[torch.arange(len(traj))[:, None], _seed_indices(traj[:, :, -1], k)]
+            picked[lo:lo + REDUCE_CHUNK] = part[torch.arange(len(part))[:, None], _seed_indices(part_end, k)]
         else:
-            picked = _kmeans(traj, k)
-        out[lo:lo + REDUCE_CHUNK, 1:] = picked.numpy()
-    return out
+            picked[lo:lo + REDUCE_CHUNK] = _kmeans(part, part_end, k)
+    return np.concatenate([deterministic[:, None], to_frame(picked.numpy())], axis=1)
