@@ -5,20 +5,27 @@
 #
 #   snakemake --cores 2 --configfile config/round8_12_test.yaml
 #
-# Seed 0, the benchmark subset of config/config.yaml (4000 training windows, every test
-# window), THÖR-MAGNI included (never tuned on). extended is restated as the rounds judged it
+# Seed 0, subset record_2000: the benchmark subset's 4000 training windows, but 2000 test
+# windows per split drawn from the seed (every window of eth's 181 and hotel's 1053; a fifth of
+# the test windows in all), THÖR-MAGNI included (never tuned on). Every test window of ten
+# variants would take about two hours on 2 cores; the comparisons are paired, each candidate
+# against extended on the same windows. extended is restated as the rounds judged it
 # (config/config.yaml's at the commit that added config/tune8.yaml: no mirror, 200 rollouts),
-# and every candidate as its round ran it. The round-12 choice itself (ext_mirror_oversample_1000)
-# is config/config.yaml's extended today: its test rows are the default study's benchmark subset.
+# and every candidate as its round ran it, the round-12 choice too (ext_mirror_oversample_1000:
+# config/config.yaml's extended today, on these windows).
 subsets:
   seed_scale: null
+  benchmark: null
+  record_2000: {train: 4000, val: 500, test: 2000}
 
 subset_variants:
-  benchmark: [extended, ext_mirror, ext_cv_prior_05, ext_ensemble_goal, ext_oversample_1000, ext_oversample_2000,
+  benchmark: null
+  record_2000: [extended, ext_mirror, ext_cv_prior_05, ext_ensemble_goal, ext_oversample_1000, ext_oversample_2000,
               ext_min_cell_010, ext_min_cell_016, ext_min_cell_010_oversample_1000,
-              ext_mirror_oversample_1000_min_cell_010]
+              ext_mirror_oversample_1000, ext_mirror_oversample_1000_min_cell_010]
 subset_seeds:
-  benchmark: [0]
+  benchmark: null
+  record_2000: [0]
 seeds: [0]
 keep_models: null
 
@@ -68,13 +75,14 @@ ablations:
   ext_min_cell_016: {<<: *extended, min_cell_size: 0.16}
   # Round 11
   ext_min_cell_010_oversample_1000: {<<: *extended, min_cell_size: 0.1, oversample: 1000}
-  # Round 12 (its other step, mirror + oversample 1000, is config/config.yaml's extended)
+  # Round 12 (its first step, kept, is config/config.yaml's extended today)
+  ext_mirror_oversample_1000: {<<: *extended, mirror: true, oversample: 1000}
   ext_mirror_oversample_1000_min_cell_010: {<<: *extended, mirror: true, oversample: 1000, min_cell_size: 0.1}
 
 stats:
   references: [cv, extended]
 
 report:
-  benchmark_subset: benchmark
-  headline_subset: benchmark
+  benchmark_subset: record_2000
+  headline_subset: record_2000
   scene_figure_split: null
