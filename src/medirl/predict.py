@@ -196,8 +196,8 @@ def geometric_median(states: torch.Tensor, coords: torch.Tensor) -> np.ndarray:
 
     ``y <- sum_m x_m / |x_m - y| / sum_m 1 / |x_m - y|``, started from the mean; the
     distances are floored at 1e-9 so a median that lands on a draw stays finite. The sums run
-    over the states each step visits, weighted by how many rollouts are there: a few tens
-    of 1000, so the float64 iteration costs a twentieth of one over every rollout.
+    over the distinct states each step's rollouts visit, each weighted by how many rollouts
+    are there, not over every rollout: the same iteration in fewer terms, in float64.
     """
     n, m, h = states.shape
     flat = states.transpose(1, 2).reshape(n * h, m)
