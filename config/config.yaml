@@ -49,7 +49,7 @@ keep_models:
 seeds: [0, 1, 2]
 
 # Subset -> its own seeds (a subset not listed runs every seed above).  The ablation
-# grid (seed_scale) runs three seeds; the full-test-set benchmark one (36 min on 2 cores
+# grid (seed_scale) runs three seeds; the full-test-set benchmark one (the study: 25.5 min on 2 cores
 # with 1000 rollouts per forecast; README, "What the default study finds"): its comparisons
 # are paired over 33 654 ETH/UCY test windows.  config/benchmark.yaml runs the benchmark on all three.
 subset_seeds:
