@@ -7,6 +7,7 @@ import pytest
 
 import torch
 
+from medirl.lattice import Geometry
 from medirl.sampling import reduce_samples
 
 
@@ -60,12 +61,7 @@ def _lattice_draws(seed: int, n: int = 5, m: int = 300):
     cells = steps.cumsum(axis=2).astype(np.float64)
     angle, scale, shift = rng.uniform(0, 6.3, n), rng.uniform(0.2, 0.6, n), rng.normal(0, 5, (n, 2))
     rotation = np.stack([np.stack([np.cos(angle), -np.sin(angle)], -1), np.stack([np.sin(angle), np.cos(angle)], -1)], 1)
-
-    def to_world(xy):
-        flat = xy.reshape(n, -1, 2) * scale[:, None, None]
-        return (np.einsum("nij,nkj->nki", rotation, flat) + shift[:, None]).reshape(xy.shape)
-
-    return cells, to_world
+    return cells, Geometry(origin=shift, rotation=rotation, cell_size=scale).to_world
 
 
 @pytest.mark.parametrize("reduction", ["kmeans", "farthest", "none"])
