@@ -4,8 +4,9 @@
 #   snakemake --cores 2 --configfile config/benchmark.yaml
 # (README, "Benchmark": the wall time on 2 cores and the tables.)
 #
-# - subset `benchmark` (config.yaml's: 4000 training windows, chosen on validation by
-#   config/tune2.yaml): original and extended, the benchmark table.
+# - subset `benchmark`: original and extended, the benchmark table, on 4000 training windows
+#   (chosen on validation by config/tune2.yaml) and every test window (config.yaml's default
+#   study runs it at 2000 training and at most 2000 test windows per split, for time).
 # - subset `ablation`: the paper's ablation study at scale, EVERY ablation entry of
 #   config/config.yaml (the paper's five, original and extended) on 2000 training windows
 #   (the size of the first benchmark run; at 4000 it would take twice as long). The report
@@ -14,6 +15,7 @@
 #     snakemake --cores 2 --configfile config/benchmark.yaml config/benchmark_table_only.yaml
 subsets:
   seed_scale: null
+  benchmark: {train: 4000, val: 500, test: null}
   ablation: {train: 2000, val: 500, test: null}
 subset_seeds:
   benchmark: [0, 1, 2]   # config.yaml runs the benchmark on seed 0 only

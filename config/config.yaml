@@ -23,13 +23,14 @@ splits:
 # Named data subsets, drawn reproducibly from the run seed (null count = every window).
 subsets:
   seed_scale: {train: 100, val: 40, test: 40}    # the replication's 100 training / 40 test windows
-  # The larger subset: 4000 training windows (chosen on validation windows against 1000:
-  # config/tune2.yaml, README "How extended's settings were chosen", round 2; the
-  # paper-width net overfits 500 after two epochs) and EVERY test window, as the published
-  # ETH/UCY numbers are scored (181, 1053, 24334, 2253, 5833 windows); only the benchmark
-  # table's variants run on it (subset_variants), so the 24k univ windows are forecast
-  # twice per seed.
-  benchmark: {train: 4000, val: 500, test: null}
+  # The benchmark table's subset, scaled to the default study's 15-minute budget: 2000
+  # training windows and at most 2000 test windows per split (every one of eth's 181 and
+  # hotel's 1053; 2000 of univ's 24334, zara1's 2253 and zara2's 5833), drawn from the seed.
+  # config/benchmark.yaml replaces it with the benchmark as published: 4000 training windows
+  # (chosen on validation windows against 1000: config/tune2.yaml, README "How extended's
+  # settings were chosen", round 2) and EVERY test window. Only the benchmark table's
+  # variants run on it (subset_variants).
+  benchmark: {train: 2000, val: 500, test: 2000}
 
 # Subset -> the variants run on it (a subset not listed runs every variant; the
 # baselines run in every cell).  The ablation grid is the seed_scale subset.
@@ -49,9 +50,8 @@ keep_models:
 seeds: [0, 1, 2]
 
 # Subset -> its own seeds (a subset not listed runs every seed above).  The ablation
-# grid (seed_scale) runs three seeds; the full-test-set benchmark one (the study: 25.5 min on 2 cores
-# with 1000 rollouts per forecast; README, "What the default study finds"): its comparisons
-# are paired over 33 654 ETH/UCY test windows.  config/benchmark.yaml runs the benchmark on all three.
+# grid (seed_scale) runs three seeds; the benchmark subset one (README, "What the default
+# study finds"); config/benchmark.yaml runs the full benchmark on all three.
 subset_seeds:
   benchmark: [0]
 

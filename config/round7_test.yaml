@@ -5,11 +5,12 @@
 #
 #   snakemake --cores 2 --configfile config/round7_test.yaml
 #
-# Seed 0, the benchmark subset of config/config.yaml (4000 training windows, every test
-# window) and its 8000-window twin, THÖR-MAGNI included (never tuned on); extended restated
+# Seed 0, the benchmark subset as config/config.yaml had it then (4000 training windows, every
+# test window; frozen here) and its 8000-window twin, THÖR-MAGNI included (never tuned on); extended restated
 # as config/config.yaml had it then, so its rows equal that commit's default study's.
 subsets:
   seed_scale: null
+  benchmark: {train: 4000, val: 500, test: null}   # frozen: config/config.yaml's default study samples it since
   benchmark_8000: {train: 8000, val: 500, test: null}
 
 subset_variants:

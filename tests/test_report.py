@@ -526,3 +526,20 @@ def test_a_subset_scored_on_validation_is_labelled_and_kept_apart_from_published
     assert ("seed_scale: 100 training, 30 validation, 40 test windows per split, scored on test windows "
             "(the replication's size: 100 training and 40 test windows)") in test_html
     assert "full: all training, all validation, all test windows per split" in test_html
+
+
+def test_a_benchmark_subset_with_capped_test_windows_is_labelled_a_sample_and_skips_the_protocol_check(tmp_path):
+    """The default study scores a sample of each split's test windows: the page says so, keeps the
+    published rows (marked as means over every window) and leaves out the check that needs every window."""
+    def render(root: Path, test: int | None) -> str:
+        subsets = {"seed_scale": {"train": 100, "val": 30, "test": 40}, "full": {"train": 50, "val": 10, "test": test}}
+        kwargs = make_study(root, subsets=subsets)
+        return htmllib.unescape(report.render_report(**kwargs, report_cfg=report.ReportConfig(benchmark_subset="full"))
+                                .html.read_text(encoding="utf-8"))
+
+    sampled, every = render(tmp_path / "capped", 25), render(tmp_path / "all", None)
+    assert 'id="bench-sampled"' in sampled and "scores at most\n25 test windows per split" in sampled
+    assert "subset <b>full</b> (at most 25 test windows per split)" in sampled
+    assert "reported by others: Social-LSTM" in sampled and "Protocol check" not in sampled
+    assert 'id="bench-sampled"' not in every and "subset <b>full</b> (every test window)" in every
+    assert "Protocol check" in every

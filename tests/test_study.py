@@ -205,12 +205,16 @@ def test_a_64_character_name_and_the_shipped_configs_pass_the_startup_checks():
 def test_a_tuning_round_reruns_the_settings_it_judged(overlay):
     """An overlay's ablation entry merges into config/config.yaml's entry of the same name, so a
     setting config.yaml's `extended` gains after a round would leak into that round's reference
-    variant: each round spells out every setting of each entry it defines, and its own sampler."""
+    variant: each round spells out every setting of each entry it defines, and its own sampler.
+    Likewise the window counts of every subset it runs: config/config.yaml's `benchmark` subset
+    shrank for the default study's time budget after round 7 had scored on it."""
     own = yaml.safe_load((REPO / overlay).read_text())
     merged = load_config(overlay)
     for name, entry in own["ablations"].items():
         if entry is not None:
             assert merged["ablations"][name] == entry, f"{overlay}: ablations.{name} inherits settings"
+    for name, sizes in merged["subsets"].items():
+        assert sizes is None or own["subsets"].get(name) == sizes, f"{overlay}: subsets.{name} inherited"
     assert "oversample" in own.get("base", {}), f"{overlay}: base.oversample not frozen"
 
 
@@ -267,11 +271,14 @@ def test_subset_seeds_give_a_subset_its_own_seeds():
     assert {(r.subset, r.seed) for r in Study.from_config(config).kept_runs()} == {("tiny_all", 3)}
 
 
-def test_default_study_scores_the_benchmark_subset_on_every_test_window():
-    config = load_config()
+def test_the_default_study_samples_the_benchmark_and_config_benchmark_scores_every_test_window():
+    config, full = load_config(), load_config("config/benchmark.yaml")
     study = Study.from_config(config)
-    assert config["subsets"]["benchmark"]["test"] is None and config["subsets"]["benchmark"]["train"] >= 2000
-    assert config["report"]["benchmark_subset"] == "benchmark"
+    # The default study's benchmark subset is a sample, for its time budget; config/benchmark.yaml's is
+    # the benchmark as published (every test window) at the training size chosen on validation (round 2).
+    assert config["subsets"]["benchmark"]["test"] is not None
+    assert full["subsets"]["benchmark"] == {"train": 4000, "val": 500, "test": None}
+    assert config["report"]["benchmark_subset"] == full["report"]["benchmark_subset"] == "benchmark"
     # Only the benchmark table's variants run there; the ablation grid is on seed_scale.
     assert set(study.subset_variants["benchmark"]) < set(study.variants)
     assert study.subset_variants["seed_scale"] == tuple(study.variants)

@@ -259,6 +259,12 @@ def _subset_notes(subsets: Sequence[str], configs: Mapping[str, SubsetConfig]) -
     return notes
 
 
+def _test_cap(sizes: SubsetConfig | None) -> int | None:
+    """The most test windows per split a test-scored subset draws (None: every test window, or
+    not scored on test): the benchmark is defined on every window, so a capped draw is a sample of it."""
+    return sizes.test if sizes is not None and sizes.score_on == "test" else None
+
+
 def page_context(*, summary: pd.DataFrame, scope: ReportScope, study: Study, tables: Mapping[str, pd.DataFrame],
                  table_files: Mapping[str, Path], uris: Mapping[str, str], config: Mapping, cfg: ReportConfig,
                  provenance: Mapping, scene: Mapping | None = None) -> dict:
@@ -272,6 +278,7 @@ def page_context(*, summary: pd.DataFrame, scope: ReportScope, study: Study, tab
         "headline_on_val": scored_on[scope.headline] == "val",
         "subset_notes": _subset_notes(scope.subsets, study.subset_configs),
         "bench_on_val": scored_on.get(cfg.benchmark_subset) == "val",
+        "bench_test_cap": _test_cap(study.subset_configs.get(cfg.benchmark_subset)),
         "panels": [f"{d}/{s}" for d, s in scope.panels],
         "reference": scope.reference, "reference_label": label(scope.reference), "anchor": ANCHOR,
         "baselines": [{"name": b, "label": label(b)} for b in scope.baselines],
