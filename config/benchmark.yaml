@@ -6,7 +6,8 @@
 #
 # - subset `benchmark`: original and extended, the benchmark table, on 4000 training windows
 #   (chosen on validation by config/tune2.yaml) and every test window (config.yaml's default
-#   study runs it at 2000 training and at most 2000 test windows per split, for time).
+#   study runs extended alone there, at 2000 training and at most 2000 test windows per split,
+#   for time).
 # - subset `ablation`: the paper's ablation study at scale, EVERY ablation entry of
 #   config/config.yaml (the paper's five, original and extended) on 2000 training windows
 #   (the size of the first benchmark run; at 4000 it would take twice as long). The report
@@ -17,6 +18,8 @@ subsets:
   seed_scale: null
   benchmark: {train: 4000, val: 500, test: null}
   ablation: {train: 2000, val: 500, test: null}
+subset_variants:
+  benchmark: [original, extended]   # config.yaml's default study runs extended alone there
 subset_seeds:
   benchmark: [0, 1, 2]   # config.yaml runs the benchmark on seed 0 only
 report:

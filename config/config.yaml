@@ -25,17 +25,19 @@ subsets:
   seed_scale: {train: 100, val: 40, test: 40}    # the replication's 100 training / 40 test windows
   # The benchmark table's subset, scaled to the default study's 15-minute budget: 2000
   # training windows and at most 2000 test windows per split (every one of eth's 181 and
-  # hotel's 1053; 2000 of univ's 24334, zara1's 2253 and zara2's 5833), drawn from the seed.
-  # config/benchmark.yaml replaces it with the benchmark as published: 4000 training windows
-  # (chosen on validation windows against 1000: config/tune2.yaml, README "How extended's
-  # settings were chosen", round 2) and EVERY test window. Only the benchmark table's
-  # variants run on it (subset_variants).
+  # hotel's 1053; 2000 of univ's 24334, zara1's 2253 and zara2's 5833), drawn from the seed,
+  # for extended and the baselines (subset_variants). config/benchmark.yaml replaces it
+  # with the benchmark as published: 4000 training windows (chosen on validation windows
+  # against 1000: config/tune2.yaml, README "How extended's settings were chosen", round 2)
+  # and EVERY test window, with original beside extended.
   benchmark: {train: 2000, val: 500, test: 2000}
 
 # Subset -> the variants run on it (a subset not listed runs every variant; the
-# baselines run in every cell).  The ablation grid is the seed_scale subset.
+# baselines run in every cell).  The ablation grid is the seed_scale subset, original
+# included; the default study's benchmark sample runs the extension beside the baselines
+# (config/benchmark.yaml runs original there too).
 subset_variants:
-  benchmark: [original, extended]
+  benchmark: [extended]
 
 # Which model runs keep their checkpoint (model.pt, 46 MB at paper width), as a
 # product of lists: a run is kept when its variant, seed and subset are each

@@ -5,18 +5,19 @@
 #
 #   snakemake --cores 2 --configfile config/round8_12_test.yaml
 #
-# Seed 0, subset record_2000: the benchmark subset's 4000 training windows, but 2000 test
+# Seed 0, subset record_2000: config/benchmark.yaml's 4000 training windows, but 2000 test
 # windows per split drawn from the seed (every window of eth's 181 and hotel's 1053; a fifth of
 # the test windows in all), THÖR-MAGNI included (never tuned on): the comparisons are paired,
 # each candidate against extended on the same windows (every test window of seven variants
-# would take about two hours on 2 cores; this run took 56 min).
-# The candidates that train a model of their own: round 8's cv_prior and ensemble + goal,
-# round 10's two cell floors, round 12's two steps. Not here: round 8's mirror alone and round
-# 9's and 11's oversample candidates, which differ from a model here only in the sampler
-# (200, 1000 or 2000 draws), at another ~26 min. extended is restated as the rounds judged it
+# would take about two hours on 2 cores; its first seven variants took 56 min).
+# Every candidate of rounds 8 to 12 as its round ran it: round 8's mirror, cv_prior and ensemble +
+# goal, round 9's 1000 and 2000 rollouts, round 10's two cell floors, round 11's floor with 1000
+# rollouts, round 12's two steps. extended is restated as the rounds judged it
 # (config/config.yaml's at the commit that added config/tune8.yaml: no mirror, 200 rollouts),
-# and every candidate as its round ran it, the round-12 choice too (ext_mirror_oversample_1000:
-# config/config.yaml's extended today, on these windows).
+# and the round-12 choice too (ext_mirror_oversample_1000: config/config.yaml's extended today,
+# on these windows). The sampler-only candidates (rounds 9 and 11) were added after the first
+# run (README, "Rounds 8 to 12's candidates on test"): they train their nets again (the same
+# network as extended's and ext_min_cell_010's: tests/test_train.py).
 subsets:
   seed_scale: null
   benchmark: null
@@ -24,7 +25,8 @@ subsets:
 
 subset_variants:
   benchmark: null
-  record_2000: [extended, ext_cv_prior_05, ext_ensemble_goal, ext_min_cell_010, ext_min_cell_016,
+  record_2000: [extended, ext_mirror, ext_cv_prior_05, ext_ensemble_goal, ext_oversample_1000, ext_oversample_2000,
+                ext_min_cell_010, ext_min_cell_016, ext_min_cell_010_oversample_1000,
                 ext_mirror_oversample_1000, ext_mirror_oversample_1000_min_cell_010]
 subset_seeds:
   benchmark: null
@@ -67,11 +69,17 @@ ablations:
   mse_loss: null
   original: null
   # Round 8
+  ext_mirror: {<<: *extended, mirror: true}
   ext_cv_prior_05: {<<: *extended, cv_prior: 0.5}
   ext_ensemble_goal: {<<: *extended, ensemble_size: 3, goal_reward: true}
+  # Round 9
+  ext_oversample_1000: {<<: *extended, oversample: 1000}
+  ext_oversample_2000: {<<: *extended, oversample: 2000}
   # Round 10
   ext_min_cell_010: {<<: *extended, min_cell_size: 0.1}
   ext_min_cell_016: {<<: *extended, min_cell_size: 0.16}
+  # Round 11
+  ext_min_cell_010_oversample_1000: {<<: *extended, min_cell_size: 0.1, oversample: 1000}
   # Round 12 (its first step, kept, is config/config.yaml's extended today)
   ext_mirror_oversample_1000: {<<: *extended, mirror: true, oversample: 1000}
   ext_mirror_oversample_1000_min_cell_010: {<<: *extended, mirror: true, oversample: 1000, min_cell_size: 0.1}

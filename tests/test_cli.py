@@ -159,6 +159,49 @@ def test_forecast_works_from_what_training_alone_wrote(tmp_path, capsys):
     assert out.read_bytes() == (tmp_path / "expected.csv").read_bytes()
 
 
+def test_forecast_set_changes_only_forecast_settings_and_names_a_bad_one(tmp_path, capsys):
+    import dataclasses
+
+    import torch
+
+    from factories import random_walkers, run_key
+    from medirl.cli import with_forecast_settings
+    from medirl.data.windows import SplitData
+    from medirl.layout import MODEL_PT
+    from medirl.scoring import score_run
+    from medirl.train import save_run, train_variant
+    from medirl.variant import resolve_variant
+
+    v = resolve_variant({"state_dims": ["x", "y"], "hidden_sizes": [16], "cells_forward": 10, "cells_back": 1,
+                         "cells_side": 3, "epochs": 1, "n_samples": 5, "oversample": 10, "kde_samples": 10,
+                         "timing": "median"}, {}, "t")
+    w = random_walkers(24, seed=0)
+    result = train_variant(w, w.take(range(8)), v, run_key(seed=1), torch.device("cpu"), progress=lambda m: None)
+    save_run(result, tmp_path / "run", keep_weights=True)
+    test = random_walkers(6, seed=1)
+    SplitData(train=w, val=w, test=test).save(tmp_path / "windows.npz")
+    command = ["forecast", "--model", str(tmp_path / "run" / MODEL_PT), "--windows", str(tmp_path / "windows.npz")]
+    out = tmp_path / "errors.csv"
+    assert main([*command, "--out", str(out), "--set", "cv_blend=0.5", "--set", "oversample=20"]) == 0
+    printed = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert printed["set"] == ["cv_blend=0.5", "oversample=20"]
+    # The same network scored as a variant with those two forecast settings, and nothing else changed.
+    changed = dataclasses.replace(result.model.variant, predict=dataclasses.replace(
+        result.model.variant.predict, cv_blend=0.5, oversample=20))
+    expected = dataclasses.replace(result.model, record=dataclasses.replace(result.model.record, variant=changed))
+    score_run(expected, test, torch.device("cpu")).write_errors(tmp_path / "expected.csv")
+    assert out.read_bytes() == (tmp_path / "expected.csv").read_bytes()
+    plain = tmp_path / "plain.csv"
+    assert main([*command, "--out", str(plain)]) == 0
+    assert plain.read_bytes() != out.read_bytes()
+    assert with_forecast_settings(result.model, []) is result.model
+    for bad, message in (("mirror=true", "--set mirror: not a forecast setting (the network was trained with it)"),
+                         ("cv_blend=2", "--set.cv_blend: "), ("cv_blend", "--set 'cv_blend': expected KEY=VALUE")):
+        assert main([*command, "--set", bad]) == 2
+        err = capsys.readouterr().err
+        assert message in err and "Traceback" not in err, err
+
+
 @needs_data
 def test_a_sampled_baseline_reports_its_best_of_k(tmp_path, capsys):
     rc = main(args(tmp_path, "--dataset", "thor_magni", "--split", "scenario5", "--method", "cv_sampled",

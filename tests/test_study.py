@@ -249,9 +249,11 @@ def test_keep_models_is_a_product_of_lists_and_null_keeps_none():
     config = copy.deepcopy(load_config())
     study = Study.from_config(config)
     keep = config["keep_models"]
+    # Of the product, the runs the study has (original does not run on the default study's benchmark sample).
     assert {(r.method, r.seed, r.subset) for r in study.kept_runs()} == {
-        (v, s, sub) for v in keep["variants"] for s in keep["seeds"] for sub in keep["subsets"]}
-    assert (REFERENCE, 0, "benchmark") in {(r.method, r.seed, r.subset) for r in study.kept_runs()}
+        (v, s, sub) for v in keep["variants"] for s in keep["seeds"] for sub in keep["subsets"]
+        if v in study.subset_variants[sub]}
+    assert ("extended", 0, "benchmark") in {(r.method, r.seed, r.subset) for r in study.kept_runs()}
     config["keep_models"] = {"seeds": [1]}  # every variant and subset, seed 1
     kept = Study.from_config(config).kept_runs()
     assert kept == [r for r in study.model_runs() if r.seed == 1]
@@ -279,6 +281,7 @@ def test_the_default_study_samples_the_benchmark_and_config_benchmark_scores_eve
     assert config["subsets"]["benchmark"]["test"] is not None
     assert full["subsets"]["benchmark"] == {"train": 4000, "val": 500, "test": None}
     assert config["report"]["benchmark_subset"] == full["report"]["benchmark_subset"] == "benchmark"
+    assert Study.from_config(full).subset_variants["benchmark"] == ("original", "extended")
     # Only the benchmark table's variants run there; the ablation grid is on seed_scale.
     assert set(study.subset_variants["benchmark"]) < set(study.variants)
     assert study.subset_variants["seed_scale"] == tuple(study.variants)

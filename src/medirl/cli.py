@@ -22,7 +22,7 @@ file under ``data/``: the study's checksum file stays as it is, so no finished j
 
 ``forecast``: re-forecast a kept model (config ``keep_models``) on a windows file::
 
-    python -m medirl forecast --model results/train/eth_ucy/univ/benchmark/original/seed0/model.pt \
+    python -m medirl forecast --model results/train/eth_ucy/univ/benchmark/extended/seed0/model.pt \
         --windows resources/draws/eth_ucy/univ/benchmark/seed0.npz --out errors.csv
 
 ``lattice-floor``: how far the ground truth is from the lattice (the limit of any reward)::
@@ -34,6 +34,12 @@ path, :func:`medirl.lattice.lattice_floor`) and ``projection_ade``/``projection_
 (the greedy projection training learns, :func:`medirl.lattice.projection_errors`);
 ``--out`` writes them per window.
 
+``--set KEY=VALUE`` (repeatable) forecasts with other forecast-only settings of the
+variant (:class:`medirl.settings.PredictConfig`: ``cv_blend``, ``timing``, ``oversample`` ...),
+so a candidate that differs from a kept model only there needs no training of its own::
+
+    python -m medirl forecast --model .../extended/seed0/model.pt --windows .../seed0.npz --set cv_blend=0.25
+
 ``--windows`` is a cell's draw (the run's own test windows: the study's per-window
 errors again) or a split's cache ``resources/windows/{dataset}/{split}.npz``;
 ``--metadata`` defaults to the ``model.json`` beside the model, ``--seed`` (the
@@ -43,6 +49,7 @@ sampled forecasts' generator) to the model's seed.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import sys
@@ -59,12 +66,13 @@ from .lattice import build_lattice, lattice_floor, projection_errors, window_geo
 from .layout import MODEL_JSON, MODEL_PT, WINDOWS_ROOT
 from .metrics import SAMPLED_COLUMNS, forecast_errors, summarise
 from .record import read_record
+from .configuration import parse_config
 from .runtime import RuntimeConfig
 from .scene import load_scene_maps
 from .scoring import baseline_forecast, score_run
-from .settings import BEST_OF_K
+from .settings import BEST_OF_K, PredictConfig
 from .study import ANCHOR, BASELINES
-from .train import load_checkpoint
+from .train import TrainedModel, load_checkpoint
 from .variant import resolve_variant
 
 DEFAULT_CONFIGS = ("config/config.yaml", "config/datasets.yaml")
@@ -156,15 +164,42 @@ def cmd_forecast(args: argparse.Namespace) -> int:
     windows = getattr(SplitData.load(args.windows), args.part)
     seed = args.seed if args.seed is not None else read_record(record_path).run.seed
     device = RuntimeConfig(device=args.device).setup(threads=args.threads, seed=seed, where="--device")
-    model = load_checkpoint(args.model, record_path, device)
+    model = with_forecast_settings(load_checkpoint(args.model, record_path, device), args.set or [])
     scene_maps = _scene_maps(args, model.record.run.dataset) if "scene" in model.variant.features.channels else None
     score = score_run(model, windows, device, scene_maps=scene_maps, seed=seed)
     if args.out:
         score.write_errors(args.out)
     summary = summarise(score.errors)
     print(json.dumps({"model": args.model, "windows": args.windows, "part": args.part, "seed": seed,
+                      "set": args.set or [],
                       **{k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in summary.items()}}))
     return 0
+
+
+def with_forecast_settings(model: TrainedModel, assignments: Sequence[str]) -> TrainedModel:
+    """``model`` forecasting with ``KEY=VALUE`` assignments (``--set``) to its forecast settings.
+
+    Only :class:`~medirl.settings.PredictConfig` fields may change: they act after training
+    (the network is the same whatever they are, ``tests/test_train.py``), so a candidate that
+    differs from a kept model only in them is scored without training it again. A setting the
+    network was trained with (lattice, features, model, train) is refused, naming it. Values are
+    read as YAML scalars (``0.25``, ``median``, ``null``) and checked as the config's would be.
+    """
+    settings = {f.name for f in dataclasses.fields(PredictConfig)}
+    changes: dict = {}
+    for assignment in assignments:
+        key, sep, text = assignment.partition("=")
+        if not sep or not key:
+            raise ValueError(f"--set {assignment!r}: expected KEY=VALUE")
+        if key not in settings:
+            raise ValueError(f"--set {key}: not a forecast setting (the network was trained with it); "
+                             f"forecast settings: {sorted(settings)}")
+        changes[key] = yaml.safe_load(text)
+    if not changes:
+        return model
+    predict = parse_config(PredictConfig, {**model.variant.to_dict()["predict"], **changes}, "--set")
+    variant = dataclasses.replace(model.variant, predict=predict)
+    return dataclasses.replace(model, record=dataclasses.replace(model.record, variant=variant))
 
 
 def _scene_maps(args: argparse.Namespace, dataset: str):
@@ -240,6 +275,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--threads", type=int, default=1,
                    help="torch threads (default 1, as the workflow's jobs: the same numbers as the study)")
     p.add_argument("--out", default=None, help="write the per-window errors CSV here")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="change a forecast setting of the model's variant (cv_blend, timing, oversample, reduction, "
+                        "temperature, sample_temperature, n_samples, kde_samples); repeatable")
     p.add_argument("--config", default=None,
                    help=f"YAML with a 'datasets:' mapping, for a model with scene channels (default: first of "
                         f"{', '.join(DEFAULT_CONFIGS)})")
