@@ -10,14 +10,15 @@
 # the test windows in all), THÖR-MAGNI included (never tuned on): the comparisons are paired,
 # each candidate against extended on the same windows (every test window of seven variants
 # would take about two hours on 2 cores; its first seven variants took 56 min).
-# Every candidate of rounds 8 to 12 as its round ran it: round 8's mirror, cv_prior and ensemble +
-# goal, round 9's 1000 and 2000 rollouts, round 10's two cell floors, round 11's floor with 1000
-# rollouts, round 12's two steps. extended is restated as the rounds judged it
-# (config/config.yaml's at the commit that added config/tune8.yaml: no mirror, 200 rollouts),
-# and the round-12 choice too (ext_mirror_oversample_1000: config/config.yaml's extended today,
-# on these windows). The sampler-only candidates (rounds 9 and 11) were added after the first
-# run (README, "Rounds 8 to 12's candidates on test"): they train their nets again (the same
-# network as extended's and ext_min_cell_010's: tests/test_train.py).
+# The candidates that train a net of their own, as their round ran them: round 8's mirror,
+# cv_prior and ensemble + goal, round 10's two cell floors, round 11's floor with 1000
+# rollouts, round 12's two steps (ext_mirror and ext_min_cell_010_oversample_1000 were added
+# after the first run: README, "Rounds 8 to 12's candidates on test"). Round 9's 1000 and 2000
+# rollouts differ from extended only in the sampler: they are scored from the same network,
+# kept by config/round3_6_test.yaml, with `python -m medirl forecast --set oversample=...`.
+# extended is restated as the rounds judged it (config/config.yaml's at the commit that added
+# config/tune8.yaml: no mirror, 200 rollouts), and the round-12 choice too
+# (ext_mirror_oversample_1000: config/config.yaml's extended today, on these windows).
 subsets:
   seed_scale: null
   benchmark: null
@@ -25,9 +26,8 @@ subsets:
 
 subset_variants:
   benchmark: null
-  record_2000: [extended, ext_mirror, ext_cv_prior_05, ext_ensemble_goal, ext_oversample_1000, ext_oversample_2000,
-                ext_min_cell_010, ext_min_cell_016, ext_min_cell_010_oversample_1000,
-                ext_mirror_oversample_1000, ext_mirror_oversample_1000_min_cell_010]
+  record_2000: [extended, ext_mirror, ext_cv_prior_05, ext_ensemble_goal, ext_min_cell_010, ext_min_cell_016,
+                ext_min_cell_010_oversample_1000, ext_mirror_oversample_1000, ext_mirror_oversample_1000_min_cell_010]
 subset_seeds:
   benchmark: null
   record_2000: [0]
@@ -72,9 +72,6 @@ ablations:
   ext_mirror: {<<: *extended, mirror: true}
   ext_cv_prior_05: {<<: *extended, cv_prior: 0.5}
   ext_ensemble_goal: {<<: *extended, ensemble_size: 3, goal_reward: true}
-  # Round 9
-  ext_oversample_1000: {<<: *extended, oversample: 1000}
-  ext_oversample_2000: {<<: *extended, oversample: 2000}
   # Round 10
   ext_min_cell_010: {<<: *extended, min_cell_size: 0.1}
   ext_min_cell_016: {<<: *extended, min_cell_size: 0.16}
