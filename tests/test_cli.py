@@ -132,24 +132,35 @@ def test_forecast_names_an_invalid_model_record_or_a_truncated_windows_file(tmp_
     assert f"{windows}: cannot read the windows" in err and "delete it" in err
 
 
-def test_forecast_works_from_what_training_alone_wrote(tmp_path, capsys):
-    # No model job: a record without scoring fields, and no key the job script could have added.
+def _kept_tiny_run(tmp_path, seed: int, **settings):
+    """Train a tiny variant (``settings`` over it) as a kept run in ``tmp_path/run``, with a windows
+    file ``tmp_path/windows.npz`` whose test part is returned beside the training result."""
     import torch
 
     from factories import random_walkers, run_key
     from medirl.data.windows import SplitData
-    from medirl.layout import MODEL_PT
-    from medirl.scoring import score_run
     from medirl.train import save_run, train_variant
     from medirl.variant import resolve_variant
 
     v = resolve_variant({"state_dims": ["x", "y"], "hidden_sizes": [16], "cells_forward": 10, "cells_back": 1,
-                         "cells_side": 3, "epochs": 1, "n_samples": 5, "oversample": 10, "kde_samples": 10}, {}, "t")
+                         "cells_side": 3, "epochs": 1, "n_samples": 5, "oversample": 10, "kde_samples": 10,
+                         **settings}, {}, "t")
     w = random_walkers(24, seed=0)
-    result = train_variant(w, w.take(range(8)), v, run_key(seed=2), torch.device("cpu"), progress=lambda m: None)
+    result = train_variant(w, w.take(range(8)), v, run_key(seed=seed), torch.device("cpu"), progress=lambda m: None)
     save_run(result, tmp_path / "run", keep_weights=True)
     test = random_walkers(6, seed=1)
     SplitData(train=w, val=w, test=test).save(tmp_path / "windows.npz")
+    return result, test
+
+
+def test_forecast_works_from_what_training_alone_wrote(tmp_path, capsys):
+    # No model job: a record without scoring fields, and no key the job script could have added.
+    import torch
+
+    from medirl.layout import MODEL_PT
+    from medirl.scoring import score_run
+
+    result, test = _kept_tiny_run(tmp_path, seed=2)
     out = tmp_path / "errors.csv"
     assert main(["forecast", "--model", str(tmp_path / "run" / MODEL_PT), "--windows", str(tmp_path / "windows.npz"),
                  "--out", str(out)]) == 0
@@ -164,22 +175,11 @@ def test_forecast_set_changes_only_forecast_settings_and_names_a_bad_one(tmp_pat
 
     import torch
 
-    from factories import random_walkers, run_key
     from medirl.cli import with_forecast_settings
-    from medirl.data.windows import SplitData
     from medirl.layout import MODEL_PT
     from medirl.scoring import score_run
-    from medirl.train import save_run, train_variant
-    from medirl.variant import resolve_variant
 
-    v = resolve_variant({"state_dims": ["x", "y"], "hidden_sizes": [16], "cells_forward": 10, "cells_back": 1,
-                         "cells_side": 3, "epochs": 1, "n_samples": 5, "oversample": 10, "kde_samples": 10,
-                         "timing": "median"}, {}, "t")
-    w = random_walkers(24, seed=0)
-    result = train_variant(w, w.take(range(8)), v, run_key(seed=1), torch.device("cpu"), progress=lambda m: None)
-    save_run(result, tmp_path / "run", keep_weights=True)
-    test = random_walkers(6, seed=1)
-    SplitData(train=w, val=w, test=test).save(tmp_path / "windows.npz")
+    result, test = _kept_tiny_run(tmp_path, seed=1, timing="median")
     command = ["forecast", "--model", str(tmp_path / "run" / MODEL_PT), "--windows", str(tmp_path / "windows.npz")]
     out = tmp_path / "errors.csv"
     assert main([*command, "--out", str(out), "--set", "cv_blend=0.5", "--set", "oversample=20"]) == 0

@@ -1,5 +1,6 @@
 """MaxEnt / mse training, determinism, early stopping and checkpoints (medirl.train)."""
 
+import dataclasses
 import json
 
 import numpy as np
@@ -56,7 +57,7 @@ def test_forecast_settings_do_not_change_training(data):
     v = resolve_variant({**SMALL, "timing": "median", "oversample": 40, "reduction": "kmeans"}, {}, "test")
     forecast_only = {"timing": "expected_arc", "oversample": 80, "reduction": "farthest", "temperature": 0.7,
                      "sample_temperature": 1.5, "cv_blend": 0.5, "n_samples": 10, "kde_samples": 50}
-    assert set(forecast_only) == {f.name for f in __import__("dataclasses").fields(v.predict)}
+    assert set(forecast_only) == {f.name for f in dataclasses.fields(v.predict)}
     w = resolve_variant({**SMALL, "timing": "median", "oversample": 40, "reduction": "kmeans"}, forecast_only, "test")
     a = train_variant(*data, v, run_key(5), device=CPU, progress=quiet)
     b = train_variant(*data, w, run_key(5), device=CPU, progress=quiet)

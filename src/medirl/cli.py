@@ -276,8 +276,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="torch threads (default 1, as the workflow's jobs: the same numbers as the study)")
     p.add_argument("--out", default=None, help="write the per-window errors CSV here")
     p.add_argument("--set", action="append", metavar="KEY=VALUE",
-                   help="change a forecast setting of the model's variant (cv_blend, timing, oversample, reduction, "
-                        "temperature, sample_temperature, n_samples, kde_samples); repeatable")
+                   help="change a forecast setting of the model's variant ("
+                        f"{', '.join(f.name for f in dataclasses.fields(PredictConfig))}); repeatable")
     p.add_argument("--config", default=None,
                    help=f"YAML with a 'datasets:' mapping, for a model with scene channels (default: first of "
                         f"{', '.join(DEFAULT_CONFIGS)})")
