@@ -141,3 +141,39 @@ def test_cv_sampled_is_fitted_on_the_training_windows_only_and_seeded():
     assert not np.array_equal(samples, other.samples)
     # The first of the K is the deterministic forecast: constant velocity.
     np.testing.assert_allclose(samples[:, 0], constant_velocity(wild.obs))
+
+
+def test_a_deterministic_baseline_job_scores_without_importing_torch():
+    # The baseline job's imports (workflow/scripts/baseline.py) and its scoring of cv and
+    # linear, in a fresh interpreter: torch's import was most of such a job's time
+    # (medirl.scoring's docstring); a stochastic kind does import it (the KDE).
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    script = f"""
+import sys
+sys.path[:0] = [{str(root / 'workflow' / 'scripts')!r}, {str(root / 'tests')!r}]
+import _helpers
+from medirl.baselines import BaselineSpec
+from medirl.data.windows import SplitData
+from medirl.metrics import forecast_errors
+from medirl.scoring import baseline_forecast
+from medirl.study import BASELINES
+from factories import make_windows
+import numpy as np
+walkers = np.stack([np.arange(20.0), np.zeros(20)], axis=-1)
+windows = make_windows([walkers, 0.5 * walkers])
+sampler = dict(n_samples=3, draws=10, reduction="none", kde_samples=10)
+for name in ("cv", "linear"):
+    forecast, _ = baseline_forecast(BASELINES[name], windows, windows, sampler, seed=0)
+    forecast_errors(forecast, windows)
+print("deterministic", "torch" in sys.modules)
+baseline_forecast(BASELINES["cvm_s"], windows, windows, sampler, seed=0)
+print("stochastic", "torch" in sys.modules)
+"""
+    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    out = run.stdout
+    assert out.split("\n")[:2] == ["deterministic False", "stochastic True"]

@@ -33,7 +33,7 @@ import pandas as pd
 
 if TYPE_CHECKING:
     from medirl.data.windows import Windows
-    from medirl.predict import Forecast
+    from medirl.forecasts import Forecast
 
 NONLINEAR_THRESHOLD = 0.002
 """Social-GAN threshold on the summed quadratic-fit residuals (m²)."""

@@ -82,7 +82,6 @@ more than one chunk's ``(windows, H, S, A)`` policy.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -91,6 +90,7 @@ import torch
 from medirl.baselines import constant_velocity
 from medirl.features import compute_features
 from medirl.footprint import FORECAST_CHUNK
+from medirl.forecasts import Forecast
 from medirl.kde import kde_nll
 from medirl.lattice import ACTIONS, HORIZON, Lattice, expert_states, window_geometry
 from medirl.mdp import sample_paths, soft_value_iteration, state_distribution_per_step, temper
@@ -103,7 +103,7 @@ if TYPE_CHECKING:
     from medirl.data.windows import Windows
     from medirl.scene import SceneMaps
 
-__all__ = ["Forecast", "forecast", "retime"]
+__all__ = ["forecast", "retime"]
 
 CHUNK = FORECAST_CHUNK
 """Windows per forward pass (:data:`medirl.footprint.FORECAST_CHUNK`, which the memory estimate reads)."""
@@ -114,23 +114,6 @@ assert tuple(ACTIONS[STAY]) == (0, 0), "the stay action must be ACTIONS[0]"
 
 DEGENERATE = 1e-9
 """Segment length (cells) below which a path segment has no direction."""
-
-
-@dataclass(frozen=True)
-class Forecast:
-    """Forecasts for N windows, world metres (x, y)."""
-
-    mean: np.ndarray
-    """float64 (N, 12, 2) deterministic forecast (``PredictConfig.timing``)."""
-    samples: np.ndarray | None
-    """float64 (N, K, 12, 2) sampled forecasts (``PredictConfig.reduction`` of the draws); None for a
-    deterministic baseline (:mod:`medirl.scoring`)."""
-    raw_samples: np.ndarray | None
-    """float64 (N, K, 12, 2) the first K draws as drawn (no reduction); None like ``samples``."""
-    kde_nll: np.ndarray
-    """float64 (N,) KDE-NLL of the true future under ``kde_samples`` draws (:func:`medirl.kde.kde_nll`)."""
-    move_accuracy: np.ndarray
-    """float64 (N,) next-move accuracy along the demonstrated path."""
 
 
 def retime(curve: np.ndarray, arc: np.ndarray) -> np.ndarray:

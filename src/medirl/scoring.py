@@ -31,12 +31,10 @@ import pandas as pd
 from medirl.baselines import BaselineSpec
 from medirl.data.windows import Windows
 from medirl.fileio import atomic_write
-from medirl.kde import kde_nll
+from medirl.forecasts import Forecast
 from medirl.metrics import forecast_errors
-from medirl.predict import Forecast, forecast
-from medirl.sampling import reduce_samples
 
-if TYPE_CHECKING:  # annotations only: a baseline job scores without importing training
+if TYPE_CHECKING:  # annotations only: a deterministic baseline's job scores without importing torch
     import torch
 
     from medirl.scene import SceneMaps
@@ -72,6 +70,8 @@ def score_run(model: TrainedModel, windows: Windows, device: "torch.device", sce
     job scored it (so a kept model re-scores its own test windows to the same errors).
     ``scene_maps`` (:func:`medirl.scene.load_scene_maps`) feeds the ``scene`` channels.
     """
+    from medirl.predict import forecast  # torch: imported by the model's scoring only (module docstring)
+
     started = time.perf_counter()
     fc = forecast(model.net, model.variant, model.lattice, windows, model.record.run.seed if seed is None else seed,
                   device, scene_maps=scene_maps)
@@ -91,6 +91,10 @@ def baseline_forecast(entry: BaselineSpec, train: Windows, test: Windows, sample
     nan = np.full(len(test), np.nan)
     if kind.draws is None:
         return Forecast(mean=mean, samples=None, raw_samples=None, kde_nll=nan, move_accuracy=nan), None
+    # torch (the KDE, the clustering): imported by a stochastic kind only (module docstring)
+    from medirl.kde import kde_nll
+    from medirl.sampling import reduce_samples
+
     k, draws, n_kde = sampler["n_samples"], sampler["draws"], sampler["kde_samples"]
     samples, raw, nll, fitted = [], [], [], None
     for i, (rows, part) in enumerate(test.chunks(CHUNK)):

@@ -45,7 +45,7 @@ from medirl.data.windows import SplitData, Windows  # noqa: E402
 from medirl.features import compute_features  # noqa: E402
 from medirl.fileio import atomic_write  # noqa: E402
 from medirl.lattice import window_geometry  # noqa: E402
-from medirl.predict import Forecast  # noqa: E402
+from medirl.forecasts import Forecast  # noqa: E402
 from medirl.report.config import SCENE_FIGURES  # noqa: E402
 from medirl.baselines import BaselineSpec  # noqa: E402
 from medirl.report.published import label, sampled_baselines  # noqa: E402
