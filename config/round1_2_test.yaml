@@ -4,7 +4,7 @@
 # reach, for the validation and the test numbers of each thing tried.
 #
 #   snakemake --cores 2 --configfile config/round1_2_test.yaml
-#   then the forecast-only candidates from the kept nets (README, "Rounds 1 to 6's candidates on
+#   then the forecast-only candidates from the kept nets (README, "Rounds 1 and 2's candidates on
 #   test": one `python -m medirl forecast --set ...` per candidate and split)
 #
 # Seed 0, the 2000 test windows per split of config/round3_6_test.yaml and round8_12_test.yaml,

@@ -143,37 +143,37 @@ def test_cv_sampled_is_fitted_on_the_training_windows_only_and_seeded():
     np.testing.assert_allclose(samples[:, 0], constant_velocity(wild.obs))
 
 
-def test_a_deterministic_baseline_job_scores_without_importing_torch():
-    # The baseline job's imports (workflow/scripts/baseline.py) and its scoring of cv and
-    # linear, in a fresh interpreter: torch's import was most of such a job's time
-    # (medirl.scoring's docstring); a stochastic kind does import it (the KDE).
+def test_a_deterministic_baseline_job_scores_without_importing_torch(tmp_path):
+    # The rule's own job script (workflow/scripts/baseline.py) run for cv and linear in a fresh
+    # interpreter, as Snakemake would (a `snakemake` object in its globals): torch's import was
+    # most of such a job's time (medirl.scoring's docstring); a stochastic kind does import it.
     import subprocess
     import sys
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[1]
     script = f"""
-import sys
+import runpy, sys
+from types import SimpleNamespace
 sys.path[:0] = [{str(root / 'workflow' / 'scripts')!r}, {str(root / 'tests')!r}]
-import _helpers
-from medirl.baselines import BaselineSpec
-from medirl.data.windows import SplitData
-from medirl.metrics import forecast_errors
-from medirl.scoring import baseline_forecast
-from medirl.study import BASELINES
-from factories import make_windows
 import numpy as np
+from factories import make_windows
+from medirl.data.windows import SplitData
+from medirl.study import BASELINES
 walkers = np.stack([np.arange(20.0), np.zeros(20)], axis=-1)
 windows = make_windows([walkers, 0.5 * walkers])
+draw = {str(tmp_path / 'draw.npz')!r}
+SplitData(train=windows, val=windows, test=windows).save(draw)
 sampler = dict(n_samples=3, draws=10, reduction="none", kde_samples=10)
-for name in ("cv", "linear"):
-    forecast, _ = baseline_forecast(BASELINES[name], windows, windows, sampler, seed=0)
-    forecast_errors(forecast, windows)
-print("deterministic", "torch" in sys.modules)
-baseline_forecast(BASELINES["cvm_s"], windows, windows, sampler, seed=0)
-print("stochastic", "torch" in sys.modules)
+for name in ("cv", "linear", "cvm_s"):
+    job = {{"entry": BASELINES[name].to_dict(), "sampler": sampler if BASELINES[name].sampled else {{}}}}
+    snakemake = SimpleNamespace(input=SimpleNamespace(draw=draw), output=[f"{tmp_path}/{{name}}.csv"],
+                                params=SimpleNamespace(job=job), wildcards=SimpleNamespace(baseline=name, seed="0"),
+                                log=[f"{tmp_path}/{{name}}.log"], rule="baseline")
+    runpy.run_path({str(root / 'workflow' / 'scripts' / 'baseline.py')!r}, init_globals={{"snakemake": snakemake}})
+    print(name, "torch" in sys.modules)
 """
     run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
-    out = run.stdout
-    assert out.split("\n")[:2] == ["deterministic False", "stochastic True"]
+    assert run.stdout.split("\n")[:3] == ["cv False", "linear False", "cvm_s True"]
+    assert all((tmp_path / f"{name}.csv").stat().st_size > 0 for name in ("cv", "linear", "cvm_s"))

@@ -54,11 +54,12 @@ def test_forecast_settings_do_not_change_training(data):
     """Every PredictConfig field acts after training: a variant that differs only there trains the
     same network, which is what lets `python -m medirl forecast --set` score such a candidate from a
     kept model. Early stopping is on, so the validation loss (and the epoch it keeps) is compared too."""
-    v = resolve_variant({**SMALL, "timing": "median", "oversample": 40, "reduction": "kmeans"}, {}, "test")
+    base = {**SMALL, "timing": "median", "oversample": 40, "reduction": "kmeans"}
+    v = resolve_variant(base, {}, "test")
     forecast_only = {"timing": "expected_arc", "oversample": 80, "reduction": "farthest", "temperature": 0.7,
                      "sample_temperature": 1.5, "cv_blend": 0.5, "n_samples": 10, "kde_samples": 50}
     assert set(forecast_only) == {f.name for f in dataclasses.fields(v.predict)}
-    w = resolve_variant({**SMALL, "timing": "median", "oversample": 40, "reduction": "kmeans"}, forecast_only, "test")
+    w = resolve_variant(base, forecast_only, "test")
     a = train_variant(*data, v, run_key(5), device=CPU, progress=quiet)
     b = train_variant(*data, w, run_key(5), device=CPU, progress=quiet)
     assert a.history == b.history and a.model.record.state_dict_sha256 == b.model.record.state_dict_sha256

@@ -59,6 +59,7 @@ from typing import Sequence
 import pandas as pd
 import yaml
 
+from .configuration import parse_config
 from .data import DataFetchError, SplitData, fetch_dataset, load_datasets, load_split, resolve_mirror
 from .data.splits import load_part
 from .fileio import atomic_write
@@ -66,7 +67,6 @@ from .lattice import build_lattice, lattice_floor, projection_errors, window_geo
 from .layout import MODEL_JSON, MODEL_PT, WINDOWS_ROOT
 from .metrics import SAMPLED_COLUMNS, forecast_errors, summarise
 from .record import read_record
-from .configuration import parse_config
 from .runtime import RuntimeConfig
 from .scene import load_scene_maps
 from .scoring import baseline_forecast, score_run
