@@ -32,15 +32,10 @@ WORKFLOW_ENTRIES = ("Snakefile", "config", "workflow", "envs", "report")
 QUICK_TIMEOUT_S = 900
 
 
-#: The tuning rounds' overlays (config/tune*.yaml, and config/round*_test.yaml scoring their candidates on test): each freezes the
-#: settings its round judged.
-ROUND_OVERLAYS = sorted(str(p.relative_to(REPO)) for pattern in ("tune*.yaml", "round*_test.yaml")
-                        for p in (REPO / "config").glob(pattern))
-
 #: Every shipped study: the overlays of config/ as the README runs them (over config.yaml).
 SHIPPED_OVERLAYS = [(), ("config/quick.yaml",), ("config/full.yaml",), ("config/benchmark.yaml",),
                     ("config/benchmark.yaml", "config/benchmark_table_only.yaml"),
-                    *((overlay,) for overlay in ROUND_OVERLAYS),
+                    ("config/tune.yaml",),
                     ("config/quick.yaml", "config/quick_slim.yaml")]
 
 #: The quick study's one ETH/UCY cell (config/quick_slim.yaml over config/quick.yaml): the

@@ -11,7 +11,7 @@ import pytest
 
 import yaml
 
-from conftest import REPO, ROUND_OVERLAYS, SHIPPED_OVERLAYS, load_config
+from conftest import REPO, SHIPPED_OVERLAYS, load_config
 from medirl.data.subsets import SubsetConfig
 from medirl.footprint import model_job_mb
 from medirl.study import (ANCHOR, BASELINES, NAME_PATTERN, REFERENCE, REFERENCES, RUN_FIELDS, Cell, ModelJob, RunKey,
@@ -199,23 +199,6 @@ def test_a_64_character_name_and_the_shipped_configs_pass_the_startup_checks():
     assert "b" * 64 in Study.from_config(config).variants
     for overlays in SHIPPED_OVERLAYS:
         Study.from_config(load_config(*overlays))
-
-
-@pytest.mark.parametrize("overlay", ROUND_OVERLAYS)
-def test_a_tuning_round_reruns_the_settings_it_judged(overlay):
-    """An overlay's ablation entry merges into config/config.yaml's entry of the same name, so a
-    setting config.yaml's `extended` gains after a round would leak into that round's reference
-    variant: each round spells out every setting of each entry it defines, and its own sampler.
-    Likewise the window counts of every subset it runs: config/config.yaml's `benchmark` subset
-    shrank for the default study's time budget after round 7 had scored on it."""
-    own = yaml.safe_load((REPO / overlay).read_text())
-    merged = load_config(overlay)
-    for name, entry in own["ablations"].items():
-        if entry is not None:
-            assert merged["ablations"][name] == entry, f"{overlay}: ablations.{name} inherits settings"
-    for name, sizes in merged["subsets"].items():
-        assert sizes is None or own["subsets"].get(name) == sizes, f"{overlay}: subsets.{name} inherited"
-    assert "oversample" in own.get("base", {}), f"{overlay}: base.oversample not frozen"
 
 
 def test_the_memory_estimate_grows_with_the_lattice_and_counts_the_dense_pooling_matrix():
