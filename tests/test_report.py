@@ -20,7 +20,11 @@ from factories import run_record
 from medirl import report, stats, study
 from medirl.layout import LOSSES_CSV, MODEL_JSON
 from medirl.metrics import best_of_k
-from medirl.report.figures import BASELINE_GREY, palette
+from medirl.report import figures
+import matplotlib.pyplot as plt  # noqa: E402  (after medirl.report.figures chose the Agg backend)
+from medirl.report.figures import ANCHOR_GREY, BASELINE_GREY, palette
+from medirl.report.page import forecast_words
+from medirl.settings import PredictConfig
 from medirl.report.published import BEST_OF_20, EXTENSION_NOTE, KDE_NLL, RAW, clustered, sampled_baselines
 
 SAMPLED_BASELINES = sampled_baselines(study.BASELINES)  # the default study's, config/config.yaml's
@@ -543,3 +547,72 @@ def test_a_benchmark_subset_with_capped_test_windows_is_labelled_a_sample_and_sk
     assert "reported by others: Social-LSTM" in sampled and "Protocol check" not in sampled
     assert 'id="bench-sampled"' not in every and "subset <b>full</b> (every test window)" in every
     assert "Protocol check" in every
+    # The tiny study runs eth and hotel only: the other splits read "not run", not a failed check.
+    assert _row_with(every, '<td class="l">eth</td>', "<td>NO</td>")
+    for split in ("univ", "zara1", "zara2", "mean"):
+        assert _row_with(every, f'<td class="l">{split}</td>', "<td>not run</td>"), split
+
+
+@pytest.mark.parametrize("figsize", [(8.0, 4.6), (10.4, 8.8)])
+def test_a_long_figure_title_is_wrapped_inside_the_figure(figsize):
+    fig, ax = plt.subplots(figsize=figsize)
+    ax.plot([0, 1], [0, 1])
+    name = "Extended: this project's extension (not the paper's model), eth_ucy/zara1/benchmark/extended/seed0"
+    figures.figure_title(fig, f"Learned reward: {name} {name}")
+    fig.tight_layout()
+    fig.canvas.draw()
+    box, frame = fig._suptitle.get_window_extent(), fig.bbox
+    assert frame.x0 <= box.x0 and box.x1 <= frame.x1 and box.y1 <= frame.y1, (box, frame)
+    assert "\n" in fig._suptitle.get_text()
+    plt.close(fig)
+
+
+def test_a_saved_figure_holds_every_text_it_draws(tmp_path):
+    """A tick label wider than the left margin and a long title are inside the saved PNG."""
+    fig, (ax,) = figures._grid(1)
+    ax.set_yticks([0, 1], ["no_hidden_layer_and_a_long_user_name", "x"])
+    figures.figure_title(fig, "Average Displacement: " + "a long display name of a variant " * 5)
+    box = fig.get_tightbbox(fig.canvas.get_renderer())  # inches, every artist drawn
+    assert box.x0 < 0  # the tick label sticks out of the figure as laid out
+    figures._png(fig, tmp_path / "f.png", dpi=100)
+    height, width = plt.imread(tmp_path / "f.png").shape[:2]
+    assert width >= box.width * 100 and height >= box.height * 100, ((width, height), box)
+
+
+def test_every_variant_gets_its_own_colour_and_no_baseline_grey():
+    for n in (7, 9, 14):
+        variants = [f"v{i}" for i in range(n)]
+        colours = palette(variants + ["cv", "linear"], ("cv", "linear"))
+        shades = [tuple(round(c, 3) for c in colours[v]) for v in variants]
+        assert len(set(shades)) == n
+        for c in shades:  # a grey has equal channels
+            assert max(c) - min(c) > 0.05, c
+        assert colours["cv"] == ANCHOR_GREY and colours["linear"] == BASELINE_GREY
+
+
+def test_an_ablation_entry_s_label_names_it_on_the_page_and_is_no_setting(tmp_path):
+    ablations = {**{v: load_config()["ablations"][v] for v in VARIANTS},
+                 "gamma_half": {"gamma": 0.5, "label": "Half discount"}}
+    kwargs = make_study(tmp_path, n_windows=10, ablations=ablations)
+    grid = kwargs["study"]
+    assert grid.labels == {"gamma_half": "Half discount"}
+    assert "label" not in grid.settings["gamma_half"] and grid.variants["gamma_half"].train.gamma == 0.5
+    html = htmllib.unescape(report.render_report(**kwargs).html.read_text(encoding="utf-8"))
+    assert "<code>gamma_half</code> = Half discount;" in html
+    assert "<h3>Half discount <small>(<code>gamma_half</code>: gamma = 0.5)</small></h3>" in html
+    assert report.label("gamma_half") == "gamma_half"  # only while that study's report is drawn
+    with pytest.raises(ValueError, match=r"ablations\.gamma_half\.label: expected a non-empty display name"):
+        study.Study.from_config(study_config(ablations={**ablations, "gamma_half": {"label": " "}}))
+    with pytest.raises(ValueError, match=r"base\.label"):
+        study.Study.from_config(study_config(base={**load_config()["base"], "label": "x"}))
+
+
+def test_the_page_says_what_each_deterministic_forecast_is(rendered):
+    words = forecast_words(PredictConfig(timing="median", oversample=1000, cv_blend=0.5))
+    assert words == ("at each step the geometric median of its 1000 policy rollouts, blended per step with constant "
+                     "velocity at weight cv_blend = 0.5: (1 − 0.5) × that forecast + 0.5 × constant velocity")
+    assert forecast_words(PredictConfig(timing="expected_moves")).startswith("the policy's expected path")
+    _, out = rendered
+    page = " ".join(htmllib.unescape(out.html.read_text(encoding="utf-8")).split())
+    assert "Its deterministic forecast is at each step the geometric median of its 200 policy rollouts, blended" in page
+    assert "Deterministic forecast: the policy's expected path" in page

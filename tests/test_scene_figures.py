@@ -108,21 +108,3 @@ def test_draw_scene_figures_writes_both_pngs(zara1, maps, frames, tmp_path):
     with pytest.raises(ValueError, match=r"no output path for \['scene_reward'\]"):
         draw_scene_figures(model, zara1, maps, frames, seed=0, device=torch.device("cpu"), n_windows=1,
                            out={"scene_forecasts": out["scene_forecasts"]}, title="x")
-
-
-@pytest.mark.parametrize("figsize", [(8.0, 4.6), (10.4, 8.8)])
-def test_a_long_figure_title_is_wrapped_inside_the_figure(figsize):
-    import matplotlib.pyplot as plt
-
-    from medirl.report.scene_figures import figure_title
-
-    fig, ax = plt.subplots(figsize=figsize)
-    ax.plot([0, 1], [0, 1])
-    name = "Extended: this project's extension (not the paper's model), eth_ucy/zara1/benchmark/extended/seed0"
-    figure_title(fig, f"Learned reward: {name} {name}")
-    fig.tight_layout()
-    fig.canvas.draw()
-    box, frame = fig._suptitle.get_window_extent(), fig.bbox
-    assert frame.x0 <= box.x0 and box.x1 <= frame.x1 and box.y1 <= frame.y1, (box, frame)
-    assert "\n" in fig._suptitle.get_text()
-    plt.close(fig)

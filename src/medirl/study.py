@@ -172,6 +172,9 @@ class KeepModels:
 UNKNOWN_COUNT = 10_000
 """Windows :meth:`Study.job_cost` assumes for a subset count of ``null`` (every window)."""
 
+#: The key of an ablations entry that names the variant in the report (not a setting).
+LABEL_KEY = "label"
+
 REMOVABLE_SECTIONS = ("subsets", "ablations", "subset_variants", "subset_seeds", "baselines")
 """Config sections whose entries an overlay removes by setting them to null."""
 
@@ -232,6 +235,8 @@ class Study:
     """Baseline method name -> its entry (config ``baselines``; :data:`BASELINES` where not given), in config order."""
     reference: str = REFERENCE
     """The reference variant (:data:`REFERENCE`)."""
+    labels: Mapping[str, str] = field(default_factory=dict)
+    """Variant name -> the display name its ablation entry gives (``label``), for the report."""
 
     @classmethod
     def from_config(cls, config: Mapping[str, Any]) -> "Study":
@@ -254,6 +259,14 @@ class Study:
             if name in baselines:
                 raise ValueError(f"ablations.{name}: the name is taken by a baseline method ({list(baselines)})")
         base = config["base"]
+        if "label" in base:
+            raise ValueError("base.label: a display name belongs to an ablations entry, not to base")
+        labels = {name: o[LABEL_KEY] for name, o in ablations.items() if isinstance(o, Mapping) and LABEL_KEY in o}
+        for name, text in labels.items():
+            if not isinstance(text, str) or not text.strip():
+                raise ValueError(f"ablations.{name}.label: expected a non-empty display name, got {text!r}")
+        ablations = {name: {k: v for k, v in o.items() if k != LABEL_KEY} if isinstance(o, Mapping) else o
+                     for name, o in ablations.items()}
         subsets = dict(config["subsets"])
         subset_seeds = _subset_seeds(config.get("subset_seeds") or {}, subsets, tuple(config["seeds"]))
         study = cls(
@@ -271,6 +284,7 @@ class Study:
             stats=StatsConfig.from_dict(config.get("stats"), where="stats"),
             keep_models=KeepModels.from_config(config.get("keep_models"), ablations, _union(subset_seeds), subsets),
             baselines=baselines,
+            labels=labels,
         )
         _check_cross_references(config, study)
         return study

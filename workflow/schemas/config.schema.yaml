@@ -109,7 +109,11 @@ properties:
     type: object
     minProperties: 1
     propertyNames: {$ref: "#/$defs/name"}
-    additionalProperties: {$ref: "#/$defs/settings"}
+    additionalProperties:
+      allOf:
+        - {$ref: "#/$defs/settings"}
+        - properties:
+            label: {type: string, minLength: 1, maxLength: 80, description: "The variant's display name in the report (default: its paper wording, else its name)."}
   baselines:
     description: >
       Baseline name -> {kind, parameters} (medirl.baselines.BaselineSpec), scored in every
@@ -196,10 +200,13 @@ $defs:
               needs val >= 1 (or null = every validation window).
             enum: [test, val]
   settings:
-    description: The flat variant keys of docs/DESIGN.md, each routed to the config that owns it.
+    description: >
+      The flat variant keys (config/README.md), each routed to the config that owns it;
+      `label` is allowed in an ablations entry only.
     type: object
     additionalProperties: false
     properties:
+      label: {type: string}
       cells_forward: {type: integer, minimum: 1, description: Lattice cells ahead of the pedestrian.}
       cells_back: {type: integer, minimum: 0, description: Lattice cells behind the pedestrian.}
       cells_side: {type: integer, minimum: 0, description: Lattice cells to each side.}

@@ -29,19 +29,36 @@ from medirl.report.published import EXTENSION_MARK, EXTENSION_NOTE, EXTENSIONS, 
 
 #: Grey of the anchor baseline and of the other baselines (variants get tab10 colours).
 ANCHOR_GREY, BASELINE_GREY = (0.35, 0.35, 0.35), (0.65, 0.65, 0.65)
+#: Index of tab10's grey, which only baselines wear.
+TAB10_GREY = 7
+#: Margin (inches) around a figure's drawn content when it is saved.
+PAD_INCHES = 0.08
 
 
 def palette(methods: Sequence[str], baselines: Sequence[str]) -> dict[str, tuple]:
-    """One fixed colour per method across all figures (``baselines`` in greys)."""
-    colours = sns.color_palette("tab10", n_colors=max(10, len(methods)))
-    out, i = {}, 0
+    """One fixed colour per method across all figures (``baselines`` in greys).
+
+    Variants take tab10's colours without its grey (kept for the baselines), then, beyond
+    nine variants, evenly spaced hues of HUSL, so that no variant shares a colour or looks
+    like a baseline.
+    """
+    variants = [m for m in methods if m not in baselines]
+    colours = [c for i, c in enumerate(sns.color_palette("tab10", 10)) if i != TAB10_GREY]
+    if len(variants) > len(colours):
+        colours = sns.color_palette("husl", len(variants))
+    out = dict(zip(variants, colours))
     for m in methods:
         if m in baselines:
             out[m] = ANCHOR_GREY if m == study.ANCHOR else BASELINE_GREY
-        else:
-            out[m] = colours[i % len(colours)]
-            i += 1
     return out
+
+
+def figure_title(fig: plt.Figure, text: str, fontsize: float = 11) -> None:
+    """``fig.suptitle(text)`` wrapped to the figure's width, so a long name is never cut off
+    at the edges (a centred one-line title wider than the figure loses both ends)."""
+    # A character of the default sans-serif font is about 0.6 em wide.
+    width = max(20, int(fig.get_figwidth() * 72 / (0.6 * fontsize)))
+    fig.suptitle(textwrap.fill(text, width=width), fontsize=fontsize)
 
 
 def _grid(n: int, height: float = 2.6, right: float = 0.98):
@@ -103,7 +120,7 @@ def fig_variant_loss(hist: pd.DataFrame, variant: str, panels, not_applicable, c
         ax.set_title(f"{title} ({n_seeds} seed{'s' if n_seeds != 1 else ''})", fontsize=9)
         ax.set_xlabel("epoch")
         ax.set_ylabel("loss")
-    fig.suptitle(f"Epoch Training Loss: {label(variant)}", fontsize=11)
+    figure_title(fig, f"Epoch Training Loss: {label(variant)}")
     return fig
 
 
@@ -152,7 +169,7 @@ def fig_variant_ade(per_window: pd.DataFrame, summary: pd.DataFrame, variant: st
         ax.set_title(f"{title}: " + " | ".join(parts), fontsize=9)
         ax.set_xlabel("ADE per window (m)")
         ax.set_ylabel("density")
-    fig.suptitle(f"Average Displacement: {label(variant)} vs {label(study.ANCHOR).lower()} ({subset})", fontsize=11)
+    figure_title(fig, f"Average Displacement: {label(variant)} vs {label(study.ANCHOR).lower()} ({subset})")
     return fig
 
 
@@ -178,7 +195,7 @@ def fig_all_losses(hist: pd.DataFrame, variants: Sequence[str], panels, palette)
             ax.plot(b["epoch"], b["mean"], color=palette[v], lw=1.3)
     # One legend for the figure: panels can lack variants (not applicable there).
     handles = [Line2D([], [], color=palette[v], label=tag(v)) for v in variants]
-    fig.suptitle("Training curves of all variants", fontsize=11)
+    figure_title(fig, "Training curves of all variants")
     fig.legend(handles=handles, loc="center right", fontsize=8, title="variant")
     return fig
 
@@ -201,7 +218,7 @@ def fig_differences(summary: pd.DataFrame, subset: str, reference: str, methods:
         ax.invert_yaxis()
         ax.set_title(f"{dataset}/{split}", fontsize=9)
         ax.set_xlabel(f"ADE difference to {reference} (m)")
-    fig.suptitle(f"Paired ADE difference to {label(reference)} ({subset}; {ci_level:.0%} CI)", fontsize=11)
+    figure_title(fig, f"Paired ADE difference to {label(reference)} ({subset}; {ci_level:.0%} CI)")
     return fig
 
 
@@ -213,9 +230,13 @@ def _mark_extensions(fig: plt.Figure, methods: Sequence[str]) -> plt.Figure:
 
 
 def _png(fig: plt.Figure, path: Path, dpi: int) -> str:
-    """Write the figure to ``path`` and return it as a base64 data URI."""
+    """Write the figure to ``path`` and return it as a base64 data URI.
+
+    Saved to the bounding box of everything drawn (tick labels, titles, legends and
+    footnotes included), so that no text is cut at the figure's edge.
+    """
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
+    fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight", pad_inches=PAD_INCHES)
     plt.close(fig)
     data = buf.getvalue()
     path.write_bytes(data)

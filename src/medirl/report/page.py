@@ -26,6 +26,7 @@ from medirl.report.published import (BASELINE_NOTES, BEST_OF_20, BEST_OF_K, KDE_
                                      EXTENSION_NOTE, EXTENSIONS, FAHAD_2018, HYPOTHESES, PUBLISHED_ETH_UCY,
                                      REPLICATION_2024, REPLICATION_2024_RANKING, label)
 from medirl.report.tables import ranking_sentence
+from medirl.settings import PredictConfig
 from medirl.study import ANCHOR, Study
 
 #: The report template inside this package (``templates/``).
@@ -119,12 +120,34 @@ def _variant_rows(v: str, ade: pd.DataFrame, times: pd.DataFrame, scope: ReportS
     return rows
 
 
+#: What each timing of :class:`~medirl.settings.PredictConfig` makes the deterministic forecast.
+TIMING_WORDS = {
+    "expected_moves": "the policy's expected path, placed along it by the observed step times the expected "
+                      "number of non-stay moves",
+    "observed_speed": "the policy's expected path, walked at the observed speed",
+    "expected": "the policy's expected position at each step",
+    "expected_arc": "the policy's expected path, placed along it by the policy's expected distance walked",
+    "median": "at each step the geometric median of its {draws} policy rollouts",
+}
+
+
+def forecast_words(predict: PredictConfig) -> str:
+    """In words, what a variant's deterministic forecast is (its timing and constant-velocity blend)."""
+    words = TIMING_WORDS[predict.timing].format(draws=predict.draws)
+    if predict.cv_blend == 0:
+        return words
+    w = f"{predict.cv_blend:g}"
+    return (f"{words}, blended per step with constant velocity at weight cv_blend = {w}: "
+            f"(1 − {w}) × that forecast + {w} × constant velocity")
+
+
 def _variant_sections(summary: pd.DataFrame, times: pd.DataFrame, scope: ReportScope,
-                      overrides: Mapping[str, Mapping], uris: Mapping[str, str]) -> list[dict]:
-    """One section per variant: the settings it changes (``overrides``: :attr:`Study.overrides`), its two
-    figures (numbered 2i+1, 2i+2) and its rows."""
+                      overrides: Mapping[str, Mapping], predict: Mapping[str, PredictConfig],
+                      uris: Mapping[str, str]) -> list[dict]:
+    """One section per variant: the settings it changes (``overrides``: :attr:`Study.overrides`), what its
+    deterministic forecast is (``predict``), its two figures (numbered 2i+1, 2i+2) and its rows."""
     ade = summary[(summary["subset"] == scope.headline) & (summary["metric"] == "ade")]
-    return [{"name": v, "label": label(v), "overrides": overrides[v],
+    return [{"name": v, "label": label(v), "overrides": overrides[v], "forecast": forecast_words(predict[v]),
              "loss_fig": 2 * i + 1, "ade_fig": 2 * i + 2, "loss_uri": uris[f"loss_{v}"],
              "ade_uri": uris[f"ade_{v}"], "rows": _variant_rows(v, ade, times, scope)}
             for i, v in enumerate(scope.variants)]
@@ -162,9 +185,15 @@ def _cv_check(bench: pd.DataFrame) -> list[dict] | None:
     r = row.iloc[0]
     return [{"split": s, "ours": f"{fmt(r[f'{s}_ade'])} / {fmt(r[f'{s}_fde'])}",
              "expected": f"{CV_PROTOCOL[s][0]:.3f} / {CV_PROTOCOL[s][1]:.3f}",
-             "match": bool(abs(r[f"{s}_ade"] - CV_PROTOCOL[s][0]) <= CV_PROTOCOL_TOLERANCE
-                           and abs(r[f"{s}_fde"] - CV_PROTOCOL[s][1]) <= CV_PROTOCOL_TOLERANCE)}
+             "match": _protocol_match(r[f"{s}_ade"], r[f"{s}_fde"], CV_PROTOCOL[s])}
             for s in ETH_UCY_SPLITS + ("mean",)]
+
+
+def _protocol_match(ade: float, fde: float, expected: tuple[float, float]) -> str:
+    """'yes' or 'NO' against the published pair, or 'not run' where the split was not scored (NaN)."""
+    if not (math.isfinite(ade) and math.isfinite(fde)):
+        return "not run"
+    return "yes" if abs(ade - expected[0]) <= CV_PROTOCOL_TOLERANCE and abs(fde - expected[1]) <= CV_PROTOCOL_TOLERANCE else "NO"
 
 
 def fmt_sd(mean, sd, digits: int = 3) -> str:
@@ -286,8 +315,10 @@ def page_context(*, summary: pd.DataFrame, scope: ReportScope, study: Study, tab
                               for b in scope.sampled_baselines],
         "kde_samples": study.sampler["kde_samples"],
         "best_of_k": BEST_OF_K, "best_of_20": BEST_OF_20, "extension_note": EXTENSION_NOTE,
-        "extensions": [{"name": v, "label": label(v)} for v in scope.variants if v in EXTENSIONS],
-        "variants": _variant_sections(summary, tables["run_times"], scope, study.overrides, uris),
+        "extensions": [{"name": v, "label": label(v), "forecast": forecast_words(study.variants[v].predict)}
+                       for v in scope.variants if v in EXTENSIONS],
+        "variants": _variant_sections(summary, tables["run_times"], scope, study.overrides,
+                                      {v: study.variants[v].predict for v in scope.variants}, uris),
         "loss_all_uri": uris["loss_all"], "loss_all_fig": 2 * len(scope.variants) + 1,
         "diff_uris": [{"ref": label(ref), "uri": uris[f"diff_vs_{ref}"]} for ref in scope.references],
         "rankings": _rankings(tables["ranking"]),
@@ -300,7 +331,7 @@ def page_context(*, summary: pd.DataFrame, scope: ReportScope, study: Study, tab
         "hypotheses": _hypotheses(tables["hypotheses"]),
         "na": [{"dataset": d, "variant": v, "label": label(v), "reason": r}
                for (d, v), r in scope.not_applicable.items()],
-        "config_yaml": yaml.safe_dump(dict(config), sort_keys=False, default_flow_style=None),
+        "config_yaml": yaml.safe_dump(dict(config), sort_keys=False, default_flow_style=None, allow_unicode=True),
         "scene": dict(scene or scene_section((), cfg)),
         "prov": dict(provenance), "table_files": {k: str(p) for k, p in table_files.items()},
     }

@@ -7,7 +7,8 @@ which variant is the reference) is :mod:`medirl.study`'s.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 from medirl import study
@@ -67,9 +68,28 @@ def clustered(draws: int) -> str:
     return f"best-of-{BEST_OF_K}, {draws} draws clustered to {BEST_OF_K}"
 
 
+#: The display names the study being reported gives its variants (ablations entries' ``label``),
+#: set by :func:`configured_labels` while a report is drawn.
+_CONFIGURED_LABELS: dict[str, str] = {}
+
+
+@contextmanager
+def configured_labels(labels: Mapping[str, str]) -> Iterator[None]:
+    """Within the block, :func:`label` names each variant of ``labels`` by its configured display name."""
+    saved = dict(_CONFIGURED_LABELS)
+    _CONFIGURED_LABELS.update(labels)
+    try:
+        yield
+    finally:
+        _CONFIGURED_LABELS.clear()
+        _CONFIGURED_LABELS.update(saved)
+
+
 def label(method: str) -> str:
-    """Display name of a method: a variant's paper wording, a baseline's study label, else the name."""
-    return VARIANT_LABELS.get(method) or study.BASELINE_LABELS.get(method, method)
+    """Display name of a method: its configured ``label``, a variant's paper wording, a baseline's
+    study label, else the name."""
+    return (_CONFIGURED_LABELS.get(method) or VARIANT_LABELS.get(method)
+            or study.BASELINE_LABELS.get(method, method))
 
 
 def tag(method: str) -> str:

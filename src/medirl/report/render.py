@@ -13,6 +13,7 @@ from medirl.report.figures import draw_figures
 from medirl.report.inputs import load_histories, read_tables
 from medirl.report.page import page_context, render_page, scene_section
 from medirl.report.provenance import collect_provenance
+from medirl.report.published import configured_labels
 from medirl.report.scope import report_scope, study_rows
 from medirl.report.tables import derived_tables
 from medirl.study import RunKey, Study
@@ -47,22 +48,23 @@ def render_report(
     cfg = report_cfg or ReportConfig()
     out_html, assets = Path(out_html), Path(assets_dir)
     assets.mkdir(parents=True, exist_ok=True)
-    metrics, summary = (study_rows(table, study) for table in read_tables(metrics_csv, summary_csv))
-    scope = report_scope(summary, study, cfg)
+    with configured_labels(study.labels):
+        metrics, summary = (study_rows(table, study) for table in read_tables(metrics_csv, summary_csv))
+        scope = report_scope(summary, study, cfg)
 
-    # Distributions are drawn for the headline subset only: read just those files.
-    per_window = stats.load_per_window([f for f in eval_files if RunKey.from_eval_csv(f).subset == scope.headline])
-    hist, runs = load_histories(loss_files)
-    figures, uris = draw_figures(scope, summary, per_window, hist[hist["subset"] == scope.headline],
-                                 study.stats.ci_level, assets, cfg.dpi)
-    tables = derived_tables(summary, metrics, runs, scope, cfg, study.sampler["draws"], study.stats.ci_level)
-    table_files = {name: assets / f"{name}.csv" for name in tables}
-    for name, df in tables.items():
-        stats.write_csv(df, table_files[name])
+        # Distributions are drawn for the headline subset only: read just those files.
+        per_window = stats.load_per_window([f for f in eval_files if RunKey.from_eval_csv(f).subset == scope.headline])
+        hist, runs = load_histories(loss_files)
+        figures, uris = draw_figures(scope, summary, per_window, hist[hist["subset"] == scope.headline],
+                                     study.stats.ci_level, assets, cfg.dpi)
+        tables = derived_tables(summary, metrics, runs, scope, cfg, study.sampler["draws"], study.stats.ci_level)
+        table_files = {name: assets / f"{name}.csv" for name in tables}
+        for name, df in tables.items():
+            stats.write_csv(df, table_files[name])
 
-    context = page_context(summary=summary, scope=scope, study=study, tables=tables, table_files=table_files,
-                           uris=uris, config=config, cfg=cfg, scene=scene_section(scene_figures, cfg),
-                           provenance=collect_provenance(config) if provenance is None else provenance)
-    html = render_page(context, template)
+        context = page_context(summary=summary, scope=scope, study=study, tables=tables, table_files=table_files,
+                               uris=uris, config=config, cfg=cfg, scene=scene_section(scene_figures, cfg),
+                               provenance=collect_provenance(config) if provenance is None else provenance)
+        html = render_page(context, template)
     atomic_write(out_html, lambda tmp: tmp.write_text(html, encoding="utf-8"))
     return ReportArtifacts(html=out_html, figures=figures, tables=table_files)

@@ -47,6 +47,7 @@ from medirl.fileio import atomic_write  # noqa: E402
 from medirl.lattice import window_geometry  # noqa: E402
 from medirl.forecasts import Forecast  # noqa: E402
 from medirl.report.config import SCENE_FIGURES  # noqa: E402
+from medirl.report.figures import figure_title  # noqa: E402
 from medirl.baselines import BaselineSpec  # noqa: E402
 from medirl.report.published import label, sampled_baselines  # noqa: E402
 from medirl.scene import SceneMap, SceneMaps  # noqa: E402
@@ -200,14 +201,6 @@ def _reward_panel(fig, ax, model: TrainedModel, part: Windows, fc: Forecast, sce
     ax.set_title(f"{one.window_id[0]}: reward over the {lattice.n_states}-cell lattice (cell {cell:.2f} m)", fontsize=8)
 
 
-def figure_title(fig: plt.Figure, text: str, fontsize: float = 10) -> None:
-    """``fig.suptitle(text)`` wrapped to the figure's width, so a long run name is never cut off
-    at the edges (a centred one-line title wider than the figure loses both ends)."""
-    # A character of the default sans-serif font is about 0.6 em wide.
-    width = max(20, int(fig.get_figwidth() * 72 / (0.6 * fontsize)))
-    fig.suptitle(textwrap.fill(text, width=width), fontsize=fontsize)
-
-
 def _save(fig: plt.Figure, path: str | Path, dpi: int) -> None:
     atomic_write(path, lambda tmp: fig.savefig(tmp, format="png", dpi=dpi))
     plt.close(fig)
@@ -242,12 +235,12 @@ def draw_scene_figures(model: TrainedModel, data: SplitData, scene_maps: SceneMa
         scene = str(part.scene[i])
         _forecast_panel(ax, frames[scene], scene_maps[scene], part, i, fc, _title(part, i, score, baseline_samples))
     axes[0, 0].legend(fontsize=7, loc="lower right")
-    figure_title(fig, f"Forecasts over the scene: {title}")
+    figure_title(fig, f"Forecasts over the scene: {title}", fontsize=10)
     fig.tight_layout()
     _save(fig, out["scene_forecasts"], dpi)
     fig, ax = plt.subplots(figsize=(8.0, 4.6))
     _reward_panel(fig, ax, model, part, fc, scene_maps, device)
-    figure_title(fig, f"Learned reward: {title}")
+    figure_title(fig, f"Learned reward: {title}", fontsize=10)
     fig.tight_layout()
     _save(fig, out["scene_reward"], dpi)
     return rows
