@@ -94,15 +94,40 @@ def snakemake(workdir: Path, *args: str, env: dict | None = None, timeout: float
     )
 
 
+#: The local data mirror: ``$MEDIRL_DATA_MIRROR`` (relative to the repository root, as in the
+#: README's test command), else ``../shared/data`` beside the repository.
+MIRROR = ((REPO / os.environ["MEDIRL_DATA_MIRROR"]) if os.environ.get("MEDIRL_DATA_MIRROR")
+          else REPO.parent / "shared" / "data").resolve()
+
+#: Set to 1 to skip, instead of fail, the tests that need the data mirror.
+SKIP_DATA_TESTS = "MEDIRL_SKIP_DATA_TESTS"
+
+
+def require_data(*parts: str) -> Path:
+    """The mirror's folder ``parts``; a test that needs it fails when it is missing (skips with
+    ``MEDIRL_SKIP_DATA_TESTS=1``), saying what to set."""
+    path = MIRROR.joinpath(*parts)
+    if not path.exists():
+        message = (f"no data at {path}: set MEDIRL_DATA_MIRROR to a folder of the published data files "
+                   f"(README, 'Tests'), or {SKIP_DATA_TESTS}=1 to skip the tests that need them")
+        if os.environ.get(SKIP_DATA_TESTS) == "1":
+            pytest.skip(message)
+        pytest.fail(message, pytrace=False)
+    return path
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_runtest_setup(item: pytest.Item) -> None:
+    """A test marked ``@pytest.mark.data("folder", ...)`` needs those folders of the mirror."""
+    for marker in item.iter_markers("data"):
+        for folder in marker.args:
+            require_data(folder)
+
+
 @pytest.fixture(scope="session")
 def data_mirror() -> Path:
-    """The local data mirror: ``$MEDIRL_DATA_MIRROR`` (relative to the repository
-    root, as in the README's test command), else ``../shared/data`` beside it."""
-    value = os.environ.get("MEDIRL_DATA_MIRROR")
-    path = (REPO / value).resolve() if value else (REPO.parent / "shared" / "data").resolve()
-    if not path.is_dir():
-        pytest.skip(f"no data mirror at {path}: set MEDIRL_DATA_MIRROR to the shared data folder")
-    return path
+    """The local data mirror (:data:`MIRROR`), which the test needs."""
+    return require_data()
 
 
 @pytest.fixture(scope="session")

@@ -3,19 +3,19 @@
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 
+from conftest import MIRROR
+
 from medirl.cli import build_parser, main
 
 REPO = Path(__file__).resolve().parents[1]
 # Relative values are relative to the repository root, as in the README's test command.
-MIRROR = (REPO / (os.environ.get("MEDIRL_DATA_MIRROR") or "../shared/data")).resolve()
-needs_data = pytest.mark.skipif(not (MIRROR / "thor_magni").is_dir(), reason=f"no shared data at {MIRROR}")
+needs_data = pytest.mark.data("thor_magni")
 
 
 def args(tmp: Path, *extra: str) -> list[str]:

@@ -2,12 +2,11 @@
 
 Constant velocity on the five ETH/UCY test sets: n_windows exactly, ADE/FDE and
 NL-ADE within 0.001 m of the values measured under the exact Social-GAN protocol
-(MISSION.md). Skipped when the shared data folder is absent.
+(MISSION.md). Needs the data mirror (conftest.MIRROR).
 """
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
@@ -15,14 +14,14 @@ import pandas as pd
 import pytest
 import yaml
 
+from conftest import MIRROR
 from medirl.baselines import constant_velocity
 from medirl.data import load_datasets, load_split
 from medirl.data.splits import load_part
 from medirl.metrics import per_window_errors, summarise
 
 REPO = Path(__file__).resolve().parents[1]
-MIRROR = Path(os.environ.get("MEDIRL_DATA_MIRROR") or REPO.parent / "shared" / "data")
-pytestmark = pytest.mark.skipif(not (MIRROR / "eth_ucy_sgan_split").is_dir(), reason=f"no shared data at {MIRROR}")
+pytestmark = pytest.mark.data("eth_ucy_sgan_split", "thor_magni")
 
 # split: (n_windows, ADE, FDE, NL-ADE) of constant velocity, MISSION.md
 PUBLISHED_CV = {

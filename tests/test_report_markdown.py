@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 
 from medirl import stats
-from medirl.report.markdown import hypotheses_markdown, main, split_markdown
+from medirl.report.markdown import CELL_TITLES, hypotheses_markdown, main, split_markdown
 
 
 def _metrics() -> pd.DataFrame:
@@ -52,9 +52,18 @@ def test_hypotheses_markdown_states_the_verdict_and_the_detectable_effect():
     assert "| mse_loss (higher) | held: +0.050 [+0.010, +0.090], detectable 0.057 | not run |" in table
 
 
-def test_main_prints_every_table(tmp_path, capsys):
+def test_main_prints_every_kind_of_cell_and_the_hypotheses(tmp_path, capsys):
     path = tmp_path / "splits.csv"
     stats.split_table(_metrics(), out_csv=path)
-    assert main(["--splits", str(path), "--cell", "deterministic", "--cell", "best20"]) == 0
+    assert main(["--splits", str(path), "--hypotheses", str(tmp_path / "absent.csv")]) == 0
     out = capsys.readouterr().out
-    assert "### eth_ucy, subset benchmark (scored on test), deterministic" in out and "best20: ADE / FDE" in out
+    for title in CELL_TITLES.values():
+        assert f"### eth_ucy, subset benchmark (scored on test): {title}\n" in out, title
+    assert "| original | 1.110 ± 0.014 |" in out  # the KDE-NLL cell: one number
+    assert "### Hypotheses" not in out
+    hyp = tmp_path / "hypotheses.csv"
+    pd.DataFrame([{"variant": "mse_loss", "expected": "higher", "dataset": "eth_ucy", "split": "eth", "diff": 0.05,
+                   "diff_lo": 0.01, "diff_hi": 0.09, "mde80": 0.057, "verdict": "held"}]).to_csv(hyp, index=False)
+    assert main(["--splits", str(path), "--hypotheses", str(hyp), "--cell", "deterministic"]) == 0
+    out = capsys.readouterr().out
+    assert out.count("### eth_ucy") == 1 and "### Hypotheses" in out and "| mse_loss (higher) | held:" in out

@@ -2,20 +2,19 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
 
+from conftest import MIRROR
 from medirl.data import load_datasets
 from medirl.data.config import SceneMapConfig
 from medirl.scene import DISTANCE_CAP, load_scene_map, load_scene_maps, scene_channels, walkable_fraction
 
-MIRROR = Path(os.environ.get("MEDIRL_DATA_MIRROR", "../shared/data"))
 REPO = Path(__file__).resolve().parents[1]
-pytestmark = pytest.mark.skipif(not (MIRROR / "eth_ucy_scenes").is_dir(), reason="shared data not present")
+pytestmark = pytest.mark.data("eth_ucy_scenes", "eth_ucy_sgan_split")
 
 # shared/data/README.md, "eth_ucy_scenes": share of SGAN points on walkable pixels with the
 # stated convention, and the mask's own walkable area (what a wrong convention lands near).

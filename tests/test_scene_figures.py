@@ -3,7 +3,6 @@ frame, the windows drawn, and both PNGs from a (small, untrained) network."""
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
@@ -11,6 +10,7 @@ import pytest
 import torch
 import yaml
 
+from conftest import MIRROR
 from factories import run_record
 from medirl.data import load_datasets
 from medirl.data.splits import load_split
@@ -24,9 +24,8 @@ from medirl.scene import load_scene_maps
 from medirl.train import TrainedModel
 from medirl.variant import resolve_variant
 
-MIRROR = Path(os.environ.get("MEDIRL_DATA_MIRROR", "../shared/data"))
 REPO = Path(__file__).resolve().parents[1]
-pytestmark = pytest.mark.skipif(not (MIRROR / "eth_ucy_scenes").is_dir(), reason="shared data not present")
+pytestmark = pytest.mark.data("eth_ucy_scenes", "eth_ucy_sgan_split")
 
 
 @pytest.fixture(scope="module")

@@ -1,15 +1,16 @@
 """Markdown tables of a finished study, for a README or a closing note.
 
 ``python -m medirl.report.markdown`` prints, from ``results/tables/splits.csv``
-(:func:`medirl.stats.split_table`), one table per (dataset, subset): a row per method, a
-column per split and one for the mean over the dataset's splits, each cell
-``ADE / FDE`` as the mean over seeds, with ``± sd`` (the standard deviation over seeds)
-where the subset ran more than one seed; and from the report's ``hypotheses.csv``
-(:func:`medirl.report.tables.hypotheses_table`) the verdicts with the difference's CI
-and the effect the study could detect::
+(:func:`medirl.stats.split_table`), one table per (dataset, subset) and kind of cell: a row
+per method, a column per split and one for the mean over the dataset's splits, each cell the
+mean over seeds with ``± sd`` (the standard deviation over seeds) where the subset ran more
+than one seed. The kinds (``--cell``, all by default): the deterministic forecast's
+``ADE / FDE``, the clustered and the raw best-of-20 ``ADE / FDE`` and the KDE-NLL. From the
+report's ``hypotheses.csv`` (:func:`medirl.report.tables.hypotheses_table`; read where it
+exists) it adds the verdicts with the difference's CI and the effect the study could detect::
 
-    python -m medirl.report.markdown --splits results/tables/splits.csv \\
-        --hypotheses results/report/hypotheses.csv --cell deterministic --cell best20
+    python -m medirl.report.markdown                      # results/tables/splits.csv, every kind
+    python -m medirl.report.markdown --splits other/results/tables/splits.csv --cell deterministic
 """
 
 from __future__ import annotations
@@ -17,14 +18,22 @@ from __future__ import annotations
 import argparse
 import math
 from collections.abc import Sequence
+from pathlib import Path
 
 import pandas as pd
 
 from medirl.report.scope import panels
+from medirl.settings import BEST_OF_K
 
-#: Metric pairs a cell can show, by the name ``--columns`` takes.
+#: The metrics a cell shows (joined by " / "), by the name ``--cell`` takes, in the order printed.
 CELL_METRICS = {"deterministic": ("ade", "fde"), "best20": ("ade_best20", "fde_best20"),
-                "best20_raw": ("ade_best20_raw", "fde_best20_raw")}
+                "best20_raw": ("ade_best20_raw", "fde_best20_raw"), "kde_nll": ("kde_nll",)}
+
+#: What each kind of cell is, for the table's heading.
+CELL_TITLES = {"deterministic": "deterministic forecast, ADE / FDE (m)",
+               "best20": f"best-of-{BEST_OF_K}, clustered draws, ADE / FDE (m)",
+               "best20_raw": f"best-of-{BEST_OF_K}, raw draws, ADE / FDE (m)",
+               "kde_nll": "KDE-NLL (nats; Trajectron++ definition)"}
 
 
 def _value(row: pd.Series, metric: str) -> str:
@@ -37,20 +46,21 @@ def _value(row: pd.Series, metric: str) -> str:
 
 def split_markdown(splits: pd.DataFrame, dataset: str, subset: str, methods: Sequence[str] | None = None,
                    cell: str = "deterministic") -> str:
-    """One dataset's and subset's table of ``splits.csv``: methods × (splits, ``mean``), cells ``ADE / FDE``."""
+    """One dataset's and subset's table of ``splits.csv``: methods × (splits, ``mean``), cells the
+    :data:`CELL_METRICS` of ``cell``; a method without that metric (a deterministic one's best-of-20)
+    has no row."""
     sel = splits[(splits["dataset"] == dataset) & (splits["subset"] == subset)]
     if sel.empty:
         raise ValueError(f"splits.csv: no rows for dataset {dataset!r}, subset {subset!r}")
     order = [s for _, s in panels(sel[sel["split"] != "mean"])] + (["mean"] if (sel["split"] == "mean").any() else [])
-    first, second = CELL_METRICS[cell]
+    shown = CELL_METRICS[cell]
     names = list(methods) if methods else list(dict.fromkeys(sel["method"]))
     lines = [f"| method | {' | '.join(order)} |", "|---" * (len(order) + 1) + "|"]
     for method in names:
         rows = sel[sel["method"] == method].set_index("split")
-        if rows.empty or not any(math.isfinite(v) for v in rows[first]):
+        if rows.empty or not any(math.isfinite(v) for v in rows[shown[0]]):
             continue
-        cells = [f"{_value(rows.loc[s], first)} / {_value(rows.loc[s], second)}" if s in rows.index else "—"
-                 for s in order]
+        cells = [" / ".join(_value(rows.loc[s], m) for m in shown) if s in rows.index else "—" for s in order]
         lines.append(f"| {method} | {' | '.join(cells)} |")
     return "\n".join(lines)
 
@@ -74,16 +84,17 @@ def hypotheses_markdown(hypotheses: pd.DataFrame) -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m medirl.report.markdown", description=__doc__.split("\n\n")[0])
     parser.add_argument("--splits", default="results/tables/splits.csv", help="splits.csv of a finished study")
-    parser.add_argument("--hypotheses", default=None, help="the report's hypotheses.csv (optional)")
-    parser.add_argument("--cell", choices=sorted(CELL_METRICS), action="append",
-                        help="which metric pair the cells show (repeatable; default: deterministic)")
+    parser.add_argument("--hypotheses", default="results/report/hypotheses.csv",
+                        help="the report's hypotheses.csv (left out when the file does not exist)")
+    parser.add_argument("--cell", choices=list(CELL_METRICS), action="append",
+                        help="which kind of cell to print (repeatable; default: every kind)")
     args = parser.parse_args(argv)
     splits = pd.read_csv(args.splits)
     for (dataset, subset, scored_on), _ in splits.groupby(["dataset", "subset", "scored_on"], sort=False):
-        for cell in args.cell or ["deterministic"]:
-            print(f"\n### {dataset}, subset {subset} (scored on {scored_on}), {cell}: ADE / FDE (m)\n")
+        for cell in args.cell or list(CELL_METRICS):
+            print(f"\n### {dataset}, subset {subset} (scored on {scored_on}): {CELL_TITLES[cell]}\n")
             print(split_markdown(splits, dataset, subset, cell=cell))
-    if args.hypotheses:
+    if Path(args.hypotheses).is_file():
         print("\n### Hypotheses\n")
         print(hypotheses_markdown(pd.read_csv(args.hypotheses)))
     return 0
