@@ -36,11 +36,11 @@ QUICK_TIMEOUT_S = 900
 SHIPPED_OVERLAYS = [(), ("config/quick.yaml",), ("config/full.yaml",), ("config/benchmark.yaml",),
                     ("config/benchmark.yaml", "config/benchmark_table_only.yaml"),
                     ("config/tune.yaml",),
-                    ("config/quick.yaml", "config/quick_slim.yaml")]
+                    ("config/quick.yaml", str(REPO / "tests/quick_slim.yaml"))]
 
-#: The quick study's one ETH/UCY cell (config/quick_slim.yaml over config/quick.yaml): the
+#: The quick study's one ETH/UCY cell (tests/quick_slim.yaml over config/quick.yaml): the
 #: study the SLURM and resume tests run a second time, to compare with ``quick_study``.
-QUICK_SLIM = ("--configfile", "config/quick.yaml", "config/quick_slim.yaml")
+QUICK_SLIM = ("--configfile", "config/quick.yaml", str(REPO / "tests/quick_slim.yaml"))
 
 
 def load_config(*overlays: str) -> dict:

@@ -1,6 +1,6 @@
 """A hard-killed study resumes to the same numbers (README, "Interrupted runs").
 
-The quick study's ETH/UCY cell (``config/quick_slim.yaml``: six model jobs) is started in
+The quick study's ETH/UCY cell (``tests/quick_slim.yaml``: six model jobs) is started in
 a fresh working copy and SIGKILLed, with all its job processes, once a few model jobs
 have finished; the test checks that the kill
 really fell mid-run (no ``metrics.csv`` yet, Snakemake's lock left behind, the next

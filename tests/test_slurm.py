@@ -178,7 +178,7 @@ def slurm_quick_study(slurm_cluster, study_env, tmp_path_factory):
     the session if still running.
     """
     if not (REPO / "Snakefile").exists() or not all((REPO / name).exists() for name in QUICK_SLIM[1:]):
-        pytest.skip("the workflow (Snakefile, config/quick.yaml, config/quick_slim.yaml) is not in this tree")
+        pytest.skip("the workflow (Snakefile, config/quick.yaml) is not in this tree")
     workdir = copy_workflow(tmp_path_factory.mktemp("slurm_quick_study"))
     log = workdir / "snakemake-slurm.log"
     # Jobs start `python -m snakemake` on the node: this venv must come first there too.

@@ -58,7 +58,11 @@ def figure_title(fig: plt.Figure, text: str, fontsize: float = 11) -> None:
     at the edges (a centred one-line title wider than the figure loses both ends)."""
     # A character of the default sans-serif font is about 0.6 em wide.
     width = max(20, int(fig.get_figwidth() * 72 / (0.6 * fontsize)))
-    fig.suptitle(textwrap.fill(text, width=width), fontsize=fontsize)
+    wrapped = textwrap.fill(text, width=width)
+    fig.suptitle(wrapped, fontsize=fontsize)
+    # Each extra line of the title takes its height (1.2 em) from the top of the panels.
+    extra = 1.2 * fontsize / 72 * wrapped.count("\n") / fig.get_figheight()
+    fig.subplots_adjust(top=fig.subplotpars.top - extra)
 
 
 def _grid(n: int, height: float = 2.6, right: float = 0.98):

@@ -4,7 +4,7 @@
 # compare it with the quick study: every job of this study is one of the quick study's,
 # with the same settings, so its per-window errors and metrics.csv rows must equal the
 # quick study's rows of the same keys. Over config/quick.yaml:
-#   snakemake --cores 2 --configfile config/quick.yaml config/quick_slim.yaml
+#   snakemake --cores 2 --configfile config/quick.yaml tests/quick_slim.yaml
 splits:
   thor_magni: []
   eth_ucy: [zara1]
