@@ -2,15 +2,13 @@
 # and of THOR-MAGNI, 3 seeds, beside the baselines (cv, linear, cv_sampled, cvm_s).
 # Deep-merged over config/config.yaml:
 #   snakemake --cores 2 --configfile config/benchmark.yaml
-# (README, "Benchmark": the wall time on 2 cores and the tables.)
+# (docs/results.md: the tables; docs/performance.md: the wall time on 2 cores.)
 #
 # - subset `benchmark`: original and extended, the benchmark table, on 4000 training windows
-#   (chosen on validation by config/tune2.yaml) and every test window (config.yaml's default
-#   study runs extended alone there, at 2000 training and at most 2000 test windows per split,
-#   for time).
+#   and every test window (config.yaml's default study runs extended alone there, at 2000
+#   training and at most 2000 test windows per split).
 # - subset `ablation`: the paper's ablation study at scale, EVERY ablation entry of
-#   config/config.yaml (the paper's five, original and extended) on 2000 training windows
-#   (the size of the first benchmark run; at 4000 it would take twice as long). The report
+#   config/config.yaml (the paper's five, original and extended) on 2000 training windows. The report
 #   judges the replication's hypotheses here (headline subset), where effects can be measured.
 #   Only the benchmark table's part:
 #     snakemake --cores 2 --configfile config/benchmark.yaml config/benchmark_table_only.yaml

@@ -23,13 +23,11 @@ splits:
 # Named data subsets, drawn reproducibly from the run seed (null count = every window).
 subsets:
   seed_scale: {train: 100, val: 40, test: 40}    # the replication's 100 training / 40 test windows
-  # The benchmark table's subset, scaled to the default study's 15-minute budget: 2000
-  # training windows and at most 2000 test windows per split (every one of eth's 181 and
-  # hotel's 1053; 2000 of univ's 24334, zara1's 2253 and zara2's 5833), drawn from the seed,
-  # for extended and the baselines (subset_variants). config/benchmark.yaml replaces it
-  # with the benchmark as published: 4000 training windows (chosen on validation windows
-  # against 1000: config/tune2.yaml, README "How extended's settings were chosen", round 2)
-  # and EVERY test window, with original beside extended.
+  # The benchmark table's subset, a sample of it: 2000 training windows and at most 2000 test
+  # windows per split (every one of eth's 181 and hotel's 1053; 2000 of univ's 24334, zara1's
+  # 2253 and zara2's 5833), drawn from the seed, for extended and the baselines
+  # (subset_variants). config/benchmark.yaml replaces it with the benchmark as published:
+  # 4000 training windows and EVERY test window, with original beside extended.
   benchmark: {train: 2000, val: 500, test: 2000}
 
 # Subset -> the variants run on it (a subset not listed runs every variant; the
@@ -43,7 +41,7 @@ subset_variants:
 # product of lists: a run is kept when its variant, seed and subset are each
 # listed (a list left out = any; `keep_models: null` keeps none).  The others
 # keep what the tables read: per-window errors, losses.csv and model.json.  A kept
-# model is re-forecast with `python -m medirl forecast` (README, "Configurations").
+# model is re-forecast with `python -m medirl forecast` (docs/operations.md).
 keep_models:
   variants: [original, extended]
   seeds: [0]
@@ -52,14 +50,14 @@ keep_models:
 seeds: [0, 1, 2]
 
 # Subset -> its own seeds (a subset not listed runs every seed above).  The ablation
-# grid (seed_scale) runs three seeds; the benchmark subset one (README, "What the default
-# study finds"); config/benchmark.yaml runs the full benchmark on all three.
+# grid (seed_scale) runs three seeds, the benchmark sample one; config/benchmark.yaml runs
+# the full benchmark on all three.
 subset_seeds:
   benchmark: [0]
 
 # The base ("original") variant: the paper's network and objective.  Flat keys,
 # each routed by medirl.variant.resolve_variant to the config that owns it
-# (docs/DESIGN.md, "Variant settings"); keys not given take the code defaults.
+# (config/README.md lists every key); keys not given take the code defaults.
 base:
   state_dims: [x, y, z]        # the state includes the pedestrian's height z
   hidden_sizes: [4096, 2048]   # two hidden layers, as in Fahad et al. 2018
@@ -68,12 +66,10 @@ base:
   learning_rate: 0.001         # Adam, as in the paper
   batch_size: 32
   epochs: 50                   # the paper's 50, with early stopping on the validation loss
-  patience: 3                  # (the best epoch is typically 2-3 at these sizes)
+  patience: 3                  # epochs without a lower validation loss before stopping
   n_samples: 20                # sampled forecasts for best-of-20
   # One best-of-K sampler for every variant and the cv_sampled baseline (medirl.sampling):
-  # 1000 draws per window, reduced to the deterministic forecast + 19 K-means representatives
-  # (1000 rather than 200: chosen for extended on leave-one-scene-out validation windows,
-  # config/tune9.yaml and tune12.yaml; set here so every forecaster shares the sampler).
+  # 1000 draws per window, reduced to the deterministic forecast + 19 K-means representatives.
   oversample: 1000
   reduction: kmeans
   kde_samples: 2000            # draws per window of the KDE-NLL (not reduced; the first 1000 are the ones reduced)
@@ -98,9 +94,7 @@ ablations:
   # The deterministic forecast is then mixed half and half with constant velocity
   # (cv_blend: forecast only; the samples stay the policy's).
   # Training also sees each window's left-right mirror image (mirror: true).
-  # Its settings were chosen on validation windows only (config/tune.yaml to tune12.yaml;
-  # 4 to 12 on leave-one-scene-out validation; the rule and the tables: README, "How
-  # extended's settings were chosen").
+  # How each setting was chosen, on validation windows only: docs/tuning.md.
   extended:
     cell_scale: 0.5
     forward_moves: 3
@@ -117,8 +111,8 @@ ablations:
     cv_blend: 0.5          # (1 - 0.5) x that median + 0.5 x constant velocity, per step
     learning_rate: 0.001
     epochs: 10
-    early_stopping: false  # exactly 10 epochs, the last weights kept (leave-one-scene-out validation, config/tune6.yaml)
-    mirror: true           # train on each window and its left-right mirror image (config/tune8.yaml, tune12.yaml)
+    early_stopping: false  # exactly `epochs` epochs, the last weights kept
+    mirror: true           # train on each window and its left-right mirror image
 
 # Baselines: name -> {kind, parameters}, scored in every cell on the models' test windows
 # (medirl.baselines.BASELINE_KINDS).  Adding an entry plans only its jobs (one per cell);

@@ -111,7 +111,7 @@ datasets:
       univ: {kind: leave_out, test_scenes: [students001, students003]}
       zara1: {kind: leave_out, test_scenes: [crowds_zara01]}
       zara2: {kind: leave_out, test_scenes: [crowds_zara02]}
-      # Leave-one-scene-out validation (config/tune4.yaml): the same test scenes, and one more
+      # Leave-one-scene-out validation (config/tune.yaml): the same test scenes, and one more
       # benchmark scene held out of training whose val/ file (the frames the benchmark splits
       # validate on, so no frame is used that they do not use) is the validation set: a setting
       # is judged on a scene the net never saw, as the test is. The held-out scene is the next

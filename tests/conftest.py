@@ -109,7 +109,7 @@ def require_data(*parts: str) -> Path:
     path = MIRROR.joinpath(*parts)
     if not path.exists():
         message = (f"no data at {path}: set MEDIRL_DATA_MIRROR to a folder of the published data files "
-                   f"(README, 'Tests'), or {SKIP_DATA_TESTS}=1 to skip the tests that need them")
+                   f"(README, 'Tests and the data they need'), or {SKIP_DATA_TESTS}=1 to skip the tests that need them")
         if os.environ.get(SKIP_DATA_TESTS) == "1":
             pytest.skip(message)
         pytest.fail(message, pytrace=False)

@@ -1,10 +1,10 @@
-"""A hard-killed study resumes to the same numbers (README, "Interrupted runs").
+"""A hard-killed study resumes to the same numbers (docs/operations.md, "Interrupted runs").
 
 The quick study's ETH/UCY cell (``tests/quick_slim.yaml``: six model jobs) is started in
 a fresh working copy and SIGKILLed, with all its job processes, once a few model jobs
 have finished; the test checks that the kill
 really fell mid-run (no ``metrics.csv`` yet, Snakemake's lock left behind, the next
-run refused), then follows the README: ``--unlock``, the same command again. The
+run refused), then follows docs/operations.md: ``--unlock``, the same command again. The
 resumed run must redo only part of the jobs and write ``metrics.csv`` rows identical
 to the clean run's of the same keys, every row of that cell (the ``quick_study``
 fixture, shared with test_workflow.py).
@@ -90,13 +90,13 @@ def test_killed_quick_study_unlocks_resumes_and_matches_a_clean_run(quick_study,
     said = refused.stdout + refused.stderr
     assert "Directory cannot be locked" in said or "seem to be incomplete" in said, said[-3000:]
 
-    # The README's recipe: unlock with the same config, then the same command.
+    # docs/operations.md's recipe: unlock with the same config, then the same command.
     unlocked = snakemake(workdir, "--unlock", *QUICK_SLIM, env=study_env, timeout=300)
     assert unlocked.returncode == 0, unlocked.stderr[-3000:]
     t1 = time.monotonic()
     rerun = snakemake(workdir, "--cores", "2", *QUICK_SLIM, env=study_env, timeout=QUICK_TIMEOUT_S)
     fallback = rerun.returncode != 0 and "seem to be incomplete" in rerun.stderr
-    if fallback:  # a job cut off after writing all its outputs: the README's --rerun-incomplete
+    if fallback:  # a job cut off after writing all its outputs: docs/operations.md's --rerun-incomplete
         rerun = snakemake(workdir, "--cores", "2", *QUICK_SLIM, "--rerun-incomplete", env=study_env,
                           timeout=QUICK_TIMEOUT_S)
     assert rerun.returncode == 0, rerun.stderr[-6000:]

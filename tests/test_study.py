@@ -159,7 +159,7 @@ def test_variant_order_puts_the_reference_first():
     (lambda c: c["baselines"].update(new={"kind": "linear", "heading_sd_deg": 5}), "baselines.new.heading_sd_deg"),
     (lambda c: c["baselines"].update({ANCHOR: {"kind": "linear"}}), f"baselines.{ANCHOR}: every method is compared"),
     (lambda c: c["baselines"].pop(ANCHOR), f"baselines.{ANCHOR}: every method is compared"),
-    # Cross-references a later job looks up by name (issue 17): refused when the grid is built.
+    # Cross-references a later job looks up by name: refused when the grid is built.
     (lambda c: c["report"].update(benchmark_dataset="nosuch"), "report.benchmark_dataset: 'nosuch' is not a dataset"),
     (lambda c: c["report"].update(benchmark_subset="nosuch"), "report.benchmark_subset: 'nosuch' is not a subset"),
     (lambda c: c["report"].update(headline_subset="nosuch"), "report.headline_subset: 'nosuch' is not a subset"),
@@ -260,7 +260,7 @@ def test_the_default_study_samples_the_benchmark_and_config_benchmark_scores_eve
     config, full = load_config(), load_config("config/benchmark.yaml")
     study = Study.from_config(config)
     # The default study's benchmark subset is a sample, for its time budget; config/benchmark.yaml's is
-    # the benchmark as published (every test window) at the training size chosen on validation (round 2).
+    # the benchmark as published (every test window).
     assert config["subsets"]["benchmark"]["test"] is not None
     assert full["subsets"]["benchmark"] == {"train": 4000, "val": 500, "test": None}
     assert config["report"]["benchmark_subset"] == full["report"]["benchmark_subset"] == "benchmark"

@@ -116,5 +116,5 @@ def test_every_variant_setting_is_a_key_of_the_config_schema():
     keys = set(schema["$defs"]["settings"]["properties"])
     fields = {f.name for c in variant.CONCEPTS.values() for f in dataclasses.fields(c)}
     assert keys == fields
-    for key in ("temperature", "sample_temperature", "cv_prior", "mirror", "cv_blend", "early_stopping"):  # this options, off by default
+    for key in ("temperature", "sample_temperature", "cv_prior", "mirror", "cv_blend", "early_stopping"):  # options off by default
         assert key in keys and "description" in schema["$defs"]["settings"]["properties"][key]

@@ -1,4 +1,4 @@
-"""Markdown tables of a finished study, for a README or a closing note.
+"""Markdown tables of a finished study (docs/results.md is their output).
 
 ``python -m medirl.report.markdown`` prints, from ``results/tables/splits.csv``
 (:func:`medirl.stats.split_table`), one table per (dataset, subset) and kind of cell: a row
