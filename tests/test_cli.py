@@ -12,6 +12,7 @@ import pytest
 from conftest import MIRROR
 
 from medirl.cli import build_parser, main
+from medirl.report.published import CV_PROTOCOL
 
 REPO = Path(__file__).resolve().parents[1]
 # Relative values are relative to the repository root, as in the README's test command.
@@ -45,7 +46,7 @@ def test_module_entry_point_eth_cv(tmp_path):
     assert proc.returncode == 0, proc.stderr
     result = json.loads(proc.stdout.strip().splitlines()[-1])
     assert result["n_windows"] == 181
-    assert abs(result["ade"] - 0.995) <= 0.001 and abs(result["fde"] - 2.234) <= 0.001
+    assert abs(result["ade"] - CV_PROTOCOL["eth"].ade) <= 0.001 and abs(result["fde"] - CV_PROTOCOL["eth"].fde) <= 0.001
 
 
 def test_errors_are_reported_without_traceback(tmp_path, capsys, monkeypatch):

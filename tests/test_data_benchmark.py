@@ -19,18 +19,11 @@ from medirl.baselines import constant_velocity
 from medirl.data import load_datasets, load_split
 from medirl.data.splits import load_part
 from medirl.metrics import per_window_errors, summarise
+from medirl.report.published import CV_PROTOCOL, ETH_UCY_SPLITS
 
 REPO = Path(__file__).resolve().parents[1]
 pytestmark = pytest.mark.data("eth_ucy_sgan_split", "thor_magni")
 
-# split: (n_windows, ADE, FDE, NL-ADE) of constant velocity, MISSION.md
-PUBLISHED_CV = {
-    "eth": (181, 0.995, 2.234, 1.088),
-    "hotel": (1053, 0.323, 0.617, 0.398),
-    "univ": (24334, 0.524, 1.165, 0.611),
-    "zara1": (2253, 0.431, 0.960, 0.455),
-    "zara2": (5833, 0.326, 0.728, 0.581),
-}
 
 
 @pytest.fixture(scope="module")
@@ -39,10 +32,11 @@ def datasets():
         return load_datasets(yaml.safe_load(fh)["datasets"])
 
 
-@pytest.mark.parametrize("split", sorted(PUBLISHED_CV))
+@pytest.mark.parametrize("split", ETH_UCY_SPLITS)
 def test_constant_velocity_reproduces_social_gan_protocol(datasets, split):
     test = load_part(datasets["eth_ucy"], split, "test", MIRROR, log=lambda m: None)
-    n, ade, fde, nl_ade = PUBLISHED_CV[split]
+    n, ade, fde, nl_ade = (CV_PROTOCOL[split].n_windows, CV_PROTOCOL[split].ade, CV_PROTOCOL[split].fde,
+                           CV_PROTOCOL[split].nl_ade)
     s = summarise(per_window_errors(constant_velocity(test.obs), test.fut, window_id=test.window_id))
     assert s["n_windows"] == n
     assert abs(s["ade"] - ade) <= 0.001 + 1e-9

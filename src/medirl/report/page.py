@@ -22,7 +22,7 @@ from medirl import stats
 from medirl.data.subsets import SubsetConfig
 from medirl.report.config import SCENE_FIGURES, ReportConfig
 from medirl.report.scope import ReportScope
-from medirl.report.published import (BASELINE_NOTES, BEST_OF_20, BEST_OF_K, KDE_NLL, CV_PROTOCOL, CV_PROTOCOL_TOLERANCE, ETH_UCY_SPLITS,
+from medirl.report.published import (baseline_note, BEST_OF_20, BEST_OF_K, KDE_NLL, CV_PROTOCOL, CV_PROTOCOL_TOLERANCE, ETH_UCY_SPLITS,
                                      EXTENSION_NOTE, EXTENSIONS, FAHAD_2018, HYPOTHESES, PUBLISHED_ETH_UCY,
                                      REPLICATION_2024, REPLICATION_2024_RANKING, label)
 from medirl.report.tables import ranking_sentence
@@ -311,7 +311,7 @@ def page_context(*, summary: pd.DataFrame, scope: ReportScope, study: Study, tab
         "panels": [f"{d}/{s}" for d, s in scope.panels],
         "reference": scope.reference, "reference_label": label(scope.reference), "anchor": ANCHOR,
         "baselines": [{"name": b, "label": label(b)} for b in scope.baselines],
-        "sampled_baselines": [{"name": b, "label": label(b), "note": BASELINE_NOTES[scope.baseline_specs[b].kind]}
+        "sampled_baselines": [{"name": b, "label": label(b), "note": baseline_note(scope.baseline_specs[b])}
                               for b in scope.sampled_baselines],
         "kde_samples": study.sampler["kde_samples"],
         "best_of_k": BEST_OF_K, "best_of_20": BEST_OF_20, "extension_note": EXTENSION_NOTE,

@@ -10,6 +10,7 @@ from __future__ import annotations
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from medirl import study
 from medirl.baselines import BaselineSpec
@@ -47,16 +48,21 @@ def clustered_baselines(baselines: Mapping[str, BaselineSpec]) -> tuple[str, ...
 
 #: How a best-of-20 number of this run is labelled: a minimum per agent (Trajectron++ convention).
 BEST_OF_20 = f"best-of-{BEST_OF_K}: per-agent minimum over K = {BEST_OF_K} samples, Trajectron++ convention"
-#: What each stochastic baseline kind is, for the report's glossary.
+#: What each stochastic baseline kind is, for the report's glossary (``{heading_sd_deg}``: the entry's own).
 BASELINE_NOTES = {
     "cv_sampled": "constant-velocity samples, each with its own heading offset and speed factor, whose two noise "
                   "levels are fitted by maximum likelihood on each split's training windows (never on test); its "
                   "draws go through the same best-of-K reduction as the models', so a comparison is of the model, "
                   "not of the sampler",
     "cvm_s": "Schöller et al. 2020's CVM-S: the last observed displacement rotated by one angle drawn from "
-             "N(0, 25°) per sample and kept at that speed for the 12 steps; nothing is fitted, and its K = 20 "
-             "forecasts are its raw draws (as defined), so it has no clustered row",
+             "N(0, {heading_sd_deg:g}°) per sample and kept at that speed for the 12 steps; nothing is fitted, and "
+             f"its K = {BEST_OF_K} forecasts are its raw draws (as defined), so it has no clustered row",
 }
+
+
+def baseline_note(spec: BaselineSpec) -> str:
+    """What a stochastic baseline entry is, with its own parameters."""
+    return BASELINE_NOTES[spec.kind].format(heading_sd_deg=spec.heading_sd_deg)
 #: The benchmark rows of best-of-20 over the first K draws as drawn (most papers' number).
 RAW = f"best-of-{BEST_OF_K}, raw draws"
 #: The benchmark rows of the KDE-NLL of the forecaster's draws.
@@ -146,11 +152,24 @@ PUBLISHED_ETH_UCY = (
 )
 #: The five ETH/UCY leave-one-scene-out splits in the benchmark's order (Social-GAN, CVPR 2018).
 ETH_UCY_SPLITS = ("eth", "hotel", "univ", "zara1", "zara2")
-#: Constant velocity under the exact Social-GAN window protocol on the shared files
-#: (ADE, FDE per split and their mean); a faithful loader reproduces them to +-0.001 m.
+class ProtocolCV(NamedTuple):
+    """Constant velocity's numbers on one split under the exact Social-GAN window protocol."""
+
+    ade: float
+    fde: float
+    n_windows: int | None = None
+    """Test windows of the split (None for the mean over splits)."""
+    nl_ade: float | None = None
+    """ADE over the windows whose future is non-linear (None for the mean over splits)."""
+
+
+#: Constant velocity under the exact Social-GAN window protocol on the shared files, per split
+#: and the mean of the five (MISSION.md); a faithful loader reproduces them to +-0.001 m. The
+#: report's protocol check and the data tests read them here.
 CV_PROTOCOL = {
-    "eth": (0.995, 2.234), "hotel": (0.323, 0.617), "univ": (0.524, 1.165),
-    "zara1": (0.431, 0.960), "zara2": (0.326, 0.728), "mean": (0.520, 1.141),
+    "eth": ProtocolCV(0.995, 2.234, 181, 1.088), "hotel": ProtocolCV(0.323, 0.617, 1053, 0.398),
+    "univ": ProtocolCV(0.524, 1.165, 24334, 0.611), "zara1": ProtocolCV(0.431, 0.960, 2253, 0.455),
+    "zara2": ProtocolCV(0.326, 0.728, 5833, 0.581), "mean": ProtocolCV(0.520, 1.141),
 }
 #: Largest |ours - CV_PROTOCOL| (m) still counted as a match (the protocol's rounding plus 0.001 m).
 CV_PROTOCOL_TOLERANCE = 0.0015
