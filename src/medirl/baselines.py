@@ -19,12 +19,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from medirl.configuration import check, parse_config
+from medirl.settings import HORIZON
 
 if TYPE_CHECKING:
     from medirl.data.windows import Windows
 
 
-def constant_velocity(obs: np.ndarray, horizon: int = 12) -> np.ndarray:
+def constant_velocity(obs: np.ndarray, horizon: int = HORIZON) -> np.ndarray:
     """Constant velocity: extrapolate the last observed displacement.
 
     ``pred[t] = obs[-1] + t · (obs[-1] − obs[-2])`` for t = 1..horizon. With the
@@ -41,7 +42,7 @@ def constant_velocity(obs: np.ndarray, horizon: int = 12) -> np.ndarray:
     return xy[:, -1, None, :] + t[None, :, None] * step[:, None, :]
 
 
-def linear_fit(obs: np.ndarray, horizon: int = 12) -> np.ndarray:
+def linear_fit(obs: np.ndarray, horizon: int = HORIZON) -> np.ndarray:
     """Linear least squares: per window and axis fit ``p(t) = a + b t`` to the observed points, extrapolate.
 
     Observed samples sit at t = 0..T_obs−1 (in steps); the forecast is the line at

@@ -15,11 +15,12 @@ from typing import Iterator, Sequence
 import numpy as np
 
 from medirl.fileio import CorruptFileError, atomic_write
+from medirl.settings import HORIZON
 
 OBS_LEN = 8
 """Observed samples per window (3.2 s at 0.4 s)."""
-PRED_LEN = 12
-"""Future samples per window (4.8 s at 0.4 s)."""
+PRED_LEN = HORIZON
+"""Future samples per window (4.8 s at 0.4 s): the forecast horizon, :data:`medirl.settings.HORIZON`."""
 SEQ_LEN = OBS_LEN + PRED_LEN
 
 _FIELDS = ("obs", "fut", "neighbours", "window_id", "scene")
