@@ -22,7 +22,7 @@ splits:
 
 # Named data subsets, drawn reproducibly from the run seed (null count = every window).
 subsets:
-  seed_scale: {train: 100, val: 40, test: 40}    # the replication's 100 training / 40 test windows
+  seed_scale: {train: 100, val: 40, test: 40}    # the replication's size (the built-in subset seed_scale)
   # The benchmark table's subset, a sample of it: 2000 training windows and at most 2000 test
   # windows per split (every one of eth's 181 and hotel's 1053; 2000 of univ's 24334, zara1's
   # 2253 and zara2's 5833), drawn from the seed, for extended and the baselines

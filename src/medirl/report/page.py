@@ -19,7 +19,7 @@ import pandas as pd
 import yaml
 
 from medirl import stats
-from medirl.data.subsets import SubsetConfig
+from medirl.data.subsets import BUILTIN, SubsetConfig
 from medirl.report.config import SCENE_FIGURES, ReportConfig
 from medirl.report.scope import ReportScope
 from medirl.report.published import (baseline_note, BEST_OF_20, BEST_OF_K, KDE_NLL, CV_PROTOCOL, CV_PROTOCOL_TOLERANCE, ETH_UCY_SPLITS,
@@ -267,8 +267,8 @@ def _seed_notes(summary: pd.DataFrame) -> list[str]:
 SCORED_ON_WORDS = {"test": "test windows", "val": "validation windows of the training scenes (for choosing settings)"}
 
 
-#: Window counts of the replication (Gupta & Gunukula 2024): 100 training and 40 test lines.
-REPLICATION_SIZE = (100, 40)
+#: Window counts of the replication (Gupta & Gunukula 2024): the built-in ``seed_scale`` subset's.
+REPLICATION = BUILTIN["seed_scale"]
 
 
 def _subset_notes(subsets: Sequence[str], configs: Mapping[str, SubsetConfig]) -> list[str]:
@@ -282,8 +282,8 @@ def _subset_notes(subsets: Sequence[str], configs: Mapping[str, SubsetConfig]) -
         text = (f"{name}: {count(sizes.train)} training, {count(sizes.val)} validation"
                 + (f", {count(sizes.test)} test" if sizes.score_on == "test" else "")
                 + f" windows per split, scored on {SCORED_ON_WORDS[sizes.score_on]}")
-        if (sizes.train, sizes.test) == REPLICATION_SIZE and sizes.score_on == "test":
-            text += " (the replication's size: 100 training and 40 test windows)"
+        if (sizes.train, sizes.test) == (REPLICATION.train, REPLICATION.test) and sizes.score_on == "test":
+            text += f" (the replication's size: {REPLICATION.train} training and {REPLICATION.test} test windows)"
         notes.append(text)
     return notes
 
