@@ -11,7 +11,7 @@ import pytest
 
 import yaml
 
-from conftest import REPO, SHIPPED_OVERLAYS, load_config
+from conftest import REPO, load_config
 from medirl.data.subsets import SubsetConfig
 from medirl.footprint import model_job_mb
 from medirl.study import (ANCHOR, BASELINES, NAME_PATTERN, REFERENCE, REFERENCES, RUN_FIELDS, Cell, ModelJob, RunKey,
@@ -193,12 +193,11 @@ def test_bad_entries_name_their_config_key(edit, message):
         Study.from_config(config)
 
 
-def test_a_64_character_name_and_the_shipped_configs_pass_the_startup_checks():
+def test_a_64_character_name_passes_the_startup_checks():
+    # The shipped configs pass them too: tests/test_workflow.py dry-runs each one, which builds the study.
     config = copy.deepcopy(load_config("config/quick.yaml"))
     config["ablations"]["b" * 64] = {}
     assert "b" * 64 in Study.from_config(config).variants
-    for overlays in SHIPPED_OVERLAYS:
-        Study.from_config(load_config(*overlays))
 
 
 def test_the_memory_estimate_grows_with_the_lattice_and_counts_the_dense_pooling_matrix():

@@ -93,11 +93,6 @@ def workdir(tmp_path_factory) -> Path:
 # ----------------------------------------------------------------- config schema
 
 
-@pytest.mark.parametrize("overlays", SHIPPED_OVERLAYS)
-def test_shipped_configs_satisfy_the_schema(overlays):
-    validate(load_config(*overlays), str(SCHEMA))
-
-
 @pytest.mark.parametrize(
     "path, value, key",
     [
@@ -146,6 +141,8 @@ def test_workflow_rejects_a_typo_before_running_anything(workdir):
 
 @pytest.mark.parametrize("overlays", SHIPPED_OVERLAYS)
 def test_dry_run_schedules_exactly_the_grid(workdir, overlays):
+    """Each shipped config passes the schema and the startup checks (the Snakefile runs both before
+    planning) and plans exactly the grid the study describes."""
     # One --configfile with every overlay: a repeated flag keeps only its last value.
     args = ["--configfile", *overlays] if overlays else []
     done = snakemake(workdir, "-n", *args, timeout=120)
