@@ -8,6 +8,9 @@ from scipy.stats import gaussian_kde, multivariate_normal
 
 from medirl.kde import LOG_DENSITY_FLOOR, MIN_BANDWIDTH, kde_nll
 
+AGREEMENT = 0.005
+"""Nats per window within which the KDE-NLL equals scipy's wherever scipy can score."""
+
 
 def scipy_kde_nll(samples: np.ndarray, truth: np.ndarray) -> np.ndarray:
     """Trajectron++'s loop: per window and step a gaussian_kde, log-pdf clipped at -20, mean over steps, negated."""
@@ -29,8 +32,34 @@ def test_matches_scipy_gaussian_kde(n_draws):
     truth = samples.mean(axis=1) + rng.normal(size=(n, steps, 2)) * 0.5
     truth[0] += 50.0  # far away: every step at the -20 clip
     ours = kde_nll(samples, truth)
-    np.testing.assert_allclose(ours, scipy_kde_nll(samples, truth), rtol=1e-5, atol=1e-5)  # float32 sums
+    np.testing.assert_allclose(ours, scipy_kde_nll(samples, truth), rtol=0, atol=1e-5)  # float32 sums
     assert ours[0] == pytest.approx(-LOG_DENSITY_FLOOR)
+
+
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+def test_narrow_kernels_are_scipys(dtype):
+    """Draws far narrower across their axis than 1 cm, but not singular, tens of metres from the origin:
+    elongated clouds (spread across a thousandth to a hundred-thousandth of the spread along) and lattice-like
+    draws on three non-collinear cells, most on one (a kernel a few mm wide): scored as scipy does."""
+    rng = np.random.default_rng(3)
+    n, m, steps = 12, 2000, 2
+    along = rng.normal(size=(n, m, steps))
+    across = rng.normal(size=(n, m, steps)) * np.geomspace(1e-3, 1e-5, n)[:, None, None]
+    angle = rng.uniform(0, np.pi, size=(n, 1, 1))
+    samples = np.stack([np.cos(angle) * along - np.sin(angle) * across,
+                        np.sin(angle) * along + np.cos(angle) * across], axis=-1) + 40.0
+    lattice = np.zeros((3, m, steps, 2))
+    lattice[..., 0] = 1.0
+    lattice[0, :2, :] = [[0.0, 1.0]], [[1.0, 1.0]]
+    lattice[1, :10, :] = [[0.0, 1.0]]
+    lattice[1, 10:20, :] = [[1.0, -1.0]]
+    lattice[2, :3, :] = [[0.0, 1.0]], [[1.0, 1.0]], [[1.0, -1.0]]
+    samples = np.concatenate([samples, lattice]).astype(dtype)
+    truth = samples[:, 0].astype(np.float64)  # on a draw, where a narrow kernel's density is high
+    truth[-3:] = [1.0, 0.002]
+    expected = scipy_kde_nll(samples.astype(np.float64), truth)
+    assert (expected < -2).all()  # log-densities above 2: the truth within the narrow kernels
+    np.testing.assert_allclose(kde_nll(samples, truth), expected, rtol=0, atol=AGREEMENT)
 
 
 def test_approaches_the_gaussian_nll_as_the_sample_grows():
@@ -55,6 +84,27 @@ def test_degenerate_draws_get_the_minimum_bandwidth():
     truth[0, 1] = [MIN_BANDWIDTH, 0.0]  # one bandwidth away at the second step
     on_point = np.log(2 * np.pi * MIN_BANDWIDTH ** 2)
     assert kde_nll(samples, truth)[0] == pytest.approx(on_point + 0.25)  # mean of 0 and 0.5 in the exponent
+
+
+def test_collinear_draws_get_the_minimum_bandwidth_across_their_line():
+    """Draws on a line (exactly singular, scipy cannot): the kernel is H + MIN_BANDWIDTH^2 I, H Scott's
+    kernel of the draws along the line, so the truth off the line by one bandwidth loses half a nat per draw's
+    kernel against the truth on it; draws half a millionth as wide across as along (numerically singular) alike."""
+    rng = np.random.default_rng(2)
+    m = 50
+    along = rng.normal(size=m)
+    direction, normal = np.array([0.6, 0.8]), np.array([-0.8, 0.6])
+    line = along[:, None] * direction
+    thin = line + rng.normal(size=(m, 1)) * 5e-7 * normal
+    kernel = m ** (-1 / 3) * np.var(along, ddof=1) * np.outer(direction, direction) + MIN_BANDWIDTH ** 2 * np.eye(2)
+    truth = np.array([0.3 * direction, 0.3 * direction + MIN_BANDWIDTH * normal])
+
+    def expected(at):
+        return -np.log(np.mean([multivariate_normal(x, kernel).pdf(at) for x in line]))
+
+    for draws in (line, thin):
+        ours = kde_nll(np.stack([draws, draws])[:, :, None], truth[:, None])
+        np.testing.assert_allclose(ours, [expected(truth[0]), expected(truth[1])], rtol=1e-6)
 
 
 def test_any_similarity_frame_gives_the_world_numbers():

@@ -12,15 +12,20 @@ forecast step ``t``, a Gaussian KDE over the M predicted positions ``x_1..x_M`` 
     KDE-NLL = - 1/T  sum_t  max(log p_t(y_t), -20)
 
 per window (nats, lower is better), averaged over windows by the caller (``medirl.metrics``).
+Wherever ``H_t`` is not singular this is scipy's number to rounding (about 1e-6 nats; tests/test_kde.py).
 
-One deviation, only where scipy cannot score at all: when the M positions of a step are
-collinear or identical (a lattice policy whose draws all take forward or stay moves at
-step 1, a standing pedestrian), ``C_t`` is singular and ``gaussian_kde`` raises
-(Trajectron++ then reports NaN for the whole batch). Here the smaller eigenvalue of the
-kernel covariance ``H_t`` is raised to :data:`MIN_BANDWIDTH` squared (adding the same amount
-to both eigenvalues, so ``H_t`` is unchanged whenever its smaller eigenvalue is already
-above it): a degenerate forecast is scored as a 1 cm wide ridge or point, which the
-truth rarely sits on, instead of being dropped.
+The one deviation is where ``H_t`` is singular, or numerically so: its smaller eigenvalue at most
+:data:`SINGULAR_RATIO` times the larger (the draws' spread across their main axis at most a millionth
+of the spread along it). Exactly singular are the M positions of a step that are collinear or
+identical (a lattice policy whose draws all take forward or stay moves at step 1, a standing
+pedestrian); there ``gaussian_kde`` raises (and Trajectron++ reports NaN for the whole batch).
+In the numerically singular band scipy raises or scores, depending on the rounding of the
+covariance, a number that float64 rounding decides (two roundings of the same draws differ
+there by tenths of a nat). In both cases the kernel covariance here is
+``H_t + (MIN_BANDWIDTH^2 - l) I``, ``l`` the smaller eigenvalue of ``H_t``: the smaller eigenvalue
+raised to :data:`MIN_BANDWIDTH` squared, the larger by the same amount, so a degenerate forecast
+is scored as a 1 cm wide ridge or point, which the truth rarely sits on, instead of being dropped.
+Every other ``H_t`` is used as it is, however narrow.
 
 The KDE is equivariant under a similarity transform ``x -> o + s R x`` (the covariance, and so
 Scott's kernel, transforms with it), so positions may be given in any per-window frame of
@@ -28,9 +33,11 @@ Scott's kernel, transforms with it), so positions may be given in any per-window
 log-density gains ``-2 log s`` and :data:`MIN_BANDWIDTH` is ``MIN_BANDWIDTH / s`` units,
 which gives the world-frame numbers without converting thousands of draws per window.
 
-Vectorised over windows, draws and steps (torch, float32: a sum of Gaussians with a
-closed-form 2 x 2 inverse per window and step), in chunks of :data:`KDE_CHUNK` windows; on
-one core about 5 s for 24 334 windows x 2000 draws x 12 steps, where float64 numpy took 43 s.
+Vectorised over windows, draws and steps (torch), in chunks of :data:`KDE_CHUNK` windows. The
+offsets from the truth, the covariance and the whitened offsets are float64: with the closed-form
+factor ``r^T H^-1 r = r_y^2 / c + (r_x - (b/c) r_y)^2 c / det H`` (``H = [[a, b], [b, c]]``) a kernel
+a million times longer than wide keeps its quadratic form to about 1e-6. Only the kernels
+``exp(-r^T H^-1 r / 2)`` and their sum over the draws are float32 (relative error about 1e-6).
 Without the max-subtraction of a log-sum-exp: every log-kernel is <= 0, so the sum cannot
 overflow, and when every term underflows (float32, below about -87) the log-density is far
 below the -20 clip, which is then what it scores anyway.
@@ -43,23 +50,26 @@ import math
 import numpy as np
 import torch
 
-__all__ = ["LOG_DENSITY_FLOOR", "MIN_BANDWIDTH", "kde_nll"]
+__all__ = ["LOG_DENSITY_FLOOR", "MIN_BANDWIDTH", "SINGULAR_RATIO", "kde_nll"]
 
 LOG_DENSITY_FLOOR = -20.0
 """Lower clip of the per-step log-density (Trajectron++'s ``log_pdf_lower_bound``)."""
 
 MIN_BANDWIDTH = 0.01
-"""Smallest kernel standard deviation (m) along any direction; only degenerate draws reach it (module docstring)."""
+"""Kernel standard deviation (m) across a singular step's draws (module docstring)."""
+
+SINGULAR_RATIO = 1e-12
+"""A kernel covariance whose smaller eigenvalue is at most this fraction of its larger is singular (module docstring)."""
 
 KDE_CHUNK = 32
-"""Windows per vectorised block: 32 x 2000 draws x 12 steps keeps the temporaries at a few MB."""
+"""Windows per vectorised block: 32 x 2000 draws x 12 steps keeps the temporaries at a few tens of MB."""
 
 
 def kde_nll(samples: np.ndarray | torch.Tensor, truth: np.ndarray, scale: np.ndarray | None = None) -> np.ndarray:
     """Per-window KDE-NLL (nats) of ``truth`` ``(N, T, 2)`` under draws ``samples`` ``(N, M, T, 2)``, both in
     a frame of ``scale`` ``(N,)`` metres per unit (default 1: metres; module docstring)."""
     samples = torch.as_tensor(samples)
-    truth = torch.as_tensor(np.asarray(truth, dtype=np.float32), device=samples.device)
+    truth = torch.as_tensor(np.asarray(truth, dtype=np.float64), device=samples.device)
     if samples.dim() != 4 or samples.shape[-1] != 2 or tuple(truth.shape) != (samples.shape[0],) + tuple(samples.shape[2:]):
         raise ValueError(f"kde_nll: need samples (N, M, T, 2) and truth (N, T, 2), got {tuple(samples.shape)} "
                          f"and {tuple(truth.shape)}")
@@ -73,19 +83,20 @@ def kde_nll(samples: np.ndarray | torch.Tensor, truth: np.ndarray, scale: np.nda
     bandwidth = n_draws ** (-2.0 / 6.0) / (n_draws - 1)  # Scott's factor squared (d = 2) over the covariance divisor
     out = []
     for lo in range(0, len(samples), KDE_CHUNK):
-        # float32 world coordinates: tens of metres keep micrometres, far below any kernel's width.
-        x, y = samples[lo:lo + KDE_CHUNK].float(), truth[lo:lo + KDE_CHUNK, None].float()
-        dx, dy = y[..., 0] - x[..., 0], y[..., 1] - x[..., 1]  # offsets from the truth, contiguous (n, M, T)
+        x, y = samples[lo:lo + KDE_CHUNK], truth[lo:lo + KDE_CHUNK, None]
+        dx, dy = y[..., 0] - x[..., 0], y[..., 1] - x[..., 1]  # float64 offsets from the truth (n, M, T)
         cx, cy = dx - dx.mean(dim=1, keepdim=True), dy - dy.mean(dim=1, keepdim=True)  # covariance of dx = of x
-        a, c, b = ((u * v).sum(dim=1).double() * bandwidth for u, v in ((cx, cx), (cy, cy), (cx, cy)))  # (n, T)
-        smallest = 0.5 * (a + c) - torch.sqrt((0.5 * (a - c)) ** 2 + b ** 2)
+        a, c, b = ((u * v).sum(dim=1) * bandwidth for u, v in ((cx, cx), (cy, cy), (cx, cy)))  # H_t, (n, T)
+        half_gap = torch.sqrt((0.5 * (a - c)) ** 2 + b ** 2)
+        smallest, largest = 0.5 * (a + c) - half_gap, 0.5 * (a + c) + half_gap  # eigenvalues of H_t
         s = unit[lo:lo + KDE_CHUNK, None]
-        lift = ((MIN_BANDWIDTH / s) ** 2 - smallest).clamp_min(0.0)
+        lift = torch.where(smallest <= SINGULAR_RATIO * largest, (MIN_BANDWIDTH / s) ** 2 - smallest, 0.0)
         a, c = a + lift, c + lift
         det = a * c - b * b
-        log_kernel = (-0.5 * c / det).float()[:, None] * dx * dx  # -(1/2) r^T H^-1 r, (n, M, T)
-        log_kernel.addcmul_((b / det).float()[:, None] * dx, dy).addcmul_((-0.5 * a / det).float()[:, None] * dy, dy)
-        log_sum = log_kernel.exp_().sum(dim=1).double().log()
+        along = torch.addcmul(dx, dy, (-b / c)[:, None]).mul_((c / det).sqrt()[:, None])  # (r_x - (b/c) r_y) sqrt(c / det H)
+        across = dy.mul_(c.rsqrt()[:, None])
+        quadratic = along.mul_(along).addcmul_(across, across)  # r^T H^-1 r, (n, M, T)
+        log_sum = quadratic.float().mul_(-0.5).exp_().sum(dim=1).double().log()
         log_density = log_sum - math.log(n_draws) - math.log(2 * math.pi) - 0.5 * det.log() - 2 * s.log()
         out.append(-log_density.clamp_min(LOG_DENSITY_FLOOR).mean(dim=1))
     return torch.cat(out).cpu().numpy() if out else np.zeros(0)
