@@ -65,6 +65,7 @@ dependencies:
       - rpds-py==2026.9.1
       - scipy==1.17.1
       - seaborn==0.13.2
+      - setuptools==84.2.1
       - smart_open==7.7.1
       - smmap==5.0.3
       - snakemake-interface-common==1.23.0

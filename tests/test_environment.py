@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import importlib.metadata
+import json
+import os
 import re
+import subprocess
 import sys
+import zipfile
 
 import yaml
 
@@ -14,13 +18,18 @@ sys.path.insert(0, str(REPO / "envs"))
 from sync_env import LOCK, conda_env, locked  # noqa: E402
 
 
+def canonical(name: str) -> str:
+    """A distribution's canonical name (PEP 503)."""
+    return re.sub(r"[-_.]+", "-", name).lower()
+
+
 def pins() -> dict[str, str]:
     """Lock: canonical package name -> exact version."""
     out = {}
     for line in locked(LOCK.read_text()):
         name, sep, version = line.partition("==")
         assert sep and re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9._-]*", name) and version, f"not an exact pin: {line!r}"
-        out[re.sub(r"[-_.]+", "-", name).lower()] = version
+        out[canonical(name)] = version
     return out
 
 
@@ -50,8 +59,34 @@ def test_ci_and_the_readme_install_the_lock_then_check():
 
 
 def test_this_environment_has_exactly_the_locked_versions():
-    installed = {re.sub(r"[-_.]+", "-", d.metadata["Name"]).lower(): d.version
-                 for d in importlib.metadata.distributions()}
+    installed = {canonical(d.metadata["Name"]): d.version for d in importlib.metadata.distributions()}
     wrong = {name: (version, installed.get(name)) for name, version in pins().items()
              if installed.get(name, "").split("+")[0] != version}
     assert not wrong, f"installed versions differ from envs/requirements.lock (locked, installed): {wrong}"
+
+
+def test_pip_installs_from_the_lock_only_what_the_lock_pins(tmp_path):
+    """pip's own resolution of the lock (``pip install --dry-run -r envs/requirements.lock``) into an empty
+    environment installs exactly the locked versions, so no dependency (setuptools, which torch requires) is left
+    to whatever version is newest the day it is installed. Offline: pip resolves against a local index of this
+    environment's distributions (the locked versions, by the test above), each a wheel holding only its metadata."""
+    for dist in importlib.metadata.distributions():
+        name, version = dist.metadata["Name"], dist.version
+        if canonical(name) == "medirl":
+            continue
+        info = f"{re.sub(r'[-_.]+', '_', name)}-{version}.dist-info"
+        with zipfile.ZipFile(tmp_path / f"{re.sub(r'[-_.]+', '_', name)}-{version}-py3-none-any.whl", "w") as wheel:
+            wheel.writestr(f"{info}/METADATA", dist.read_text("METADATA"))
+            wheel.writestr(f"{info}/WHEEL", "Wheel-Version: 1.0\nRoot-Is-Purelib: true\nTag: py3-none-any\n")
+            wheel.writestr(f"{info}/RECORD", "")
+    # This machine's pip settings (indexes, find-links, constraints) left out: only the local index counts.
+    environment = {key: value for key, value in os.environ.items() if not key.startswith("PIP_")}
+    environment["PIP_CONFIG_FILE"] = os.devnull
+    resolved = subprocess.run([sys.executable, "-m", "pip", "install", "--dry-run", "--ignore-installed", "--quiet",
+                               "--no-index", "--find-links", str(tmp_path), "--report", "-", "-r", str(LOCK)],
+                              capture_output=True, text=True, env=environment, check=False)
+    assert resolved.returncode == 0, f"pip cannot resolve the lock from the locked versions:\n{resolved.stderr}"
+    installs = {canonical(p["metadata"]["name"]): p["metadata"]["version"].split("+")[0]
+                for p in json.loads(resolved.stdout)["install"]}
+    assert installs == pins(), (f"pip installs beyond the lock {sorted(installs.items() - pins().items())}, "
+                                f"the lock pins what pip does not install {sorted(pins().items() - installs.items())}")
