@@ -19,7 +19,7 @@ import pandas as pd
 import pytest
 import yaml
 from snakemake.utils import update_config
-from medirl.stats import BLOCK, KEYS
+from medirl.aggregate import BLOCK, KEYS
 from medirl.study import drop_removed_entries
 
 REPO = Path(__file__).resolve().parents[1]
@@ -66,11 +66,11 @@ def copy_workflow(dest: Path) -> Path:
 
 
 def reference_rows(table: pd.DataFrame, reference: pd.DataFrame) -> pd.DataFrame:
-    """The rows of the ``metrics.csv`` table ``reference`` with the keys (:data:`medirl.stats.KEYS`)
+    """The rows of the ``metrics.csv`` table ``reference`` with the keys (:data:`medirl.aggregate.KEYS`)
     of ``table``'s rows, in ``table``'s order: a study whose jobs are a subset of another's,
     compared with it row for row. Fails if ``table`` has no row, a repeated key or a key
     ``reference`` lacks, or lacks a row ``reference`` has in one of ``table``'s blocks
-    (:data:`medirl.stats.BLOCK`: a method lost)."""
+    (:data:`medirl.aggregate.BLOCK`: a method lost)."""
     keys, block = list(KEYS), list(BLOCK)
     assert len(table) > 0, "no rows to compare"
     assert not table.duplicated(keys).any(), f"repeated keys {keys}"

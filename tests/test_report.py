@@ -17,7 +17,7 @@ import pytest
 
 from conftest import load_config
 from factories import run_record
-from medirl import report, stats, study
+from medirl import aggregate, report, study
 from medirl.layout import LOSSES_CSV, MODEL_JSON
 from medirl.metrics import best_of_k
 from medirl.report.figures import BASELINE_GREY, palette
@@ -91,9 +91,9 @@ def make_study(root: Path, n_windows: int = 30, **config_changes) -> dict:
             if model:
                 loss_files.append(write_training(root / "train" / run.path(), run, rng))
     tables = root / "tables"
-    per_window = stats.load_per_window(eval_files)
-    stats.aggregate_metrics(per_window, tables / "metrics.csv", scored_on=grid.scored_on)
-    stats.summary_table(per_window, grid.stats, tables / "summary.csv", scored_on=grid.scored_on)
+    per_window = aggregate.load_per_window(eval_files)
+    aggregate.aggregate_metrics(per_window, tables / "metrics.csv", scored_on=grid.scored_on)
+    aggregate.summary_table(per_window, grid.stats, tables / "summary.csv", scored_on=grid.scored_on)
     checksums = root / "eth_ucy.sha256"
     checksums.write_text("ab" * 32 + "  eth_ucy_sgan_split/all_data/biwi_eth.txt\n")
     bench = root / "benchmarks" / "train.tsv"
@@ -360,7 +360,7 @@ def test_the_reference_wording_follows_the_study(tmp_path):
 def test_read_tables_names_the_bad_table(rendered, tmp_path):
     kwargs, _ = rendered
     metrics, summary = report.read_tables(kwargs["metrics_csv"], kwargs["summary_csv"])
-    assert set(stats.KEYS) <= set(metrics.columns) and not summary.empty
+    assert set(aggregate.KEYS) <= set(metrics.columns) and not summary.empty
     bad = tmp_path / "summary.csv"
     summary.drop(columns=["metric"]).to_csv(bad, index=False)
     with pytest.raises(ValueError, match=r"summary\.csv: empty or missing columns \['metric'\]"):

@@ -7,7 +7,7 @@ import math
 import pandas as pd
 import pytest
 
-from medirl import stats
+from medirl import aggregate
 from medirl.report.markdown import hypotheses_markdown, main, split_markdown
 
 
@@ -28,18 +28,18 @@ def _metrics() -> pd.DataFrame:
 
 
 def test_split_markdown_cells_are_seed_mean_and_spread():
-    table = split_markdown(stats.split_table(_metrics()), "eth_ucy", "benchmark")
+    table = split_markdown(aggregate.split_table(_metrics()), "eth_ucy", "benchmark")
     lines = table.splitlines()
     assert lines[0] == "| method | eth | hotel | mean |"
     # cv is the same on both seeds: its spread is 0; original moves by 0.02 between seeds.
     assert "| cv | 1.000 ± 0.000 / 2.000 ± 0.000 | 0.300 ± 0.000 / 0.600 ± 0.000 | 0.650 ± 0.000 / 1.300 ± 0.000 |" in lines
     assert lines[3].startswith("| original | 1.110 ± 0.014 / 2.220 ± 0.028 |")
-    best = split_markdown(stats.split_table(_metrics()), "eth_ucy", "benchmark", cell="best20")
+    best = split_markdown(aggregate.split_table(_metrics()), "eth_ucy", "benchmark", cell="best20")
     assert "| cv |" not in best and "| original | 0.555 ± 0.007 / 1.110 ± 0.014 |" in best
-    raw = split_markdown(stats.split_table(_metrics()), "eth_ucy", "benchmark", cell="best20_raw")
+    raw = split_markdown(aggregate.split_table(_metrics()), "eth_ucy", "benchmark", cell="best20_raw")
     assert "| cv |" not in raw and "| original | 0.888 ± 0.011 / 1.776 ± 0.023 |" in raw
     with pytest.raises(ValueError, match="no rows for dataset 'eth_ucy', subset 'nosuch'"):
-        split_markdown(stats.split_table(_metrics()), "eth_ucy", "nosuch")
+        split_markdown(aggregate.split_table(_metrics()), "eth_ucy", "nosuch")
 
 
 def test_hypotheses_markdown_states_the_verdict_and_the_detectable_effect():
@@ -54,7 +54,7 @@ def test_hypotheses_markdown_states_the_verdict_and_the_detectable_effect():
 
 def test_main_prints_every_table(tmp_path, capsys):
     path = tmp_path / "splits.csv"
-    stats.split_table(_metrics(), out_csv=path)
+    aggregate.split_table(_metrics(), out_csv=path)
     assert main(["--splits", str(path), "--cell", "deterministic", "--cell", "best20"]) == 0
     out = capsys.readouterr().out
     assert "### eth_ucy, subset benchmark (scored on test), deterministic" in out and "best20: ADE / FDE" in out

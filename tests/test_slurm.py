@@ -29,7 +29,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from medirl.stats import KEYS
+from medirl.aggregate import KEYS
 
 sys.path.insert(0, str(Path(__file__).with_name("slurm")))
 from conftest import QUICK_SLIM, REPO, copy_workflow, reference_rows  # noqa: E402

@@ -4,7 +4,8 @@ Debug outside Snakemake: ``.venv/bin/python workflow/scripts/aggregate.py``.
 """
 
 from _helpers import job_logging, mock_snakemake
-from medirl.stats import StatsConfig, aggregate_metrics, load_per_window, split_table, summary_table
+from medirl.aggregate import aggregate_metrics, load_per_window, split_table, summary_table
+from medirl.study import StatsConfig
 
 if "snakemake" not in globals():
     snakemake = mock_snakemake("aggregate")

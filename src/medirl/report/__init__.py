@@ -1,7 +1,7 @@
 """The self-contained HTML report that mirrors the replication paper's Results section.
 
 :func:`render_report` reads the study tables (``metrics.csv``, ``summary.csv`` from
-:mod:`medirl.stats`), the per-window error files (for distributions) and the
+:mod:`medirl.aggregate`), the per-window error files (for distributions) and the
 training histories, draws the figures with seaborn/matplotlib (Agg backend), writes
 every figure as a PNG and every derived table as a CSV next to the report (for
 Snakemake's ``report()``), and renders the packaged ``templates/report.html.j2``

@@ -1,6 +1,6 @@
 """What the report reads: the study tables and the training histories.
 
-:func:`read_tables` checks ``metrics.csv``/``summary.csv`` (from :mod:`medirl.stats`) and
+:func:`read_tables` checks ``metrics.csv``/``summary.csv`` (from :mod:`medirl.aggregate`) and
 :func:`load_histories` reads the per-run training curves; what the page covers is
 :mod:`medirl.report.scope`'s.
 """
@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from medirl import stats, study
+from medirl import aggregate, study
 from medirl.layout import LOSSES_CSV, MODEL_JSON
 from medirl.record import LOSS_COLUMNS, read_record
 
@@ -25,8 +25,8 @@ RUN_COLUMNS = study.RUN_FIELDS + ("epochs", "train_seconds")
 def read_tables(metrics_csv: str | os.PathLike, summary_csv: str | os.PathLike) -> tuple[pd.DataFrame, pd.DataFrame]:
     """``metrics.csv`` and ``summary.csv``; an empty table or a missing column raises ValueError naming it."""
     metrics, summary = pd.read_csv(metrics_csv), pd.read_csv(summary_csv)
-    for name, df, need in (("metrics.csv", metrics, stats.KEYS),
-                           ("summary.csv", summary, stats.BLOCK + ("method", "metric", "mean"))):
+    for name, df, need in (("metrics.csv", metrics, aggregate.KEYS),
+                           ("summary.csv", summary, aggregate.BLOCK + ("method", "metric", "mean"))):
         missing = sorted(set(need) - set(df.columns))
         if missing or df.empty:
             raise ValueError(f"{name}: empty or missing columns {missing}")

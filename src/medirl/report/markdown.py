@@ -1,7 +1,7 @@
 """Markdown tables of a finished study, for a README or a closing note.
 
 ``python -m medirl.report.markdown`` prints, from ``results/tables/splits.csv``
-(:func:`medirl.stats.split_table`), one table per (dataset, subset): a row per method, a
+(:func:`medirl.aggregate.split_table`), one table per (dataset, subset): a row per method, a
 column per split and one for the mean over the dataset's splits, each cell
 ``ADE / FDE`` as the mean over seeds, with ``± sd`` (the standard deviation over seeds)
 where the subset ran more than one seed; and from the report's ``hypotheses.csv``

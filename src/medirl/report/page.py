@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 import yaml
 
-from medirl import stats
+from medirl import aggregate, stats
 from medirl.data.subsets import SubsetConfig
 from medirl.report.config import SCENE_FIGURES, ReportConfig
 from medirl.report.scope import ReportScope
@@ -33,7 +33,7 @@ TEMPLATE = "report.html.j2"
 #: Verdicts that judge a hypothesis (the others say why it was not judged).
 JUDGED = ("held", "did not hold", "inconclusive")
 DASH = "—"
-#: Heading of each statistics table's metric (:data:`medirl.stats.SUMMARY_METRICS`).
+#: Heading of each statistics table's metric (:data:`medirl.aggregate.SUMMARY_METRICS`).
 METRIC_TITLES = {"ade": "ADE", "fde": "FDE", "ade_best20": f"ADE, {BEST_OF_20}", "fde_best20": f"FDE, {BEST_OF_20}"}
 
 
@@ -294,7 +294,7 @@ def page_context(*, summary: pd.DataFrame, scope: ReportScope, study: Study, tab
         **_reproduction(tables["reproduction"], tables["ranking"]),
         "stats_tables": [{"subset": s, "metric": m, "title": METRIC_TITLES[m],
                           "rows": _stats_rows(summary, s, m, scope)}
-                         for s in _headline_first(scope) for m in stats.SUMMARY_METRICS],
+                         for s in _headline_first(scope) for m in aggregate.SUMMARY_METRICS],
         "seed_notes": _seed_notes(summary),
         **_benchmark(tables["benchmark"], cfg),
         "hypotheses": _hypotheses(tables["hypotheses"]),

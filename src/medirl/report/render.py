@@ -6,7 +6,7 @@ import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-from medirl import stats
+from medirl import aggregate
 from medirl.fileio import atomic_write
 from medirl.report.config import ReportArtifacts, ReportConfig
 from medirl.report.figures import draw_figures
@@ -51,14 +51,14 @@ def render_report(
     scope = report_scope(summary, study, cfg)
 
     # Distributions are drawn for the headline subset only: read just those files.
-    per_window = stats.load_per_window([f for f in eval_files if RunKey.from_eval_csv(f).subset == scope.headline])
+    per_window = aggregate.load_per_window([f for f in eval_files if RunKey.from_eval_csv(f).subset == scope.headline])
     hist, runs = load_histories(loss_files)
     figures, uris = draw_figures(scope, summary, per_window, hist[hist["subset"] == scope.headline],
                                  study.stats.ci_level, assets, cfg.dpi)
     tables = derived_tables(summary, metrics, runs, scope, cfg, study.sampler["draws"], study.stats.ci_level)
     table_files = {name: assets / f"{name}.csv" for name in tables}
     for name, df in tables.items():
-        stats.write_csv(df, table_files[name])
+        aggregate.write_csv(df, table_files[name])
 
     context = page_context(summary=summary, scope=scope, study=study, tables=tables, table_files=table_files,
                            uris=uris, config=config, cfg=cfg, scene=scene_section(scene_figures, cfg),

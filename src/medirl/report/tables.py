@@ -2,7 +2,7 @@
 
 Ranking, hypotheses, ETH/UCY benchmark, reproduction and run times; each is written
 as a CSV next to the report and printed on the page. Paired differences are the
-``vs_{reference}_*`` columns of :func:`medirl.stats.summary_table`.
+``vs_{reference}_*`` columns of :func:`medirl.aggregate.summary_table`.
 """
 
 from __future__ import annotations
