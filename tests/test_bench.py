@@ -11,7 +11,8 @@ import pytest
 import torch
 
 from medirl.bench import BenchConfig, lattice_next_state
-from medirl.mdp import soft_value_iteration, state_visitation, validate_transitions
+from medirl.mdp import soft_value_iteration, state_visitation
+from medirl.transitions import validate_transitions
 from medirl.mdp_reference import plain_soft_value_iteration, plain_state_visitation
 
 

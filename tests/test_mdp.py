@@ -18,19 +18,13 @@ from hypothesis import strategies as st
 from scipy.stats import chi2
 
 from medirl import mdp
-from medirl.mdp import (
-    _Transitions,
-    sample_paths,
-    soft_value_iteration,
-    state_distribution_per_step,
-    state_visitation,
-    validate_transitions,
-)
+from medirl.mdp import sample_paths, soft_value_iteration, state_distribution_per_step, state_visitation
 from medirl.mdp_reference import (
     soft_value_iteration_loops,
     state_distribution_per_step_loops,
     state_visitation_loops,
 )
+from medirl.transitions import Transitions
 
 DOUBLE = torch.float64
 
@@ -296,8 +290,8 @@ def non_injective_table() -> torch.Tensor:
 
 def test_push_paths_predecessor_gather_and_scatter():
     """Lattices take the predecessor-gather path, other tables the scatter path; both match the oracle."""
-    assert _Transitions(lattice_table(3)).predecessor is not None
-    assert _Transitions(non_injective_table()).predecessor is None
+    assert Transitions(lattice_table(3)).predecessor is not None
+    assert Transitions(non_injective_table()).predecessor is None
     rng = np.random.default_rng(9)
     for table in (lattice_table(3), non_injective_table()):
         reward = rng.normal(size=table.shape[0])
@@ -358,7 +352,7 @@ def test_row_chunking_matches_unchunked(monkeypatch, chunk_elements):
 
     expected = run()
     monkeypatch.setattr(mdp, "_CHUNK_ELEMENTS", chunk_elements)
-    assert len(mdp._row_chunks(5, mdp._Transitions(table))[0]) == (5 if chunk_elements == 1 else 3)
+    assert len(mdp._row_chunks(5, Transitions(table))[0]) == (5 if chunk_elements == 1 else 3)
     for got, want in zip(run(), expected):
         torch.testing.assert_close(got, want, rtol=0, atol=1e-12)
 
@@ -410,21 +404,6 @@ def test_sample_paths_reproducible_feasible_and_distributed():
     empirical = torch.nn.functional.one_hot(paths, n_states).float().mean(dim=1)  # (2, H+1, S)
     # 20000 draws: the standard error of a frequency is at most 0.0035.
     torch.testing.assert_close(empirical, expected, rtol=0, atol=0.02)
-
-
-def test_validate_transitions_errors():
-    validate_transitions(lattice_table(3))
-    validate_transitions(lattice_table(3).int())
-    with pytest.raises(ValueError, match="shape"):
-        validate_transitions(torch.zeros(3, dtype=torch.long))
-    with pytest.raises(ValueError, match="integer"):
-        validate_transitions(torch.zeros((3, 2)))
-    with pytest.raises(ValueError, match=r"\[-1, 3\)"):
-        validate_transitions(torch.tensor([[0, 1], [2, 3], [0, 0]]))
-    with pytest.raises(ValueError, match=r"\[-1, 3\)"):
-        validate_transitions(torch.tensor([[0, -2], [2, 1], [0, 0]]))
-    with pytest.raises(ValueError, match=r"without any available action: \[1\]"):
-        validate_transitions(torch.tensor([[0, 1], [-1, -1], [0, 0]]))
 
 
 def test_argument_checks():
