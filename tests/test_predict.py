@@ -40,7 +40,8 @@ def test_shapes_and_seeded_samples():
 
 
 def test_expected_timing_is_the_expectation_of_the_samples():
-    v = resolve_variant(SMALL, {"n_samples": 4000, "timing": "expected"}, "test")
+    v = resolve_variant(SMALL, {"n_samples": 4000, "oversample": 4000, "reduction": "none", "timing": "expected"},
+                        "test")  # the samples are the raw rollouts
     windows = random_walkers(2, seed=5)
     f = forecast(untrained(v, 31), v, LAT, windows, seed=0, device=CPU)
     np.testing.assert_allclose(f.samples.mean(axis=1), f.mean, atol=0.05)
@@ -172,22 +173,22 @@ def test_geometric_median_over_visited_states_is_weiszfeld_over_every_rollout():
 
 def test_temperature_one_is_todays_forecast_and_a_low_one_narrows_the_samples():
     windows = random_walkers(4, seed=8)
-    base = resolve_variant(SMALL, {"n_samples": 30, "timing": "median"}, "test")
+    raw = {"n_samples": 30, "oversample": 30, "reduction": "none", "timing": "median"}  # samples = the rollouts
+    base = resolve_variant(SMALL, raw, "test")
     net = FixedReward(np.random.default_rng(0).normal(size=build_lattice(base.lattice).n_states))
     today = forecast(net, base, LAT, windows, seed=3, device=CPU)
-    explicit = resolve_variant(SMALL, {"n_samples": 30, "timing": "median", "temperature": 1.0,
-                                       "sample_temperature": 1.0}, "test")
+    explicit = resolve_variant(SMALL, {**raw, "temperature": 1.0, "sample_temperature": 1.0}, "test")
     again = forecast(net, explicit, LAT, windows, seed=3, device=CPU)
     np.testing.assert_array_equal(today.mean, again.mean)
     np.testing.assert_array_equal(today.samples, again.samples)
     # Only the deterministic forecast is tempered: the samples stay those of tau = 1.
-    sharp = resolve_variant(SMALL, {"n_samples": 30, "timing": "median", "temperature": 0.2}, "test")
+    sharp = resolve_variant(SMALL, {**raw, "temperature": 0.2}, "test")
     tempered = forecast(net, sharp, LAT, windows, seed=3, device=CPU)
     np.testing.assert_array_equal(tempered.samples, today.samples)
     assert not np.allclose(tempered.mean, today.mean)
     # A low sampling temperature concentrates the rollouts (smaller spread about their mean).
-    narrow = forecast(net, resolve_variant(SMALL, {"n_samples": 30, "timing": "median", "sample_temperature": 0.2},
-                                           "test"), LAT, windows, seed=3, device=CPU)
+    narrow = forecast(net, resolve_variant(SMALL, {**raw, "sample_temperature": 0.2}, "test"), LAT, windows, seed=3,
+                      device=CPU)
 
     def spread(samples):
         return np.linalg.norm(samples - samples.mean(axis=1, keepdims=True), axis=-1).mean()

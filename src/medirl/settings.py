@@ -181,12 +181,11 @@ class TrainConfig:
 
     loss: str = "maxent"
     """``maxent`` (expert-path NLL; gradient E[mu] - mu_D) or ``mse`` (visitation squared error)."""
-    gamma: float = 0.99
+    gamma: float = 0.9
     """Discount of soft value iteration, in (0, 1]; the ``no_discount`` ablation sets 1.
 
-    The study's ``base`` sets 0.9 (config/config.yaml); this code default, 0.99, serves
-    runs outside a study config. Either is far from the replication's assumed 0.01: with
-    gamma = 0.01 the soft policy is ``softmax(0.01 * V_{t+1})``, nearly myopic and nearly
+    0.9, as the study's ``base`` (config/config.yaml). Far from the replication's assumed
+    0.01: with gamma = 0.01 the soft policy is ``softmax(0.01 * V_{t+1})``, nearly myopic and nearly
     uniform unless rewards grow to hundreds, i.e. no longer MaxEnt planning over the
     12-step horizon, while a gamma below 1 leaves the ablation a real change (gamma = 1 is
     the exact path likelihood, which ``extended`` uses)."""
@@ -198,7 +197,7 @@ class TrainConfig:
     """Windows per mini-batch (paper appendix: 32)."""
     epochs: int = 50
     """Most epochs (paper appendix: 50, with early stopping)."""
-    patience: int = 5
+    patience: int = 3
     """Stop after this many epochs without a lower validation loss (with ``early_stopping``)."""
     early_stopping: bool = True
     """True: stop after ``patience`` epochs without a lower validation loss and keep the
@@ -239,12 +238,12 @@ class PredictConfig:
     expected position), ``expected_arc`` (arc = the policy's expected distance walked) or
     ``median`` (per step, the geometric median of the ``oversample`` rollouts)."""
 
-    oversample: int | None = None
+    oversample: int | None = 1000
     """Trajectories drawn per window before the reduction to ``n_samples`` (>= n_samples,
     None = n_samples: no oversampling; :attr:`draws` reads it;
     :mod:`medirl.sampling`). Set in ``base`` so that every variant and the ``cv_sampled``
     baseline share one sampler."""
-    reduction: str = "none"
+    reduction: str = "kmeans"
     """How the draws become the K forecasts: ``none`` (the first K draws, raw rollouts),
     ``kmeans`` or ``farthest`` (K - 1 representatives of the endpoints plus the
     deterministic forecast; :mod:`medirl.sampling`)."""
