@@ -12,7 +12,7 @@ forecast step ``t``, a Gaussian KDE over the M predicted positions ``x_1..x_M`` 
     KDE-NLL = - 1/T  sum_t  max(log p_t(y_t), -20)
 
 per window (nats, lower is better), averaged over windows by the caller (``medirl.metrics``).
-Wherever ``H_t`` is not singular this is scipy's number to rounding (about 1e-6 nats; tests/test_kde.py).
+Wherever ``H_t`` is not singular this is scipy's number to rounding (below 1e-6 nats; tests/test_kde.py).
 
 The one deviation is where ``H_t`` is singular, or numerically so: its smaller eigenvalue at most
 :data:`SINGULAR_RATIO` times the larger (the draws' spread across their main axis at most a millionth
@@ -21,10 +21,13 @@ identical (a lattice policy whose draws all take forward or stay moves at step 1
 pedestrian); there ``gaussian_kde`` raises (and Trajectron++ reports NaN for the whole batch).
 In the numerically singular band scipy raises or scores, depending on the rounding of the
 covariance, a number that float64 rounding decides (two roundings of the same draws differ
-there by tenths of a nat). In both cases the kernel covariance here is
-``H_t + (MIN_BANDWIDTH^2 - l) I``, ``l`` the smaller eigenvalue of ``H_t``: the smaller eigenvalue
-raised to :data:`MIN_BANDWIDTH` squared, the larger by the same amount, so a degenerate forecast
-is scored as a 1 cm wide ridge or point, which the truth rarely sits on, instead of being dropped.
+there by tenths of a nat). Identical draws fall in it too: the rounding of their mean leaves
+a covariance of about 1e-26 m^2, which scipy may factor, and then scores a standing pedestrian's
+truth at a log-density of about 75 (ETH's test windows), where the 1 cm kernel here gives 7.4.
+In both cases the kernel covariance here is ``H_t + (MIN_BANDWIDTH^2 - l) I``, ``l`` the smaller
+eigenvalue of ``H_t``: the smaller eigenvalue raised to :data:`MIN_BANDWIDTH` squared, the larger
+by the same amount, so a degenerate forecast is scored as a 1 cm wide ridge or point, which the
+truth rarely sits on, instead of being dropped.
 Every other ``H_t`` is used as it is, however narrow.
 
 The KDE is equivariant under a similarity transform ``x -> o + s R x`` (the covariance, and so
