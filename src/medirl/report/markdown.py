@@ -1,7 +1,7 @@
 """Markdown tables of a finished study (docs/results.md is their output).
 
 ``python -m medirl.report.markdown`` prints, from ``results/tables/splits.csv``
-(:func:`medirl.stats.split_table`), one table per (dataset, subset) and kind of cell: a row
+(:func:`medirl.aggregate.split_table`), one table per (dataset, subset) and kind of cell: a row
 per method, a column per split and one for the mean over the dataset's splits, each cell the
 mean over seeds with ``± sd`` (the standard deviation over seeds) where the subset ran more
 than one seed. The kinds (``--cell``, all by default): the deterministic forecast's
