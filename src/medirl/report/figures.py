@@ -31,6 +31,8 @@ from medirl.report.published import EXTENSION_MARK, EXTENSION_NOTE, EXTENSIONS, 
 ANCHOR_GREY, BASELINE_GREY = (0.35, 0.35, 0.35), (0.65, 0.65, 0.65)
 #: Index of tab10's grey, which only baselines wear.
 TAB10_GREY = 7
+#: Left edge (figure fraction) of a legend drawn beside the panels.
+LEGEND_X = 0.86
 #: Margin (inches) around a figure's drawn content when it is saved.
 PAD_INCHES = 0.08
 
@@ -183,7 +185,7 @@ def fig_all_losses(hist: pd.DataFrame, variants: Sequence[str], panels, palette)
     Normalised because the MaxEnt negative log-likelihood and the MSE objective have
     different units; the ratio shows how far each variant's training went.
     """
-    fig, axes = _grid(len(panels), right=0.84)
+    fig, axes = _grid(len(panels), right=LEGEND_X - 0.02)
     for ax, (dataset, split) in zip(axes, panels):
         h = hist[(hist["dataset"] == dataset) & (hist["split"] == split) & hist["method"].isin(variants)]
         ax.set_title(f"{dataset}/{split}", fontsize=9)
@@ -200,7 +202,8 @@ def fig_all_losses(hist: pd.DataFrame, variants: Sequence[str], panels, palette)
     # One legend for the figure: panels can lack variants (not applicable there).
     handles = [Line2D([], [], color=palette[v], label=tag(v)) for v in variants]
     figure_title(fig, "Training curves of all variants")
-    fig.legend(handles=handles, loc="center right", fontsize=8, title="variant")
+    # Beside the panels (right of the subplots' right edge); the saved figure extends to hold it.
+    fig.legend(handles=handles, loc="center left", bbox_to_anchor=(LEGEND_X, 0.5), fontsize=8, title="variant")
     return fig
 
 
