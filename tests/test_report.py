@@ -445,7 +445,7 @@ def test_the_tables_and_the_page_show_the_study_s_own_baselines(tmp_path):
     assert set(ranking[ranking.kind == "baseline"]["method"]) == {"cv", "cv_sampled", "cvm_s_10"}
     assert "linear" not in set(pd.read_csv(out.tables["reproduction"])["method"])
     html = htmllib.unescape(out.html.read_text(encoding="utf-8"))
-    assert f"this run: {report.label('cvm_s_10')}, {RAW}" in html
+    assert f"this run: CVM-S (Schöller et al. 2020) (cvm_s_10), {RAW}" in html
     assert "N(0, 10°) per sample" in html and "N(0, 25°)" not in html  # the entry's own heading noise
     colours = palette(["original", "cvm_s_10", "cv"], ("cv", "cvm_s_10"))
     assert colours["cvm_s_10"] == BASELINE_GREY and colours["original"] != BASELINE_GREY

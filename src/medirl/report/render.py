@@ -16,7 +16,7 @@ from medirl.report.provenance import collect_provenance
 from medirl.report.published import configured_labels
 from medirl.report.scope import report_scope, study_rows
 from medirl.report.tables import derived_tables
-from medirl.study import RunKey, Study
+from medirl.study import RunKey, Study, baseline_label
 
 
 def render_report(
@@ -48,7 +48,9 @@ def render_report(
     cfg = report_cfg or ReportConfig()
     out_html, assets = Path(out_html), Path(assets_dir)
     assets.mkdir(parents=True, exist_ok=True)
-    with configured_labels(study.labels):
+    # The study's own baseline entries and variant labels name its methods on the page.
+    labels = {**{name: baseline_label(name, b) for name, b in study.baselines.items()}, **study.labels}
+    with configured_labels(labels):
         metrics, summary = (study_rows(table, study) for table in read_tables(metrics_csv, summary_csv))
         scope = report_scope(summary, study, cfg)
 
