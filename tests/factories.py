@@ -6,7 +6,7 @@ import numpy as np
 
 from medirl.data.windows import Windows
 from medirl.layout import RunKey
-from medirl.record import RunRecord, lattice_digest
+from medirl.record import RunRecord, training_digest
 from medirl.variant import Variant, resolve_variant
 
 DT = 0.4
@@ -74,7 +74,7 @@ def run_record(run: RunKey | None = None, train_seconds: float = 1.0, variant: V
     records only), of ``variant`` (default: the code's defaults); ``fields`` override any other field."""
     variant = variant or resolve_variant({}, {}, "base")
     values = dict(run=run or run_key(), variant=variant, channel_names=("coords_x", "coords_y"), n_states=100,
-                  state_dict_sha256="0" * 64, lattice_sha256=lattice_digest(variant), epochs_run=2, best_epoch=1,
+                  state_dict_sha256="0" * 64, training_sha256=training_digest(variant), epochs_run=2, best_epoch=1,
                   best_loss=1.5, monitored="val_loss", n_train=24, n_val=8, train_seconds=train_seconds,
                   epoch_seconds=(0.4, 0.5), torch_version="2", device="cpu", n_test=12, forecast_seconds=0.3)
     return RunRecord(**(values | fields))

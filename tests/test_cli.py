@@ -129,7 +129,7 @@ def test_forecast_names_an_invalid_model_record_or_a_truncated_windows_file(tmp_
     windows.write_bytes(windows.read_bytes()[:50])
     assert main(["forecast", "--model", str(model), "--windows", str(windows)]) == 2
     err = capsys.readouterr().err
-    assert f"{windows}: cannot read the windows" in err and "delete it" in err
+    assert f"{windows}: cannot read the windows" in err and f"rm -rf {windows} && snakemake --cores 1 {windows}" in err
 
 
 def _kept_tiny_run(tmp_path, seed: int, **settings):
@@ -143,7 +143,7 @@ def _kept_tiny_run(tmp_path, seed: int, **settings):
     from medirl.variant import resolve_variant
 
     v = resolve_variant({"state_dims": ["x", "y"], "hidden_sizes": [16], "cells_forward": 10, "cells_back": 1,
-                         "cells_side": 3, "epochs": 1, "n_samples": 5, "oversample": 10, "kde_samples": 10,
+                         "cells_side": 3, "epochs": 1, "oversample": 20, "kde_samples": 20,
                          **settings}, {}, "t")
     w = random_walkers(24, seed=0)
     result = train_variant(w, w.take(range(8)), v, run_key(seed=seed), torch.device("cpu"), progress=lambda m: None)
@@ -182,12 +182,12 @@ def test_forecast_set_changes_only_forecast_settings_and_names_a_bad_one(tmp_pat
     result, test = _kept_tiny_run(tmp_path, seed=1, timing="median")
     command = ["forecast", "--model", str(tmp_path / "run" / MODEL_PT), "--windows", str(tmp_path / "windows.npz")]
     out = tmp_path / "errors.csv"
-    assert main([*command, "--out", str(out), "--set", "cv_blend=0.5", "--set", "oversample=20"]) == 0
+    assert main([*command, "--out", str(out), "--set", "cv_blend=0.5", "--set", "oversample=40"]) == 0
     printed = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    assert printed["set"] == ["cv_blend=0.5", "oversample=20"]
+    assert printed["set"] == ["cv_blend=0.5", "oversample=40"]
     # The same network scored as a variant with those two forecast settings, and nothing else changed.
     changed = dataclasses.replace(result.model.variant, predict=dataclasses.replace(
-        result.model.variant.predict, cv_blend=0.5, oversample=20))
+        result.model.variant.predict, cv_blend=0.5, oversample=40))
     expected = dataclasses.replace(result.model, record=dataclasses.replace(result.model.record, variant=changed))
     score_run(expected, test, torch.device("cpu")).write_errors(tmp_path / "expected.csv")
     assert out.read_bytes() == (tmp_path / "expected.csv").read_bytes()
@@ -196,7 +196,9 @@ def test_forecast_set_changes_only_forecast_settings_and_names_a_bad_one(tmp_pat
     assert plain.read_bytes() != out.read_bytes()
     assert with_forecast_settings(result.model, []) is result.model
     for bad, message in (("mirror=true", "--set mirror: not a forecast setting (the network was trained with it)"),
-                         ("cv_blend=2", "--set.cv_blend: "), ("cv_blend", "--set 'cv_blend': expected KEY=VALUE")):
+                         ("cv_blend=2", "--set.cv_blend: "), ("cv_blend", "--set 'cv_blend': expected KEY=VALUE"),
+                         ("n_samples=5", "--set n_samples: 5, but the best-of-K columns (ade_best20, fde_best20) "
+                                         "are for K = 20")):
         assert main([*command, "--set", bad]) == 2
         err = capsys.readouterr().err
         assert message in err and "Traceback" not in err, err

@@ -73,7 +73,7 @@ def _saved_split(tmp_path):
 
 
 @pytest.mark.parametrize("damage", ["truncate", "flip", "empty"])
-def test_a_damaged_window_file_is_named_with_how_to_rebuild_it(tmp_path, damage):
+def test_a_damaged_window_file_is_named_with_the_command_that_rebuilds_it(tmp_path, damage):
     from medirl.data.windows import SplitData
     from medirl.fileio import CorruptFileError, npz_problem
 
@@ -88,10 +88,35 @@ def test_a_damaged_window_file_is_named_with_how_to_rebuild_it(tmp_path, damage)
         path.write_bytes(data[:i] + bytes([data[i] ^ 0xFF]) + data[i + 1:])
     else:
         path.write_bytes(b"")
-    with pytest.raises(CorruptFileError, match=rf"{path}: cannot read the windows .*delete it and run snakemake again"):
+    with pytest.raises(CorruptFileError, match=rf"{path}: cannot read the windows .*"
+                                               rf"rm -rf {path} && snakemake --cores 1 {path}"):
         SplitData.load(path)
-    if damage != "flip":  # the startup check reads only the zip directory
-        assert "npz" in npz_problem(path)
+    problem = npz_problem(path)  # the startup check reads every array through: a flipped byte fails its CRC
+    assert problem is not None and ("npz" in problem or "is damaged" in problem), problem
+
+
+def test_a_window_file_of_another_split_or_cell_is_refused_by_its_readers(tmp_path):
+    from factories import random_walkers
+    from medirl.data.windows import SplitData, file_identity, window_file_problem
+    from medirl.fileio import CorruptFileError
+    from medirl.layout import Cell, SplitKey
+
+    w = random_walkers(6, seed=0)
+    hotel, zara1 = SplitKey("eth_ucy", "hotel"), SplitKey("eth_ucy", "zara1")
+    path = tmp_path / "zara1.npz"
+    SplitData(train=w, val=w, test=w).save(path, identity=file_identity(hotel))  # hotel's file copied over zara1's
+    assert window_file_problem(path, file_identity(hotel)) is None
+    assert len(SplitData.load(path, identity=file_identity(hotel)).test) == 6
+    for key in (zara1, Cell("eth_ucy", "hotel", "tiny", 0)):
+        problem = window_file_problem(path, file_identity(key))
+        assert problem == f"holds the windows of split eth_ucy/hotel, format 1, not the {file_identity(key)} " \
+                          "(copied or moved from another file?)"
+        with pytest.raises(CorruptFileError, match=rf"{path}: holds the windows of split eth_ucy/hotel.*rm -rf {path}"):
+            SplitData.load(path, identity=file_identity(key))
+    SplitData(train=w, val=w, test=w).save(path)  # no identity: not a file of the workflow's present format
+    assert "a window file without its identity" in window_file_problem(path, file_identity(zara1))
+    with pytest.raises(CorruptFileError, match="a window file without its identity"):
+        SplitData.load(path, identity=file_identity(zara1))
 
 
 def test_a_missing_window_file_is_not_called_damaged(tmp_path):

@@ -27,13 +27,15 @@ def test_a_record_round_trips(tmp_path):
 
 
 @pytest.mark.parametrize("field", ["run", "forecast_seconds", "state_dict_sha256"])
-def test_a_record_missing_a_field_is_refused_naming_the_file(tmp_path, field):
-    path = tmp_path / MODEL_JSON
+def test_a_record_missing_a_field_is_refused_naming_the_file_and_the_command_that_reruns_it(tmp_path, field):
+    path = tmp_path / "results/train/synthetic/split/subset/extended/seed3" / MODEL_JSON
+    path.parent.mkdir(parents=True)
     old = json.loads(run_record().to_json())
     del old[field]
     path.write_text(json.dumps(old))
+    job = "results/train/synthetic/split/subset/extended results/eval/synthetic/split/subset/extended"
     with pytest.raises(ValueError, match=rf"{path}: not a run record of this version of medirl \(no {field}\).*"
-                                         r"rerun the run"):
+                                         rf"rm -rf {job} && snakemake --cores 1 {job}"):
         read_record(path)
 
 

@@ -159,7 +159,7 @@ def test_run_files_round_trip_weights_only(tmp_path, data):
 
 
 @pytest.mark.parametrize("architecture", ["cellwise", "dense"])
-def test_a_record_that_does_not_match_its_weights_or_lattice_is_refused(tmp_path, data, architecture):
+def test_a_record_that_does_not_match_its_weights_or_training_settings_is_refused(tmp_path, data, architecture):
     v = resolve_variant({**SMALL, "architecture": architecture}, {"epochs": 1}, "test")
     result = train_variant(*data, v, run_key(0), device=CPU, progress=quiet)
     pt, js = tmp_path / MODEL_PT, tmp_path / MODEL_JSON
@@ -170,9 +170,21 @@ def test_a_record_that_does_not_match_its_weights_or_lattice_is_refused(tmp_path
     edited = json.loads(json.dumps(meta))
     edited["variant"]["lattice"]["cells_forward"] += 2
     edited["n_states"] = build_lattice(resolve_variant({**SMALL, "cells_forward": 14}, {}, "t").lattice).n_states
-    js.write_text(json.dumps(edited))
-    with pytest.raises(ValueError, match=rf"{js}: the variant's lattice is not the lattice the model was trained on"):
-        load_checkpoint(pt, js, CPU)
+    # A training setting that leaves the weights' shapes as they are (gamma, the SAM rings).
+    gamma = json.loads(json.dumps(meta))
+    gamma["variant"]["train"]["gamma"] = 0.5
+    rings = json.loads(json.dumps(meta))
+    rings["variant"]["features"]["sam_ring_edges"] = [0.25, 1.0, 3.0]
+    for record in (edited, gamma, rings):
+        js.write_text(json.dumps(record))
+        with pytest.raises(ValueError, match=rf"{js}: the variant's lattice, features, model or train settings are "
+                                             r"not those the model was trained with"):
+            load_checkpoint(pt, js, CPU)
+    # A forecast setting may differ: the network is the same.
+    forecast_only = json.loads(json.dumps(meta))
+    forecast_only["variant"]["predict"]["cv_blend"] = 0.5
+    js.write_text(json.dumps(forecast_only))
+    load_checkpoint(pt, js, CPU)
     # Other weights (one value changed) under the original record.
     js.write_text(json.dumps(meta))
     weights = {k: t.clone() for k, t in result.model.state_dict().items()}

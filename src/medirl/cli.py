@@ -184,6 +184,8 @@ def with_forecast_settings(model: TrainedModel, assignments: Sequence[str]) -> T
     differs from a kept model only in them is scored without training it again. A setting the
     network was trained with (lattice, features, model, train) is refused, naming it. Values are
     read as YAML scalars (``0.25``, ``median``, ``null``) and checked as the config's would be.
+    As in the study, ``n_samples`` must be :data:`~medirl.settings.BEST_OF_K`, the K the
+    ``*_best20`` columns are named for (the record's, or the one ``--set`` gives).
     """
     settings = {f.name for f in dataclasses.fields(PredictConfig)}
     changes: dict = {}
@@ -195,11 +197,16 @@ def with_forecast_settings(model: TrainedModel, assignments: Sequence[str]) -> T
             raise ValueError(f"--set {key}: not a forecast setting (the network was trained with it); "
                              f"forecast settings: {sorted(settings)}")
         changes[key] = yaml.safe_load(text)
-    if not changes:
-        return model
-    predict = parse_config(PredictConfig, {**model.variant.to_dict()["predict"], **changes}, "--set")
-    variant = dataclasses.replace(model.variant, predict=predict)
-    return dataclasses.replace(model, record=dataclasses.replace(model.record, variant=variant))
+    if changes:
+        predict = parse_config(PredictConfig, {**model.variant.to_dict()["predict"], **changes}, "--set")
+        variant = dataclasses.replace(model.variant, predict=predict)
+        model = dataclasses.replace(model, record=dataclasses.replace(model.record, variant=variant))
+    n_samples = model.variant.predict.n_samples
+    if n_samples != BEST_OF_K:
+        where = "--set n_samples" if "n_samples" in changes else "the record's variant.predict.n_samples"
+        raise ValueError(f"{where}: {n_samples}, but the best-of-K columns (ade_best20, fde_best20) are for "
+                         f"K = {BEST_OF_K}, as in the study; forecast with n_samples={BEST_OF_K}")
+    return model
 
 
 def _scene_maps(args: argparse.Namespace, dataset: str):

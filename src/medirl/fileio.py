@@ -8,9 +8,11 @@ complete file is renamed over the target; on any error the temporary file is
 removed and the target is left as it was.
 
 An atomic write cannot protect a finished file from later damage (a full disk during a
-copy, a truncation by hand): :func:`npz_problem` checks an ``.npz`` file's zip structure
-without reading its arrays, and :class:`CorruptFileError` is what a reader raises for a
-file it cannot read, naming the file and how to rebuild it.
+copy, a truncation by hand, a flipped byte): :func:`npz_problem` reads an ``.npz`` file's
+zip structure and every member through (each member's CRC-32), and
+:class:`CorruptFileError` is what a reader raises for a file it cannot read or that is not
+the file it expects, naming the file and the command that rebuilds exactly it
+(:func:`rebuild_advice`).
 """
 
 from __future__ import annotations
@@ -18,42 +20,64 @@ from __future__ import annotations
 import os
 import tempfile
 import zipfile
+import zlib
 from pathlib import Path
 from typing import Callable
 
-__all__ = ["atomic_write", "CorruptFileError", "npz_problem"]
+__all__ = ["atomic_write", "CorruptFileError", "npz_problem", "rebuild_advice"]
 
-REBUILD_ADVICE = ("delete it and run snakemake again: the rule that writes it rebuilds it (the same file, "
-                  "from the same inputs and seed) when a job needs it, and the finished results stay")
-"""What to do with a damaged intermediate file of the workflow."""
+
+def rebuild_advice(*paths: str | os.PathLike) -> str:
+    """The one command that rebuilds exactly ``paths`` (workflow outputs, relative to the study folder).
+
+    A plain ``snakemake`` does not rebuild a deleted intermediate while the final tables are
+    up to date, and one that rebuilds it later, for another job, reruns every job that reads
+    it; naming the files as targets rebuilds them now, the same files from the same inputs
+    and seed, and the jobs that read them stay done.
+    """
+    named = " ".join(str(p) for p in paths)
+    what = "it" if len(paths) == 1 else "them"
+    return (f"to rebuild exactly {what}, run `rm -rf {named} && snakemake --cores 1 {named}` with the "
+            "--configfile options of the study, then run the study as before")
 
 
 class CorruptFileError(ValueError):
-    """An intermediate file exists but cannot be read (truncated or damaged); the message names it."""
+    """An intermediate file exists but cannot be read, or is not the file its reader expects; the message names it."""
 
     def __init__(self, path: str | os.PathLike, problem: str) -> None:
-        super().__init__(f"{path}: {problem}; the file is truncated or damaged: {REBUILD_ADVICE}")
+        super().__init__(f"{path}: {problem}; {rebuild_advice(path)}")
         self.path = Path(path)
 
 
-def npz_problem(path: str | os.PathLike) -> str | None:
-    """Why the ``.npz`` (zip) file ``path`` is unreadable, or None when its structure is sound.
+_CHUNK = 1 << 20
+"""Bytes read at a time when a member is read through for its CRC."""
 
-    Reads only the zip directory and checks that every member lies inside the file, so a
-    truncated file is found in well under a millisecond whatever its size; a damaged byte
-    inside a member is found when it is read (its CRC), by the reader.
+
+def npz_problem(path: str | os.PathLike) -> str | None:
+    """Why the ``.npz`` (zip) file ``path`` is unreadable, or None when it is sound.
+
+    Reads the zip directory, checks that every member lies inside the file (a truncated
+    file is found without decompressing anything), then reads every member through, so
+    that a damaged byte anywhere fails its member's CRC-32 (about 1 s per 300 MB of arrays).
     """
     size = os.path.getsize(path)
     try:
         with zipfile.ZipFile(path) as z:
             members = z.infolist()
+            if not members:
+                return "an .npz file without arrays"
+            end = max(m.header_offset + m.compress_size for m in members)
+            if end > size:
+                return f"an .npz member ends at byte {end}, beyond the file's {size} bytes"
+            for member in members:
+                try:
+                    with z.open(member) as fh:
+                        while fh.read(_CHUNK):
+                            pass
+                except (zipfile.BadZipFile, OSError, EOFError, ValueError, zlib.error) as exc:
+                    return f"its array {member.filename} is damaged ({exc})"
     except (zipfile.BadZipFile, OSError, EOFError, ValueError) as exc:
         return f"not a readable .npz file ({exc})"
-    if not members:
-        return "an .npz file without arrays"
-    end = max(m.header_offset + m.compress_size for m in members)
-    if end > size:
-        return f"an .npz member ends at byte {end}, beyond the file's {size} bytes"
     return None
 
 

@@ -21,10 +21,11 @@ from dataclasses import dataclass
 from typing import Literal
 
 from medirl.configuration import parse_config
+from medirl.fileio import rebuild_advice
 from medirl.layout import RunKey
 from medirl.variant import Variant
 
-__all__ = ["LOSS_COLUMNS", "RunRecord", "read_record", "lattice_digest"]
+__all__ = ["LOSS_COLUMNS", "RunRecord", "read_record", "rerun_advice", "training_digest", "FORECAST_ONLY"]
 
 LOSS_COLUMNS = ("epoch", "train_loss", "val_loss")
 """Columns of a run's per-epoch losses (:data:`medirl.layout.LOSSES_CSV`): epoch 1-based, then the two mean losses."""
@@ -45,8 +46,8 @@ class RunRecord:
     """States of the variant's lattice (the number of outputs of a cellwise network)."""
     state_dict_sha256: str
     """:func:`medirl.train.state_dict_digest` of the trained weights: a ``model.pt`` that is not them is refused."""
-    lattice_sha256: str
-    """:func:`lattice_digest` of ``variant``: a record whose lattice was edited is refused."""
+    training_sha256: str
+    """:func:`training_digest` of ``variant``: a record whose training settings were edited is refused."""
     epochs_run: int
     """Epochs trained (early stopping may end before ``TrainConfig.epochs``)."""
     best_epoch: int
@@ -84,9 +85,18 @@ class RunRecord:
         missing = [f.name for f in dataclasses.fields(cls) if f.name not in d]
         if missing:
             raise ValueError(f"{where}: not a run record of this version of medirl (no {', '.join(missing)}); "
-                             "it was written before the record had these fields: rerun the run (delete its "
-                             "model job's folders under results/train and results/eval, then run the workflow)")
+                             f"it was written before the record had these fields: {rerun_advice(where)}")
         return parse_config(cls, d, f"{where}: record")
+
+
+def rerun_advice(path: str | os.PathLike) -> str:
+    """How to rerun the model job of the run whose train file is ``path`` (both of its output
+    folders, :func:`medirl.fileio.rebuild_advice`), or which rule reruns it where ``path`` is not a run's file."""
+    try:
+        job = RunKey.from_train_file(path).job()
+    except ValueError:
+        return "rerun its model job (rule model: its folders under results/train and results/eval)"
+    return rebuild_advice(job.train_dir(), job.eval_dir())
 
 
 def read_record(path: str | os.PathLike) -> RunRecord:
@@ -99,7 +109,15 @@ def read_record(path: str | os.PathLike) -> RunRecord:
     return RunRecord.from_dict(d, where=str(path))
 
 
-def lattice_digest(variant: Variant) -> str:
-    """SHA-256 of the variant's lattice settings (sorted JSON): the record stores it beside the
-    variant, so a record whose lattice was edited (another lattice, the same number of weights) is refused."""
-    return hashlib.sha256(json.dumps(variant.to_dict()["lattice"], sort_keys=True).encode()).hexdigest()
+FORECAST_ONLY = "predict"
+"""The concept of the settings that act only after training (:class:`medirl.settings.PredictConfig`):
+they may differ from the record's when a kept model forecasts (``python -m medirl forecast --set``)."""
+
+
+def training_digest(variant: Variant) -> str:
+    """SHA-256 of every setting the network was trained with (sorted JSON of the variant without
+    its :data:`FORECAST_ONLY` settings: lattice, features, model, train). The record stores it beside
+    the variant, so a record whose training settings were edited (another lattice, ``gamma`` or
+    ``sam_ring_edges``, the same number of weights) is refused rather than forecast with."""
+    trained = {k: v for k, v in variant.to_dict().items() if k != FORECAST_ONLY}
+    return hashlib.sha256(json.dumps(trained, sort_keys=True).encode()).hexdigest()

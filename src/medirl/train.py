@@ -55,7 +55,7 @@ from medirl.layout import LOSSES_CSV, MODEL_JSON, MODEL_PT, RunKey
 from medirl.mdp import soft_value_iteration, state_visitation
 from medirl.model import RewardEnsemble, RewardModel, RewardNet, build_reward_net
 from medirl.optim import FusedAdam
-from medirl.record import LOSS_COLUMNS, RunRecord, lattice_digest, read_record
+from medirl.record import LOSS_COLUMNS, RunRecord, read_record, rerun_advice, training_digest
 from medirl.settings import FeatureConfig, TrainConfig
 from medirl.variant import Variant
 
@@ -284,7 +284,7 @@ def train_variant(train: "Windows", val: "Windows", variant: Variant, run: RunKe
     net.eval()
     record = RunRecord(
         run=run, variant=variant, channel_names=tuple(names), n_states=lattice.n_states,
-        state_dict_sha256=state_dict_digest(net.state_dict()), lattice_sha256=lattice_digest(variant),
+        state_dict_sha256=state_dict_digest(net.state_dict()), training_sha256=training_digest(variant),
         epochs_run=len(history), best_epoch=best[1], best_loss=best[0],
         monitored="val_loss" if has_val else "train_loss", n_train=len(train), n_val=len(val),
         train_seconds=time.perf_counter() - started, epoch_seconds=tuple(epoch_seconds),
@@ -335,14 +335,16 @@ def load_checkpoint(pt_path: str | os.PathLike, json_path: str | os.PathLike, de
     on the record's lattice with the weights loaded with ``weights_only=True``, in eval mode on ``device``.
 
     The record must match the weights and its own lattice (``state_dict_sha256``,
-    ``lattice_sha256``, ``n_states``); an unreadable file or a mismatch is a ValueError naming the file."""
+    ``training_sha256``, ``n_states``); an unreadable file or a mismatch is a ValueError naming the file."""
     record = read_record(json_path)
-    if lattice_digest(record.variant) != record.lattice_sha256:
-        raise ValueError(f"{json_path}: the variant's lattice is not the lattice the model was trained on "
-                         "(lattice_sha256 differs): the record was edited")
+    if training_digest(record.variant) != record.training_sha256:
+        raise ValueError(f"{json_path}: the variant's lattice, features, model or train settings are not those "
+                         f"the model was trained with (training_sha256 differs): the record was edited; "
+                         f"{rerun_advice(json_path)}")
     state_dict = _read_state_dict(pt_path)
     if state_dict_digest(state_dict) != record.state_dict_sha256:
-        raise ValueError(f"{pt_path}: its weights are not the ones {json_path} records (state_dict_sha256 differs)")
+        raise ValueError(f"{pt_path}: its weights are not the ones {json_path} records (state_dict_sha256 differs); "
+                         f"{rerun_advice(json_path)}")
     lattice = build_lattice(record.variant.lattice)
     if lattice.n_states != record.n_states:
         raise ValueError(f"{json_path}: n_states {record.n_states} does not match the lattice "

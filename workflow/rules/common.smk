@@ -9,7 +9,8 @@ import json
 import os
 import re
 
-from medirl.fileio import REBUILD_ADVICE, npz_problem
+from medirl.data.windows import file_identity, window_file_problem
+from medirl.fileio import rebuild_advice
 from medirl.footprint import MODEL_JOB_MEM_MB
 from medirl.layout import DatasetKey, SplitKey
 from medirl.study import Cell, ModelJob, RunKey, Study
@@ -57,14 +58,18 @@ wildcard_constraints:
 
 
 def check_window_files():
-    """Refuse to start when a window file of the study exists but is truncated or damaged
-    (medirl.fileio.npz_problem reads only its zip directory): rerunning the jobs that read it
-    would delete their good outputs and then fail, and with its mtime kept it would be reused."""
-    paths = [SplitKey(d, s).windows_npz() for d, s in STUDY.splits] + [c.draw_npz() for c in STUDY.cells()]
-    damaged = [(p, problem) for p in paths if os.path.isfile(p) and (problem := npz_problem(p))]
+    """Refuse to start when a window file of the study exists but is damaged (every array's CRC,
+    medirl.data.windows.window_file_problem) or holds another split's or cell's windows (its stored
+    identity): the jobs that read it would delete their good outputs and then fail, or score the
+    wrong windows under this file's name."""
+    keys = [SplitKey(d, s) for d, s in STUDY.splits] + list(STUDY.cells())
+    paths = {key.windows_npz() if isinstance(key, SplitKey) else key.draw_npz(): key for key in keys}
+    damaged = [(p, problem) for p, key in paths.items()
+               if os.path.isfile(p) and (problem := window_file_problem(p, file_identity(key)))]
     if damaged:
         listed = "\n".join(f"  {p}: {problem}" for p, problem in damaged)
-        raise ValueError(f"damaged window files (nothing was run):\n{listed}\nFor each, {REBUILD_ADVICE}.")
+        raise ValueError(f"damaged or misplaced window files (nothing was run):\n{listed}\n"
+                         f"{rebuild_advice(*(p for p, _ in damaged)).capitalize()}.")
 
 
 check_window_files()

@@ -9,7 +9,8 @@ Debug outside Snakemake: ``.venv/bin/python workflow/scripts/baseline.py``.
 
 from _helpers import job_logging, mock_snakemake
 from medirl.baselines import BaselineSpec
-from medirl.data.windows import SplitData
+from medirl.data.windows import SplitData, file_identity
+from medirl.layout import Cell
 from medirl.metrics import forecast_errors
 from medirl.scoring import baseline_forecast
 
@@ -19,10 +20,11 @@ if "snakemake" not in globals():
     )
 
 with job_logging(snakemake):
-    data = SplitData.load(snakemake.input.draw)
-    name, job = snakemake.wildcards.baseline, snakemake.params.job
+    w = snakemake.wildcards
+    name, job, cell = w.baseline, snakemake.params.job, Cell(w.dataset, w.split, w.subset, int(w.seed))
+    data = SplitData.load(snakemake.input.draw, identity=file_identity(cell))
     entry = BaselineSpec.from_dict(job["entry"], where=f"baselines.{name}")
-    forecast, fitted = baseline_forecast(entry, data.train, data.test, job["sampler"], int(snakemake.wildcards.seed))
+    forecast, fitted = baseline_forecast(entry, data.train, data.test, job["sampler"], cell.seed)
     if fitted is not None:
         print(f"{name}: {fitted} (fitted on {len(data.train)} training windows where the kind fits)")
     errors = forecast_errors(forecast, data.test)

@@ -9,7 +9,8 @@ Debug outside Snakemake: ``.venv/bin/python workflow/scripts/draw.py``.
 
 from _helpers import job_logging, mock_snakemake
 from medirl.data.subsets import SubsetConfig, select_subset
-from medirl.data.windows import SplitData
+from medirl.data.windows import SplitData, file_identity
+from medirl.layout import Cell, SplitKey
 
 if "snakemake" not in globals():
     snakemake = mock_snakemake("draw", dataset="thor_magni", split="scenario5", subset="seed_scale", seed="0")
@@ -17,7 +18,8 @@ if "snakemake" not in globals():
 with job_logging(snakemake):
     w = snakemake.wildcards
     subset = SubsetConfig.from_dict(snakemake.params.subset, where=f"subsets.{w.subset}")
-    draw = select_subset(SplitData.load(snakemake.input.windows), subset, int(w.seed))
-    draw.save(snakemake.output.draw)
+    split = SplitData.load(snakemake.input.windows, identity=file_identity(SplitKey(w.dataset, w.split)))
+    draw = select_subset(split, subset, int(w.seed))
+    draw.save(snakemake.output.draw, identity=file_identity(Cell(w.dataset, w.split, w.subset, int(w.seed))))
     print(f"{w.dataset}/{w.split}/{w.subset}/seed{w.seed}: "
           + ", ".join(f"{len(part)} {name}" for name, part in draw.items()) + " windows")

@@ -25,7 +25,7 @@ Debug outside Snakemake: ``.venv/bin/python workflow/scripts/model.py``.
 from pathlib import Path
 
 from _helpers import job_device, job_logging, mock_snakemake
-from medirl.data.windows import SplitData
+from medirl.data.windows import SplitData, file_identity
 from medirl.runtime import seed_everything
 from medirl.scene import load_scene_maps
 from medirl.scoring import score_run
@@ -52,7 +52,7 @@ with job_logging(snakemake):
     for seed, draw in zip(seeds, snakemake.input.draws, strict=True):
         run = job.run(seed)
         seed_everything(seed)
-        data = SplitData.load(draw)
+        data = SplitData.load(draw, identity=file_identity(run.cell()))
         variant = resolved.for_data(data.train.has_z)
         print(f"{run.path()}: {len(data.train)} train, {len(data.val)} val, {len(data.test)} test windows on {device}")
         result = train_variant(data.train, data.val, variant, run, device, progress=print, scene_maps=scene_maps)

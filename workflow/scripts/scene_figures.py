@@ -8,7 +8,7 @@ Debug outside Snakemake: ``.venv/bin/python workflow/scripts/scene_figures.py``.
 """
 
 from _helpers import job_logging, mock_snakemake
-from medirl.data.windows import SplitData
+from medirl.data.windows import SplitData, file_identity
 from medirl.report.config import ReportConfig
 from medirl.report.published import label
 from medirl.report.scene_figures import draw_scene_figures, load_reference_frames
@@ -31,7 +31,7 @@ with job_logging(snakemake):
     frames = load_reference_frames(dataset, snakemake.params.data_dir, scene_maps)
     model = load_checkpoint(run.model_pt(), run.model_json(), device)
     rows = draw_scene_figures(
-        model, SplitData.load(snakemake.input.draw), scene_maps, frames, seed=run.seed, device=device,
+        model, SplitData.load(snakemake.input.draw, identity=file_identity(run.cell())), scene_maps, frames, seed=run.seed, device=device,
         n_windows=cfg.scene_figure_windows, dpi=cfg.dpi, title=f"{label(run.method)}, {run.path()}",
         out={"scene_forecasts": snakemake.output.forecasts, "scene_reward": snakemake.output.reward},
         baselines=Study.baseline_specs({"baselines": snakemake.params.baselines}),

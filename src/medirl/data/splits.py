@@ -41,7 +41,7 @@ from .config import DatasetConfig, RandomSplit
 from .cutting import cut_windows
 from .fetch import verify_present
 from .loaders import load_tracks
-from .windows import SplitData, Windows, read_npz
+from .windows import SplitData, Windows, file_identity, read_npz
 
 
 def _code_version() -> str:
@@ -177,7 +177,7 @@ def load_split(dataset_cfg: DatasetConfig, split_name: str, data_dir: str | Path
                 return split
     split = build_split(dataset_cfg, split_name, data_dir, log=log)
     if path is not None:
-        split.save(path, extra={"cache_key": np.str_(key)})
+        split.save(path, identity=file_identity(SplitKey(dataset_cfg.name, split_name)), extra={"cache_key": np.str_(key)})
     sizes = ", ".join(f"{r} {len(w)}" for r, w in split.items())
     log(f"{dataset_cfg.name}/{split_name}: {sizes} windows ({time.perf_counter() - started:.2f} s)")
     return split

@@ -14,7 +14,8 @@ from typing import Iterator, Sequence
 
 import numpy as np
 
-from medirl.fileio import CorruptFileError, atomic_write
+from medirl.fileio import CorruptFileError, atomic_write, npz_problem
+from medirl.layout import Cell, SplitKey
 
 OBS_LEN = 8
 """Observed samples per window (3.2 s at 0.4 s)."""
@@ -23,6 +24,20 @@ PRED_LEN = 12
 SEQ_LEN = OBS_LEN + PRED_LEN
 
 _FIELDS = ("obs", "fut", "neighbours", "window_id", "scene")
+
+FILE_FORMAT = 1
+"""Version of the workflow's window files (:func:`file_identity`); a file of another version is refused."""
+IDENTITY = "identity"
+"""The member of a workflow window file that says what it holds (:func:`file_identity`)."""
+
+
+def file_identity(key: SplitKey | Cell) -> str:
+    """What the workflow's window file of ``key`` holds, stored in it and compared by every reader:
+    a split's cut windows (:class:`~medirl.layout.SplitKey`) or a cell's draw
+    (:class:`~medirl.layout.Cell`), and :data:`FILE_FORMAT`. A file copied over another
+    split's or cell's file is then refused, not read as that split's windows."""
+    kind = "windows of split" if isinstance(key, SplitKey) else "draw of cell"
+    return f"{kind} {key.path()}, format {FILE_FORMAT}"
 
 
 @dataclass(frozen=True)
@@ -147,18 +162,48 @@ class SplitData:
     def items(self):
         return (("train", self.train), ("val", self.val), ("test", self.test))
 
-    def save(self, path: str | Path, extra: dict[str, np.ndarray] | None = None) -> None:
+    def save(self, path: str | Path, identity: str | None = None, extra: dict[str, np.ndarray] | None = None) -> None:
+        """Write the three parts to ``path`` (:func:`save_npz_atomic`), with ``identity``
+        (:func:`file_identity`) for a workflow file, and ``extra`` arrays."""
         arrays = {}
         for name, w in self.items():
             arrays.update(w.to_arrays(prefix=f"{name}__"))
+        if identity is not None:
+            arrays[IDENTITY] = np.str_(identity)
         arrays.update(extra or {})
         save_npz_atomic(path, arrays)
 
     @classmethod
-    def load(cls, path: str | Path) -> "SplitData":
-        """The split saved by :meth:`save`; an unreadable file is a :class:`~medirl.fileio.CorruptFileError`."""
-        return read_npz(path, lambda z: cls(**{name: Windows.from_arrays(z, prefix=f"{name}__")
-                                               for name in ("train", "val", "test")}))
+    def load(cls, path: str | Path, identity: str | None = None) -> "SplitData":
+        """The split saved by :meth:`save`; an unreadable file is a :class:`~medirl.fileio.CorruptFileError`,
+        and so, with ``identity``, is a file that does not hold it (:func:`identity_problem`)."""
+        def read(z) -> "SplitData":
+            problem = identity_problem(z, identity) if identity is not None else None
+            if problem:
+                raise CorruptFileError(path, problem)
+            return cls(**{name: Windows.from_arrays(z, prefix=f"{name}__") for name in ("train", "val", "test")})
+
+        return read_npz(path, read)
+
+
+def identity_problem(npz, identity: str) -> str | None:
+    """Why the opened window file ``npz`` is not the file of ``identity`` (:func:`file_identity`), or None."""
+    if IDENTITY not in npz.files:
+        return f"a window file without its identity (written by another version of medirl), expected the {identity}"
+    stored = str(npz[IDENTITY])
+    if stored != identity:
+        return f"holds the {stored}, not the {identity} (copied or moved from another file?)"
+    return None
+
+
+def window_file_problem(path: str | Path, identity: str) -> str | None:
+    """Why the workflow window file ``path`` cannot be used as the file of ``identity``, or None:
+    damaged anywhere (:func:`medirl.fileio.npz_problem`, every array's CRC) or another file."""
+    problem = npz_problem(path)
+    if problem is None:
+        with np.load(path, allow_pickle=False) as z:
+            problem = identity_problem(z, identity)
+    return problem
 
 
 def read_npz(path: str | Path, read):
@@ -170,6 +215,8 @@ def read_npz(path: str | Path, read):
     try:
         with np.load(path, allow_pickle=False) as z:
             return read(z)
+    except CorruptFileError:
+        raise
     except (zipfile.BadZipFile, EOFError, OSError, KeyError, ValueError) as exc:
         raise CorruptFileError(path, f"cannot read the windows ({type(exc).__name__}: {exc})") from exc
 
