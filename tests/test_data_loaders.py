@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import re
 import tempfile
 from pathlib import Path
 
@@ -107,17 +108,23 @@ def test_speed_glitch_dropped_and_logged(tmp_path):
     assert len(tracks.step) == 2 * 26 - 1 and np.abs(tracks.pos[:, 0]).max() < 100
 
 
-@pytest.mark.parametrize("fmt, unit_scale, fn, warning", [
+@pytest.mark.parametrize("fmt, unit_scale, error", [
     # x read from the id column: constant within each track.
-    ({**CSV_FMT, "columns": {"time": "t", "id": "pid", "x": "pid", "y": "Y"}}, 1.0, None, "x (column 'pid') is constant"),
-    # centimetres read as metres: 100x the walking speed.
-    (CSV_FMT, 0.01, None, "median speed 228 m/s is outside"),
-    # grid indices, not metres.
-    (CSV_FMT, 1.0, lambda p, t: (float(p + round(t / 0.4)), float(2 * p + round(t / 2))), "every x and y is a whole number of m"),
+    ({**CSV_FMT, "columns": {"time": "t", "id": "pid", "x": "pid", "y": "Y"}}, 1.0,
+     "x (format.columns.x = 'pid') is constant within every track and differs between tracks: it is an id column"),
+    # metres read as centimetres, centimetres read as metres: 1/100 and 100x the walking speed.
+    ({**CSV_FMT, "unit": "cm"}, 1.0, "median speed 0.0228 m/s (format.unit 'cm') is outside [0.05, 20.0] m/s"),
+    (CSV_FMT, 0.01, "median speed 228 m/s (format.unit 'm') is outside [0.05, 20.0] m/s"),
 ])
-def test_implausible_columns_or_units_are_logged_as_warnings_not_errors(tmp_path, fmt, unit_scale, fn, warning):
-    kwargs = {} if fn is None else {"fn": fn}
-    cfg = dataset(tmp_path, {"w.csv": walkers_csv(0.4, 10.0, unit_scale, **kwargs)}, {**fmt, "native_dt": 0.4})
+def test_an_id_column_or_a_wrong_unit_is_an_error_naming_the_file_and_key(tmp_path, fmt, unit_scale, error):
+    cfg = dataset(tmp_path, {"w.csv": walkers_csv(0.4, 10.0, unit_scale)}, {**fmt, "native_dt": 0.4})
+    with pytest.raises(DataValidationError, match=re.escape(f"{tmp_path / 'synth' / 'w.csv'}: {error}")):
+        load_tracks(tmp_path / "synth" / "w.csv", "w", cfg.format, cfg.neighbours, log=lambda m: None)
+
+
+def test_whole_number_coordinates_are_logged_as_a_warning_not_an_error(tmp_path):
+    fn, warning = lambda p, t: (float(p + round(t / 0.4)), float(2 * p + round(t / 2))), "every x and y is a whole number of m"
+    cfg = dataset(tmp_path, {"w.csv": walkers_csv(0.4, 10.0, 1.0, fn=fn)}, {**CSV_FMT, "native_dt": 0.4})
     logs = []
     tracks = load_tracks(tmp_path / "synth" / "w.csv", "w", cfg.format, cfg.neighbours, log=logs.append)
     assert len(tracks.step) > 0  # not fatal

@@ -19,18 +19,20 @@ rule aggregate:
     input:
         errors=eval_inputs(),
     output:
+        # update(): Snakemake keeps the previous tables while the job runs and restores them
+        # when it fails (a per-window file it cannot read does not leave the study without tables).
         metrics=report(
-            "results/tables/metrics.csv",
+            update("results/tables/metrics.csv"),
             category="Tables",
             caption=f"{CAPTIONS}/metrics.rst",
         ),
         summary=report(
-            "results/tables/summary.csv",
+            update("results/tables/summary.csv"),
             category="Tables",
             caption=f"{CAPTIONS}/summary.rst",
         ),
         splits=report(
-            "results/tables/splits.csv",
+            update("results/tables/splits.csv"),
             category="Tables",
             caption=f"{CAPTIONS}/splits.rst",
         ),

@@ -181,33 +181,41 @@ def _convert_columns(raw: pd.DataFrame, line: np.ndarray, usecols: dict[str, int
     return out
 
 
-#: Median walking speed (m/s) outside which a file's units or columns are probably wrong
-#: (pedestrians walk at about 1.3 m/s; a crowd standing still is below the lower bound).
-PLAUSIBLE_MEDIAN_SPEED = (0.05, 3.0)
+#: Median speed (m/s) outside which a file's unit, time step or columns are wrong: pedestrians
+#: walk at about 1.3 m/s (the shipped files' medians are 0.5 to 2.5 m/s), and a length unit off
+#: by 100x (centimetres read as metres: 0.005 to 0.025 m/s, metres read as centimetres: 50 m/s and more)
+#: falls outside; a crowd that mostly stands still would too.
+PLAUSIBLE_MEDIAN_SPEED = (0.05, 20.0)
 
 
-def plausibility_warnings(df: pd.DataFrame, fmt: FormatConfig) -> list[str]:
-    """Signs that a file was read with the wrong columns or units (warnings, not errors: the data
-    may be odd but right): a coordinate constant within every track (an id column?), integer
-    coordinates in a metric unit (frame or pixel indices?), an implausible median speed."""
-    out = []
+def implausible_data(df: pd.DataFrame, fmt: FormatConfig) -> str | None:
+    """What shows that a file was read with the wrong columns or units, or None: a coordinate
+    constant within every track and differing between tracks (the id column), or a median
+    speed no crowd of pedestrians has (a wrong ``format.unit`` or ``format.native_dt``).
+    Read that way, every table of the study would be wrong, so the loader refuses the file."""
     moving = df.groupby("id").filter(lambda tr: len(tr) > 1)
     for axis in ("x", "y"):
         if len(moving) and (moving.groupby("id")[axis].nunique() == 1).all() and df[axis].nunique() > 1:
-            out.append(f"{axis} (column {getattr(fmt.columns, axis)!r}) is constant within every track and "
-                       "differs between tracks: is it an id column?")
-    native = df[["x", "y"]].to_numpy() / fmt.metres_per_unit
-    if fmt.unit != "px" and np.all(native == np.round(native)):
-        out.append(f"every x and y is a whole number of {fmt.unit}: are these the right columns and unit?")
+            return (f"{axis} (format.columns.{axis} = {getattr(fmt.columns, axis)!r}) is constant within every "
+                    f"track and differs between tracks: it is an id column, not a coordinate; fix format.columns.{axis}")
     ordered = df.sort_values(["id", "time"], kind="stable")
     same = ordered["id"].to_numpy()[1:] == ordered["id"].to_numpy()[:-1]
     steps = np.diff(ordered[["x", "y", "time"]].to_numpy(), axis=0)[same]
     speed = np.hypot(steps[:, 0], steps[:, 1]) / np.maximum(steps[:, 2], 1e-12)
     low, high = PLAUSIBLE_MEDIAN_SPEED
     if len(speed) and not low <= float(np.median(speed)) <= high:
-        out.append(f"median speed {np.median(speed):.3g} m/s is outside [{low}, {high}] m/s for pedestrians: "
-                   "check format.unit, format.native_dt and the columns")
-    return out
+        return (f"median speed {np.median(speed):.3g} m/s (format.unit {fmt.unit!r}) is outside [{low}, {high}] m/s, "
+                "which no crowd of pedestrians has: fix format.unit, format.native_dt or the columns")
+    return None
+
+
+def plausibility_warnings(df: pd.DataFrame, fmt: FormatConfig) -> list[str]:
+    """Signs that a file may have been read with the wrong columns or units (warnings, not errors:
+    the data may be odd but right): integer coordinates in a metric unit (frame or pixel indices?)."""
+    native = df[["x", "y"]].to_numpy() / fmt.metres_per_unit
+    if fmt.unit != "px" and np.all(native == np.round(native)):
+        return [f"every x and y is a whole number of {fmt.unit}: are these the right columns and unit?"]
+    return []
 
 
 def check_tracks(df: pd.DataFrame, line: np.ndarray, path: Path) -> None:
@@ -330,6 +338,9 @@ def load_tracks(path: str | Path, scene: str, fmt: FormatConfig, neighbours: str
     path = Path(path)
     df, line = read_table(path, fmt)
     check_tracks(df, line, path)
+    problem = implausible_data(df, fmt)
+    if problem:
+        raise DataValidationError(f"{path}: {problem}")
     for warning in plausibility_warnings(df, fmt):
         log(f"warning: {path}: {warning}")
     if neighbours == "thor_recordings":
