@@ -161,6 +161,9 @@ def test_variant_order_puts_the_reference_first():
     (lambda c: c["baselines"].pop(ANCHOR), f"baselines.{ANCHOR}: every method is compared"),
     # Cross-references a later job looks up by name (issue 17): refused when the grid is built.
     (lambda c: c["report"].update(benchmark_dataset="nosuch"), "report.benchmark_dataset: 'nosuch' is not a dataset"),
+    # A dataset the datasets define but the study runs no split of (quick.yaml runs both; one removed).
+    (lambda c: c["report"].update(benchmark_dataset="eth_ucy") or c["splits"].pop("eth_ucy"),
+     "report.benchmark_dataset: 'eth_ucy' has no split in the study"),
     (lambda c: c["report"].update(benchmark_subset="nosuch"), "report.benchmark_subset: 'nosuch' is not a subset"),
     (lambda c: c["report"].update(headline_subset="nosuch"), "report.headline_subset: 'nosuch' is not a subset"),
     # An overlay that removes the headline subset (quick.yaml's tiny) but leaves the key naming it.

@@ -511,7 +511,8 @@ def _check_names(study: Study) -> None:
 
 
 def _check_report_keys(report: Mapping[str, Any], study: Study) -> None:
-    """Config ``report``: the subsets and dataset it names exist, the scene figures' split and variant too."""
+    """Config ``report``: the subsets it names exist, the dataset it names has a split in the study,
+    the scene figures' split and variant exist too."""
     for key in ("benchmark_subset", "headline_subset"):
         name = report.get(key)
         if name is not None and name not in study.subsets:
@@ -520,6 +521,9 @@ def _check_report_keys(report: Mapping[str, Any], study: Study) -> None:
     dataset = report.get("benchmark_dataset")
     if dataset is not None and dataset not in study.datasets:
         raise ValueError(f"report.benchmark_dataset: {dataset!r} is not a dataset (datasets: {sorted(study.datasets)})")
+    if dataset is not None and dataset not in study.dataset_names:
+        raise ValueError(f"report.benchmark_dataset: {dataset!r} has no split in the study (config splits runs "
+                         f"{study.dataset_names}), so the benchmark table would be empty")
     split = report.get("scene_figure_split")
     run_splits = [s for _, s in study.splits]
     if split is not None and split not in run_splits:
