@@ -14,6 +14,7 @@ import json
 import math
 import re
 import shutil
+import struct
 import subprocess
 import sys
 import zipfile
@@ -346,23 +347,83 @@ def test_rerun_does_nothing_and_a_new_ablation_adds_only_its_jobs(quick_study):
                        "scene_figures": [()], "aggregate": [()], "report": [()], "all": [()]}
 
 
+def _flip_inside(path: Path, member: str) -> None:
+    """Flip one byte in the middle of ``member``'s compressed data in the ``.npz`` file ``path``
+    (the zip directory stays sound: only the member's CRC tells)."""
+    with zipfile.ZipFile(path) as z:
+        info = z.getinfo(member)
+    data = bytearray(path.read_bytes())
+    name_len, extra_len = struct.unpack("<HH", data[info.header_offset + 26:info.header_offset + 30])
+    data[info.header_offset + 30 + name_len + extra_len + info.compress_size // 2] ^= 0xFF
+    path.write_bytes(bytes(data))
+
+
+def _follow_rebuild_advice(wd: Path, out: str, study_env: dict) -> list[str]:
+    """Run the command the refusal ``out`` gives (``rm -rf FILES && snakemake --cores 1 FILES``, with
+    the study's --configfile); returns the files it rebuilt."""
+    match = re.search(r"`rm -rf ([^`&]+) && snakemake --cores 1 ([^`]+)`", out)
+    assert match and match.group(1).split() == match.group(2).split(), out[-3000:]
+    files = match.group(1).split()
+    for f in files:
+        shutil.rmtree(wd / f) if (wd / f).is_dir() else (wd / f).unlink()
+    done = snakemake(wd, "--cores", "1", *files, "--configfile", "config/quick.yaml", env=study_env, timeout=300)
+    assert done.returncode == 0, done.stderr[-3000:]
+    return files
+
+
+def _nothing_to_do(wd: Path, study_env: dict) -> bool:
+    again = snakemake(wd, "-n", "--configfile", "config/quick.yaml", env=study_env, timeout=120)
+    assert again.returncode == 0, again.stderr[-3000:]
+    return "Nothing to be done" in again.stdout + again.stderr
+
+
 @pytest.mark.e2e
-def test_a_truncated_draw_stops_the_run_before_any_job_and_a_failed_report_keeps_the_last_page(quick_study, tmp_path,
-                                                                                               study_env):
+def test_a_damaged_or_misplaced_window_file_stops_the_run_and_its_rebuild_command_restores_it(quick_study, tmp_path,
+                                                                                             study_env):
     wd = tmp_path / "copy"
     shutil.copytree(quick_study.workdir, wd, symlinks=True)  # copy2: the mtimes stay, so nothing is out of date
     outputs = {p: p.stat().st_mtime_ns for p in (wd / "results").rglob("*") if p.is_file()}
     draw = wd / "resources/draws/eth_ucy/zara1/tiny/seed0.npz"
-    data = draw.read_bytes()
-    draw.write_bytes(data[: len(data) // 2])
+    good = draw.read_bytes()
+    _flip_inside(draw, "train__obs.npy")  # the zip directory is sound: only reading the array tells
     done = snakemake(wd, "--cores", "1", "--configfile", "config/quick.yaml", env=study_env, timeout=120)
     out = done.stdout + done.stderr
     assert done.returncode != 0
-    assert "resources/draws/eth_ucy/zara1/tiny/seed0.npz: not a readable .npz file" in out and "delete it" in out
+    assert "resources/draws/eth_ucy/zara1/tiny/seed0.npz: its array train__obs.npy is damaged (Bad CRC-32" in out
     assert {p: p.stat().st_mtime_ns for p in outputs if p.is_file()} == outputs  # no result deleted or rewritten
-    draw.unlink()  # as advised: the finished results stay, the draw is rebuilt when a job needs it
-    again = snakemake(wd, "-n", "--configfile", "config/quick.yaml", env=study_env, timeout=120)
-    assert again.returncode == 0 and "Nothing to be done" in again.stdout + again.stderr, again.stderr[-3000:]
+    assert _follow_rebuild_advice(wd, out, study_env) == ["resources/draws/eth_ucy/zara1/tiny/seed0.npz"]
+    assert draw.read_bytes() == good and _nothing_to_do(wd, study_env)  # the cell's jobs stay done
+
+    # Another split's windows copied over zara1's (a valid file of this code): refused, not read as zara1.
+    windows = wd / "resources/windows/eth_ucy/zara1.npz"
+    split_files = {p: p.read_bytes() for p in [windows, *sorted((wd / "resources/draws/eth_ucy/zara1").rglob("*.npz"))]}
+    shutil.copy(wd / "resources/windows/thor_magni/scenario5.npz", windows)
+    done = snakemake(wd, "-n", "--configfile", "config/quick.yaml", env=study_env, timeout=120)
+    out = done.stdout + done.stderr
+    assert done.returncode != 0
+    assert ("resources/windows/eth_ucy/zara1.npz: holds the windows of split thor_magni/scenario5, format 1, "
+            "not the windows of split eth_ucy/zara1, format 1") in out
+    rebuilt = _follow_rebuild_advice(wd, out, study_env)  # the windows and the draws cut from them
+    assert sorted(wd / f for f in rebuilt) == sorted(split_files)
+    assert {p: p.read_bytes() for p in split_files} == split_files and _nothing_to_do(wd, study_env)
+    assert {p: p.stat().st_mtime_ns for p in outputs if p.is_file()} == outputs
+
+
+@pytest.mark.e2e
+def test_a_failed_aggregate_or_report_keeps_the_last_tables_and_page(quick_study, tmp_path, study_env):
+    wd = tmp_path / "copy"
+    shutil.copytree(quick_study.workdir, wd, symlinks=True)
+    tables = {p: p.read_bytes() for p in sorted((wd / "results/tables").glob("*.csv"))}
+    assert len(tables) == 3
+    errors = wd / "results/eval/eth_ucy/zara1/tiny/cv/seed0.csv"
+    shutil.copy2(errors, tmp_path / "errors.csv")
+    text = errors.read_text()
+    errors.write_text(text[: len(text) // 2])  # cut in the middle of a line
+    failed = snakemake(wd, "--cores", "1", "--configfile", "config/quick.yaml", env=study_env, timeout=300)
+    assert failed.returncode != 0 and "results/eval/eth_ucy/zara1/tiny/cv/seed0.csv" in failed.stdout + failed.stderr
+    assert {p: p.read_bytes() for p in tables} == tables  # Snakemake restored the tables
+    shutil.copy2(tmp_path / "errors.csv", errors)  # repaired, with its old mtime: the study is as it was
+    assert _nothing_to_do(wd, study_env)
 
     # A report job that fails (here: an emptied summary.csv) restores the previous page.
     page = (wd / "results/report.html").read_bytes()
@@ -372,6 +433,27 @@ def test_a_truncated_draw_stops_the_run_before_any_job_and_a_failed_report_keeps
                        env=study_env, timeout=300)
     assert failed.returncode != 0 and "summary.csv: empty" in failed.stdout + failed.stderr
     assert (wd / "results/report.html").read_bytes() == page
+
+
+@pytest.mark.e2e
+def test_an_edited_model_record_is_refused_and_its_rebuild_command_reruns_its_job(quick_study, tmp_path, study_env):
+    wd = tmp_path / "copy"
+    shutil.copytree(quick_study.workdir, wd, symlinks=True)
+    run = Study.from_config(load_config("config/quick.yaml")).kept_runs()[0]
+    record = wd / run.model_json()
+    edited = json.loads(record.read_text())
+    edited["variant"]["train"]["gamma"] = 0.5  # the same weights, another policy
+    record.write_text(json.dumps(edited))
+    command = [sys.executable, "-m", "medirl", "forecast", "--model", run.model_pt(), "--windows",
+               run.cell().draw_npz()]
+    done = subprocess.run(command, cwd=wd, capture_output=True, text=True, timeout=300, env=study_env)
+    assert done.returncode == 2 and "training_sha256 differs" in done.stderr, done.stderr[-3000:]
+    errors = (wd / run.eval_csv()).read_bytes()
+    job = run.job()
+    assert _follow_rebuild_advice(wd, done.stderr, study_env) == [job.train_dir(), job.eval_dir()]
+    assert (wd / run.eval_csv()).read_bytes() == errors  # the same run again
+    done = subprocess.run(command, cwd=wd, capture_output=True, text=True, timeout=300, env=study_env)
+    assert done.returncode == 0, done.stderr[-3000:]
 
 
 @pytest.mark.e2e

@@ -9,6 +9,8 @@ import json
 import os
 import re
 
+from medirl.data.fetch import DataFetchError, resolve_mirror
+from medirl.data.preflight import entry_problems, verified_checksums
 from medirl.data.windows import file_identity, window_file_problem
 from medirl.fileio import rebuild_advice
 from medirl.footprint import MODEL_JOB_MEM_MB
@@ -61,18 +63,48 @@ def check_window_files():
     """Refuse to start when a window file of the study exists but is damaged (every array's CRC,
     medirl.data.windows.window_file_problem) or holds another split's or cell's windows (its stored
     identity): the jobs that read it would delete their good outputs and then fail, or score the
-    wrong windows under this file's name."""
-    keys = [SplitKey(d, s) for d, s in STUDY.splits] + list(STUDY.cells())
-    paths = {key.windows_npz() if isinstance(key, SplitKey) else key.draw_npz(): key for key in keys}
+    wrong windows under this file's name.
+
+    The advice rebuilds exactly the damaged files and, for a split's windows, the draws cut from
+    them: rebuilt byte for byte, a draw Snakemake can checksum (up to 1 MB) leaves the jobs that
+    read it done, where a draw left older than its rebuilt windows would rerun its whole cell."""
+    paths = {SplitKey(d, s).windows_npz(): SplitKey(d, s) for d, s in STUDY.splits}
+    paths |= {cell.draw_npz(): cell for cell in STUDY.cells()}
     damaged = [(p, problem) for p, key in paths.items()
                if os.path.isfile(p) and (problem := window_file_problem(p, file_identity(key)))]
     if damaged:
         listed = "\n".join(f"  {p}: {problem}" for p, problem in damaged)
+        splits = {paths[p] for p, _ in damaged if isinstance(paths[p], SplitKey)}
+        rebuild = [p for p, _ in damaged]
+        rebuild += [c.draw_npz() for c in STUDY.cells() if SplitKey(c.dataset, c.split) in splits
+                    and os.path.isfile(c.draw_npz()) and c.draw_npz() not in rebuild]
         raise ValueError(f"damaged or misplaced window files (nothing was run):\n{listed}\n"
-                         f"{rebuild_advice(*(p for p, _ in damaged)).capitalize()}.")
+                         f"{rebuild_advice(*rebuild).capitalize()}.")
 
 
-check_window_files()
+def check_dataset_entries():
+    """Refuse to start when a dataset entry of the study does not fit the files already fetched
+    (medirl.data.preflight: the first lines of each file parse with its format; a sha256 that neither
+    the file under data_dir nor the mirror's copy has): the first data job would fail after Snakemake
+    deleted its output, and reverting the entry would then rerun everything downstream of it."""
+    try:
+        mirror = resolve_mirror(config.get("data_mirror"))
+    except DataFetchError:
+        mirror = None  # a mirror that is not a folder is fetch_data's error, naming where it came from
+    problems = []
+    for name in STUDY.dataset_names:
+        splits = [s for d, s in STUDY.splits if d == name]
+        verified = verified_checksums(DatasetKey(name).checksums())
+        problems += entry_problems(STUDY.datasets[name], splits, config["data_dir"], mirror, verified)
+    if problems:
+        listed = "\n".join(f"  {p}" for p in problems)
+        raise ValueError(f"dataset entries that do not fit the fetched files (nothing was run):\n{listed}")
+
+
+# Once, in the process that plans the jobs (not again in each job's own Snakemake on a cluster node).
+if workflow.is_main_process:
+    check_dataset_entries()
+    check_window_files()
 
 
 def subset_sizes(wildcards):

@@ -53,12 +53,20 @@ def resolve_mirror(config_value: str | os.PathLike | None) -> Path | None:
     return path
 
 
-def _write_verified(dest: Path, entry: FileEntry, fill: Callable[[object], None], origin: str) -> None:
-    """Write ``dest`` with ``fill(binary file)``; it appears only once its checksum is verified."""
+def _write_verified(dest: Path, entry: FileEntry, fill: Callable[[object], None], origin: str,
+                    present: str | None) -> None:
+    """Write ``dest`` with ``fill(binary file)``; it appears only once its checksum is verified.
+
+    ``present``: the sha256 of the file ``dest`` replaces, or None. When the source's copy is that
+    same file, two copies agree against the config, and the error says the config is what is wrong."""
     def write(tmp: Path) -> None:
         with open(tmp, "wb") as fh:
             fill(fh)
         got = sha256_file(tmp)
+        if got != entry.sha256 and got == present:
+            raise DataFetchError(
+                f"checksum mismatch for {entry.path}: the dataset config gives sha256 {entry.sha256}, but {origin} "
+                f"and the file already at {dest} agree on {got}: the sha256 in the dataset config is wrong; fix it")
         if got != entry.sha256:
             raise DataFetchError(
                 f"checksum mismatch for {entry.path} from {origin}: expected sha256 {entry.sha256}, got {got}. "
@@ -75,9 +83,10 @@ def _fetch_files(name: str, root_name: str, files, data_dir: str | Path, mirror:
     fetched = 0
     for f in files:
         dest = root / f.path
-        if dest.is_file():
-            if sha256_file(dest) == f.sha256:
-                continue
+        present = sha256_file(dest) if dest.is_file() else None
+        if present == f.sha256:
+            continue
+        if present is not None:
             log(f"{dest}: checksum differs from the dataset config, fetching it again")
         if mirror is not None:
             src = Path(mirror) / root_name / f.path
@@ -88,7 +97,7 @@ def _fetch_files(name: str, root_name: str, files, data_dir: str | Path, mirror:
                 with open(src, "rb") as s:
                     shutil.copyfileobj(s, fh)
 
-            _write_verified(dest, f, copy, str(src))
+            _write_verified(dest, f, copy, str(src), present)
         else:
             def download(fh, url=f.url):
                 try:
@@ -99,7 +108,7 @@ def _fetch_files(name: str, root_name: str, files, data_dir: str | Path, mirror:
                         f"could not download {name}/{f.path} from {url} ({exc}); "
                         f"without network access, {_HOW_TO_FIX}") from exc
 
-            _write_verified(dest, f, download, f.url)
+            _write_verified(dest, f, download, f.url, present)
         fetched += 1
     if fetched:
         log(f"{name}: fetched and verified {fetched} file(s) into {root}")

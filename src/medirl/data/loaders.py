@@ -90,6 +90,25 @@ def read_table(path: str | Path, fmt: FormatConfig) -> tuple[pd.DataFrame, np.nd
         text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError as exc:
         raise DataValidationError(f"{path}: not UTF-8 text ({exc})") from exc
+    return parse_table(text, path, fmt)
+
+
+def check_first_lines(path: str | Path, fmt: FormatConfig, n_lines: int = 20) -> None:
+    """Parse the first ``n_lines`` lines of ``path`` as :func:`read_table` parses the file: a column
+    index or name the lines do not have, or a field that is not a number, is the same
+    ``DataValidationError`` (naming the file, line and ``format`` key) in milliseconds."""
+    path = Path(path)
+    with open(path, "rb") as fh:
+        head = b"".join(line for _, line in zip(range(n_lines), fh))
+    try:
+        text = head.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise DataValidationError(f"{path}: not UTF-8 text ({exc})") from exc
+    parse_table(text, path, fmt)
+
+
+def parse_table(text: str, path: Path, fmt: FormatConfig) -> tuple[pd.DataFrame, np.ndarray]:
+    """:func:`read_table` of the file ``path`` whose content is ``text``."""
     lines = text.splitlines()
     whitespace = fmt.delimiter == "whitespace"
     header = [h.strip() for h in _fields(lines[0], fmt)] if fmt.header and lines else None

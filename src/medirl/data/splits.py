@@ -76,10 +76,15 @@ def _source(files: dict[str, list[tuple[str, str]]], role: str) -> str:
     return next(src for src in (role, "train_val", "all") if src in files)
 
 
+def split_files(cfg: DatasetConfig, split_name: str) -> list[str]:
+    """The trajectory files (paths relative to the dataset's root) that the split's windows are cut from, sorted."""
+    return sorted({p for lst in _files_for(cfg, split_name).values() for _, p in lst})
+
+
 def cache_key(cfg: DatasetConfig, split_name: str) -> str:
     """Key of a split's cache file: the dataset config with this split's spec only (another
     split added or changed leaves it alone), the checksums of the files read, this code."""
-    files = sorted({p for lst in _files_for(cfg, split_name).values() for _, p in lst})
+    files = split_files(cfg, split_name)
     dataset = {**cfg.to_dict(), "splits": {split_name: dataclasses.asdict(cfg.splits[split_name])}}
     payload = {"dataset": dataset, "split": split_name,
                "files": {p: cfg.file_entry(p).sha256 for p in files}, "code": _code_version()}
