@@ -158,17 +158,18 @@ from types import SimpleNamespace
 sys.path[:0] = [{str(root / 'workflow' / 'scripts')!r}, {str(root / 'tests')!r}]
 import numpy as np
 from factories import make_windows
-from medirl.data.windows import SplitData
-from medirl.study import BASELINES
+from medirl.data.windows import SplitData, file_identity
+from medirl.study import BASELINES, Cell
 walkers = np.stack([np.arange(20.0), np.zeros(20)], axis=-1)
 windows = make_windows([walkers, 0.5 * walkers])
 draw = {str(tmp_path / 'draw.npz')!r}
-SplitData(train=windows, val=windows, test=windows).save(draw)
+SplitData(train=windows, val=windows, test=windows).save(draw, identity=file_identity(Cell("d", "s", "sub", 0)))
 sampler = dict(n_samples=3, draws=10, reduction="none", kde_samples=10)
 for name in ("cv", "linear", "cvm_s"):
     job = {{"entry": BASELINES[name].to_dict(), "sampler": sampler if BASELINES[name].sampled else {{}}}}
     snakemake = SimpleNamespace(input=SimpleNamespace(draw=draw), output=[f"{tmp_path}/{{name}}.csv"],
-                                params=SimpleNamespace(job=job), wildcards=SimpleNamespace(baseline=name, seed="0"),
+                                params=SimpleNamespace(job=job), wildcards=SimpleNamespace(dataset="d", split="s", subset="sub",
+                                                                                   baseline=name, seed="0"),
                                 log=[f"{tmp_path}/{{name}}.log"], rule="baseline")
     runpy.run_path({str(root / 'workflow' / 'scripts' / 'baseline.py')!r}, init_globals={{"snakemake": snakemake}})
     print(name, "torch" in sys.modules)

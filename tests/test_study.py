@@ -185,6 +185,9 @@ def test_variant_order_puts_the_reference_first():
      "ablations.big: the lattice (cells_forward=300, cells_back=2, cells_side=150"),
     (lambda c: c["ablations"].update(big={"cells_forward": 2000, "cells_side": 2000, "architecture": "cellwise"}),
      "over the 4000 MB the rule model declares"),
+    # cv_sampled fits its noise on at least two training windows.
+    (lambda c: c["subsets"].update(tiny={"train": 1, "val": 8, "test": 12}),
+     "subsets.tiny.train: 1 training window(s), but baselines.cv_sampled (kind cv_sampled) is fitted on at least 2"),
     # The best-of-K columns are named for K = 20.
     (lambda c: c["ablations"].update(k5={"n_samples": 5, "oversample": 40}), "ablations.k5.n_samples: 5, but"),
     (lambda c: c["base"].update(n_samples=21), "ablations.original.n_samples: 21, but"),

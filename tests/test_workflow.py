@@ -112,6 +112,8 @@ def test_shipped_configs_satisfy_the_schema(overlays):
         (("base", "activation"), "tanh", "tanh"),                        # bad enumerated value
         (("baselines", "cvm_s", "heading_sd"), 10, "heading_sd"),        # typo inside a baseline entry
         (("baselines", "cv", "kind"), "kalman", "kalman"),               # unknown baseline kind
+        (("seeds",), [0, 2**64], 2**64),                                 # a seed no generator takes
+        (("subset_seeds", "benchmark"), [2**32], 2**32),
     ],
 )
 def test_unknown_keys_and_bad_values_are_schema_errors(path, value, key):

@@ -94,6 +94,10 @@ def endpoint_noise(obs: np.ndarray, fut: np.ndarray) -> tuple[np.ndarray, np.nda
     return np.where(valid, offset, np.nan), np.where(valid, ratio, np.nan)
 
 
+MIN_FIT_WINDOWS = 2
+"""Moving training windows :func:`fit_cv_noise` needs (one root mean square over at least two)."""
+
+
 def fit_cv_noise(train_obs: np.ndarray, train_fut: np.ndarray) -> CVNoise:
     """Maximum-likelihood noise levels of ``cv_sampled`` from *training* windows.
 
@@ -106,8 +110,8 @@ def fit_cv_noise(train_obs: np.ndarray, train_fut: np.ndarray) -> CVNoise:
     """
     offset, ratio = endpoint_noise(train_obs, train_fut)
     valid = np.isfinite(offset)
-    if valid.sum() < 2:
-        raise ValueError(f"fit_cv_noise: {int(valid.sum())} moving training windows, need at least 2")
+    if valid.sum() < MIN_FIT_WINDOWS:
+        raise ValueError(f"fit_cv_noise: {int(valid.sum())} moving training windows, need at least {MIN_FIT_WINDOWS}")
     heading_sd = float(np.sqrt(np.mean(offset[valid] ** 2)))
     speed_sd = float(np.sqrt(np.mean(np.clip(ratio[valid], -RATIO_CLIP, RATIO_CLIP) ** 2)))
     return CVNoise(heading_sd=heading_sd, speed_sd=speed_sd)
@@ -169,12 +173,15 @@ class BaselineKind:
     None: the study's shared sampler (``base: reduction``)."""
     parameters: tuple[str, ...] = ()
     """The :class:`BaselineSpec` fields this kind takes besides ``kind``."""
+    min_train: int = 0
+    """Training windows the kind is fitted on at the least (a subset drawing fewer is refused with the grid)."""
 
 
 BASELINE_KINDS: Mapping[str, BaselineKind] = MappingProxyType({
     "cv": BaselineKind(constant_velocity, "Constant velocity"),
     "linear": BaselineKind(linear_fit, "Linear extrapolation"),
-    "cv_sampled": BaselineKind(constant_velocity, "Stochastic constant velocity", draws=cv_sampled),
+    "cv_sampled": BaselineKind(constant_velocity, "Stochastic constant velocity", draws=cv_sampled,
+                               min_train=MIN_FIT_WINDOWS),
     "cvm_s": BaselineKind(constant_velocity, "CVM-S (Schöller et al. 2020)", draws=cvm_s, reduction="none",
                           parameters=("heading_sd_deg",)),
 })

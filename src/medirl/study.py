@@ -482,7 +482,8 @@ def _check_cross_references(config: Mapping[str, Any], study: Study) -> None:
     the grid is built: a bad entry is a ``ValueError`` naming its config key before any job.
 
     Names (:data:`NAME_PATTERN`), the report's subsets, dataset, scene-figure split and variant
-    (config ``report``), ``stats.references``, each model job's memory estimate
+    (config ``report``), ``stats.references``, the training windows each baseline is fitted on, each model
+    job's memory estimate
     (:func:`medirl.footprint.model_job_mb`) against the rule's :data:`~medirl.footprint.MODEL_JOB_MEM_MB`,
     and ``n_samples`` = :data:`~medirl.settings.BEST_OF_K` (the columns are named for it).
     """
@@ -490,11 +491,23 @@ def _check_cross_references(config: Mapping[str, Any], study: Study) -> None:
     _check_report_keys(config.get("report") or {}, study)
     _check_stats_references((config.get("stats") or {}).get("references"), study)
     _check_memory(study)
+    _check_baseline_training(study)
     for name, variant in study.variants.items():
         if variant.predict.n_samples != BEST_OF_K:
             raise ValueError(f"ablations.{name}.n_samples: {variant.predict.n_samples}, but the best-of-K columns "
                              f"(ade_best20, fde_best20) and the report are for K = {BEST_OF_K}; set n_samples: "
                              f"{BEST_OF_K}")
+
+
+def _check_baseline_training(study: Study) -> None:
+    """Every subset draws at least the training windows each baseline kind of the study is fitted on
+    (:attr:`medirl.baselines.BaselineKind.min_train`), so no baseline job fails after the model jobs ran."""
+    for name, subset in study.subset_configs.items():
+        for baseline, spec in study.baselines.items():
+            need = spec.kind_spec.min_train
+            if subset.train is not None and subset.train < need:
+                raise ValueError(f"subsets.{name}.train: {subset.train} training window(s), but baselines.{baseline} "
+                                 f"(kind {spec.kind}) is fitted on at least {need} moving ones; draw at least {need}")
 
 
 def _check_names(study: Study) -> None:

@@ -78,7 +78,7 @@ properties:
       type: array
       minItems: 1
       uniqueItems: true
-      items: {type: integer, minimum: 0}
+      items: {$ref: "#/$defs/seed"}
   keep_models:
     description: >
       Which model runs keep their checkpoint model.pt (medirl.study.KeepModels): a run
@@ -90,14 +90,14 @@ properties:
     additionalProperties: false
     properties:
       variants: {type: array, uniqueItems: true, items: {$ref: "#/$defs/name"}, description: Variants kept.}
-      seeds: {type: array, uniqueItems: true, items: {type: integer, minimum: 0}, description: Seeds kept.}
+      seeds: {type: array, uniqueItems: true, items: {$ref: "#/$defs/seed"}, description: Seeds kept.}
       subsets: {type: array, uniqueItems: true, items: {$ref: "#/$defs/name"}, description: Subsets kept.}
   seeds:
     description: Run seeds (data subset draw, network initialisation, sampling).
     type: array
     minItems: 1
     uniqueItems: true
-    items: {type: integer, minimum: 0}
+    items: {$ref: "#/$defs/seed"}
   base:
     description: Settings of the base ("original") variant.
     $ref: "#/$defs/settings"
@@ -164,6 +164,11 @@ properties:
         type: [string, "null"]
       scene_figure_windows: {type: integer, minimum: 1, maximum: 12, description: Test windows drawn over the scene.}
 $defs:
+  seed:
+    description: A run seed; at most 2**32 - 1, so that every generator a run seeds takes it as it is.
+    type: integer
+    minimum: 0
+    maximum: 4294967295
   name:
     description: A name used in file paths and wildcards (medirl.study.NAME_PATTERN, at most 64 characters).
     type: string
