@@ -13,7 +13,7 @@ import yaml
 
 from conftest import REPO, SHIPPED_OVERLAYS, load_config
 from medirl.data.subsets import SubsetConfig
-from medirl.footprint import model_job_mb
+from medirl.footprint import model_job_mb, model_job_parts
 from medirl.study import (ANCHOR, BASELINES, NAME_PATTERN, REFERENCE, REFERENCES, RUN_FIELDS, Cell, ModelJob, RunKey,
                           StatsConfig, Study, variant_order)
 from medirl.variant import resolve_variant
@@ -182,7 +182,15 @@ def test_variant_order_puts_the_reference_first():
     (lambda c: c["ablations"].update({"a" * 65: {}}), "ablations." + "a" * 40 + "...: a name must match"),
     (lambda c: c["subsets"].update({"../up": {"train": 1, "val": 1, "test": 1}}), "subsets.../up: a name must match"),
     (lambda c: c["ablations"].update(big={"cells_forward": 300, "cells_side": 150}),
-     "ablations.big: the lattice (cells_forward=300, cells_back=2, cells_side=150"),
+     "ablations.big: a model job (subset tiny) needs at least"),
+    (lambda c: c["ablations"].update(big={"cells_forward": 300, "cells_side": 150}),
+     "the log-policy on the lattice (cells_forward=300, cells_back=2, cells_side=150"),
+    # What a job allocates besides the lattice: wide layers, an ensemble, the KDE's draws.
+    (lambda c: c["ablations"].update(wide={"hidden_sizes": [32768, 32768]}),
+     "ablations.wide: a model job (subset tiny) needs at least"),
+    (lambda c: c["ablations"].update(many={"hidden_sizes": [4096, 2048], "ensemble_size": 64}),
+     "the networks (dense, hidden_sizes [4096, 2048], ensemble_size 64)"),
+    (lambda c: c["ablations"].update(kde={"kde_samples": 2_000_000}), "max(oversample, kde_samples) = 2000000 per window"),
     (lambda c: c["ablations"].update(big={"cells_forward": 2000, "cells_side": 2000, "architecture": "cellwise"}),
      "over the 4000 MB the rule model declares"),
     # cv_sampled fits its noise on at least two training windows.
@@ -210,15 +218,36 @@ def test_a_64_character_name_and_the_shipped_configs_pass_the_startup_checks():
 def test_the_memory_estimate_grows_with_the_lattice_and_counts_the_dense_pooling_matrix():
     config = load_config()
     # The base with 200 rollouts per window: the rollouts' memory does not grow with the lattice (at the
-    # default 1000 it is most of the small lattice's estimate, and the ratio below measures the sampler).
-    base = {**config["base"], "oversample": 200}
+    # default 1000 and 2000 KDE draws it is most of the small lattice's estimate, and the ratio below
+    # would measure the sampler).
+    base = {**config["base"], "oversample": 200, "kde_samples": 200}
     small, large = (resolve_variant(base, {"cells_forward": f, "cells_side": s}, "t") for f, s in ((12, 6), (48, 24)))
-    # 13x the states: the (rows, H, S, A) policy 13x, the (blocks, S) pooling matrix ~160x; the rollouts stay.
-    assert model_job_mb(large, 40) > 10 * model_job_mb(small, 40)
-    cellwise = resolve_variant(base, {"architecture": "cellwise", "cells_forward": 48, "cells_side": 24}, "t")
+    # 13x the states: the (rows, H, S, A) policy 13x; the (blocks, S) pooling matrix and the 2048 x S last
+    # layer grow by about 90 MB; the rollouts and the 4096 x 2048 layer (128 MB with Adam's copies) stay.
+    parts = {v: model_job_parts(v, 40) for v in (small, large)}
+    assert parts[large]["policy"] > 10 * parts[small]["policy"]
+    assert parts[large]["networks"] - parts[small]["networks"] > 80 and parts[small]["networks"] > 128
+    assert parts[large]["rollouts"] == parts[small]["rollouts"]
+    # A narrow cellwise network: no pooling matrix, and its per-state activations stay small.
+    cellwise = resolve_variant(base, {"architecture": "cellwise", "hidden_sizes": [64], "cells_forward": 48,
+                                      "cells_side": 24}, "t")
     assert model_job_mb(cellwise, 40) < model_job_mb(large, 40)
     # A chunk of the forecast holds at most FORECAST_CHUNK windows, however many are scored.
     assert model_job_mb(small, None) == model_job_mb(small, 24334) > model_job_mb(small, 12)
+
+
+def test_the_memory_estimate_counts_a_batch_of_at_most_the_training_windows():
+    config = copy.deepcopy(load_config("config/quick.yaml"))
+    base = config["base"]
+    huge, batch24 = (resolve_variant(base, {"batch_size": b}, "t") for b in (100_000, 24))
+    assert model_job_mb(huge, 12, train_windows=24) == model_job_mb(batch24, 12, train_windows=24)
+    assert model_job_mb(huge, 12) > 100 * model_job_mb(huge, 12, train_windows=24)  # all windows: a full batch
+    mirrored = resolve_variant(base, {"batch_size": 100_000, "mirror": True}, "t")
+    assert model_job_mb(mirrored, 12, train_windows=24) == model_job_mb(
+        resolve_variant(base, {"batch_size": 48, "mirror": True}, "t"), 12, train_windows=24)
+    # So a batch larger than every subset's training windows is no reason to refuse the study.
+    config["base"]["batch_size"] = 100_000
+    Study.from_config(config)
 
 
 def test_the_schema_name_pattern_is_the_study_name_pattern():

@@ -144,6 +144,15 @@ def test_workflow_rejects_a_typo_before_running_anything(workdir):
     assert "learning_rat" in done.stdout + done.stderr
 
 
+def test_a_device_this_machine_lacks_stops_the_run_before_any_job(tmp_path):
+    # cuda:99: unavailable without CUDA, and more GPUs than a machine with CUDA has.
+    wd = copy_workflow(tmp_path / "copy")
+    done = snakemake(wd, "--cores", "1", "--configfile", "config/quick.yaml", "--config", "device=cuda:99", timeout=300)
+    assert done.returncode != 0
+    assert "device: 'cuda:99' requested but" in done.stdout + done.stderr, done.stderr[-3000:]
+    assert not (wd / "resources").exists() and not (wd / "logs").exists()  # no job started
+
+
 # ------------------------------------------------------------------ study grid
 
 

@@ -7,12 +7,18 @@ job (``cells_forward: 300, cells_side: 150`` climbed to 8 GB in a minute before 
 torch allocation error) is an error naming its config key instead of a failed job.
 
 The estimate counts only arrays a job certainly holds at once, so it is a lower
-bound: the log-policy ``(rows, H, S, A)`` float32 of one forecast chunk (or of a
-training batch with its gradient), the ``draws`` rollouts of that chunk (float64, in
-lattice cells and in world metres), and for the ``dense`` network its ``(blocks, S)``
-pooling matrix (built twice: :func:`medirl.model.pooling_matrix`) and its first and last
-layers (their weights, gradients and two Adam moments, float32; the input counted as
-one channel per pooled block).
+bound (:func:`model_job_parts`):
+
+* ``policy``: the log-policy ``(rows, H, S, A)`` float32 of one forecast chunk, or of a
+  training batch with its gradient (a batch is at most the subset's training windows, twice
+  that with ``mirror``);
+* ``rollouts``: one forecast chunk's ``max(oversample, kde_samples)`` drawn state paths (int64)
+  with their lattice cells (float32, what the KDE-NLL reads), and the ``oversample`` draws that
+  are reduced, in world metres (float64);
+* ``networks``: every layer of every ensemble member (``ensemble_size``), its weights,
+  gradients and two Adam moments (float32) -- the ``dense`` network's input counted as one
+  channel per pooled block, the ``cellwise`` one's hidden activations per state of a batch --
+  and for ``dense`` its ``(blocks, S)`` pooling matrix (built twice: :func:`medirl.model.pooling_matrix`).
 """
 
 from __future__ import annotations
@@ -21,7 +27,7 @@ import math
 
 from medirl.settings import HORIZON
 
-__all__ = ["FORECAST_CHUNK", "MODEL_JOB_MEM_MB", "model_job_mb"]
+__all__ = ["FORECAST_CHUNK", "MODEL_JOB_MEM_MB", "model_job_mb", "model_job_parts"]
 
 FORECAST_CHUNK = 512
 """Windows per forecast pass (:mod:`medirl.predict`; a chunk's oversampled rollouts are held at once)."""
@@ -29,30 +35,48 @@ FORECAST_CHUNK = 512
 MODEL_JOB_MEM_MB = 4000
 """Memory (MB) the rule ``model`` declares (``resources: mem_mb``) and the estimate must fit."""
 
-_FLOAT32, _FLOAT64 = 4, 8
+_FLOAT32, _FLOAT64, _INT64 = 4, 8, 8
 _ADAM_COPIES = 4
 """Weights, gradients and Adam's two moments."""
+_MB = 2 ** 20
 
 
-def model_job_mb(variant, test_windows: int | None) -> float:
-    """Lower bound (MB, 2**20 bytes) on the memory of a model job of ``variant`` (module docstring).
+def model_job_parts(variant, test_windows: int | None, train_windows: int | None = None) -> dict[str, float]:
+    """Lower bounds (MB, 2**20 bytes) on the parts of a model job's memory: ``policy``, ``rollouts``
+    and ``networks`` (module docstring).
 
-    ``test_windows`` is its subset's test count (None: every window, at least a full chunk).
+    ``test_windows`` and ``train_windows`` are its subset's counts (None: every window, at
+    least a full chunk and a full batch).
     """
     states, moves = variant.lattice.n_states, variant.lattice.n_actions
     chunk = FORECAST_CHUNK if test_windows is None else min(FORECAST_CHUNK, max(int(test_windows), 1))
-    rows = max(chunk, 2 * variant.train.batch_size)  # a batch's log-policy and its gradient
+    batch = variant.train.batch_size
+    if train_windows is not None:
+        batch = min(batch, max(int(train_windows), 1) * (2 if variant.train.mirror else 1))
+    rows = max(chunk, 2 * batch)  # a batch's log-policy and its gradient
     policy = rows * HORIZON * states * moves * _FLOAT32
-    rollouts = 2 * chunk * variant.predict.draws * HORIZON * 2 * _FLOAT64
-    network = 0
+    predict = variant.predict
+    drawn = max(predict.draws, predict.kde_samples)
+    rollouts = chunk * drawn * HORIZON * (_INT64 + 2 * _FLOAT32) + chunk * predict.draws * HORIZON * 2 * _FLOAT64
     model = variant.model
+    widths = list(model.hidden_sizes)
     if model.architecture == "dense":
         lat = variant.lattice
         blocks = (math.ceil((lat.cells_back + 1 + lat.cells_forward) / model.dense_pool)
                   * math.ceil((2 * lat.cells_side + 1) / model.dense_pool))
-        widths = list(model.hidden_sizes)
-        first = widths[0] if widths else states
-        last = widths[-1] if widths else blocks
-        network = _ADAM_COPIES * _FLOAT32 * (blocks * first + (last * states if widths else 0))
-        network += 2 * blocks * states * _FLOAT32  # the (blocks, S) pooling matrix, built twice (medirl.model)
-    return (policy + rollouts + network) / 2 ** 20
+        dims = [blocks, *widths, states]
+        pooling = 2 * blocks * states * _FLOAT32  # the (blocks, S) pooling matrix, built twice (medirl.model)
+        activations = 0
+    else:
+        dims = [1, *widths, 1]  # per state; the input channels are not known here (a few dozen weights each)
+        pooling = 0
+        activations = 2 * batch * states * sum(widths) * _FLOAT32  # each hidden layer's output and its gradient
+    weights = sum(a * b for a, b in zip(dims, dims[1:]))
+    networks = model.ensemble_size * (_ADAM_COPIES * _FLOAT32 * weights + activations) + pooling
+    return {"policy": policy / _MB, "rollouts": rollouts / _MB, "networks": networks / _MB}
+
+
+def model_job_mb(variant, test_windows: int | None, train_windows: int | None = None) -> float:
+    """Lower bound (MB, 2**20 bytes) on the memory of a model job of ``variant``: the sum of
+    :func:`model_job_parts`."""
+    return sum(model_job_parts(variant, test_windows, train_windows).values())

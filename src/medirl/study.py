@@ -59,7 +59,7 @@ from medirl.baselines import BaselineSpec
 from medirl.configuration import check, parse_config
 from medirl.data.config import DatasetConfig, load_datasets
 from medirl.data.subsets import SubsetConfig
-from medirl.footprint import MODEL_JOB_MEM_MB, model_job_mb
+from medirl.footprint import MODEL_JOB_MEM_MB, model_job_parts
 from medirl.layout import CELL_PATH, MODEL_JOB_PATH, RUN_FIELDS, RUN_PATH, Cell, ModelJob, RunKey
 from medirl.settings import BEST_OF_K
 from medirl.variant import Variant, not_applicable_reason, resolve_variant
@@ -484,7 +484,7 @@ def _check_cross_references(config: Mapping[str, Any], study: Study) -> None:
     Names (:data:`NAME_PATTERN`), the report's subsets, dataset, scene-figure split and variant
     (config ``report``), ``stats.references``, the training windows each baseline is fitted on, each model
     job's memory estimate
-    (:func:`medirl.footprint.model_job_mb`) against the rule's :data:`~medirl.footprint.MODEL_JOB_MEM_MB`,
+    (:func:`medirl.footprint.model_job_parts`) against the rule's :data:`~medirl.footprint.MODEL_JOB_MEM_MB`,
     and ``n_samples`` = :data:`~medirl.settings.BEST_OF_K` (the columns are named for it).
     """
     _check_names(study)
@@ -564,15 +564,21 @@ def _check_stats_references(references: Iterable[str] | None, study: Study) -> N
 
 
 def _check_memory(study: Study) -> None:
-    """Each model job's memory estimate fits the rule's declared ``mem_mb`` (:mod:`medirl.footprint`)."""
+    """Each model job's memory estimate fits the rule's declared ``mem_mb`` (:mod:`medirl.footprint`);
+    the error names the variant and what the estimate is made of."""
     for job in study.model_jobs():
-        variant = study.variants[job.variant]
-        need = model_job_mb(variant, study.subset_configs[job.subset].test)
+        variant, subset = study.variants[job.variant], study.subset_configs[job.subset]
+        parts = model_job_parts(variant, subset.test, subset.train)
+        need = sum(parts.values())
         if need > MODEL_JOB_MEM_MB:
-            lattice = variant.lattice
+            lattice, predict, model = variant.lattice, variant.predict, variant.model
             raise ValueError(
-                f"ablations.{job.variant}: the lattice (cells_forward={lattice.cells_forward}, cells_back="
-                f"{lattice.cells_back}, cells_side={lattice.cells_side}, forward_moves={lattice.forward_moves}, "
-                f"side_moves={lattice.side_moves}: {lattice.n_states} states x {lattice.n_actions} moves) needs at "
-                f"least {need:,.0f} MB in a model job (subset {job.subset}), over the {MODEL_JOB_MEM_MB} MB the rule "
-                "model declares (medirl.footprint); make the lattice smaller")
+                f"ablations.{job.variant}: a model job (subset {job.subset}) needs at least {need:,.0f} MB, over the "
+                f"{MODEL_JOB_MEM_MB} MB the rule model declares (medirl.footprint): the log-policy on the lattice "
+                f"(cells_forward={lattice.cells_forward}, cells_back={lattice.cells_back}, cells_side="
+                f"{lattice.cells_side}, forward_moves={lattice.forward_moves}, side_moves={lattice.side_moves}: "
+                f"{lattice.n_states} states x {lattice.n_actions} moves, batch_size {variant.train.batch_size}) "
+                f"{parts['policy']:,.0f} MB, the rollouts (max(oversample, kde_samples) = "
+                f"{max(predict.draws, predict.kde_samples)} per window) {parts['rollouts']:,.0f} MB, the networks "
+                f"({model.architecture}, hidden_sizes {list(model.hidden_sizes)}, ensemble_size {model.ensemble_size}) "
+                f"{parts['networks']:,.0f} MB; make the largest of them smaller")

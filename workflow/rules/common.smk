@@ -107,6 +107,16 @@ if workflow.is_main_process:
     check_window_files()
 
 
+onstart:
+    # Jobs that run on this machine need the configured device here: `device: cuda` without a GPU
+    # stops the run before its first job (on a cluster the nodes' devices are the jobs' to check).
+    # torch is imported only then, not when every DAG is built.
+    if workflow.local_exec and str(config["device"]).startswith("cuda"):
+        from medirl.runtime import select_device
+
+        select_device(config["device"], where="device")
+
+
 def subset_sizes(wildcards):
     """The ``{subset}``'s sizes (config ``subsets``), a job's ``params.subset``."""
     return STUDY.subsets[wildcards.subset]
