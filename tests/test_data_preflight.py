@@ -51,8 +51,9 @@ def test_a_column_the_fetched_files_do_not_have_is_a_startup_problem_naming_file
     if message is None:
         assert problems == []
     else:
-        assert len(problems) == 2 and all(p.startswith("datasets.ds.format: ") and message in p for p in problems)
-        assert str(data / "ds" / "s1.csv") in problems[0]
+        # One message for the entry: the first file that does not fit its format.
+        assert len(problems) == 1 and message in problems[0], problems
+        assert problems[0].startswith(f"datasets.ds.format: {data / 'ds' / 's1.csv'}: ")
 
 
 def test_a_wrong_sha256_is_a_startup_problem_when_two_copies_or_the_verified_record_agree(tmp_path):

@@ -23,6 +23,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+import yaml
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
@@ -418,6 +419,33 @@ def test_a_damaged_or_misplaced_window_file_stops_the_run_and_its_rebuild_comman
     assert sorted(wd / f for f in rebuilt) == sorted(split_files)
     assert {p: p.read_bytes() for p in split_files} == split_files and _nothing_to_do(wd, study_env)
     assert {p: p.stat().st_mtime_ns for p in outputs if p.is_file()} == outputs
+
+
+@pytest.mark.e2e
+def test_a_wrong_dataset_entry_stops_the_run_before_any_job_and_reverting_it_leaves_the_study_done(
+        quick_study, tmp_path, study_env):
+    wd = tmp_path / "copy"
+    shutil.copytree(quick_study.workdir, wd, symlinks=True)
+    outputs = {p: p.stat().st_mtime_ns for p in (wd / "results").rglob("*") if p.is_file()}
+    outputs |= {p: p.stat().st_mtime_ns for p in (wd / "resources").rglob("*") if p.is_file()}
+    wrong = wd / "wrong.yaml"
+    wrong.write_text("datasets:\n  eth_ucy:\n    format:\n      columns: {frame: 0, id: 1, x: 7, y: 3}\n")
+    done = snakemake(wd, "--cores", "1", "--configfile", "config/quick.yaml", str(wrong), env=study_env, timeout=120)
+    out = done.stdout + done.stderr
+    assert done.returncode != 0
+    assert "datasets.eth_ucy.format: data/eth_ucy_sgan_split/all_data/crowds_zara01.txt: format.columns.x = 7 but " \
+           "lines have 4 fields" in out, out[-3000:]
+    files = copy.deepcopy(load_config()["datasets"]["eth_ucy"]["files"])
+    entry = next(f for f in files if f["path"] == "all_data/crowds_zara01.txt")
+    entry["sha256"] = "0" * 64
+    wrong.write_text(yaml.safe_dump({"datasets": {"eth_ucy": {"files": files}}}))
+    done = snakemake(wd, "--cores", "1", "--configfile", "config/quick.yaml", str(wrong), env=study_env, timeout=120)
+    out = done.stdout + done.stderr
+    assert done.returncode != 0
+    assert (f"datasets.eth_ucy: the sha256 of eth_ucy_sgan_split/all_data/crowds_zara01.txt is {'0' * 64}, but the "
+            "file under data and the mirror's copy") in out, out[-3000:]
+    assert {p: p.stat().st_mtime_ns for p in outputs if p.is_file()} == outputs  # nothing ran, nothing deleted
+    assert _nothing_to_do(wd, study_env)  # the entry reverted: the study is as it was
 
 
 @pytest.mark.e2e

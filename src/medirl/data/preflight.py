@@ -72,12 +72,12 @@ def entry_problems(cfg: DatasetConfig, split_names: list[str], data_dir: str | P
                 problems.append(f"{where}: the sha256 of {root}/{f.path} changed to {f.sha256}, but {present} is "
                                 f"still the file verified with {got}: fix the sha256 in the dataset entry, or, "
                                 f"if the published file changed, delete {present} so that fetch_data fetches it again")
-    for split in split_names:
-        for rel in split_files(cfg, split):
-            path = data_dir / cfg.root / rel
-            if path in intact:  # a file fetch_data will replace is checked when it has
-                try:
-                    check_first_lines(path, cfg.format)
-                except DataValidationError as exc:
-                    problems.append(f"{where}.format: {exc}")
+    files = dict.fromkeys(data_dir / cfg.root / rel for split in split_names for rel in split_files(cfg, split))
+    for path in files:
+        if path in intact:  # a file fetch_data will replace is checked when it has
+            try:
+                check_first_lines(path, cfg.format)
+            except DataValidationError as exc:  # one format: its first misfit says what to fix
+                problems.append(f"{where}.format: {exc}")
+                break
     return problems
