@@ -8,6 +8,7 @@ error naming its config key before any job starts.
 import json
 import os
 import re
+from concurrent.futures import ThreadPoolExecutor
 
 from medirl.data.fetch import DataFetchError, resolve_mirror
 from medirl.data.preflight import entry_problems, verified_checksums
@@ -70,8 +71,11 @@ def check_window_files():
     read it done, where a draw left older than its rebuilt windows would rerun its whole cell."""
     paths = {SplitKey(d, s).windows_npz(): SplitKey(d, s) for d, s in STUDY.splits}
     paths |= {cell.draw_npz(): cell for cell in STUDY.cells()}
-    damaged = [(p, problem) for p, key in paths.items()
-               if os.path.isfile(p) and (problem := window_file_problem(p, file_identity(key)))]
+    present = [p for p in paths if os.path.isfile(p)]
+    # Threads: zlib decompresses without the GIL (the default study's windows: 3 s in one thread).
+    with ThreadPoolExecutor() as pool:
+        problems = pool.map(lambda p: window_file_problem(p, file_identity(paths[p])), present)
+    damaged = [(p, problem) for p, problem in zip(present, problems) if problem]
     if damaged:
         listed = "\n".join(f"  {p}: {problem}" for p, problem in damaged)
         splits = {paths[p] for p, _ in damaged if isinstance(paths[p], SplitKey)}
