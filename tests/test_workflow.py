@@ -178,7 +178,8 @@ def test_a_baseline_name_as_ablation_stops_the_dry_run(workdir):
     ("report:\n  benchmark_subset: nosuch\n", "report.benchmark_subset"),
     ("report:\n  scene_figure_variant: nosuch\n", "report.scene_figure_variant"),
     ("stats:\n  references: [cv]\n", "stats.references"),
-    ("ablations:\n  big: {cells_forward: 300, cells_side: 150}\n", "ablations.big: the lattice"),
+    ("ablations:\n  big: {cells_forward: 300, cells_side: 150}\n", "ablations.big: a model job"),
+    ("report:\n  benchmark_dataset: eth_ucy\nsplits:\n  eth_ucy: []\n", "report.benchmark_dataset"),
 ])
 def test_a_broken_cross_reference_stops_the_dry_run_naming_its_key(workdir, overlay, key):
     bad = workdir / "broken_reference.yaml"
