@@ -327,7 +327,7 @@ def _read_state_dict(pt_path: str | os.PathLike) -> dict[str, torch.Tensor]:
         return torch.load(pt_path, map_location="cpu", weights_only=True)
     except (OSError, EOFError, RuntimeError, ValueError, pickle.UnpicklingError) as exc:
         raise ValueError(f"{pt_path}: cannot read the state dict ({type(exc).__name__}: {exc}); the file is "
-                         "truncated or damaged") from None
+                         f"truncated or damaged: {rerun_advice(pt_path)}") from None
 
 
 def load_checkpoint(pt_path: str | os.PathLike, json_path: str | os.PathLike, device: torch.device) -> TrainedModel:
