@@ -82,8 +82,9 @@ def check_window_files():
         rebuild = [p for p, _ in damaged]
         rebuild += [c.draw_npz() for c in STUDY.cells() if SplitKey(c.dataset, c.split) in splits
                     and os.path.isfile(c.draw_npz()) and c.draw_npz() not in rebuild]
+        advice = rebuild_advice(*rebuild)
         raise ValueError(f"damaged or misplaced window files (nothing was run):\n{listed}\n"
-                         f"{rebuild_advice(*rebuild).capitalize()}.")
+                         f"{advice[0].upper()}{advice[1:]}.")
 
 
 def check_dataset_entries():
