@@ -8,8 +8,12 @@ error naming its config key before any job starts.
 import json
 import os
 import re
+from concurrent.futures import ThreadPoolExecutor
 
-from medirl.fileio import REBUILD_ADVICE, npz_problem
+from medirl.data.fetch import DataFetchError, resolve_mirror
+from medirl.data.preflight import entry_problems, verified_checksums
+from medirl.data.windows import file_identity, window_file_problem
+from medirl.fileio import rebuild_advice
 from medirl.footprint import MODEL_JOB_MEM_MB
 from medirl.layout import DatasetKey, SplitKey
 from medirl.study import Cell, ModelJob, RunKey, Study
@@ -57,17 +61,65 @@ wildcard_constraints:
 
 
 def check_window_files():
-    """Refuse to start when a window file of the study exists but is truncated or damaged
-    (medirl.fileio.npz_problem reads only its zip directory): rerunning the jobs that read it
-    would delete their good outputs and then fail, and with its mtime kept it would be reused."""
-    paths = [SplitKey(d, s).windows_npz() for d, s in STUDY.splits] + [c.draw_npz() for c in STUDY.cells()]
-    damaged = [(p, problem) for p in paths if os.path.isfile(p) and (problem := npz_problem(p))]
+    """Refuse to start when a window file of the study exists but is damaged (every array's CRC,
+    medirl.data.windows.window_file_problem) or holds another split's or cell's windows (its stored
+    identity): the jobs that read it would delete their good outputs and then fail, or score the
+    wrong windows under this file's name.
+
+    The advice rebuilds exactly the damaged files and, for a split's windows, the draws cut from
+    them: rebuilt byte for byte, a draw Snakemake can checksum (up to 1 MB) leaves the jobs that
+    read it done, where a draw left older than its rebuilt windows would rerun its whole cell."""
+    paths = {SplitKey(d, s).windows_npz(): SplitKey(d, s) for d, s in STUDY.splits}
+    paths |= {cell.draw_npz(): cell for cell in STUDY.cells()}
+    present = [p for p in paths if os.path.isfile(p)]
+    # Threads: zlib decompresses without the GIL (the default study's windows: 3 s in one thread).
+    with ThreadPoolExecutor() as pool:
+        problems = pool.map(lambda p: window_file_problem(p, file_identity(paths[p])), present)
+    damaged = [(p, problem) for p, problem in zip(present, problems) if problem]
     if damaged:
         listed = "\n".join(f"  {p}: {problem}" for p, problem in damaged)
-        raise ValueError(f"damaged window files (nothing was run):\n{listed}\nFor each, {REBUILD_ADVICE}.")
+        splits = {paths[p] for p, _ in damaged if isinstance(paths[p], SplitKey)}
+        rebuild = [p for p, _ in damaged]
+        rebuild += [c.draw_npz() for c in STUDY.cells() if SplitKey(c.dataset, c.split) in splits
+                    and os.path.isfile(c.draw_npz()) and c.draw_npz() not in rebuild]
+        advice = rebuild_advice(*rebuild)
+        raise ValueError(f"damaged or misplaced window files (nothing was run):\n{listed}\n"
+                         f"{advice[0].upper()}{advice[1:]}.")
 
 
-check_window_files()
+def check_dataset_entries():
+    """Refuse to start when a dataset entry of the study does not fit the files already fetched
+    (medirl.data.preflight: the first lines of each file parse with its format; a sha256 that neither
+    the file under data_dir nor the mirror's copy has): the first data job would fail after Snakemake
+    deleted its output, and reverting the entry would then rerun everything downstream of it."""
+    try:
+        mirror = resolve_mirror(config.get("data_mirror"))
+    except DataFetchError:
+        mirror = None  # a mirror that is not a folder is fetch_data's error, naming where it came from
+    problems = []
+    for name in STUDY.dataset_names:
+        splits = [s for d, s in STUDY.splits if d == name]
+        verified = verified_checksums(DatasetKey(name).checksums())
+        problems += entry_problems(STUDY.datasets[name], splits, config["data_dir"], mirror, verified)
+    if problems:
+        listed = "\n".join(f"  {p}" for p in problems)
+        raise ValueError(f"dataset entries that do not fit the fetched files (nothing was run):\n{listed}")
+
+
+# Once, in the process that plans the jobs (not again in each job's own Snakemake on a cluster node).
+if workflow.is_main_process:
+    check_dataset_entries()
+    check_window_files()
+
+
+onstart:
+    # Jobs that run on this machine need the configured device here: `device: cuda` without a GPU
+    # stops the run before its first job (on a cluster the nodes' devices are the jobs' to check).
+    # torch is imported only then, not when every DAG is built.
+    if workflow.local_exec and str(config["device"]).startswith("cuda"):
+        from medirl.runtime import select_device
+
+        select_device(config["device"], where="device")
 
 
 def subset_sizes(wildcards):
