@@ -277,7 +277,8 @@ def test_an_old_run_record_is_refused_naming_the_file(tmp_path):
     run.mkdir(parents=True)
     pd.DataFrame({"epoch": [1], "train_loss": [1.0], "val_loss": [1.0]}).to_csv(run / "losses.csv", index=False)
     (run / "model.json").write_text(json.dumps({"seed": 0, "train_seconds": 2.5}))  # a record before RunRecord
-    with pytest.raises(ValueError, match=f"{run / 'model.json'}: not a run record of this version.*rerun the run"):
+    with pytest.raises(ValueError, match=re.escape(f"{run / 'model.json'}: not a run record of this version")
+                       + r".*snakemake --cores 1 "):
         report.load_histories([run / "losses.csv"])
     (run / "model.json").write_text(run_record(train_seconds=2.5).to_json())
     hist, runs = report.load_histories([run / "losses.csv"])

@@ -7,19 +7,8 @@ the statistics, the report and the tests read it from :class:`Study` and
 
 Vocabulary
 ----------
-:data:`REFERENCE`
-    the variant every ablation is compared with (``original``: the paper's model),
-    and against which an ablation can be void (:func:`medirl.variant.not_applicable_reason`).
-:data:`BASELINES`
-    the default baseline entries (config ``baselines``: method name -> ``{kind, parameters}``,
-    :class:`medirl.baselines.BaselineSpec`; the kinds are :data:`medirl.baselines.BASELINE_KINDS`);
-    each is scored on the very test windows the models of its cell are scored on.
-    **Adding a baseline is one config entry**: the rule ``baseline`` is one job per
-    (cell, baseline) with only that entry in its params, so a new entry plans only its jobs.
-:data:`ANCHOR`
-    the baseline every method is also compared with (constant velocity).
-:data:`REFERENCES`
-    the methods the statistics pair every other method with (``StatsConfig.references``).
+The methods' names (:data:`REFERENCE`, :data:`ANCHOR`, :data:`BASELINES`, :data:`REFERENCES`) are
+:mod:`medirl.methods`'s, re-exported here.
 
 Grid
 ----
@@ -49,8 +38,7 @@ parses them back.
 
 from __future__ import annotations
 
-import re
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
@@ -59,44 +47,15 @@ from medirl.baselines import BaselineSpec
 from medirl.configuration import check, parse_config
 from medirl.data.config import DatasetConfig, load_datasets
 from medirl.data.subsets import SubsetConfig
-from medirl.footprint import MODEL_JOB_MEM_MB, model_job_parts
 from medirl.layout import CELL_PATH, MODEL_JOB_PATH, RUN_FIELDS, RUN_PATH, Cell, ModelJob, RunKey
-from medirl.settings import BEST_OF_K
+from medirl.methods import (ANCHOR, BASELINE_LABELS, BASELINES, REFERENCE, REFERENCES, baseline_label,
+                            variant_order)
+from medirl.study_checks import NAME_PATTERN, check_cross_references
 from medirl.variant import Variant, not_applicable_reason, resolve_variant
 
 __all__ = ["REFERENCE", "ANCHOR", "REMOVABLE_SECTIONS", "drop_removed_entries", "BASELINES",
            "BASELINE_LABELS", "REFERENCES", "RUN_PATH", "CELL_PATH", "MODEL_JOB_PATH", "RUN_FIELDS", "Cell", "RunKey",
-           "ModelJob", "KeepModels", "StatsConfig", "Study", "variant_order"]
-
-REFERENCE = "original"
-"""The variant every ablation is compared with (the paper's network and objective)."""
-
-ANCHOR = "cv"
-"""The baseline every method is also compared with: constant velocity."""
-
-
-
-BASELINES: Mapping[str, BaselineSpec] = MappingProxyType({
-    ANCHOR: BaselineSpec("cv"),
-    "linear": BaselineSpec("linear"),
-    "cv_sampled": BaselineSpec("cv_sampled"),
-    "cvm_s": BaselineSpec("cvm_s"),
-})
-"""The default baseline entries (config ``baselines``, which config/config.yaml spells out), in report order."""
-
-
-def baseline_label(name: str, entry: BaselineSpec) -> str:
-    """Display name of baseline ``name``: its kind's label, with the name where it differs from the kind."""
-    label = entry.kind_spec.label
-    return label if name == entry.kind else f"{label} ({name})"
-
-
-BASELINE_LABELS: Mapping[str, str] = MappingProxyType({name: baseline_label(name, b) for name, b in BASELINES.items()})
-"""Display name of each default baseline (the report's wording)."""
-
-REFERENCES: tuple[str, ...] = (REFERENCE, ANCHOR)
-"""Methods every other method is compared with, paired (default of ``StatsConfig.references``)."""
-
+           "ModelJob", "KeepModels", "StatsConfig", "Study", "variant_order", "baseline_label", "NAME_PATTERN"]
 
 @dataclass(frozen=True)
 class StatsConfig:
@@ -191,12 +150,6 @@ def drop_removed_entries(config: dict) -> dict:
     return config
 
 
-def variant_order(names: Iterable[str], reference: str = REFERENCE) -> list[str]:
-    """Variant names in config order with ``reference`` first (when present)."""
-    names = list(names)
-    return ([reference] if reference in names else []) + [n for n in names if n != reference]
-
-
 @dataclass(frozen=True)
 class Study:
     """One study: its datasets, splits, subsets, seeds and resolved variants (config order).
@@ -286,7 +239,7 @@ class Study:
             baselines=baselines,
             labels=labels,
         )
-        _check_cross_references(config, study)
+        check_cross_references(config, study)
         return study
 
     @property
@@ -480,119 +433,3 @@ def _subset_variants(value: Mapping[str, Iterable[str]], subsets: Mapping[str, A
         if not names:
             raise ValueError(f"subset_variants.{subset}: empty; remove the subset instead")
     return {subset: tuple(v for v in ablations if subset not in value or v in value[subset]) for subset in subsets}
-
-
-
-# ------------------------------------------------------------- startup checks
-
-NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_]{0,63}$"
-"""A dataset, split, subset or ablation name: it is a path component and a wildcard value
-(at most 64 characters, so every result path stays far below the file-name limit); the
-schema's ``$defs.name`` is the same pattern (tested)."""
-
-
-def _check_cross_references(config: Mapping[str, Any], study: Study) -> None:
-    """Everything a later job looks up by name, and what a model job must fit, checked when
-    the grid is built: a bad entry is a ``ValueError`` naming its config key before any job.
-
-    Names (:data:`NAME_PATTERN`), the report's subsets, dataset, scene-figure split and variant
-    (config ``report``), ``stats.references``, the training windows each baseline is fitted on, each model
-    job's memory estimate
-    (:func:`medirl.footprint.model_job_parts`) against the rule's :data:`~medirl.footprint.MODEL_JOB_MEM_MB`,
-    and ``n_samples`` = :data:`~medirl.settings.BEST_OF_K` (the columns are named for it).
-    """
-    _check_names(study)
-    _check_report_keys(config.get("report") or {}, study)
-    _check_stats_references((config.get("stats") or {}).get("references"), study)
-    _check_memory(study)
-    _check_baseline_training(study)
-    for name, variant in study.variants.items():
-        if variant.predict.n_samples != BEST_OF_K:
-            raise ValueError(f"ablations.{name}.n_samples: {variant.predict.n_samples}, but the best-of-K columns "
-                             f"(ade_best20, fde_best20) and the report are for K = {BEST_OF_K}; set n_samples: "
-                             f"{BEST_OF_K}")
-
-
-def _check_baseline_training(study: Study) -> None:
-    """Every subset draws at least the training windows each baseline kind of the study is fitted on
-    (:attr:`medirl.baselines.BaselineKind.min_train`), so no baseline job fails after the model jobs ran."""
-    for name, subset in study.subset_configs.items():
-        for baseline, spec in study.baselines.items():
-            need = spec.kind_spec.min_train
-            if subset.train is not None and subset.train < need:
-                raise ValueError(f"subsets.{name}.train: {subset.train} training window(s), but baselines.{baseline} "
-                                 f"(kind {spec.kind}) is fitted on at least {need} moving ones; draw at least {need}")
-
-
-def _check_names(study: Study) -> None:
-    """Every name that becomes a path component matches :data:`NAME_PATTERN`."""
-    named = [("datasets", study.datasets), ("subsets", study.subsets), ("ablations", study.variants)]
-    named += [(f"datasets.{d}.splits", study.datasets[d].splits) for d in study.datasets]
-    for section, names in named:
-        for name in names:
-            if not re.fullmatch(NAME_PATTERN, name):
-                shown = name if len(name) <= 40 else name[:40] + "..."
-                raise ValueError(f"{section}.{shown}: a name must match {NAME_PATTERN} (letters, digits and "
-                                 f"underscores, at most 64 characters; it is a file path component), "
-                                 f"got {len(name)} characters")
-
-
-def _check_report_keys(report: Mapping[str, Any], study: Study) -> None:
-    """Config ``report``: the subsets it names exist, the dataset it names has a split in the study,
-    the scene figures' split and variant exist too."""
-    for key in ("benchmark_subset", "headline_subset"):
-        name = report.get(key)
-        if name is not None and name not in study.subsets:
-            raise ValueError(f"report.{key}: {name!r} is not a subset of the study (subsets: {list(study.subsets)}; "
-                             "an overlay that removes a subset must also change this key)")
-    dataset = report.get("benchmark_dataset")
-    if dataset is not None and dataset not in study.datasets:
-        raise ValueError(f"report.benchmark_dataset: {dataset!r} is not a dataset (datasets: {sorted(study.datasets)})")
-    if dataset is not None and dataset not in study.dataset_names:
-        raise ValueError(f"report.benchmark_dataset: {dataset!r} has no split in the study (config splits runs "
-                         f"{study.dataset_names}), so the benchmark table would be empty")
-    split = report.get("scene_figure_split")
-    run_splits = [s for _, s in study.splits]
-    if split is not None and split not in run_splits:
-        raise ValueError(f"report.scene_figure_split: {split!r} is not a split the study runs (splits: {run_splits})")
-    variant = report.get("scene_figure_variant")
-    if variant is not None and variant not in study.variants:
-        raise ValueError(f"report.scene_figure_variant: {variant!r} is not a variant (ablations: {list(study.variants)})")
-
-
-def _check_stats_references(references: Iterable[str] | None, study: Study) -> None:
-    """``stats.references``: methods of the study, including :data:`REFERENCE` and :data:`ANCHOR`
-    wherever the study has them (the report's tables read the ``vs_original_*`` and ``vs_cv_*``
-    columns); None keeps the default :data:`REFERENCES`."""
-    if references is None:
-        return
-    references = list(references)
-    methods = list(study.variants) + list(study.baselines)
-    unknown = [r for r in references if r not in methods]
-    if unknown:
-        raise ValueError(f"stats.references: {unknown} are not methods of the study (variants and baselines: {methods})")
-    missing = [r for r in REFERENCES if r in methods and r not in references]
-    if missing:
-        raise ValueError(f"stats.references: must include {missing} (the report compares every method with "
-                         f"{list(REFERENCES)}); got {references}")
-
-
-def _check_memory(study: Study) -> None:
-    """Each model job's memory estimate fits the rule's declared ``mem_mb`` (:mod:`medirl.footprint`);
-    the error names the variant and what the estimate is made of."""
-    for job in study.model_jobs():
-        variant, subset = study.variants[job.variant], study.subset_configs[job.subset]
-        parts = model_job_parts(variant, subset.test, subset.train)
-        need = sum(parts.values())
-        if need > MODEL_JOB_MEM_MB:
-            lattice, predict, model = variant.lattice, variant.predict, variant.model
-            raise ValueError(
-                f"ablations.{job.variant}: a model job (subset {job.subset}) needs at least {need:,.0f} MB, over the "
-                f"{MODEL_JOB_MEM_MB} MB the rule model declares (medirl.footprint): the log-policy on the lattice "
-                f"(cells_forward={lattice.cells_forward}, cells_back={lattice.cells_back}, cells_side="
-                f"{lattice.cells_side}, forward_moves={lattice.forward_moves}, side_moves={lattice.side_moves}: "
-                f"{lattice.n_states} states x {lattice.n_actions} moves, batch_size {variant.train.batch_size}) "
-                f"{parts['policy']:,.0f} MB, the rollouts (max(oversample, kde_samples) = "
-                f"{max(predict.draws, predict.kde_samples)} per window) {parts['rollouts']:,.0f} MB, the networks "
-                f"({model.architecture}, hidden_sizes {list(model.hidden_sizes)}, ensemble_size {model.ensemble_size}) "
-                f"{parts['networks']:,.0f} MB; make the largest of them smaller")
