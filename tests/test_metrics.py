@@ -58,6 +58,18 @@ def test_best_of_k_takes_each_minimum_separately():
     assert a[0] == pytest.approx(1.0) and f[0] == pytest.approx(0.0)
 
 
+def test_best_of_k_is_a_per_agent_minimum():
+    """Each window takes its own best sample, as the report's best-of-K label says (Trajectron++'s convention);
+    a joint minimum, one sample index for every window of a scene, would leave one of these 1 m off."""
+    fut = np.zeros((2, 12, 2))
+    samples = np.zeros((2, 2, 12, 2))
+    samples[0, 1] += 1.0  # window 0: sample 0 exact, sample 1 off by 1 m
+    samples[1, 0] += 1.0  # window 1: the other way round
+    ade_best, fde_best = best_of_k(samples, fut)
+    np.testing.assert_array_equal(ade_best, [0.0, 0.0])
+    np.testing.assert_array_equal(fde_best, [0.0, 0.0])
+
+
 def test_per_window_errors_and_summarise():
     t = np.arange(12.0)
     fut = np.stack([np.stack([t, 0 * t], -1), np.stack([t, 0.05 * t ** 2], -1)])

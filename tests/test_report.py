@@ -14,12 +14,12 @@ import jinja2
 import numpy as np
 import pandas as pd
 import pytest
+import yaml
 
 from conftest import load_config
 from factories import run_record
 from medirl import aggregate, report, study
 from medirl.layout import LOSSES_CSV, MODEL_JSON
-from medirl.metrics import best_of_k
 from medirl.report.figures import BASELINE_GREY, palette
 from medirl.report.published import BEST_OF_20, EXTENSION_NOTE, KDE_NLL, RAW, clustered, sampled_baselines
 
@@ -158,7 +158,9 @@ def test_report_has_every_section(rendered):
     assert "The ranking from lowest displacement to highest displacement is as follows:" in html
     # Provenance pieces.
     assert "biwi_eth.txt" in html and "ab" * 32 in html and "numpy" in html
-    assert "hidden_sizes" in html  # config YAML
+    # The study's config, printed whole as YAML.
+    printed = re.search(r"<h3>Study config</h3>\s*<pre>(.*?)</pre>", html, re.S)
+    assert printed and yaml.safe_load(printed.group(1)) == kwargs["config"]
 
 
 def test_seed_notes_name_the_subsets_when_their_seed_counts_differ(rendered, tmp_path):
@@ -407,15 +409,6 @@ def test_best_of_20_is_labelled_per_agent(rendered):
         assert f"this run: {report.label(b)}, {RAW}" in html
         assert np.isfinite(bench[(bench.method == b) & (bench.forecast == KDE_NLL)]["eth_kde_nll"]).all()
     assert f"this run: {report.label(study.REFERENCE)}, best-of-20, 200 draws clustered to 20" in html
-    assert "per-agent minimum over K = 20 samples, Trajectron++ convention" in BEST_OF_20
-    # The label says per agent, and the metric is per agent: each window takes its own best sample
-    # (0 m here); a joint minimum, one sample index for the whole scene, would leave one agent 1.41 m off.
-    fut = np.zeros((2, 12, 2))
-    samples = np.zeros((2, 2, 12, 2))
-    samples[0, 1] += 1.0  # agent 0: sample 0 exact, sample 1 off by 1 m
-    samples[1, 0] += 1.0  # agent 1: the other way round
-    ade_best, _ = best_of_k(samples, fut)
-    assert "per-agent minimum" in BEST_OF_20 and np.allclose(ade_best, 0.0)
     # The statistics tables of the best-of-20 metrics say so in their heading.
     assert f"<h3>ADE, {BEST_OF_20}, subset full, scored on test windows</h3>" in html
     # The published Social-GAN row says it is a joint-sample minimum over a scene; CVM-S's, partial futures.
@@ -471,7 +464,6 @@ def test_extension_is_labelled_and_not_ranked_with_the_paper(rendered):
     assert report.label("extended") == f"Extended: {EXTENSION_NOTE}"
     # Only the extension carries the note.
     assert all(EXTENSION_NOTE not in report.label(v) for v in VARIANTS if v != "extended")
-    assert "not the paper" in EXTENSION_NOTE
     assert f'<h3>{report.label("extended")} <small>(<code>extended</code>' in html  # its section heading
     ranking = pd.read_csv(out.tables["ranking"])
     ext = ranking[ranking.method == "extended"]

@@ -31,9 +31,10 @@ VOCABULARIES = {"architecture": settings.ARCHITECTURES, "activation": settings.A
 CROSS_FIELD = {"oversample": "n_samples"}
 
 
-def test_settings_keys_are_the_fields_of_the_concept_configs():
+def test_settings_keys_are_the_fields_of_the_concept_configs_each_described():
     fields = {f.name for cls in CONCEPTS.values() for f in dataclasses.fields(cls)}
     assert set(SETTINGS) == fields
+    assert not [key for key, spec in SETTINGS.items() if not spec.get("description")]
 
 
 def test_stats_and_report_keys_are_their_config_fields():

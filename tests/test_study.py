@@ -14,7 +14,7 @@ import yaml
 from conftest import REPO, SHIPPED_OVERLAYS, load_config
 from medirl.data.subsets import SubsetConfig
 from medirl.footprint import model_job_mb
-from medirl.study import (ANCHOR, BASELINES, NAME_PATTERN, REFERENCE, REFERENCES, RUN_FIELDS, Cell, ModelJob, RunKey,
+from medirl.study import (ANCHOR, BASELINES, NAME_PATTERN, REFERENCE, RUN_FIELDS, Cell, ModelJob, RunKey,
                           StatsConfig, Study, variant_order)
 from medirl.variant import resolve_variant
 
@@ -132,8 +132,7 @@ def test_quick_study_grid():
         "learning_rate": 0.001, "batch_size": 8, "epochs": 2, "patience": 1, "n_samples": 20, "oversample": 40,
         "reduction": "kmeans", "kde_samples": 2000, "gamma": 1.0}
     assert study.method_order == variant_order(config["ablations"]) + list(BASELINES)
-    assert study.method_order[0] == REFERENCE
-    assert study.references == list(REFERENCES) == [REFERENCE, ANCHOR]
+    assert study.references == [REFERENCE, ANCHOR]  # both run here, so both are compared against
 
 
 def test_variant_order_puts_the_reference_first():
