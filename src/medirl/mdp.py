@@ -1,9 +1,9 @@
 """The tabular Maximum Entropy core: soft value iteration and state visitation.
 
 Everything here works on an explicit deterministic transition table
-``next_state`` of shape ``(S, A)`` (:mod:`medirl.transitions`): ``next_state[s, a]`` is the state reached by
-taking action ``a`` in state ``s``, and ``-1`` marks an action that is not
-available in ``s`` (lattice borders). All functions are batched over any
+``next_state`` of shape ``(S, A)`` (:mod:`medirl.transitions`): ``next_state[s, a]``
+is the state reached by taking action ``a`` in state ``s``, and ``-1`` marks an
+action that is not available in ``s`` (lattice borders). All functions are batched over any
 leading dimensions of the reward, differentiable, and computed in log space so
 that rewards of large magnitude neither overflow nor underflow.
 
