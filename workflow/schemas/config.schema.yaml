@@ -211,7 +211,7 @@ $defs:
     type: object
     additionalProperties: false
     properties:
-      label: {type: string}
+      label: {type: string, description: "An ablations entry's display name in the report (not a setting; refused in base)."}
       cells_forward: {type: integer, minimum: 1, description: Lattice cells ahead of the pedestrian.}
       cells_back: {type: integer, minimum: 0, description: Lattice cells behind the pedestrian.}
       cells_side: {type: integer, minimum: 0, description: Lattice cells to each side.}
