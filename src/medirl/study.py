@@ -59,7 +59,7 @@ from medirl.baselines import BaselineSpec
 from medirl.configuration import check, parse_config
 from medirl.data.config import DatasetConfig, load_datasets
 from medirl.data.subsets import SubsetConfig
-from medirl.footprint import MODEL_JOB_MEM_MB, model_job_mb
+from medirl.footprint import MODEL_JOB_MEM_MB, model_job_parts
 from medirl.layout import CELL_PATH, MODEL_JOB_PATH, RUN_FIELDS, RUN_PATH, Cell, ModelJob, RunKey
 from medirl.settings import BEST_OF_K
 from medirl.variant import Variant, not_applicable_reason, resolve_variant
@@ -496,19 +496,32 @@ def _check_cross_references(config: Mapping[str, Any], study: Study) -> None:
     the grid is built: a bad entry is a ``ValueError`` naming its config key before any job.
 
     Names (:data:`NAME_PATTERN`), the report's subsets, dataset, scene-figure split and variant
-    (config ``report``), ``stats.references``, each model job's memory estimate
-    (:func:`medirl.footprint.model_job_mb`) against the rule's :data:`~medirl.footprint.MODEL_JOB_MEM_MB`,
+    (config ``report``), ``stats.references``, the training windows each baseline is fitted on, each model
+    job's memory estimate
+    (:func:`medirl.footprint.model_job_parts`) against the rule's :data:`~medirl.footprint.MODEL_JOB_MEM_MB`,
     and ``n_samples`` = :data:`~medirl.settings.BEST_OF_K` (the columns are named for it).
     """
     _check_names(study)
     _check_report_keys(config.get("report") or {}, study)
     _check_stats_references((config.get("stats") or {}).get("references"), study)
     _check_memory(study)
+    _check_baseline_training(study)
     for name, variant in study.variants.items():
         if variant.predict.n_samples != BEST_OF_K:
             raise ValueError(f"ablations.{name}.n_samples: {variant.predict.n_samples}, but the best-of-K columns "
                              f"(ade_best20, fde_best20) and the report are for K = {BEST_OF_K}; set n_samples: "
                              f"{BEST_OF_K}")
+
+
+def _check_baseline_training(study: Study) -> None:
+    """Every subset draws at least the training windows each baseline kind of the study is fitted on
+    (:attr:`medirl.baselines.BaselineKind.min_train`), so no baseline job fails after the model jobs ran."""
+    for name, subset in study.subset_configs.items():
+        for baseline, spec in study.baselines.items():
+            need = spec.kind_spec.min_train
+            if subset.train is not None and subset.train < need:
+                raise ValueError(f"subsets.{name}.train: {subset.train} training window(s), but baselines.{baseline} "
+                                 f"(kind {spec.kind}) is fitted on at least {need} moving ones; draw at least {need}")
 
 
 def _check_names(study: Study) -> None:
@@ -525,7 +538,8 @@ def _check_names(study: Study) -> None:
 
 
 def _check_report_keys(report: Mapping[str, Any], study: Study) -> None:
-    """Config ``report``: the subsets and dataset it names exist, the scene figures' split and variant too."""
+    """Config ``report``: the subsets it names exist, the dataset it names has a split in the study,
+    the scene figures' split and variant exist too."""
     for key in ("benchmark_subset", "headline_subset"):
         name = report.get(key)
         if name is not None and name not in study.subsets:
@@ -534,6 +548,9 @@ def _check_report_keys(report: Mapping[str, Any], study: Study) -> None:
     dataset = report.get("benchmark_dataset")
     if dataset is not None and dataset not in study.datasets:
         raise ValueError(f"report.benchmark_dataset: {dataset!r} is not a dataset (datasets: {sorted(study.datasets)})")
+    if dataset is not None and dataset not in study.dataset_names:
+        raise ValueError(f"report.benchmark_dataset: {dataset!r} has no split in the study (config splits runs "
+                         f"{study.dataset_names}), so the benchmark table would be empty")
     split = report.get("scene_figure_split")
     run_splits = [s for _, s in study.splits]
     if split is not None and split not in run_splits:
@@ -561,15 +578,21 @@ def _check_stats_references(references: Iterable[str] | None, study: Study) -> N
 
 
 def _check_memory(study: Study) -> None:
-    """Each model job's memory estimate fits the rule's declared ``mem_mb`` (:mod:`medirl.footprint`)."""
+    """Each model job's memory estimate fits the rule's declared ``mem_mb`` (:mod:`medirl.footprint`);
+    the error names the variant and what the estimate is made of."""
     for job in study.model_jobs():
-        variant = study.variants[job.variant]
-        need = model_job_mb(variant, study.subset_configs[job.subset].test)
+        variant, subset = study.variants[job.variant], study.subset_configs[job.subset]
+        parts = model_job_parts(variant, subset.test, subset.train)
+        need = sum(parts.values())
         if need > MODEL_JOB_MEM_MB:
-            lattice = variant.lattice
+            lattice, predict, model = variant.lattice, variant.predict, variant.model
             raise ValueError(
-                f"ablations.{job.variant}: the lattice (cells_forward={lattice.cells_forward}, cells_back="
-                f"{lattice.cells_back}, cells_side={lattice.cells_side}, forward_moves={lattice.forward_moves}, "
-                f"side_moves={lattice.side_moves}: {lattice.n_states} states x {lattice.n_actions} moves) needs at "
-                f"least {need:,.0f} MB in a model job (subset {job.subset}), over the {MODEL_JOB_MEM_MB} MB the rule "
-                "model declares (medirl.footprint); make the lattice smaller")
+                f"ablations.{job.variant}: a model job (subset {job.subset}) needs at least {need:,.0f} MB, over the "
+                f"{MODEL_JOB_MEM_MB} MB the rule model declares (medirl.footprint): the log-policy on the lattice "
+                f"(cells_forward={lattice.cells_forward}, cells_back={lattice.cells_back}, cells_side="
+                f"{lattice.cells_side}, forward_moves={lattice.forward_moves}, side_moves={lattice.side_moves}: "
+                f"{lattice.n_states} states x {lattice.n_actions} moves, batch_size {variant.train.batch_size}) "
+                f"{parts['policy']:,.0f} MB, the rollouts (max(oversample, kde_samples) = "
+                f"{max(predict.draws, predict.kde_samples)} per window) {parts['rollouts']:,.0f} MB, the networks "
+                f"({model.architecture}, hidden_sizes {list(model.hidden_sizes)}, ensemble_size {model.ensemble_size}) "
+                f"{parts['networks']:,.0f} MB; make the largest of them smaller")

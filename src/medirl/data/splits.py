@@ -41,7 +41,7 @@ from .config import DatasetConfig, RandomSplit
 from .cutting import cut_windows
 from .fetch import verify_present
 from .loaders import load_tracks
-from .windows import SplitData, Windows, read_npz
+from .windows import SplitData, Windows, file_identity, read_npz
 
 
 def _code_version() -> str:
@@ -76,10 +76,15 @@ def _source(files: dict[str, list[tuple[str, str]]], role: str) -> str:
     return next(src for src in (role, "train_val", "all") if src in files)
 
 
+def split_files(cfg: DatasetConfig, split_name: str) -> list[str]:
+    """The trajectory files (paths relative to the dataset's root) that the split's windows are cut from, sorted."""
+    return sorted({p for lst in _files_for(cfg, split_name).values() for _, p in lst})
+
+
 def cache_key(cfg: DatasetConfig, split_name: str) -> str:
     """Key of a split's cache file: the dataset config with this split's spec only (another
     split added or changed leaves it alone), the checksums of the files read, this code."""
-    files = sorted({p for lst in _files_for(cfg, split_name).values() for _, p in lst})
+    files = split_files(cfg, split_name)
     dataset = {**cfg.to_dict(), "splits": {split_name: dataclasses.asdict(cfg.splits[split_name])}}
     payload = {"dataset": dataset, "split": split_name,
                "files": {p: cfg.file_entry(p).sha256 for p in files}, "code": _code_version()}
@@ -177,7 +182,7 @@ def load_split(dataset_cfg: DatasetConfig, split_name: str, data_dir: str | Path
                 return split
     split = build_split(dataset_cfg, split_name, data_dir, log=log)
     if path is not None:
-        split.save(path, extra={"cache_key": np.str_(key)})
+        split.save(path, identity=file_identity(SplitKey(dataset_cfg.name, split_name)), extra={"cache_key": np.str_(key)})
     sizes = ", ".join(f"{r} {len(w)}" for r, w in split.items())
     log(f"{dataset_cfg.name}/{split_name}: {sizes} windows ({time.perf_counter() - started:.2f} s)")
     return split
