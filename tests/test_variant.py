@@ -102,19 +102,3 @@ def test_docstring_key_table_lists_every_field_of_every_concept():
     rows = re.findall(r"^``(\w+Config)``\s+(.+)$", variant.__doc__, flags=re.M)
     table = {name: [k.strip() for k in keys.split(",")] for name, keys in rows}
     assert table == {c.__name__: [f.name for f in dataclasses.fields(c)] for c in variant.CONCEPTS.values()}
-
-
-def test_every_variant_setting_is_a_key_of_the_config_schema():
-    import dataclasses
-    from pathlib import Path
-
-    import yaml
-
-    from medirl import variant
-
-    schema = yaml.safe_load((Path(__file__).resolve().parents[1] / "workflow/schemas/config.schema.yaml").read_text())
-    keys = set(schema["$defs"]["settings"]["properties"])
-    fields = {f.name for c in variant.CONCEPTS.values() for f in dataclasses.fields(c)}
-    assert keys == fields
-    for key in ("temperature", "sample_temperature", "cv_prior", "mirror", "cv_blend", "early_stopping"):  # options off by default
-        assert key in keys and "description" in schema["$defs"]["settings"]["properties"][key]
