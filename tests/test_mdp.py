@@ -51,12 +51,10 @@ def lattice_table(side: int) -> torch.Tensor:
     return table
 
 
-def enumerate_paths(reward: np.ndarray, table: np.ndarray, s0: int, horizon: int, action_reward=None,
-                    terminal_reward=None):
+def enumerate_paths(reward: np.ndarray, table: np.ndarray, s0: int, horizon: int, action_reward=None):
     """All feasible action sequences from s0 with their MaxEnt probability (gamma = 1):
-    P ∝ exp(sum_t R(s_t) + sum_t r(a_t) + G(s_H)), r = ``action_reward``, G = ``terminal_reward`` (0 when None)."""
+    P ∝ exp(sum_t R(s_t) + sum_t r(a_t)), r = ``action_reward`` (0 when None)."""
     bonus = np.zeros(table.shape[1]) if action_reward is None else np.asarray(action_reward)
-    goal = np.zeros(table.shape[0]) if terminal_reward is None else np.asarray(terminal_reward)
     paths = []
     for actions in itertools.product(range(table.shape[1]), repeat=horizon):
         states = [s0]
@@ -67,7 +65,7 @@ def enumerate_paths(reward: np.ndarray, table: np.ndarray, s0: int, horizon: int
             states.append(int(nxt))
         else:
             paths.append((actions, states,
-                          sum(reward[s] for s in states) + sum(bonus[a] for a in actions) + goal[states[-1]]))
+                          sum(reward[s] for s in states) + sum(bonus[a] for a in actions)))
     top = max(score for _, _, score in paths)
     z = sum(math.exp(score - top) for _, _, score in paths)
     return [(actions, states, math.exp(score - top) / z) for actions, states, score in paths]
@@ -437,18 +435,15 @@ def test_argument_checks():
 
 @pytest.mark.parametrize(("n_states", "n_actions", "horizon"), [(2, 2, 3), (4, 3, 2), (5, 3, 3), (6, 4, 3)])
 @pytest.mark.parametrize("seed", [0, 1])
-@pytest.mark.parametrize("goal", [False, True], ids=["action_reward", "action_and_terminal_reward"])
-def test_action_and_terminal_rewards_match_enumeration(n_states, n_actions, horizon, seed, goal):
-    """P(path) ∝ exp(sum_t R(s_t) + sum_t r(a_t) [+ G(s_H)]) for every path of a random MDP."""
+def test_action_reward_matches_enumeration(n_states, n_actions, horizon, seed):
+    """P(path) ∝ exp(sum_t R(s_t) + sum_t r(a_t)) for every path of a random MDP."""
     rng = np.random.default_rng(seed)
     table = random_table(rng, n_states, n_actions)
     reward = rng.normal(scale=2.0, size=n_states)
     action_reward = rng.normal(scale=2.0, size=n_actions)
-    terminal = rng.normal(scale=2.0, size=n_states) if goal else None
-    log_policy = soft_value_iteration(torch.tensor(reward), table, horizon, 1.0, torch.tensor(action_reward),
-                                      None if terminal is None else torch.tensor(terminal))
+    log_policy = soft_value_iteration(torch.tensor(reward), table, horizon, 1.0, torch.tensor(action_reward))
     for s0 in range(n_states):
-        for actions, states, prob in enumerate_paths(reward, table.numpy(), s0, horizon, action_reward, terminal):
+        for actions, states, prob in enumerate_paths(reward, table.numpy(), s0, horizon, action_reward):
             path_log_prob = sum(float(log_policy[t, states[t], a]) for t, a in enumerate(actions))
             assert math.exp(path_log_prob) == pytest.approx(prob, rel=1e-9, abs=1e-12)
 
@@ -470,35 +465,29 @@ def test_action_reward_matches_loops_and_zero_is_no_action_reward(gamma):
     torch.testing.assert_close(zero, soft_value_iteration(torch.tensor(reward), table, 4, gamma))
 
 
-def test_action_and_terminal_reward_gradients_are_expected_minus_demonstrated_counts():
-    """At gamma = 1, d/dr of the path NLL = expected minus demonstrated counts of each action, and
-    d/dG = P(s_H = s) under the policy minus the demonstration's final-state indicator."""
+def test_action_reward_gradient_is_expected_minus_demonstrated_counts():
+    """At gamma = 1, d/dr of the path NLL = expected minus demonstrated counts of each action."""
     rng = np.random.default_rng(5)
     table = lattice_table(3)
     n_states, n_actions, horizon, s0 = table.shape[0], table.shape[1], 3, 4
     reward = torch.tensor(rng.normal(size=n_states))
     action_reward = torch.tensor(rng.normal(size=n_actions), requires_grad=True)
-    terminal = torch.tensor(rng.normal(size=n_states), requires_grad=True)
     actions = [1, 3, 5]
     states = [s0]
     for a in actions:
         states.append(int(table[states[-1], a]))
     assert min(states) >= 0
-    log_policy = soft_value_iteration(reward, table, horizon, 1.0, action_reward, terminal)
+    log_policy = soft_value_iteration(reward, table, horizon, 1.0, action_reward)
     nll = -sum(log_policy[t, states[t], a] for t, a in enumerate(actions))
-    action_gradient, terminal_gradient = torch.autograd.grad(nll, (action_reward, terminal))
+    (action_gradient,) = torch.autograd.grad(nll, (action_reward,))
     expected_actions = torch.zeros(n_actions, dtype=DOUBLE)
-    expected_final = torch.zeros(n_states, dtype=DOUBLE)
-    for path_actions, path_states, prob in enumerate_paths(reward.numpy(), table.numpy(), s0, horizon,
-                                                           action_reward.detach().numpy(), terminal.detach().numpy()):
+    for path_actions, _, prob in enumerate_paths(reward.numpy(), table.numpy(), s0, horizon,
+                                                 action_reward.detach().numpy()):
         for a in path_actions:
             expected_actions[a] += prob
-        expected_final[path_states[-1]] += prob
     for a in actions:
         expected_actions[a] -= 1.0
-    expected_final[states[-1]] -= 1.0
     torch.testing.assert_close(action_gradient, expected_actions, rtol=1e-9, atol=1e-12)
-    torch.testing.assert_close(terminal_gradient, expected_final, rtol=1e-9, atol=1e-12)
 
 
 def test_action_reward_gradcheck_and_shape_error():
@@ -544,87 +533,3 @@ def test_sample_paths_deterministic_per_generator():
     first = sample_paths(log_policy, table, start, 50, torch.Generator().manual_seed(7))
     assert torch.equal(first, sample_paths(log_policy, table, start, 50, torch.Generator().manual_seed(7)))
     assert not torch.equal(first, sample_paths(log_policy, table, start, 50, torch.Generator().manual_seed(8)))
-
-
-def _entropy(log_policy: torch.Tensor) -> torch.Tensor:
-    """Mean per-state action entropy of an ``(..., S, A)`` log-policy (masked moves contribute 0)."""
-    p = log_policy.exp()
-    return -(p * torch.where(p > 0, log_policy, torch.zeros_like(log_policy))).sum(dim=-1).mean()
-
-
-def test_temper_lowers_the_entropy_monotonically_as_the_temperature_falls():
-    rng = np.random.default_rng(4)
-    table = lattice_table(4)
-    reward = torch.as_tensor(rng.normal(size=(3, 16)), dtype=DOUBLE)
-    log_policy = soft_value_iteration(reward, table, 5, 1.0)
-    entropies = [float(_entropy(mdp.temper(log_policy, tau))) for tau in (4.0, 2.0, 1.0, 0.7, 0.4, 0.2, 0.1)]
-    assert all(a > b for a, b in zip(entropies, entropies[1:])), entropies
-    # Every tempered policy is a distribution over the available moves only.
-    tempered = mdp.temper(log_policy, 0.3)
-    np.testing.assert_allclose(tempered.exp().sum(dim=-1).numpy(), 1.0, atol=1e-12)
-    assert torch.equal(torch.isinf(tempered), torch.isinf(log_policy))
-
-
-def test_temper_at_one_is_the_policy_itself_and_tends_to_the_greedy_policy():
-    rng = np.random.default_rng(5)
-    table = random_table(rng, 6, 3)
-    reward = torch.as_tensor(rng.normal(size=(6,)), dtype=DOUBLE)
-    # A move reward breaks the ties of two moves into the same successor (equal Q: no single greedy move).
-    move_reward = torch.as_tensor(rng.normal(size=(3,)), dtype=DOUBLE)
-    log_policy = soft_value_iteration(reward, table, 4, 0.9, move_reward)
-    assert mdp.temper(log_policy, 1.0) is log_policy
-    # tau -> 0: all the mass on argmax_a Q_t(s, a) = argmax_a log pi_t(a | s) (the soft Q of the trained policy).
-    greedy = torch.nn.functional.one_hot(log_policy.argmax(dim=-1), table.shape[1]).to(DOUBLE)
-    np.testing.assert_allclose(mdp.temper(log_policy, 1e-4).exp().numpy(), greedy.numpy(), atol=1e-6)
-    # An explicit exp(Q / tau) / Z on the Q values of the reference transcription.
-    tau = 0.5
-    q = log_policy  # Q - V: V cancels in the normalisation
-    expected = torch.exp(q / tau) / torch.exp(q / tau).sum(dim=-1, keepdim=True)
-    np.testing.assert_allclose(mdp.temper(log_policy, tau).exp().numpy(), expected.numpy(), atol=1e-12)
-    with pytest.raises(ValueError, match="temperature"):
-        mdp.temper(log_policy, 0.0)
-
-
-# --- terminal rewards G(s): V_H(s) = R(s) + G(s), a goal earned by the final state only ------------
-
-
-@pytest.mark.parametrize("gamma", [0.5, 1.0])
-def test_terminal_reward_matches_loops_and_zero_is_no_terminal_reward(gamma):
-    rng = np.random.default_rng(12)
-    table = lattice_table(4)
-    reward, terminal = rng.normal(scale=2.0, size=(2, 3, table.shape[0]))
-    log_policy = soft_value_iteration(torch.tensor(reward), table, 4, gamma, terminal_reward=torch.tensor(terminal))
-    for row in range(3):
-        expected = np.array(soft_value_iteration_loops(reward[row].tolist(), table.tolist(), 4, gamma,
-                                                       terminal_reward=terminal[row].tolist()))
-        available = ~np.isneginf(expected)
-        np.testing.assert_allclose(log_policy[row].numpy()[available], expected[available], rtol=1e-10, atol=1e-12)
-    zero = soft_value_iteration(torch.tensor(reward), table, 4, gamma, terminal_reward=torch.zeros(3, table.shape[0],
-                                                                                                  dtype=DOUBLE))
-    torch.testing.assert_close(zero, soft_value_iteration(torch.tensor(reward), table, 4, gamma))
-    # a goal on one state pulls the final-step flow towards it
-    start = torch.zeros(table.shape[0], dtype=DOUBLE)
-    start[0] = 1.0
-    goal = torch.zeros(table.shape[0], dtype=DOUBLE)
-    goal[5] = 4.0
-    plain = state_distribution_per_step(soft_value_iteration(torch.zeros(table.shape[0], dtype=DOUBLE), table, 4, 1.0),
-                                        table, start)
-    pulled = state_distribution_per_step(soft_value_iteration(torch.zeros(table.shape[0], dtype=DOUBLE), table, 4, 1.0,
-                                                              terminal_reward=goal), table, start)
-    assert float(pulled[-1, 5]) > float(plain[-1, 5]) > 0
-
-
-def test_terminal_reward_gradcheck_and_shape_error():
-    table = random_table(np.random.default_rng(13), 5, 3)
-    start = torch.full((5,), 0.2, dtype=DOUBLE)
-    weights = torch.linspace(-1.0, 1.0, 5, dtype=DOUBLE)
-
-    def objective(reward, action_reward, terminal):
-        log_policy = soft_value_iteration(reward, table, 3, 0.8, action_reward, terminal)
-        return (state_visitation(log_policy, table, start) * weights).sum()
-
-    rng = np.random.default_rng(14)
-    inputs = tuple(torch.tensor(rng.normal(size=shape), requires_grad=True) for shape in ((2, 5), (2, 3), (2, 5)))
-    assert torch.autograd.gradcheck(objective, inputs)
-    with pytest.raises(ValueError, match="terminal_reward must have the shape of reward"):
-        soft_value_iteration(inputs[0].detach(), table, 3, 0.8, terminal_reward=torch.zeros(2, 4, dtype=DOUBLE))

@@ -39,14 +39,6 @@ def test_shapes_and_seeded_samples():
     assert ((a.move_accuracy >= 0) & (a.move_accuracy <= 1)).all()
 
 
-def test_expected_timing_is_the_expectation_of_the_samples():
-    v = resolve_variant(SMALL, {"n_samples": 4000, "oversample": 4000, "reduction": "none", "timing": "expected"},
-                        "test")  # the samples are the raw rollouts
-    windows = random_walkers(2, seed=5)
-    f = forecast(untrained(v, 31), v, LAT, windows, seed=0, device=CPU)
-    np.testing.assert_allclose(f.samples.mean(axis=1), f.mean, atol=0.05)
-
-
 def test_straight_walkers_after_training_follow_constant_velocity():
     v = resolve_variant(SMALL, {"epochs": 15, "learning_rate": 0.01, "patience": 15}, "test")
     rng = np.random.default_rng(0)
@@ -74,7 +66,7 @@ class FixedReward(torch.nn.Module):
         return self.reward.expand(len(features), -1)
 
     def rewards(self, features):
-        return self.forward(features), None, None
+        return self.forward(features), None
 
 
 def test_retime_walks_the_arc_length_of_a_hand_built_curve():
@@ -111,12 +103,9 @@ def test_expected_moves_timing_slows_down_where_the_policy_stays():
     net = FixedReward(np.where((coords == 0).all(axis=1), 0.0, -8.0))  # staying at the origin is best
     test = make_windows([walker(speed=1.0, heading=0.3)])
     moves = forecast(net, v, LAT, test, seed=0, device=CPU).mean
-    speed = forecast(net, resolve_variant(SMALL, {"timing": "observed_speed"}, "test"), LAT, test, seed=0,
-                     device=CPU).mean
     origin = test.obs[:, -1, :2]
     step = np.linalg.norm(test.obs[0, -1, :2] - test.obs[0, -2, :2])
-    # observed_speed keeps walking 12 steps along the (short, straight) expected path; expected_moves nearly stops.
-    assert np.linalg.norm(speed[0, -1] - origin[0]) == pytest.approx(12 * step, rel=0.02)
+    # Walked at the observed speed the 12 steps would end 12 steps out; expected_moves nearly stops.
     assert np.linalg.norm(moves[0, -1] - origin[0]) < 0.2 * step
 
 
@@ -171,45 +160,6 @@ def test_geometric_median_over_visited_states_is_weiszfeld_over_every_rollout():
     np.testing.assert_allclose(got[1, 2], coords[5], atol=1e-9)
 
 
-def test_temperature_one_is_todays_forecast_and_a_low_one_narrows_the_samples():
-    windows = random_walkers(4, seed=8)
-    raw = {"n_samples": 30, "oversample": 30, "reduction": "none", "timing": "median"}  # samples = the rollouts
-    base = resolve_variant(SMALL, raw, "test")
-    net = FixedReward(np.random.default_rng(0).normal(size=build_lattice(base.lattice).n_states))
-    today = forecast(net, base, LAT, windows, seed=3, device=CPU)
-    explicit = resolve_variant(SMALL, {**raw, "temperature": 1.0, "sample_temperature": 1.0}, "test")
-    again = forecast(net, explicit, LAT, windows, seed=3, device=CPU)
-    np.testing.assert_array_equal(today.mean, again.mean)
-    np.testing.assert_array_equal(today.samples, again.samples)
-    # Only the deterministic forecast is tempered: the samples stay those of tau = 1.
-    sharp = resolve_variant(SMALL, {**raw, "temperature": 0.2}, "test")
-    tempered = forecast(net, sharp, LAT, windows, seed=3, device=CPU)
-    np.testing.assert_array_equal(tempered.samples, today.samples)
-    assert not np.allclose(tempered.mean, today.mean)
-    # A low sampling temperature concentrates the rollouts (smaller spread about their mean).
-    narrow = forecast(net, resolve_variant(SMALL, {**raw, "sample_temperature": 0.2}, "test"), LAT, windows, seed=3,
-                      device=CPU)
-
-    def spread(samples):
-        return np.linalg.norm(samples - samples.mean(axis=1, keepdims=True), axis=-1).mean()
-
-    assert spread(narrow.samples) < 0.5 * spread(today.samples)
-
-
-@pytest.mark.parametrize("timing", ["expected_moves", "expected"])
-def test_a_near_zero_temperature_follows_the_greedy_path(timing):
-    v = resolve_variant(SMALL, {"timing": timing, "temperature": 1e-3}, "test")
-    coords = build_lattice(v.lattice).coords
-    # Forward is best but only mildly: at tau = 1 the policy spreads sideways and lags; at tau -> 0 it
-    # takes the best move every step, i.e. constant velocity.
-    net = FixedReward(0.5 * coords[:, 0] - 0.3 * np.abs(coords[:, 1]))
-    test = make_windows([walker(speed=1.0, heading=0.4)])
-    greedy = forecast(net, v, LAT, test, seed=0, device=CPU).mean
-    np.testing.assert_allclose(greedy, test.fut[..., :2], atol=1e-3)
-    soft = forecast(net, resolve_variant(SMALL, {"timing": timing}, "test"), LAT, test, seed=0, device=CPU).mean
-    assert np.abs(soft - test.fut[..., :2]).max() > 0.05
-
-
 def test_cv_blend_mixes_the_deterministic_forecast_with_constant_velocity_only():
     windows = random_walkers(5, seed=11)
     settings = {"n_samples": 10, "oversample": 40, "reduction": "kmeans", "timing": "median"}
@@ -231,23 +181,3 @@ def test_cv_blend_mixes_the_deterministic_forecast_with_constant_velocity_only()
     for bad in (-0.1, 1.5):
         with pytest.raises(ValueError, match="cv_blend"):
             resolve_variant(SMALL, {"cv_blend": bad}, "test")
-
-
-def test_temperatures_are_validated():
-    for key in ("temperature", "sample_temperature"):
-        with pytest.raises(ValueError, match=key):
-            resolve_variant(SMALL, {key: 0.0}, "test")
-
-
-def test_a_strong_cv_prior_forecasts_constant_velocity_from_an_untrained_net():
-    fine = {**SMALL, "cell_scale": 0.5, "forward_moves": 3, "side_moves": 2, "cells_forward": 26, "cells_side": 6,
-            "architecture": "cellwise", "hidden_sizes": [8], "timing": "expected"}
-    test = make_windows([walker(speed=1.2, heading=0.9, start=(0.5, -1.0)), walker(speed=0.7, heading=2.5)])
-    errors = {}
-    for weight in (0.0, 30.0):
-        v = resolve_variant(fine, {"cv_prior": weight}, "test")
-        lattice = build_lattice(v.lattice)
-        torch.manual_seed(0)
-        net = build_reward_net(v.model, 31, lattice.coords, len(lattice.actions), lattice.cv_move_distance).eval()
-        errors[weight] = np.abs(forecast(net, v, lattice, test, seed=0, device=CPU).mean - test.fut[..., :2]).max()
-    assert errors[30.0] < 1e-3 < 0.1 < errors[0.0]

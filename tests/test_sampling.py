@@ -30,12 +30,8 @@ def test_kmeans_finds_both_modes_and_keeps_the_deterministic_forecast_first():
     assert ends == [(0.0, 10.0), (10.0, 0.0)]  # the two cluster means, one per mode
 
 
-def test_farthest_and_none_reductions():
+def test_none_reduction_keeps_the_first_draws():
     draws = _two_bundles()
-    out = reduce_samples(draws, np.zeros((1, 12, 2)), n_samples=3, reduction="farthest")
-    assert {tuple(np.round(e)) for e in out[0, 1:, -1]} == {(10.0, 0.0), (0.0, 10.0)}
-    for row in out[0, 1:]:  # farthest keeps trajectories as drawn
-        assert any(np.array_equal(row, d) for d in draws[0])
     raw = reduce_samples(draws, np.zeros((1, 12, 2)), n_samples=4, reduction="none")
     np.testing.assert_array_equal(raw, draws[:, :4])
 
@@ -64,7 +60,7 @@ def _lattice_draws(seed: int, n: int = 5, m: int = 300):
     return cells, Geometry(origin=shift, rotation=rotation, cell_size=scale).to_world
 
 
-@pytest.mark.parametrize("reduction", ["kmeans", "farthest", "none"])
+@pytest.mark.parametrize("reduction", ["kmeans", "none"])
 def test_clustering_endpoints_in_metres_and_averaging_in_cells_is_the_reduction_in_metres(reduction):
     """What medirl.predict hands over (the paths in cells, their endpoints in metres, the map)
     gives the reduction of the paths in metres, up to rounding."""

@@ -185,11 +185,11 @@ def test_variant_order_puts_the_reference_first():
      "ablations.big: a model job (subset tiny) needs at least"),
     (lambda c: c["ablations"].update(big={"cells_forward": 300, "cells_side": 150}),
      "the log-policy on the lattice (cells_forward=300, cells_back=2, cells_side=150"),
-    # What a job allocates besides the lattice: wide layers, an ensemble, the KDE's draws.
+    # What a job allocates besides the lattice: wide layers, the KDE's draws.
     (lambda c: c["ablations"].update(wide={"hidden_sizes": [32768, 32768]}),
      "ablations.wide: a model job (subset tiny) needs at least"),
-    (lambda c: c["ablations"].update(many={"hidden_sizes": [4096, 2048], "ensemble_size": 64}),
-     "the networks (dense, hidden_sizes [4096, 2048], ensemble_size 64)"),
+    (lambda c: c["ablations"].update(wide={"hidden_sizes": [32768, 32768]}),
+     "the networks (dense, hidden_sizes [32768, 32768])"),
     (lambda c: c["ablations"].update(kde={"kde_samples": 2_000_000}), "max(oversample, kde_samples) = 2000000 per window"),
     (lambda c: c["ablations"].update(big={"cells_forward": 2000, "cells_side": 2000, "architecture": "cellwise"}),
      "over the 4000 MB the rule model declares"),

@@ -13,10 +13,7 @@ from medirl.layout import LOSSES_CSV, MODEL_JSON, MODEL_PT
 from medirl.lattice import HORIZON, build_lattice, expert_states, window_geometry
 from medirl.mdp import soft_value_iteration, state_visitation
 from medirl.record import LOSS_COLUMNS, read_record
-from medirl.features import compute_features
-from medirl.model import RewardEnsemble, RewardNet
-from medirl.predict import forecast
-from medirl.train import batch_loss, build_model, load_checkpoint, member_seeds, save_run, train_variant
+from medirl.train import batch_loss, load_checkpoint, save_run, train_variant
 from medirl.variant import resolve_variant
 
 CPU = torch.device("cpu")
@@ -56,8 +53,8 @@ def test_forecast_settings_do_not_change_training(data):
     kept model. Early stopping is on, so the validation loss (and the epoch it keeps) is compared too."""
     base = {**SMALL, "timing": "median", "oversample": 40, "reduction": "kmeans"}
     v = resolve_variant(base, {}, "test")
-    forecast_only = {"timing": "expected_arc", "oversample": 80, "reduction": "farthest", "temperature": 0.7,
-                     "sample_temperature": 1.5, "cv_blend": 0.5, "n_samples": 10, "kde_samples": 50}
+    forecast_only = {"timing": "expected_moves", "oversample": 80, "reduction": "none", "cv_blend": 0.5,
+                     "n_samples": 10, "kde_samples": 50}
     assert set(forecast_only) == {f.name for f in dataclasses.fields(v.predict)}
     w = resolve_variant(base, forecast_only, "test")
     a = train_variant(*data, v, run_key(5), device=CPU, progress=quiet)
@@ -89,9 +86,6 @@ def test_maxent_gradient_is_expected_minus_demonstrated_visitation(data):
             return reward
 
         def action_reward_from_encoded(self, encoded):
-            return None
-
-        def terminal_reward_from_encoded(self, encoded):
             return None
 
     loss = batch_loss(Fixed(), None, states, actions, lattice.next_state, lattice.start_index, v.train)
@@ -240,66 +234,3 @@ def test_mirror_trains_on_each_window_and_its_mirror_image(data):
     result = train_variant(train, data[1], resolve_variant(SMALL, {"mirror": True, "epochs": 2}, "test"), run_key(0),
                            CPU, progress=quiet)
     assert all(np.isfinite(row["train_loss"]) for row in result.history)
-
-
-def test_an_ensemble_trains_its_members_independently_and_scores_their_mean_reward(tmp_path, data):
-    single = resolve_variant(SMALL, {"early_stopping": False}, "test")
-    triple = resolve_variant(SMALL, {"early_stopping": False, "ensemble_size": 3}, "test")
-    one = train_variant(*data, single, run_key(5), device=CPU, progress=quiet)
-    three = train_variant(*data, triple, run_key(5), device=CPU, progress=quiet)
-    assert isinstance(one.model.net, RewardNet) and isinstance(three.model.net, RewardEnsemble)
-    assert member_seeds(5, 3)[0] == 5 and len(set(member_seeds(5, 3))) == 3
-    assert not set(member_seeds(5, 3)[1:]) & {0, 1, 2, 3, 4, 5, 6}  # no member shares a seed with another run
-    members = three.model.net.members
-    # member 0 is, weight for weight, the network the run without an ensemble trains
-    for key, tensor in one.model.net.state_dict().items():
-        assert torch.equal(members[0].state_dict()[key], tensor), key
-    assert not torch.equal(members[1].body[0].weight, members[0].body[0].weight)
-    # an ensemble of two members trained alone gives members 0 and 1 of the three: each trains on its own
-    two = train_variant(*data, resolve_variant(SMALL, {"early_stopping": False, "ensemble_size": 2}, "test"),
-                        run_key(5), device=CPU, progress=quiet)
-    assert all(torch.equal(two.model.net.members[1].state_dict()[k], t) for k, t in members[1].state_dict().items())
-    # the validation loss is the averaged reward's, not a member's
-    train, val = data
-    lattice, v = three.model.lattice, triple
-    geometry = window_geometry(val, v.lattice)
-    states, actions = (torch.from_numpy(a) for a in expert_states(val, lattice, geometry))
-    features = torch.from_numpy(compute_features(val, lattice, geometry, v.features)[0])
-    with torch.no_grad():
-        encoded = three.model.net.normalise(three.model.net.reduce(features))
-        loss = batch_loss(three.model.net, encoded, states, actions, lattice.next_state, lattice.start_index, v.train)
-        member_loss = batch_loss(members[0], encoded, states, actions, lattice.next_state, lattice.start_index, v.train)
-    assert three.history[-1]["val_loss"] == pytest.approx(float(loss), rel=1e-5)
-    assert float(loss) != pytest.approx(float(member_loss), rel=1e-3)
-    # the same seed: the same ensemble; the saved ensemble loads back with weights_only
-    again = train_variant(*data, triple, run_key(5), device=CPU, progress=quiet)
-    assert again.history == three.history
-    save_run(three, tmp_path / "m", keep_weights=True)
-    model = load_checkpoint(tmp_path / "m" / MODEL_PT, tmp_path / "m" / MODEL_JSON, CPU)
-    assert isinstance(model.net, RewardEnsemble) and len(model.net.members) == 3
-    with torch.no_grad():
-        torch.testing.assert_close(model.net.rewards(features)[0], three.model.net.rewards(features)[0])
-
-
-def test_a_goal_reward_is_learned_from_zero_and_changes_no_other_initial_weight(data):
-    plain = resolve_variant(SMALL, {"epochs": 2, "action_reward": True}, "test")
-    goal = resolve_variant(SMALL, {"epochs": 2, "action_reward": True, "goal_reward": True}, "test")
-    lattice = build_lattice(goal.lattice)
-    without, with_goal = (build_model(v, 9, lattice, seed=3) for v in (plain, goal))
-    assert not any(k.startswith("goal_head") for k in without.state_dict())
-    for key, tensor in without.state_dict().items():  # the head is built last: the rest starts the same
-        assert torch.equal(with_goal.state_dict()[key], tensor), key
-    encoded = with_goal.normalise(with_goal.reduce(torch.randn(4, lattice.n_states, 9)))  # dense: pooled
-    assert without.terminal_reward_from_encoded(encoded) is None
-    assert torch.equal(with_goal.terminal_reward_from_encoded(encoded), torch.zeros(4, lattice.n_states))
-    result = train_variant(*data, goal, run_key(0), device=CPU, progress=quiet)
-    head = result.model.net.goal_head[-1]
-    assert head.weight.abs().sum() > 0  # the MaxEnt gradient reaches the goal head
-    train_losses = [row["train_loss"] for row in result.history]
-    assert train_losses[-1] < train_losses[0]
-    # the forecast reads the goal: the same net with its goal zeroed forecasts otherwise
-    learned = forecast(result.model.net, goal, result.model.lattice, data[1], seed=0, device=CPU)
-    torch.nn.init.zeros_(head.weight)
-    torch.nn.init.zeros_(head.bias)
-    zeroed = forecast(result.model.net, goal, result.model.lattice, data[1], seed=0, device=CPU)
-    assert np.abs(learned.mean - zeroed.mean).max() > 1e-4

@@ -15,10 +15,9 @@ bound (:func:`model_job_parts`):
 * ``rollouts``: one forecast chunk's ``max(oversample, kde_samples)`` drawn state paths (int64)
   with their lattice cells (float32, what the KDE-NLL reads), and the ``oversample`` draws that
   are reduced, in world metres (float64);
-* ``networks``: every layer of every ensemble member (``ensemble_size``), its weights,
-  gradients and two Adam moments (float32) -- the ``dense`` network's input counted as one
-  channel per pooled block, the ``cellwise`` one's hidden activations per state of a batch --
-  and for ``dense`` its ``(blocks, S)`` pooling matrix (built twice: :func:`medirl.model.pooling_matrix`).
+* ``networks``: every layer of the network, its weights, gradients and two Adam moments
+  (float32) -- the ``dense`` network's input counted as one channel per pooled block, the
+  ``cellwise`` one's hidden activations per state of a batch -- and for ``dense`` its ``(blocks, S)`` pooling matrix (built twice: :func:`medirl.model.pooling_matrix`).
 """
 
 from __future__ import annotations
@@ -72,7 +71,7 @@ def model_job_parts(variant, test_windows: int | None, train_windows: int | None
         pooling = 0
         activations = 2 * batch * states * sum(widths) * _FLOAT32  # each hidden layer's output and its gradient
     weights = sum(a * b for a, b in zip(dims, dims[1:]))
-    networks = model.ensemble_size * (_ADAM_COPIES * _FLOAT32 * weights + activations) + pooling
+    networks = _ADAM_COPIES * _FLOAT32 * weights + activations + pooling
     return {"policy": policy / _MB, "rollouts": rollouts / _MB, "networks": networks / _MB}
 
 

@@ -79,15 +79,6 @@ class Lattice:
         return len(self.coords)
 
     @property
-    def cv_move_distance(self) -> np.ndarray:
-        """float64 (A,) distance in cells ``|a - a_cv|`` of each move from the constant-velocity move
-        ``a_cv = (1 / cell_scale, 0)``, the last observed step: exact wherever ``min_cell_size``
-        does not clamp the cell; a clamped cell belongs to a nearly standing pedestrian, whose
-        observed step is then shorter than ``a_cv`` (by less than ``min_cell_size / cell_scale``
-        metres per step: 2 cm at ``extended``'s 0.01 m and 0.5)."""
-        return np.linalg.norm(self.actions - np.array([1.0 / self.config.cell_scale, 0.0]), axis=1)
-
-    @property
     def mirrored_states(self) -> np.ndarray:
         """int64 (S,) index of the state ``(i, -j)`` of each state ``(i, j)``: the left-right flip of
         the heading-aligned frame (the lattice is symmetric in j, so this is a permutation)."""

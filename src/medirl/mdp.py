@@ -29,7 +29,6 @@ __all__ = [
     "state_distribution_per_step",
     "state_visitation",
     "sample_paths",
-    "temper",
 ]
 
 
@@ -82,7 +81,6 @@ class _SoftValueIteration(torch.autograd.Function):
         dL/dc_t(s, a)    = G_t(s, a) + pi_t(a | s) * (dL/dV_t(s) - sum_a' G_t(s, a'))
         dL/dV_{t+1}(s')  = gamma * sum_{s, a : next_state[s, a] = s'} dL/dc_t(s, a)
         dL/dR(s)         = sum_{t=0..H} dL/dV_t(s)
-        dL/dG(s)         = dL/dV_H(s)                 (V_H = R + G with a terminal reward G)
 
     where ``G_t`` is the incoming gradient of ``log pi_t``. Gradients arriving at
     unavailable entries are dropped, as a mask would drop them. Rows are
@@ -90,7 +88,7 @@ class _SoftValueIteration(torch.autograd.Function):
     """
 
     @staticmethod
-    def forward(ctx, reward, action_reward, terminal_reward, transitions, horizon, gamma):
+    def forward(ctx, reward, action_reward, transitions, horizon, gamma):
         n_rows, n_states = reward.shape
         n_actions = transitions.n_actions
         # Action-major storage; the caller gets the (N, H, S, A) view of it.
@@ -101,7 +99,7 @@ class _SoftValueIteration(torch.autograd.Function):
         for rows in chunks:
             chunk_reward = reward[rows]
             n = chunk_reward.shape[0]
-            value = chunk_reward if terminal_reward is None else chunk_reward + terminal_reward[rows]  # V_H
+            value = chunk_reward  # V_H
             for t in reversed(range(horizon)):
                 continuation = transitions.pull(
                     value if gamma == 1.0 else gamma * value, float("-inf"), out=continuation_buffer[:n]
@@ -123,7 +121,6 @@ class _SoftValueIteration(torch.autograd.Function):
         ctx.save_for_backward(log_policy)
         ctx.transitions, ctx.gamma = transitions, gamma
         ctx.has_action_reward = action_reward is not None
-        ctx.has_terminal_reward = terminal_reward is not None
         return log_policy
 
     @staticmethod
@@ -136,7 +133,6 @@ class _SoftValueIteration(torch.autograd.Function):
         log_policy, grad_log_policy = log_policy.transpose(-1, -2), grad_log_policy.transpose(-1, -2)
         grad_reward = log_policy.new_zeros(n_rows, n_states)
         grad_action = log_policy.new_zeros(n_rows, n_actions) if ctx.has_action_reward else None
-        grad_terminal = log_policy.new_zeros(n_rows, n_states) if ctx.has_terminal_reward else None
         chunks, size = _row_chunks(n_rows, transitions)
         push_buffer = transitions.push_buffer(size, log_policy)
         policy_buffer = log_policy.new_empty(size, n_actions, n_states)
@@ -157,10 +153,8 @@ class _SoftValueIteration(torch.autograd.Function):
                 grad_value = transitions.push(buffer, scratch)
                 if gamma != 1.0:
                     grad_value.mul_(gamma)
-            grad_reward[rows] += grad_value  # V_H = R (+ G)
-            if grad_terminal is not None:
-                grad_terminal[rows] = grad_value
-        return grad_reward, grad_action, grad_terminal, None, None, None
+            grad_reward[rows] += grad_value  # V_H = R
+        return grad_reward, grad_action, None, None, None
 
 
 class _StateDistributionPerStep(torch.autograd.Function):
@@ -233,27 +227,24 @@ class _StateDistributionPerStep(torch.autograd.Function):
 
 def soft_value_iteration(
     reward: torch.Tensor, next_state: torch.Tensor, horizon: int, gamma: float,
-    action_reward: torch.Tensor | None = None, terminal_reward: torch.Tensor | None = None,
+    action_reward: torch.Tensor | None = None,
 ) -> torch.Tensor:
     """Finite-horizon soft (MaxEnt) value iteration; returns the time-indexed log-policy.
 
     Recursion (Ziebart 2008, Alg. 1, in log space; Wulfmeier 2015, Alg. 2)::
 
-        V_H(s)    = R(s) + G(s)
+        V_H(s)    = R(s)
         Q_t(s, a) = R(s) + r(a) + gamma * V_{t+1}(next_state[s, a])
         V_t(s)    = logsumexp_a Q_t(s, a)            (available actions only)
         log pi_t(a | s) = Q_t(s, a) - V_t(s)          t = 0 .. H-1
 
     ``r(a)`` is an optional per-row action reward (0 when ``action_reward`` is None): a
     preference for a move, whatever the state, e.g. for a step length on a lattice with
-    several (:mod:`medirl.lattice`). ``G(s)`` is an optional per-row terminal reward (0 when
-    ``terminal_reward`` is None), earned only by the state the path ends in after H moves: a
-    goal (Ziebart et al. 2009's destination reward; P2T's goal states, Deo & Trivedi 2020).
-    With ``gamma = 1`` this is exactly the MaxEnt distribution over action sequences from a
-    start state,
-    ``P(a_0..a_{H-1}) ∝ exp(sum_{t=0..H} R(s_t) + sum_{t=0..H-1} r(a_t) + G(s_H))`` (Ziebart 2008's
-    reward on state-action features). Differentiable with respect to ``reward``,
-    ``action_reward`` and ``terminal_reward`` (first-order gradients only).
+    several (:mod:`medirl.lattice`). With ``gamma = 1`` this is exactly the MaxEnt distribution
+    over action sequences from a start state,
+    ``P(a_0..a_{H-1}) ∝ exp(sum_{t=0..H} R(s_t) + sum_{t=0..H-1} r(a_t))`` (Ziebart 2008's
+    reward on state-action features). Differentiable with respect to ``reward`` and
+    ``action_reward`` (first-order gradients only).
 
     Args:
         reward: ``(..., S)`` reward per state.
@@ -261,7 +252,6 @@ def soft_value_iteration(
         horizon: number of moves H >= 1.
         gamma: discount in (0, 1].
         action_reward: optional ``(..., A)`` reward per action, same leading shape as ``reward``.
-        terminal_reward: optional ``(..., S)`` reward of the final state, the shape of ``reward``.
 
     Returns:
         ``(..., H, S, A)`` log-policy; ``-inf`` for unavailable actions. It is a
@@ -288,14 +278,7 @@ def soft_value_iteration(
                              f"got {tuple(action_reward.shape)}")
         _check_device(action_reward, "action_reward", next_state)
         flat_action = action_reward.reshape(-1, transitions.n_actions).to(reward.dtype)
-    flat_terminal = None
-    if terminal_reward is not None:
-        if terminal_reward.shape != reward.shape:
-            raise ValueError(f"terminal_reward must have the shape of reward {tuple(reward.shape)}, "
-                             f"got {tuple(terminal_reward.shape)}")
-        _check_device(terminal_reward, "terminal_reward", next_state)
-        flat_terminal = terminal_reward.reshape(-1, transitions.n_states).to(reward.dtype)
-    log_policy = _SoftValueIteration.apply(flat, flat_action, flat_terminal, transitions, int(horizon), float(gamma))
+    log_policy = _SoftValueIteration.apply(flat, flat_action, transitions, int(horizon), float(gamma))
     return log_policy.view(*batch_shape, horizon, transitions.n_states, transitions.n_actions)
 
 
@@ -355,27 +338,6 @@ def state_visitation(
         ``(..., S)`` expected visits.
     """
     return state_distribution_per_step(log_policy, next_state, start).sum(dim=-2)
-
-
-def temper(log_policy: torch.Tensor, temperature: float) -> torch.Tensor:
-    """The policy at temperature ``tau``: ``log pi_tau(a | s) = log softmax_a(Q_t(s, a) / tau)``.
-
-    ``log pi_t = Q_t - V_t`` (:func:`soft_value_iteration`) and ``V_t(s)`` is common to the
-    actions of ``s``, so ``softmax(log pi / tau) = softmax(Q / tau)``: the soft Q values of
-    the trained (tau = 1) MaxEnt policy, exponentiated at another temperature, step by step.
-    tau < 1 sharpens the policy (lower entropy), tau -> 0 tends to the greedy policy
-    ``argmax_a Q_t(s, a)``, tau > 1 flattens it; unavailable moves stay ``-inf``.
-    ``tau = 1`` returns ``log_policy`` itself, so the default forecast is unchanged bit for bit.
-
-    Args:
-        log_policy: ``(..., S, A)`` log-policy, actions last.
-        temperature: ``tau > 0``.
-    """
-    if not temperature > 0:
-        raise ValueError(f"temperature must be > 0, got {temperature}")
-    if temperature == 1.0:
-        return log_policy
-    return torch.log_softmax(log_policy / temperature, dim=-1)
 
 
 def sample_paths(

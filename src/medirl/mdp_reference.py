@@ -15,7 +15,7 @@ Two references, each deliberately simple; do not use them for real work:
 Conventions are those of :mod:`medirl.mdp` (``next_state[s][a] = -1`` marks an
 unavailable action)::
 
-    V_H(s)    = R(s) + G(s)
+    V_H(s)    = R(s)
     Q_t(s, a) = R(s) + r(a) + gamma * V_{t+1}(next_state[s][a])
     V_t(s)    = log sum_a exp Q_t(s, a)             (available actions only)
     log pi_t(a | s) = Q_t(s, a) - V_t(s)            t = 0 .. H-1
@@ -47,19 +47,18 @@ def _logsumexp(values: list[float]) -> float:
 
 def soft_value_iteration_loops(
     reward: Sequence[float], next_state: Sequence[Sequence[int]], horizon: int, gamma: float,
-    action_reward: Sequence[float] | None = None, terminal_reward: Sequence[float] | None = None,
+    action_reward: Sequence[float] | None = None,
 ) -> list[list[list[float]]]:
     """Soft value iteration for one reward vector; returns ``log_policy[t][s][a]``.
 
     ``Q_t(s, a) = R(s) + r(a) + gamma * V_{t+1}(s')`` with ``r = action_reward`` (0 when None),
-    ``V_H(s) = R(s) + G(s)`` with ``G = terminal_reward`` (0 when None).
+    ``V_H(s) = R(s)``.
     Unavailable actions get ``-inf``. Every state must have an available action.
     """
     n_actions = len(next_state[0]) if next_state else 0
     bonus = [0.0] * n_actions if action_reward is None else [float(r) for r in action_reward]
     n_states = len(reward)
-    goal = [0.0] * len(reward) if terminal_reward is None else [float(g) for g in terminal_reward]
-    value = [float(r) + g for r, g in zip(reward, goal)]  # V_H = R + G
+    value = [float(r) for r in reward]  # V_H = R
     log_policy_reversed = []
     for _ in range(horizon):
         log_policy_t = []

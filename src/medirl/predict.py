@@ -22,22 +22,12 @@ decides *where along that path* the pedestrian is at future sample ``t``:
     fan out sideways is shorter than any of them: 9.3 cells forward at t = 12 on zara1
     against 10.8 for the truth), whereas the number of moves is what the time-indexed
     lattice actually encodes as speed.
-``observed_speed``
-    arc length ``ell_t = t · v · dt``: constant speed along the policy's expected path
-    (the MISSION's "mean of policy rollouts mapped to time with the observed speed").
-``expected``
-    ``m_t`` itself, no re-timing (the raw expectation, which lags).
 ``median``
     per step ``t``, the geometric median of the ``oversample`` rollouts' positions
     (Weiszfeld iterations from their mean): the point with the least expected distance
     to the pedestrian under the policy, i.e. the forecast that minimises the expected
     displacement error at every step (the mean minimises the *squared* error, and a
     spread of rollouts that fans out sideways pulls it short); seeded like the samples.
-``expected_arc``
-    arc length ``ell_t = sum_{tau < t} sum_s D_tau(s) sum_a pi_tau(a | s) |a|`` (cells): the
-    policy's own expected distance walked by step ``t``, on any move set — the timing
-    follows from the MDP, which on a lattice with several step lengths
-    (:mod:`medirl.lattice`, ``forward_moves``) is the learned speed.
 
 Constant-velocity blend (``PredictConfig.cv_blend``, ``w``)
     after the timing model, the deterministic forecast becomes ``(1 - w) · f_t + w · c_t``
@@ -52,7 +42,7 @@ Re-timing (:func:`retime`) walks the polyline ``m_0 .. m_12`` and extrapolates p
 end along the direction of its last non-degenerate segment (the heading +x when the
 path has zero length), so a pedestrian whose policy keeps moving is never frozen at the
 end of a short expected path. A straight forward-moving policy gives constant velocity
-under every timing model.
+under both timing models.
 
 Other outputs
 -------------
@@ -67,11 +57,6 @@ Other outputs
   first ``oversample`` are reduced (and give the ``median`` timing), the first K are also kept
   as drawn (``raw_samples``: best-of-K without a reduction), and the first ``kde_samples``
   give the KDE-NLL of the truth (:func:`medirl.kde.kde_nll`; evaluation only, it reads the future).
-* Temperatures (``temperature`` for the deterministic forecast, ``sample_temperature``
-  for the rollouts; :func:`medirl.mdp.temper`): the trained policy re-exponentiated,
-  ``pi_tau ∝ exp(Q / tau)``, at forecast time only. With ``timing = median`` and two
-  different temperatures the deterministic forecast gets its own ``oversample`` rollouts,
-  drawn after the samples' (so the samples are those of ``sample_temperature`` alone).
 * ``move_accuracy`` per window (evaluation only, it reads the future): the fraction
   of the 12 steps at which the most probable action ``argmax_a pi_t(a | s_t)`` in the
   demonstrated (projected) state ``s_t`` equals the demonstrated projected action.
@@ -93,10 +78,9 @@ from medirl.footprint import FORECAST_CHUNK
 from medirl.forecasts import Forecast
 from medirl.kde import kde_nll
 from medirl.lattice import ACTIONS, HORIZON, Lattice, expert_states, window_geometry
-from medirl.mdp import sample_paths, soft_value_iteration, state_distribution_per_step, temper
+from medirl.mdp import sample_paths, soft_value_iteration, state_distribution_per_step
+from medirl.model import RewardNet
 from medirl.sampling import reduce_samples
-
-from medirl.model import RewardModel
 from medirl.variant import Variant
 
 if TYPE_CHECKING:
@@ -150,22 +134,13 @@ def retime(curve: np.ndarray, arc: np.ndarray) -> np.ndarray:
     return np.where((arc <= cum[:, -1:])[..., None], on_curve, beyond)
 
 
-def _deterministic(distribution: torch.Tensor, log_policy: torch.Tensor, move_length: torch.Tensor,
-                   coords: torch.Tensor, step_cells: np.ndarray, timing: str) -> np.ndarray:
-    """Deterministic forecast in cell coordinates ``(n, H, 2)`` from the per-step state
-    distribution (every timing but ``median``; module docstring). ``move_length`` (A,) is
-    the length in cells of each move."""
+def _expected_moves(distribution: torch.Tensor, log_policy: torch.Tensor, coords: torch.Tensor,
+                    step_cells: np.ndarray) -> np.ndarray:
+    """Deterministic forecast of the ``expected_moves`` timing in cell coordinates ``(n, H, 2)``
+    from the per-step state distribution (module docstring)."""
     path = (distribution.double() @ coords).cpu().numpy()  # (n, H+1, 2), path[:, 0] = origin
-    if timing == "expected":
-        return path[:, 1:]
-    if timing == "expected_arc":
-        step = (distribution[:, :-1].double() * (log_policy.double().exp() @ move_length)).sum(dim=-1)  # (n, H)
-        return retime(path, torch.cumsum(step, dim=1).clamp_min(0.0).cpu().numpy())
-    if timing == "observed_speed":
-        moves = np.broadcast_to(np.arange(1.0, HORIZON + 1), (len(path), HORIZON))
-    else:
-        p_move = (distribution[:, :-1].double() * (1.0 - log_policy[..., STAY].double().exp())).sum(dim=-1)
-        moves = torch.cumsum(p_move, dim=1).clamp_min(0.0).cpu().numpy()  # (n, H) expected moves by t
+    p_move = (distribution[:, :-1].double() * (1.0 - log_policy[..., STAY].double().exp())).sum(dim=-1)
+    moves = torch.cumsum(p_move, dim=1).clamp_min(0.0).cpu().numpy()  # (n, H) expected moves by t
     return retime(path, moves * step_cells[:, None])
 
 
@@ -196,7 +171,7 @@ def geometric_median(states: torch.Tensor, coords: torch.Tensor) -> np.ndarray:
     return median.reshape(n, h, 2).cpu().numpy()
 
 
-def forecast(net: RewardModel, variant: Variant, lattice: Lattice, windows: "Windows", seed: int,
+def forecast(net: RewardNet, variant: Variant, lattice: Lattice, windows: "Windows", seed: int,
              device: torch.device, scene_maps: "SceneMaps | None" = None) -> Forecast:
     """Deterministic, sampled and move-accuracy forecasts of ``windows`` (module docstring).
 
@@ -205,7 +180,6 @@ def forecast(net: RewardModel, variant: Variant, lattice: Lattice, windows: "Win
     next_state = lattice.next_state.to(device)
     coords = torch.from_numpy(lattice.coords.astype(np.float64)).to(device)
     coords32 = coords.float()
-    move_length = torch.from_numpy(np.linalg.norm(lattice.actions, axis=1)).to(device)
     start = torch.zeros(lattice.n_states, device=device)
     start[lattice.start_index] = 1.0
     generator = torch.Generator(device=device).manual_seed(seed)
@@ -220,29 +194,19 @@ def forecast(net: RewardModel, variant: Variant, lattice: Lattice, windows: "Win
         # Observed step |p_7 - p_6| in cells (1 / cell_scale unless min_cell_size clamps the cell).
         step_cells = np.linalg.norm(part.obs[:, -1, :2] - part.obs[:, -2, :2], axis=-1) / geometry.cell_size
         with torch.no_grad():
-            reward, action_reward, terminal_reward = net.rewards(torch.from_numpy(features).to(device))
-            log_policy = soft_value_iteration(reward, next_state, HORIZON, variant.train.gamma, action_reward,
-                                              terminal_reward)
+            reward, action_reward = net.rewards(torch.from_numpy(features).to(device))
+            log_policy = soft_value_iteration(reward, next_state, HORIZON, variant.train.gamma, action_reward)
             start_state = torch.full((len(part),), lattice.start_index, dtype=torch.long, device=device)
-
-            def rollouts(temperature: float, draws: int) -> torch.Tensor:
-                """``draws`` rollouts per window at ``temperature``: their states ``(n, draws, H)``."""
-                return sample_paths(temper(log_policy, temperature), next_state, start_state, draws, generator)[:, :, 1:]
-
-            # Drawn first: the samples and the KDE's draws do not depend on `temperature`.
-            paths = rollouts(cfg.sample_temperature, n_draws)
+            paths = sample_paths(log_policy, next_state, start_state, n_draws, generator)[:, :, 1:]  # (n, draws, H)
             drawn = paths[:, :cfg.draws]  # (n, oversample, H) the rollouts that are reduced
             # The KDE in lattice cells (medirl.kde: same numbers as in metres, without converting 2000 draws).
             nll.append(kde_nll(coords32[paths[:, :cfg.kde_samples]], geometry.to_cells(part.fut[..., :2]),
                                scale=geometry.cell_size))
             if cfg.timing == "median":  # from the rollouts alone: no forward pass needed
-                same = cfg.temperature == cfg.sample_temperature
-                mean_cells = geometric_median(drawn if same else rollouts(cfg.temperature, cfg.draws), coords)
+                mean_cells = geometric_median(drawn, coords)
             else:
-                deterministic_policy = temper(log_policy, cfg.temperature)
-                distribution = state_distribution_per_step(deterministic_policy, next_state, start)  # (n, H+1, S)
-                mean_cells = _deterministic(distribution, deterministic_policy, move_length, coords, step_cells,
-                                            cfg.timing)
+                distribution = state_distribution_per_step(log_policy, next_state, start)  # (n, H+1, S)
+                mean_cells = _expected_moves(distribution, log_policy, coords, step_cells)
             states, actions = (torch.from_numpy(a).to(device) for a in expert_states(part, lattice, geometry))
             rows = torch.arange(len(part), device=device)[:, None]
             steps = torch.arange(HORIZON, device=device)[None, :]

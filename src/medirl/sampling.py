@@ -17,12 +17,9 @@ Reduction (``PredictConfig.reduction``; ``PredictConfig.oversample`` draws per w
     farthest-point seeding (first seed: the endpoint nearest the endpoints' mean, so the
     seeding is deterministic); each representative is the member-mean trajectory of its
     cluster; plus the deterministic forecast.
-``farthest``
-    farthest-point selection of K - 1 endpoints (started like ``kmeans``), their
-    trajectories as drawn, plus the deterministic forecast.
 
-With ``kmeans`` and ``farthest`` the deterministic forecast is one of the K, so best-of-K
-is never worse than the deterministic error.
+With ``kmeans`` the deterministic forecast is one of the K, so best-of-K is never worse
+than the deterministic error.
 
 The clusters are those of the endpoints in the deterministic forecast's frame (metres); the
 representatives may be averaged in another frame that a similarity map takes there (a lattice
@@ -92,7 +89,7 @@ def reduce_samples(trajectories: np.ndarray | torch.Tensor, deterministic: np.nd
     """Reduce ``(N, M, H, 2)`` drawn trajectories to ``(N, K, H, 2)`` forecasts, K = ``n_samples``.
 
     ``deterministic`` ``(N, H, 2)`` is the forecaster's deterministic forecast, kept as the
-    first of the K by ``kmeans`` and ``farthest`` (module docstring). The reduction draws
+    first of the K by ``kmeans`` (module docstring). The reduction draws
     nothing: the randomness is all in the (seeded) draws, so the same draws give the same K.
     The clusters are those of ``endpoints`` ``(N, M, 2)`` (default: the trajectories' last
     points); the representatives are made from ``trajectories`` and mapped by ``to_frame``
@@ -117,9 +114,5 @@ def reduce_samples(trajectories: np.ndarray | torch.Tensor, deterministic: np.nd
     # Chunks of windows keep the (windows, draws, clusters) temporaries in cache: one pass over
     # 24 334 windows x 500 draws at once took 110 s, in chunks of 256 about 10 s.
     for lo in range(0, n, REDUCE_CHUNK):
-        part, part_end = trajectories[lo:lo + REDUCE_CHUNK], end[lo:lo + REDUCE_CHUNK]
-        if reduction == "farthest":
-            picked[lo:lo + REDUCE_CHUNK] = part[torch.arange(len(part))[:, None], _seed_indices(part_end, k)]
-        else:
-            picked[lo:lo + REDUCE_CHUNK] = _kmeans(part, part_end, k)
+        picked[lo:lo + REDUCE_CHUNK] = _kmeans(trajectories[lo:lo + REDUCE_CHUNK], end[lo:lo + REDUCE_CHUNK], k)
     return np.concatenate([deterministic[:, None], to_frame(picked.numpy())], axis=1)

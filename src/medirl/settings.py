@@ -38,9 +38,9 @@ ACTIVATIONS = ("relu", "leaky_relu")
 """Activations after every hidden layer (``leaky_relu``: negative slope 0.01)."""
 LOSSES = ("maxent", "mse")
 """Training objectives (:mod:`medirl.train` module docstring)."""
-TIMINGS = ("expected_moves", "observed_speed", "expected", "expected_arc", "median")
+TIMINGS = ("expected_moves", "median")
 """Timing models of the deterministic forecast (:mod:`medirl.predict` module docstring)."""
-REDUCTIONS = ("none", "kmeans", "farthest")
+REDUCTIONS = ("none", "kmeans")
 """Reductions of oversampled trajectories to the K forecasts (:mod:`medirl.sampling`)."""
 
 
@@ -141,30 +141,8 @@ class ModelConfig:
     """Also learn a per-window reward r(a) for each move (a linear head on the start state's
     network input), so that a preferred step length — speeding up, slowing down — is
     expressible (:func:`medirl.mdp.soft_value_iteration`); False = the paper's state reward only."""
-    dropout: float = 0.0
-    """Dropout probability after every hidden activation during training (0 = none, the paper's)."""
-    cv_prior: float = 0.0
-    """Initial value of the learned weight ``w`` of the constant-velocity move prior
-    ``r_cv(a) = -w · |a - a_cv|`` (cells), added to the move reward of every window, where
-    ``a_cv = (1 / cell_scale, 0)`` is the move that repeats the last observed step
-    (:attr:`medirl.lattice.Lattice.cv_move_distance`): the constant-velocity path is the
-    default the state and move rewards must argue against (:mod:`medirl.model`).
-    0 = no prior term (no parameter: the model is the one without it)."""
-    goal_reward: bool = False
-    """Also learn a goal reward ``G(s)`` earned only by the final state of the path (a head
-    beside the state reward; :mod:`medirl.model`), the ``terminal_reward`` of
-    :func:`medirl.mdp.soft_value_iteration`; False = rewards along the path only."""
-    ensemble_size: int = 1
-    """Networks trained independently, each from its own seed (member 0 from the run's seed,
-    so it is the network a run without an ensemble trains), whose state and move rewards
-    are averaged (:class:`medirl.model.RewardEnsemble`): a product of the members' MaxEnt
-    path distributions. K times the training cost; forecasting runs one soft value
-    iteration on the averaged reward, as for one network. 1 = one network."""
 
     def __post_init__(self) -> None:
-        _at_least(self, ensemble_size=1)
-        check(0.0 <= self.dropout < 1.0, "dropout", f"must lie in [0, 1), got {self.dropout}")
-        check(self.cv_prior >= 0.0, "cv_prior", f"must be >= 0 (a weight towards constant velocity), got {self.cv_prior}")
         check(self.architecture in ARCHITECTURES, "architecture", f"allowed {list(ARCHITECTURES)}, got {self.architecture!r}")
         check(all(h >= 1 for h in self.hidden_sizes), "hidden_sizes", f"widths must be >= 1, got {list(self.hidden_sizes)}")
         check(self.activation in ACTIVATIONS, "activation", f"allowed {list(ACTIVATIONS)}, got {self.activation!r}")
@@ -234,9 +212,8 @@ class PredictConfig:
     timing: str = "expected_moves"
     """Timing model of the deterministic forecast (:mod:`medirl.predict` module docstring), one of
     :data:`TIMINGS`: ``expected_moves`` (along the expected path, arc = observed step × expected
-    number of non-stay moves), ``observed_speed`` (arc = t × observed step), ``expected`` (the raw
-    expected position), ``expected_arc`` (arc = the policy's expected distance walked) or
-    ``median`` (per step, the geometric median of the ``oversample`` rollouts)."""
+    number of non-stay moves) or ``median`` (per step, the geometric median of the ``oversample``
+    rollouts)."""
 
     oversample: int | None = 1000
     """Trajectories drawn per window before the reduction to ``n_samples`` (>= n_samples,
@@ -244,18 +221,12 @@ class PredictConfig:
     :mod:`medirl.sampling`). Set in ``base`` so that every variant and the ``cv_sampled``
     baseline share one sampler."""
     reduction: str = "kmeans"
-    """How the draws become the K forecasts: ``none`` (the first K draws, raw rollouts),
-    ``kmeans`` or ``farthest`` (K - 1 representatives of the endpoints plus the
+    """How the draws become the K forecasts: ``none`` (the first K draws, raw rollouts)
+    or ``kmeans`` (the member-mean trajectories of K - 1 clusters of the endpoints, plus the
     deterministic forecast; :mod:`medirl.sampling`)."""
     kde_samples: int = 2000
     """Draws per window of the KDE-NLL (:mod:`medirl.kde`): trajectories from the model's own
     distribution, not reduced; the first ``oversample`` of them are also the ones reduced."""
-    temperature: float = 1.0
-    """Policy temperature of the deterministic forecast, ``pi_tau(a | s) ∝ exp(Q_t(s, a) / tau)``
-    (:func:`medirl.mdp.temper`), > 0: below 1 sharper, towards the greedy policy as tau -> 0;
-    1 = the trained MaxEnt policy. Forecast only: training keeps tau = 1 (the likelihood)."""
-    sample_temperature: float = 1.0
-    """Policy temperature of the sampled forecasts (the ``oversample`` rollouts), > 0; 1 = the MaxEnt policy."""
     cv_blend: float = 0.0
     """Weight ``w`` in [0, 1] of constant velocity in the deterministic forecast,
     ``(1 - w) · policy forecast + w · constant velocity`` per step (:mod:`medirl.predict`);
@@ -268,8 +239,6 @@ class PredictConfig:
         check(self.oversample is None or self.oversample >= self.n_samples, "oversample",
               f"must be >= n_samples ({self.n_samples}), got {self.oversample}")
         check(self.reduction in REDUCTIONS, "reduction", f"allowed {list(REDUCTIONS)}, got {self.reduction!r}")
-        for name in ("temperature", "sample_temperature"):
-            check(getattr(self, name) > 0, name, f"must be > 0, got {getattr(self, name)}")
         check(0.0 <= self.cv_blend <= 1.0, "cv_blend", f"must be in [0, 1], got {self.cv_blend}")
 
     @property

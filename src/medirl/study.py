@@ -594,5 +594,5 @@ def _check_memory(study: Study) -> None:
                 f"{lattice.n_states} states x {lattice.n_actions} moves, batch_size {variant.train.batch_size}) "
                 f"{parts['policy']:,.0f} MB, the rollouts (max(oversample, kde_samples) = "
                 f"{max(predict.draws, predict.kde_samples)} per window) {parts['rollouts']:,.0f} MB, the networks "
-                f"({model.architecture}, hidden_sizes {list(model.hidden_sizes)}, ensemble_size {model.ensemble_size}) "
+                f"({model.architecture}, hidden_sizes {list(model.hidden_sizes)}) "
                 f"{parts['networks']:,.0f} MB; make the largest of them smaller")

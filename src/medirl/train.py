@@ -53,7 +53,7 @@ from medirl.fileio import atomic_write
 from medirl.lattice import HORIZON, Geometry, Lattice, build_lattice, expert_states, mirror_path, window_geometry
 from medirl.layout import LOSSES_CSV, MODEL_JSON, MODEL_PT, RunKey
 from medirl.mdp import soft_value_iteration, state_visitation
-from medirl.model import RewardEnsemble, RewardModel, RewardNet, build_reward_net
+from medirl.model import RewardNet, build_reward_net
 from medirl.optim import FusedAdam
 from medirl.record import LOSS_COLUMNS, RunRecord, read_record, rerun_advice, training_digest
 from medirl.settings import FeatureConfig, TrainConfig
@@ -64,7 +64,7 @@ if TYPE_CHECKING:
     from medirl.data.windows import Windows
 
 __all__ = ["TrainedModel", "TrainResult", "train_variant", "save_run", "load_checkpoint", "prepare_inputs",
-           "batch_loss", "state_dict_digest", "build_model", "member_seeds"]
+           "batch_loss", "state_dict_digest", "build_model"]
 
 FEATURE_CHUNK = 2048
 """Windows per feature chunk (bounds the (windows × states × channels) temporaries)."""
@@ -77,7 +77,7 @@ class TrainedModel:
     """A trained reward network and what forecasting with it needs: returned by
     :func:`train_variant` and :func:`load_checkpoint`, forecast by :func:`medirl.scoring.score_run`."""
 
-    net: RewardModel
+    net: RewardNet
     """The network with its kept (best) weights, in eval mode on its device."""
     lattice: Lattice
     """The variant's lattice, built once per run: training, forecasting and the figures all use this one."""
@@ -104,7 +104,7 @@ class TrainResult:
     """One row per epoch: ``epoch`` (1-based), ``train_loss``, ``val_loss`` (:data:`medirl.record.LOSS_COLUMNS`)."""
 
 
-def prepare_inputs(net: RewardModel, windows: "Windows", lattice: Lattice, geometry: Geometry,
+def prepare_inputs(net: RewardNet, windows: "Windows", lattice: Lattice, geometry: Geometry,
                    cfg: FeatureConfig, scene_maps: "SceneMaps | None" = None, mirror: bool = False) -> torch.Tensor:
     """Raw (un-normalised) network inputs ``net.reduce(features)`` for all windows, on the CPU.
 
@@ -130,7 +130,7 @@ def _channel_stats(reduced: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     return flat.mean(dim=0).float(), flat.std(dim=0, correction=0).float()
 
 
-def _demonstrations(net: RewardModel, windows: "Windows", lattice: Lattice, variant: Variant, device: torch.device,
+def _demonstrations(net: RewardNet, windows: "Windows", lattice: Lattice, variant: Variant, device: torch.device,
                     scene_maps: "SceneMaps | None", fit_normalisation: bool = False) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """Normalised network inputs and the projected expert path (states, actions) of a window set, on ``device``.
 
@@ -150,12 +150,12 @@ def _demonstrations(net: RewardModel, windows: "Windows", lattice: Lattice, vari
     return net.normalise(reduced.to(device)), torch.from_numpy(states).to(device), torch.from_numpy(actions).to(device)
 
 
-def batch_loss(net: RewardModel, encoded: torch.Tensor, states: torch.Tensor, actions: torch.Tensor,
+def batch_loss(net: RewardNet, encoded: torch.Tensor, states: torch.Tensor, actions: torch.Tensor,
                next_state: torch.Tensor, start_index: int, cfg: TrainConfig) -> torch.Tensor:
     """Mean objective over a batch (module docstring); ``states`` (B, H+1), ``actions`` (B, H)."""
     reward = net.reward_from_encoded(encoded)
-    log_policy = soft_value_iteration(reward, next_state, HORIZON, cfg.gamma, net.action_reward_from_encoded(encoded),
-                                      net.terminal_reward_from_encoded(encoded))  # (B, H, S, A)
+    log_policy = soft_value_iteration(reward, next_state, HORIZON, cfg.gamma,
+                                      net.action_reward_from_encoded(encoded))  # (B, H, S, A)
     batch = torch.arange(len(states), device=states.device)[:, None]
     if cfg.loss == "maxent":
         steps = torch.arange(HORIZON, device=states.device)[None, :]
@@ -167,7 +167,7 @@ def batch_loss(net: RewardModel, encoded: torch.Tensor, states: torch.Tensor, ac
     return ((expected - demonstrated) ** 2).mean()
 
 
-def _evaluate(net: RewardModel, encoded: torch.Tensor, states: torch.Tensor, actions: torch.Tensor,
+def _evaluate(net: RewardNet, encoded: torch.Tensor, states: torch.Tensor, actions: torch.Tensor,
               next_state: torch.Tensor, start_index: int, cfg: TrainConfig) -> float:
     """Window-weighted mean loss over a whole set, without gradients."""
     total = 0.0
@@ -195,33 +195,17 @@ def _train_epoch(net: RewardNet, optimiser: FusedAdam, data: tuple[torch.Tensor,
     return total / len(order)
 
 
-def member_seeds(seed: int, ensemble_size: int) -> tuple[int, ...]:
-    """The seeds of an ensemble's members: the run's ``seed`` first (member 0 is the network a
-    run without an ensemble trains), then seeds spawned from ``(seed, k)`` (:class:`numpy.random.SeedSequence`),
-    so no member of one run shares a seed with another run of the study (seeds 0, 1, 2 ...)."""
-    return (seed, *(int(np.random.SeedSequence((seed, k)).generate_state(1)[0]) for k in range(1, ensemble_size)))
-
-
-def build_model(variant: Variant, n_channels: int, lattice: Lattice, seed: int) -> RewardModel:
-    """The variant's reward model on ``lattice``: one network initialised from ``seed``, or with
-    ``ensemble_size`` K > 1 a :class:`~medirl.model.RewardEnsemble` of K, member k initialised from
-    :func:`member_seeds`'s k-th seed. Torch's global generator is left as it was."""
-    members = []
-    for member_seed in member_seeds(seed, variant.model.ensemble_size):
-        with torch.random.fork_rng(devices=[]):
-            torch.manual_seed(member_seed)
-            members.append(build_reward_net(variant.model, n_channels, lattice.coords, len(lattice.actions),
-                                            lattice.cv_move_distance))
-    return members[0] if len(members) == 1 else RewardEnsemble(members)
+def build_model(variant: Variant, n_channels: int, lattice: Lattice, seed: int) -> RewardNet:
+    """The variant's reward network on ``lattice``, initialised from ``seed``. Torch's global
+    generator is left as it was."""
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(seed)
+        return build_reward_net(variant.model, n_channels, lattice.coords, len(lattice.actions))
 
 
 def train_variant(train: "Windows", val: "Windows", variant: Variant, run: RunKey, device: torch.device,
                   progress: Callable[[str], None] = print, scene_maps: "SceneMaps | None" = None) -> TrainResult:
     """Train ``variant``'s reward network on ``train`` as run ``run`` (its seed seeds everything), early-stopping on ``val``.
-
-    With ``ensemble_size`` K > 1 the K members (:func:`build_model`) are trained independently
-    on the same windows; each epoch's ``train_loss`` is the mean of the members' and
-    ``val_loss`` the ensemble's (the averaged reward), which early stopping watches.
 
     ``scene_maps`` (:func:`medirl.scene.load_scene_maps`) feeds the ``scene`` channels.
 
@@ -241,28 +225,18 @@ def train_variant(train: "Windows", val: "Windows", variant: Variant, run: RunKe
     has_val = len(val) > 0
     val_data = _demonstrations(net, val, lattice, variant, device, scene_maps) if has_val else None
     next_state = lattice.next_state.to(device)
-    # An ensemble's members train side by side, epoch by epoch, each with its own optimiser
-    # and shuffling seeded by its own seed: member 0 trains exactly as a single network
-    # would, and the validation loss (and early stopping) is the ensemble's.
-    members = list(net.members) if isinstance(net, RewardEnsemble) else [net]
-    seeds = member_seeds(run.seed, len(members))
     # The fused kernel is ~4x faster than the per-tensor loop on a 12 M-parameter net
     # (the paper-width layers) and is elementwise, hence just as deterministic;
     # FusedAdam runs it without torch.optim's 1.3 s compiler-stack import (medirl.optim).
-    optimisers = [FusedAdam(member.parameters(), lr=cfg.learning_rate, weight_decay=cfg.weight_decay)
-                  for member in members]
-    generators = [torch.Generator().manual_seed(seed) for seed in seeds]
+    optimiser = FusedAdam(net.parameters(), lr=cfg.learning_rate, weight_decay=cfg.weight_decay)
+    generator = torch.Generator().manual_seed(run.seed)
     history: list[dict] = []
     epoch_seconds: list[float] = []
     best = (math.inf, 0, copy.deepcopy(net.state_dict()) if cfg.early_stopping else None)
     for epoch in range(1, cfg.epochs + 1):
         epoch_start = time.perf_counter()
-        member_losses = []
-        for member, optimiser, generator in zip(members, optimisers, generators):
-            order = torch.randperm(len(train_data[0]), generator=generator).to(device)  # 2 N with mirror
-            member_losses.append(_train_epoch(member, optimiser, train_data, order, next_state,
-                                              lattice.start_index, cfg))
-        train_loss = float(np.mean(member_losses))  # one member: its own loss, exactly
+        order = torch.randperm(len(train_data[0]), generator=generator).to(device)  # 2 N with mirror
+        train_loss = _train_epoch(net, optimiser, train_data, order, next_state, lattice.start_index, cfg)
         net.eval()
         val_loss = (_evaluate(net, *val_data, next_state, lattice.start_index, cfg) if has_val else math.nan)
         history.append({"epoch": epoch, "train_loss": train_loss, "val_loss": val_loss})

@@ -10,9 +10,9 @@ concept config         keys
 =====================  ==========================================================================
 ``LatticeConfig``      cells_forward, cells_back, cells_side, min_cell_size, cell_scale, forward_moves, side_moves
 ``FeatureConfig``      state_dims, channels, sam_sectors, sam_ring_edges
-``ModelConfig``        architecture, hidden_sizes, activation, dense_pool, action_reward, dropout, cv_prior, goal_reward, ensemble_size
+``ModelConfig``        architecture, hidden_sizes, activation, dense_pool, action_reward
 ``TrainConfig``        loss, gamma, learning_rate, weight_decay, batch_size, epochs, patience, early_stopping, mirror
-``PredictConfig``      n_samples, timing, oversample, reduction, kde_samples, temperature, sample_temperature, cv_blend
+``PredictConfig``      n_samples, timing, oversample, reduction, kde_samples, cv_blend
 =====================  ==========================================================================
 
 (the configs, and each key's meaning, are in :mod:`medirl.settings`; the table is

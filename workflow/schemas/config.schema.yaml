@@ -247,10 +247,6 @@ $defs:
       activation: {enum: [relu, leaky_relu], description: Hidden layer activation.}
       dense_pool: {type: integer, minimum: 1, description: "Dense input only: block edge (cells) over which per-state features are averaged."}
       action_reward: {type: boolean, description: Also learn a per-window reward for each move.}
-      dropout: {type: number, minimum: 0, exclusiveMaximum: 1, description: Dropout after every hidden activation.}
-      cv_prior: {type: number, minimum: 0, description: "Initial weight of the learned constant-velocity move prior -w |a - a_cv| (0 = none)."}
-      goal_reward: {type: boolean, description: "Also learn a goal reward earned only by the final state of the path."}
-      ensemble_size: {type: integer, minimum: 1, description: "Reward networks trained independently from their own seeds, their rewards averaged (1 = one network)."}
       loss: {enum: [maxent, mse], description: Training objective.}
       gamma: {type: number, exclusiveMinimum: 0, maximum: 1, description: Discount factor of soft value iteration.}
       learning_rate: {type: number, exclusiveMinimum: 0, description: Adam learning rate.}
@@ -261,10 +257,8 @@ $defs:
       early_stopping: {type: boolean, description: "true: stop on the validation loss and keep the best weights; false: train exactly epochs epochs and keep the last weights."}
       mirror: {type: boolean, description: "Also train on the left-right mirror images of the training windows (agent frame; features and demonstrations flipped together)."}
       n_samples: {type: integer, minimum: 1, description: Sampled forecasts for best-of-K metrics.}
-      timing: {enum: [expected_moves, observed_speed, expected, expected_arc, median], description: Timing of the deterministic forecast.}
+      timing: {enum: [expected_moves, median], description: Timing of the deterministic forecast.}
       oversample: {type: integer, minimum: 1, description: "Draws per window before the reduction to n_samples; at least n_samples (checked when the grid is built)."}
-      reduction: {enum: [none, kmeans, farthest], description: How the draws become the n_samples forecasts.}
+      reduction: {enum: [none, kmeans], description: How the draws become the n_samples forecasts.}
       kde_samples: {type: integer, minimum: 3, description: "Draws per window of the KDE-NLL (not reduced; medirl.kde)."}
-      temperature: {type: number, exclusiveMinimum: 0, description: "Policy temperature of the deterministic forecast (pi ∝ exp(Q / tau); 1 = the MaxEnt policy; forecast only)."}
-      sample_temperature: {type: number, exclusiveMinimum: 0, description: "Policy temperature of the sampled forecasts (1 = the MaxEnt policy; forecast only)."}
       cv_blend: {type: number, minimum: 0, maximum: 1, description: "Weight w of constant velocity in the deterministic forecast, (1 - w) policy forecast + w CV per step (0 = the policy alone; forecast only)."}

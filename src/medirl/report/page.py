@@ -124,9 +124,6 @@ def _variant_rows(v: str, ade: pd.DataFrame, times: pd.DataFrame, scope: ReportS
 TIMING_WORDS = {
     "expected_moves": "the policy's expected path, placed along it by the observed step times the expected "
                       "number of non-stay moves",
-    "observed_speed": "the policy's expected path, walked at the observed speed",
-    "expected": "the policy's expected position at each step",
-    "expected_arc": "the policy's expected path, placed along it by the policy's expected distance walked",
     "median": "at each step the geometric median of its {draws} policy rollouts",
 }
 
