@@ -51,6 +51,15 @@ def test_a_record_with_a_bad_or_unknown_field_is_refused_naming_it(tmp_path):
     path.write_text(json.dumps({**good, "variant_name": "original"}))  # a key of the records before this one
     with pytest.raises(ValueError, match=rf"{path}: record\.variant_name: unknown key"):
         read_record(path)
+    # A setting this version no longer has, in a run's own record: refused with the command that reruns it.
+    run_json = tmp_path / "results/train/synthetic/split/subset/extended/seed3" / MODEL_JSON
+    run_json.parent.mkdir(parents=True)
+    retired = {**good, "variant": {**good["variant"], "model": {**good["variant"]["model"], "dropout": 0.0}}}
+    run_json.write_text(json.dumps(retired))
+    job = "results/train/synthetic/split/subset/extended results/eval/synthetic/split/subset/extended"
+    with pytest.raises(ValueError, match=rf"record\.variant\.model\.dropout: unknown key.*"
+                                         rf"rm -rf {job} && snakemake --cores 1 {job}"):
+        read_record(run_json)
     path.write_text("[1, 2]")
     with pytest.raises(ValueError, match=rf"{path}: a run record is a JSON object, got list"):
         read_record(path)

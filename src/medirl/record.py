@@ -86,7 +86,10 @@ class RunRecord:
         if missing:
             raise ValueError(f"{where}: not a run record of this version of medirl (no {', '.join(missing)}); "
                              f"it was written before the record had these fields: {rerun_advice(where)}")
-        return parse_config(cls, d, f"{where}: record")
+        try:
+            return parse_config(cls, d, f"{where}: record")
+        except ValueError as exc:  # a field this version reads otherwise, or a setting it no longer has
+            raise ValueError(f"{exc}; a record this version cannot read: {rerun_advice(where)}") from None
 
 
 def rerun_advice(path: str | os.PathLike) -> str:
