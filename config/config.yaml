@@ -125,7 +125,7 @@ baselines:
   cv_sampled: {kind: cv_sampled}         # CV with heading + log-normal speed noise fitted on the training windows
   cvm_s: {kind: cvm_s, heading_sd_deg: 25}   # CVM-S: last displacement rotated by N(0, 25 deg) per draw
 
-# Statistics of results/tables/summary.csv (medirl.stats.StatsConfig; defaults when empty).
+# Statistics of results/tables/summary.csv (medirl.study.StatsConfig; defaults when empty).
 stats: {}
 
 # The HTML report (medirl.report.ReportConfig; defaults when empty): e.g.

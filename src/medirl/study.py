@@ -59,9 +59,9 @@ __all__ = ["REFERENCE", "ANCHOR", "REMOVABLE_SECTIONS", "drop_removed_entries", 
 
 @dataclass(frozen=True)
 class StatsConfig:
-    """Settings of the statistics (config key ``stats``; :mod:`medirl.stats` computes with them).
+    """Settings of the statistics (config key ``stats``; :mod:`medirl.aggregate` computes with them).
 
-    Defined here, below :mod:`medirl.stats`, so that :class:`Study` holds it parsed: the
+    Defined here, below :mod:`medirl.aggregate`, so that :class:`Study` holds it parsed: the
     aggregate job and the report read the same settings (the report labels the CIs with
     :attr:`ci_level`)."""
 
