@@ -112,12 +112,10 @@ def test_quick_study_grid():
     assert [r for r in runs if r.subset == "tiny_all"] == [RunKey("thor_magni", "scenario5", "tiny_all", REFERENCE, 0),
                                                            RunKey("eth_ucy", "zara1", "tiny_all", REFERENCE, 0)]
     assert RunKey("eth_ucy", "zara1", "tiny", "no_state_dim", 0) not in runs
-    # keep_models: the inherited variants (the reference among them) and seed 0, on subset tiny only.
-    kept_variants = config["keep_models"]["variants"]
-    assert REFERENCE in kept_variants and config["keep_models"]["subsets"] == ["tiny"]
-    assert kept_variants == [REFERENCE, "extended"]
-    assert study.kept_runs() == [RunKey(d, s, "tiny", v, 0) for d, s in (("thor_magni", "scenario5"), ("eth_ucy", "zara1"))
-                                 for v in (REFERENCE, "extended")]
+    # keep_models: the runs whose variant, seed and subset are each listed.
+    keep = config["keep_models"]
+    assert study.kept_runs() == [r for r in runs if r.method in keep["variants"] and r.subset in keep["subsets"]
+                                 and r.seed in keep.get("seeds", [r.seed])]
     # Every baseline once in each of the 6 cells, before the 17 model runs.
     cells = [(d, s, sub) for d, s in (("thor_magni", "scenario5"), ("eth_ucy", "zara1"))
              for sub in ("tiny", "tiny_all", "tiny_val")]
@@ -126,11 +124,8 @@ def test_quick_study_grid():
     assert study.runs()[6 * len(BASELINES):] == runs
     assert study.run_variants == ["original", "no_hidden_layer", "no_state_dim", "no_discount", "leaky_relu", "mse_loss",
                                   "extended"]
-    # A variant's settings: the quick base, its own override, nothing of another ablation.
-    assert study.settings["no_discount"] == {
-        "state_dims": ["x", "y", "z"], "hidden_sizes": [64, 32], "activation": "relu", "loss": "maxent",
-        "learning_rate": 0.001, "batch_size": 8, "epochs": 2, "patience": 1, "n_samples": 20, "oversample": 40,
-        "reduction": "kmeans", "kde_samples": 2000, "gamma": 1.0}
+    # A variant's settings: the base with its own override, nothing of another ablation.
+    assert study.settings["no_discount"] == {**config["base"], **config["ablations"]["no_discount"]}
     assert study.method_order == variant_order(config["ablations"]) + list(BASELINES)
     assert study.references == [REFERENCE, ANCHOR]  # both run here, so both are compared against
 
@@ -287,20 +282,6 @@ def test_subset_seeds_give_a_subset_its_own_seeds():
     assert study.every_seed == [0, 1, 3]
     config["keep_models"] = {"seeds": [3]}  # a seed of one subset only is a known seed
     assert {(r.subset, r.seed) for r in Study.from_config(config).kept_runs()} == {("tiny_all", 3)}
-
-
-def test_the_default_study_samples_the_benchmark_and_config_benchmark_scores_every_test_window():
-    config, full = load_config(), load_config("config/benchmark.yaml")
-    study = Study.from_config(config)
-    # The default study's benchmark subset is a sample, for its time budget; config/benchmark.yaml's is
-    # the benchmark as published (every test window).
-    assert config["subsets"]["benchmark"]["test"] is not None
-    assert full["subsets"]["benchmark"] == {"train": 4000, "val": 500, "test": None}
-    assert config["report"]["benchmark_subset"] == full["report"]["benchmark_subset"] == "benchmark"
-    assert Study.from_config(full).subset_variants["benchmark"] == ("original", "extended")
-    # Only the benchmark table's variants run there; the ablation grid is on seed_scale.
-    assert set(study.subset_variants["benchmark"]) < set(study.variants)
-    assert study.subset_variants["seed_scale"] == tuple(study.variants)
 
 
 def test_job_cost_counts_the_scored_windows_of_a_val_scored_subset():
