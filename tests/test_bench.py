@@ -74,3 +74,25 @@ def test_bench_config_from_dict_names_the_key():
         BenchConfig.from_dict({"gamma": 0.0})
     with pytest.raises(ValueError, match=r"bench\.batch"):
         BenchConfig.from_dict({"batch": 0})
+
+
+def test_the_forecast_line_times_a_variant_and_cv_sampled_on_a_window_file(tmp_path, capsys):
+    from conftest import REPO, load_config
+    from factories import random_walkers
+    from medirl.bench import main, time_forecasts
+    from medirl.data.windows import SplitData
+    from medirl.study import Study
+
+    data = SplitData(train=random_walkers(12, seed=1), val=random_walkers(4, seed=2), test=random_walkers(6, seed=3))
+    study = Study.from_config(load_config())
+    result = time_forecasts(data, study, "original", n=4)
+    assert result["forecast_windows"] == 4 and result["forecast_draws"] == study.sampler["draws"]
+    assert result["forecast_windows_per_s"] > 0 and result["cv_sampled_windows_per_s"] > 0
+    path = tmp_path / "draw.npz"
+    data.save(path)
+    config = str(REPO / "config/config.yaml")
+    assert main(["forecast", "--windows", str(path), "--config", config, "--variant", "no_discount", "--n", "2"]) == 0
+    assert "(f) forecast of 2 test windows" in capsys.readouterr().out
+    with pytest.raises(SystemExit) as exit_:
+        main(["forecast", "--windows", str(path), "--config", config, "--variant", "nosuch"])
+    assert exit_.value.code == 2 and "--variant 'nosuch': not an ablations entry" in capsys.readouterr().err

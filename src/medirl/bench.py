@@ -37,6 +37,15 @@ machine-readable line with every number.
 ``python -m medirl.bench overhead [--study-dir DIR] [--subset NAME] [--json]`` instead
 reads a finished study's ``benchmarks/`` and ``model.json`` files and reports the
 per-job overhead of its model jobs and the seconds per job type (:mod:`medirl.jobtimes`).
+
+``python -m medirl.bench forecast --windows NPZ [--variant extended] [--n 500] [--json]``
+times (f), the forecast on real windows: the test windows of a window file (a cell's draw
+``resources/draws/...``) forecast and scored as a model job does (:func:`medirl.scoring.score_run`:
+the deterministic forecast, the study's sampler of ``oversample`` draws reduced to K, the
+``kde_samples`` draws of the KDE-NLL, the per-window errors) by the variant of
+``config/config.yaml`` with an untrained network (the forecast's cost does not depend on the
+weights), and by the ``cv_sampled`` baseline fitted on the file's training windows, in windows
+per second.
 """
 
 from __future__ import annotations
@@ -48,23 +57,34 @@ import sys
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, fields
+from pathlib import Path
 
 import numpy as np
 import torch
+import yaml
 
 from medirl.configuration import check, parse_config
 from medirl import jobtimes
+from medirl.data.windows import SplitData
 from medirl.features import channel_names
 from medirl.lattice import ACTIONS, HORIZON, build_lattice
 from medirl.mdp import sample_paths, soft_value_iteration, state_visitation
 from medirl.mdp_reference import (plain_sample_paths, plain_soft_value_iteration, plain_state_visitation,
                                   soft_value_iteration_loops, state_visitation_loops)
+from medirl.metrics import forecast_errors
 from medirl.model import build_reward_net
 from medirl.optim import FusedAdam
+from medirl.predict import forecast
+from medirl.scene import SceneMaps, load_scene_maps
+from medirl.scoring import baseline_forecast
 from medirl.settings import FeatureConfig, LatticeConfig, ModelConfig, TrainConfig
-from medirl.train import batch_loss
+from medirl.study import Study
+from medirl.train import batch_loss, build_model
 
-__all__ = ["BenchConfig", "lattice_next_state", "run", "main"]
+__all__ = ["BenchConfig", "lattice_next_state", "run", "time_forecasts", "main"]
+
+#: The stochastic baseline (f) times beside the variant.
+CV_SAMPLED = "cv_sampled"
 
 
 @dataclass(frozen=True)
@@ -331,12 +351,89 @@ def overhead_main(argv: list[str]) -> int:
     return 0
 
 
+#: The dataset catalogue beside a study config, read first (as the Snakefile reads it).
+DATASETS_CONFIG = "datasets.yaml"
+
+
+def _read_yaml(path: str) -> dict:
+    """A YAML mapping from ``path``; an unreadable or non-mapping file is a ValueError naming it."""
+    with open(path, encoding="utf-8") as fh:
+        value = yaml.safe_load(fh) or {}
+    if not isinstance(value, dict):
+        raise ValueError(f"{path}: expected a YAML mapping, got {type(value).__name__}")
+    return value
+
+
+def time_forecasts(data: SplitData, study: Study, variant_name: str, n: int,
+                   scene_maps: SceneMaps | None = None) -> dict[str, float | int | str]:
+    """(f): windows per second of ``variant_name``'s forecast (untrained network, seed 0) and of the
+    study's ``cv_sampled`` on the first ``n`` test windows of ``data``, each scored as its job scores it."""
+    test = data.test.take(np.arange(min(n, len(data.test))))
+    variant = study.variants[variant_name].for_data(test.has_z)
+    lattice = build_lattice(variant.lattice)
+    net = build_model(variant, len(channel_names(variant.features)), lattice, seed=0).eval()
+    started = time.perf_counter()
+    forecast_errors(forecast(net, variant, lattice, test, 0, torch.device("cpu"), scene_maps=scene_maps), test)
+    model_s = time.perf_counter() - started
+    started = time.perf_counter()
+    fc, _ = baseline_forecast(study.baselines[CV_SAMPLED], data.train, test, study.sampler, seed=0)
+    forecast_errors(fc, test)
+    baseline_s = time.perf_counter() - started
+    return {"forecast_variant": variant_name, "forecast_windows": len(test), "forecast_states": lattice.n_states,
+            "forecast_draws": variant.predict.draws, "forecast_kde_samples": variant.predict.kde_samples,
+            "forecast_windows_per_s": len(test) / model_s, "cv_sampled_windows_per_s": len(test) / baseline_s}
+
+
+def forecast_main(argv: list[str]) -> int:
+    """``python -m medirl.bench forecast``: (f), the forecast on real windows."""
+    parser = argparse.ArgumentParser(prog="python -m medirl.bench forecast",
+                                     description="(f) windows per second of a variant's forecast and of "
+                                                 "cv_sampled on real test windows")
+    parser.add_argument("--windows", required=True, help="a window file with test windows (resources/draws/...npz)")
+    parser.add_argument("--dataset", default="eth_ucy", help="its dataset (for the scene maps; default eth_ucy)")
+    parser.add_argument("--config", default="config/config.yaml",
+                        help="the study whose variant and sampler are timed (its datasets from datasets.yaml beside it)")
+    parser.add_argument("--variant", default="extended", help="an ablations entry of the config (default extended)")
+    parser.add_argument("--data-dir", default=None, help="the data folder of the scene maps (default: the config's "
+                                                          "data_dir; a data mirror such as ../shared/data works too)")
+    parser.add_argument("--n", type=int, default=500, help="test windows timed (default 500)")
+    parser.add_argument("--threads", type=int, default=None, help="torch CPU threads")
+    parser.add_argument("--json", action="store_true", help="append one JSON line with the numbers")
+    args = parser.parse_args(argv)
+    if args.threads is not None:
+        torch.set_num_threads(max(1, args.threads))
+    try:
+        config = {**_read_yaml(str(Path(args.config).parent / DATASETS_CONFIG)), **_read_yaml(args.config)}
+        study = Study.from_config(config)
+        if args.variant not in study.variants:
+            raise ValueError(f"--variant {args.variant!r}: not an ablations entry of {args.config} "
+                             f"({list(study.variants)})")
+        data = SplitData.load(args.windows)
+        scene_maps = None
+        if "scene" in study.variants[args.variant].features.channels:
+            scene_maps = load_scene_maps(study.datasets[args.dataset], args.data_dir or config.get("data_dir", "data"))
+    except (OSError, ValueError) as exc:
+        parser.exit(2, f"error: {exc}\n")
+    result = time_forecasts(data, study, args.variant, args.n, scene_maps)
+    print(f"torch {torch.__version__}, {torch.get_num_threads()} CPU thread(s)")
+    print(f"(f) forecast of {result['forecast_windows']} test windows of {args.windows}: {args.variant} "
+          f"({result['forecast_states']} states, {result['forecast_draws']} draws reduced to K, "
+          f"{result['forecast_kde_samples']} KDE draws) {result['forecast_windows_per_s']:.1f} windows/s; "
+          f"{CV_SAMPLED} {result['cv_sampled_windows_per_s']:.1f} windows/s", flush=True)
+    if args.json:
+        print(json.dumps(result, sort_keys=True))
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:1] == ["overhead"]:
         return overhead_main(argv[1:])
+    if argv[:1] == ["forecast"]:
+        return forecast_main(argv[1:])
     parser = argparse.ArgumentParser(prog="python -m medirl.bench", description=__doc__.split("\n", 1)[0],
-                                     epilog="python -m medirl.bench overhead --help: a finished study's job overhead")
+                                     epilog="python -m medirl.bench overhead --help: a finished study's job overhead; "
+                                            "python -m medirl.bench forecast --help: (f), the forecast on real windows")
     parser.add_argument("--quick", action="store_true", help="tiny sizes: a smoke test that finishes in seconds")
     parser.add_argument("--json", action="store_true", help="append one JSON line with every number")
     parser.add_argument("--threads", type=int, default=None,
