@@ -17,8 +17,9 @@ import pytest
 import yaml
 
 from conftest import load_config
-from factories import run_record
+from factories import random_walkers, run_record
 from medirl import aggregate, report, study
+from medirl.data.windows import SplitData, file_identity
 from medirl.layout import LOSSES_CSV, MODEL_JSON
 from medirl.report import figures
 import matplotlib.pyplot as plt  # noqa: E402  (after medirl.report.figures chose the Agg backend)
@@ -71,9 +72,15 @@ def make_study(root: Path, n_windows: int = 30, **config_changes) -> dict:
     cell_runs: dict[study.Cell, list[study.RunKey]] = {}
     for run in grid.runs():
         cell_runs.setdefault(run.cell(), []).append(run)
+    draws = {}
     for cell in grid.cells():
         n = n_windows if cell.subset == "full" else n_windows // 2
         ids = [f"{cell.split}:{cell.seed}:{i}" for i in range(n)]
+        # The cell's windows (rule draw): the report reads the test windows' conditions from them.
+        test = dataclasses.replace(random_walkers(n, seed=cell.seed), window_id=np.array(ids))
+        draws[cell] = root / "draws" / f"{cell.dataset}_{cell.split}_{cell.subset}_{cell.seed}.npz"
+        draws[cell].parent.mkdir(parents=True, exist_ok=True)
+        SplitData(train=test, val=test, test=test).save(draws[cell], identity=file_identity(cell))
         base = rng.gamma(4.0, 0.1, n) + 0.2
         nonlinear = rng.random(n) < 0.6
         for run in cell_runs[cell]:
@@ -106,7 +113,7 @@ def make_study(root: Path, n_windows: int = 30, **config_changes) -> dict:
     provenance = report.collect_provenance(config, repo_dir=root, checksum_files=[checksums], benchmark_files=[bench])
     return dict(study=grid, config=config, metrics_csv=tables / "metrics.csv", summary_csv=tables / "summary.csv",
                 eval_files=eval_files, loss_files=loss_files, out_html=root / "report.html",
-                assets_dir=root / "assets", provenance=provenance)
+                assets_dir=root / "assets", provenance=provenance, draws=draws)
 
 
 def write_training(run_dir: Path, run: study.RunKey, rng: np.random.Generator) -> Path:
@@ -183,8 +190,8 @@ def test_report_is_self_contained(rendered):
     parser = _Tags()
     parser.feed(html)
     imgs = [a for t, a in parser.tags if t == "img"]
-    # 2 per variant + all curves + differences to original and to cv.
-    assert len(imgs) == 2 * len(VARIANTS) + 1 + 2
+    # 2 per variant + all curves + differences to original and to cv + the conditions figure.
+    assert len(imgs) == 2 * len(VARIANTS) + 1 + 2 + 1
     for a in imgs:
         assert a["src"].startswith("data:image/png;base64,")
         png = base64.b64decode(a["src"].split(",", 1)[1])
@@ -248,11 +255,12 @@ def test_detectable_effect_hand_computed():
 
 def test_artifacts_written(rendered):
     _, out = rendered
-    expected = {f"{k}_{v}" for v in VARIANTS for k in ("loss", "ade")} | {"loss_all", "diff_vs_original", "diff_vs_cv"}
+    expected = {f"{k}_{v}" for v in VARIANTS for k in ("loss", "ade")} | {"loss_all", "diff_vs_original", "diff_vs_cv",
+                                                                          "conditions"}
     assert set(out.figures) == expected
     for p in out.figures.values():
         assert p.read_bytes()[:4] == b"\x89PNG"
-    assert set(out.tables) == {"ranking", "hypotheses", "benchmark", "reproduction", "run_times"}
+    assert set(out.tables) == {"ranking", "hypotheses", "benchmark", "reproduction", "run_times", "conditions"}
     times = pd.read_csv(out.tables["run_times"])
     assert np.allclose(times["train_seconds"], 13.0)  # seeds 0 and 1: 12.5, 13.5
 
@@ -610,3 +618,22 @@ def test_the_page_says_what_each_deterministic_forecast_is(rendered):
     page = " ".join(htmllib.unescape(out.html.read_text(encoding="utf-8")).split())
     assert "Its deterministic forecast is at each step the geometric median of its 200 policy rollouts, blended" in page
     assert "Deterministic forecast: the policy's expected path" in page
+
+
+def test_the_page_shows_where_methods_win_and_lose_on_the_benchmark_subset(rendered, tmp_path):
+    kwargs, out = rendered
+    table = pd.read_csv(out.tables["conditions"])
+    assert set(table["factor"]) == {"density", "speed", "speed_change"}
+    assert set(table["split"]) == {"eth", "hotel", "scenario5", "all"}  # eth_ucy's two splits pooled
+    # Every method is binned on the same windows: a bin has one window count whatever the method.
+    assert table.groupby(["dataset", "split", "factor", "bin"])["n_windows"].nunique().eq(1).all()
+    pooled = table[(table.split == "all") & (table.factor == "speed")]
+    # eth's and hotel's 30 test windows per seed (each seed's draw has its own window ids here).
+    assert pooled.groupby("method")["n_windows"].sum().eq(2 * 30 * len(SEEDS)).all()
+    html = htmllib.unescape(out.html.read_text(encoding="utf-8"))
+    assert '<h2 id="conditions">Where methods win and lose</h2>' in html and "eth_ucy, speed change" in html
+    assert out.figures["conditions"].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # Without the cells' windows the section says it did not run, and the files still exist.
+    bare = report.render_report(**{**kwargs, "draws": None, "out_html": tmp_path / "r.html", "assets_dir": tmp_path / "a"})
+    assert "Not run: the breakdown reads the test windows" in bare.html.read_text(encoding="utf-8")
+    assert pd.read_csv(bare.tables["conditions"]).empty and bare.figures["conditions"].is_file()

@@ -65,6 +65,9 @@ rule report:
         checksums=expand(rules.fetch_data.output.checksums, dataset=sorted(STUDY.dataset_names)),
         # The scene figures (workflow/rules/figures.smk), embedded in the page; none without a kept model.
         scene=lambda w: scene_figures(),
+        # Every cell's windows, in the study's order: the report's benchmark subset's give each test
+        # window's conditions (medirl.conditions).
+        draws=[cell.draw_npz() for cell in STUDY.cells()],
     output:
         # update(): Snakemake keeps the previous page while the job runs and restores it
         # when the job fails (a failed rerun does not leave the study without a report).
@@ -115,8 +118,13 @@ rule report:
                 labels={"table": name},
                 caption=f"{CAPTIONS}/{name}.rst",
             )
-            for name in ("ranking", "hypotheses", "benchmark", "reproduction", "run_times")
+            for name in ("ranking", "hypotheses", "benchmark", "reproduction", "run_times", "conditions")
         ],
+        conditions=report(
+            f"{REPORT_ASSETS}/conditions.png",
+            category="Where methods win and lose",
+            caption=f"{CAPTIONS}/conditions_figure.rst",
+        ),
     params:
         errors=eval_tables(),
         losses=loss_tables(),

@@ -22,8 +22,10 @@ with job_logging(snakemake):
         checksum_files=snakemake.input.checksums,
         benchmark_files=benchmarks,
     )
+    study = Study.from_config(snakemake.config)  # the grid the workflow ran (workflow/rules/common.smk's STUDY)
+    report_cfg = ReportConfig.from_dict(snakemake.params.report, where="report")
     artifacts = render_report(
-        study=Study.from_config(snakemake.config),  # the grid the workflow ran (workflow/rules/common.smk's STUDY)
+        study=study,
         config=snakemake.config,
         metrics_csv=snakemake.input.metrics,
         summary_csv=snakemake.input.summary,
@@ -32,7 +34,8 @@ with job_logging(snakemake):
         out_html=snakemake.output.html,
         assets_dir=snakemake.params.assets,
         provenance=provenance,
-        report_cfg=ReportConfig.from_dict(snakemake.params.report, where="report"),
+        report_cfg=report_cfg,
         scene_figures=snakemake.input.scene,
+        draws=dict(zip(study.cells(), snakemake.input.draws, strict=True)),
     )
     print(f"{artifacts.html}: {len(artifacts.figures)} figures, {len(artifacts.tables)} tables")

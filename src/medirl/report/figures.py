@@ -24,6 +24,7 @@ import pandas as pd  # noqa: E402
 import seaborn as sns  # noqa: E402
 
 from medirl import study  # noqa: E402
+from medirl.conditions import FACTORS, pooled_conditions  # noqa: E402
 from medirl.report.scope import ReportScope  # noqa: E402
 from medirl.report.published import EXTENSION_MARK, EXTENSION_NOTE, EXTENSIONS, label, tag  # noqa: E402
 
@@ -229,6 +230,32 @@ def fig_differences(summary: pd.DataFrame, subset: str, reference: str, methods:
     return fig
 
 
+def fig_conditions(table: pd.DataFrame, methods: Sequence[str], subset: str, palette) -> plt.Figure:
+    """Mean ADE per condition bin (:mod:`medirl.conditions`), one panel per factor and dataset (its
+    splits pooled), a line per method; an empty ``table`` gives one panel saying so."""
+    shown = pooled_conditions(table)
+    panels = [(d, f) for d in dict.fromkeys(shown["dataset"]) for f in FACTORS] if len(shown) else []
+    fig, axes = _grid(max(1, len(panels)))
+    if not panels:
+        _na_panel(axes[0], "conditions", f"no per-window conditions: subset {subset} did not run")
+    for ax, (dataset, factor) in zip(axes, panels):
+        g = shown[(shown["dataset"] == dataset) & (shown["factor"] == factor)]
+        labels = [b for b in FACTORS[factor][2] if b in set(g["bin"])]
+        for m in methods:
+            r = g[g["method"] == m].set_index("bin").reindex(labels)
+            if r["ade"].notna().any():
+                ax.plot(range(len(labels)), r["ade"], "o-", color=palette[m], lw=1.2, ms=3, label=tag(m))
+        ax.set_xticks(range(len(labels)), labels, fontsize=7)
+        ax.set_title(f"{dataset}: {factor.replace('_', ' ')}", fontsize=9)
+        ax.set_xlabel(textwrap.fill(FACTORS[factor][3], 40), fontsize=7)
+        ax.set_ylabel("ADE (m)")
+    if panels:
+        handles = [Line2D([], [], color=palette[m], label=tag(m)) for m in methods if m in set(shown["method"])]
+        fig.legend(handles=handles, loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize=8, title="method")
+    figure_title(fig, f"Where methods win and lose: ADE by condition ({subset})")
+    return fig
+
+
 def _mark_extensions(fig: plt.Figure, methods: Sequence[str]) -> plt.Figure:
     """Footnote what :data:`EXTENSION_MARK` means when the figure names an extension."""
     if any(m in EXTENSIONS for m in methods):
@@ -250,6 +277,17 @@ def _png(fig: plt.Figure, path: Path, dpi: int) -> str:
     return "data:image/png;base64," + base64.b64encode(data).decode("ascii")
 
 
+def _look():
+    """seaborn's look, scoped to the figures drawn inside it (no global rcParams change for the caller)."""
+    return plt.rc_context({**sns.axes_style("whitegrid"), **sns.plotting_context("paper")})
+
+
+def draw_condition_figure(table: pd.DataFrame, scope: ReportScope, subset: str, path: Path, dpi: int) -> str:
+    """:func:`fig_conditions` of ``table`` written to ``path``; returns it as a data URI."""
+    with _look():
+        return _png(fig_conditions(table, scope.methods, subset, palette(scope.methods, scope.baselines)), path, dpi)
+
+
 def draw_figures(scope: ReportScope, summary: pd.DataFrame, per_window: pd.DataFrame, hist: pd.DataFrame,
                  ci_level: float, assets: Path, dpi: int) -> tuple[dict[str, Path], dict[str, str]]:
     """Every figure of the headline subset: returns (name -> PNG file in ``assets``, name -> data URI).
@@ -265,8 +303,7 @@ def draw_figures(scope: ReportScope, summary: pd.DataFrame, per_window: pd.DataF
         figures[name] = assets / f"{name}.png"
         uris[name] = _png(fig, figures[name], dpi)
 
-    # seaborn's look, scoped to these figures (no global rcParams change for the caller).
-    with plt.rc_context({**sns.axes_style("whitegrid"), **sns.plotting_context("paper")}):
+    with _look():
         for v in scope.variants:
             add(f"loss_{v}", fig_variant_loss(hist, v, panels, na, colours[v]))
             add(f"ade_{v}", _mark_extensions(fig_variant_ade(per_window, summary, v, scope.headline, panels, na,

@@ -19,6 +19,7 @@ import pandas as pd
 import yaml
 
 from medirl import aggregate, stats
+from medirl.conditions import FACTORS, pooled_conditions
 from medirl.data.subsets import BUILTIN, SubsetConfig
 from medirl.report.config import SCENE_FIGURES, ReportConfig
 from medirl.report.scope import ReportScope
@@ -218,6 +219,26 @@ def _benchmark(bench: pd.DataFrame, cfg: ReportConfig) -> dict:
             "cv_check": _cv_check(bench)}
 
 
+def _conditions(table: pd.DataFrame, scope: ReportScope) -> list[dict]:
+    """Per dataset (its splits pooled) and factor of :mod:`medirl.conditions`: the bins, the windows in
+    each, and per method its mean ADE / FDE in each bin."""
+    shown, out = pooled_conditions(table), []
+    for dataset in dict.fromkeys(shown["dataset"]):
+        for factor, (_, _, labels, meaning) in FACTORS.items():
+            g = shown[(shown["dataset"] == dataset) & (shown["factor"] == factor)]
+            bins = [b for b in labels if b in set(g["bin"])]
+            windows = g.groupby("bin")["n_windows"].max()
+            rows = []
+            for m in scope.methods:
+                r = g[g["method"] == m].set_index("bin")
+                if not r.empty:
+                    rows.append({"label": label(m), "cells": [f"{fmt(r.loc[b, 'ade'])} / {fmt(r.loc[b, 'fde'])}"
+                                                              if b in r.index else DASH for b in bins]})
+            out.append({"dataset": dataset, "factor": factor.replace("_", " "), "meaning": meaning, "bins": bins,
+                        "windows": [int(windows[b]) for b in bins], "rows": rows})
+    return out
+
+
 def _hypotheses(hypotheses: pd.DataFrame) -> list[dict]:
     """Per hypothesis: its verdict per panel and an overall count over the judged splits."""
     out = []
@@ -325,6 +346,7 @@ def page_context(*, summary: pd.DataFrame, scope: ReportScope, study: Study, tab
                          for s in _headline_first(scope) for m in aggregate.SUMMARY_METRICS],
         "seed_notes": _seed_notes(summary),
         **_benchmark(tables["benchmark"], cfg),
+        "conditions": _conditions(tables["conditions"], scope), "conditions_uri": uris["conditions"],
         "hypotheses": _hypotheses(tables["hypotheses"]),
         "na": [{"dataset": d, "variant": v, "label": label(v), "reason": r}
                for (d, v), r in scope.not_applicable.items()],

@@ -6,17 +6,21 @@ import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
+import pandas as pd
+
 from medirl import aggregate
+from medirl.conditions import study_conditions
+from medirl.data.windows import SplitData, file_identity
 from medirl.fileio import atomic_write
 from medirl.report.config import ReportArtifacts, ReportConfig
-from medirl.report.figures import draw_figures
+from medirl.report.figures import draw_condition_figure, draw_figures
 from medirl.report.inputs import load_histories, read_tables
 from medirl.report.page import page_context, render_page, scene_section
 from medirl.report.provenance import collect_provenance
 from medirl.report.published import configured_labels
 from medirl.report.scope import report_scope, study_rows
 from medirl.report.tables import derived_tables
-from medirl.study import RunKey, Study, baseline_label
+from medirl.study import Cell, RunKey, Study, baseline_label
 
 
 def render_report(
@@ -33,6 +37,7 @@ def render_report(
     report_cfg: ReportConfig | None = None,
     template: str | os.PathLike | None = None,
     scene_figures: Sequence[str | os.PathLike] = (),
+    draws: Mapping[Cell, str | os.PathLike] | None = None,
 ) -> ReportArtifacts:
     """Render the report; returns the HTML path and the PNG/CSV files written to ``assets_dir``.
 
@@ -43,7 +48,9 @@ def render_report(
     ``provenance`` is :func:`collect_provenance`'s dict (None = collected here without
     checksums or run times). ``template`` replaces the packaged template. ``scene_figures`` are
     the PNGs of rule scene_figures (:mod:`medirl.report.scene_figures`; file stems from
-    :data:`~medirl.report.config.SCENE_FIGURES`), embedded as they are.
+    :data:`~medirl.report.config.SCENE_FIGURES`), embedded as they are. ``draws`` are the window
+    files of the benchmark subset's cells (rule draw), whose test windows give each window's
+    conditions (:mod:`medirl.conditions`); without them the page says the breakdown did not run.
     """
     cfg = report_cfg or ReportConfig()
     out_html, assets = Path(out_html), Path(assets_dir)
@@ -60,6 +67,10 @@ def render_report(
         figures, uris = draw_figures(scope, summary, per_window, hist[hist["subset"] == scope.headline],
                                      study.stats.ci_level, assets, cfg.dpi)
         tables = derived_tables(summary, metrics, runs, scope, cfg, study.sampler["draws"], study.stats.ci_level)
+        tables["conditions"] = _conditions(eval_files, draws or {}, cfg.benchmark_subset)
+        figures["conditions"] = assets / "conditions.png"
+        uris["conditions"] = draw_condition_figure(tables["conditions"], scope, cfg.benchmark_subset,
+                                                   figures["conditions"], cfg.dpi)
         table_files = {name: assets / f"{name}.csv" for name in tables}
         for name, df in tables.items():
             aggregate.write_csv(df, table_files[name])
@@ -70,3 +81,16 @@ def render_report(
         html = render_page(context, template)
     atomic_write(out_html, lambda tmp: tmp.write_text(html, encoding="utf-8"))
     return ReportArtifacts(html=out_html, figures=figures, tables=table_files)
+
+
+def _conditions(eval_files: Sequence[str | os.PathLike], draws: Mapping[Cell, str | os.PathLike],
+                subset: str) -> pd.DataFrame:
+    """:func:`medirl.conditions.study_conditions` of ``subset``'s per-window files on its cells' test windows."""
+    files = [f for f in eval_files if RunKey.from_eval_csv(f).subset == subset]
+    cells = {cell: path for cell, path in draws.items() if cell.subset == subset}
+    test_windows: dict[tuple[str, str], list] = {}
+    for cell, path in cells.items():
+        test_windows.setdefault((cell.dataset, cell.split), []).append(
+            SplitData.load(path, identity=file_identity(cell)).test)
+    per_window = aggregate.load_per_window(files) if files and cells else pd.DataFrame()
+    return study_conditions(per_window, test_windows)
