@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from factories import DT, make_windows, walker
+from factories import make_windows, walker
 from medirl.conditions import DENSITY_RADIUS, condition_table, window_conditions
 
 

@@ -30,6 +30,8 @@ from medirl.report.published import EXTENSION_MARK, EXTENSION_NOTE, EXTENSIONS, 
 
 #: Grey of the anchor baseline and of the other baselines (variants get tab10 colours).
 ANCHOR_GREY, BASELINE_GREY = (0.35, 0.35, 0.35), (0.65, 0.65, 0.65)
+#: Line styles that tell apart the baselines sharing :data:`BASELINE_GREY` in a line plot.
+BASELINE_STYLES = ("--", ":", "-.")
 #: Index of tab10's grey, which only baselines wear.
 TAB10_GREY = 7
 #: Left edge (figure fraction) of a legend drawn beside the panels.
@@ -230,9 +232,13 @@ def fig_differences(summary: pd.DataFrame, subset: str, reference: str, methods:
     return fig
 
 
-def fig_conditions(table: pd.DataFrame, methods: Sequence[str], subset: str, palette) -> plt.Figure:
+def fig_conditions(table: pd.DataFrame, methods: Sequence[str], baselines: Sequence[str], subset: str,
+                   palette) -> plt.Figure:
     """Mean ADE per condition bin (:mod:`medirl.conditions`), one panel per factor and dataset (its
-    splits pooled), a line per method; an empty ``table`` gives one panel saying so."""
+    splits pooled), a line per method (the baselines other than the anchor, which share a grey,
+    dashed and dotted); an empty ``table`` gives one panel saying so."""
+    others = [m for m in methods if m in baselines and m != study.ANCHOR]
+    style = {m: BASELINE_STYLES[others.index(m) % len(BASELINE_STYLES)] if m in others else "-" for m in methods}
     shown = pooled_conditions(table)
     panels = [(d, f) for d in dict.fromkeys(shown["dataset"]) for f in FACTORS] if len(shown) else []
     fig, axes = _grid(max(1, len(panels)))
@@ -244,13 +250,15 @@ def fig_conditions(table: pd.DataFrame, methods: Sequence[str], subset: str, pal
         for m in methods:
             r = g[g["method"] == m].set_index("bin").reindex(labels)
             if r["ade"].notna().any():
-                ax.plot(range(len(labels)), r["ade"], "o-", color=palette[m], lw=1.2, ms=3, label=tag(m))
+                ax.plot(range(len(labels)), r["ade"], style[m], marker="o", color=palette[m], lw=1.2, ms=3,
+                        label=tag(m))
         ax.set_xticks(range(len(labels)), labels, fontsize=7)
         ax.set_title(f"{dataset}: {factor.replace('_', ' ')}", fontsize=9)
         ax.set_xlabel(textwrap.fill(FACTORS[factor][3], 40), fontsize=7)
         ax.set_ylabel("ADE (m)")
     if panels:
-        handles = [Line2D([], [], color=palette[m], label=tag(m)) for m in methods if m in set(shown["method"])]
+        handles = [Line2D([], [], color=palette[m], ls=style[m], label=tag(m)) for m in methods
+                   if m in set(shown["method"])]
         fig.legend(handles=handles, loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize=8, title="method")
     figure_title(fig, f"Where methods win and lose: ADE by condition ({subset})")
     return fig
@@ -285,7 +293,8 @@ def _look():
 def draw_condition_figure(table: pd.DataFrame, scope: ReportScope, subset: str, path: Path, dpi: int) -> str:
     """:func:`fig_conditions` of ``table`` written to ``path``; returns it as a data URI."""
     with _look():
-        return _png(fig_conditions(table, scope.methods, subset, palette(scope.methods, scope.baselines)), path, dpi)
+        figure = fig_conditions(table, scope.methods, scope.baselines, subset, palette(scope.methods, scope.baselines))
+        return _png(figure, path, dpi)
 
 
 def draw_figures(scope: ReportScope, summary: pd.DataFrame, per_window: pd.DataFrame, hist: pd.DataFrame,
