@@ -67,3 +67,19 @@ def test_main_prints_every_kind_of_cell_and_the_hypotheses(tmp_path, capsys):
     assert main(["--splits", str(path), "--hypotheses", str(hyp), "--cell", "deterministic"]) == 0
     out = capsys.readouterr().out
     assert out.count("### eth_ucy") == 1 and "### Hypotheses" in out and "| mse_loss (higher) | held:" in out
+
+
+def test_main_prints_the_conditions_tables_with_the_windows_per_bin(tmp_path, capsys):
+    splits = tmp_path / "splits.csv"
+    aggregate.split_table(_metrics(), out_csv=splits)
+    conditions = tmp_path / "conditions.csv"
+    pd.DataFrame([{"dataset": "eth_ucy", "split": "all", "method": m, "factor": "density", "bin": b, "n_windows": n,
+                   "ade": ade, "fde": 2 * ade}
+                  for m, shift in (("cv", 0.0), ("extended", -0.1)) for b, n, ade in (("0", 7, 0.5), ("6+", 3, 0.9))
+                  for ade in [ade + shift]]).to_csv(conditions, index=False)
+    assert main(["--splits", str(splits), "--cell", "deterministic", "--hypotheses", str(tmp_path / "no.csv"),
+                 "--conditions", str(conditions)]) == 0
+    out = capsys.readouterr().out
+    assert "### eth_ucy, where methods win and lose: density" in out
+    assert "| method | 0 | 6+ |\n|---|---|---|\n| windows | 7 | 3 |\n| cv | 0.500 / 1.000 | 0.900 / 1.800 |" in out
+    assert "| extended | 0.400 / 0.800 | 0.800 / 1.600 |" in out

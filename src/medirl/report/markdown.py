@@ -7,7 +7,8 @@ mean over seeds with ``± sd`` (the standard deviation over seeds) where the sub
 than one seed. The kinds (``--cell``, all by default): the deterministic forecast's
 ``ADE / FDE``, the clustered and the raw best-of-20 ``ADE / FDE`` and the KDE-NLL. From the
 report's ``hypotheses.csv`` (:func:`medirl.report.tables.hypotheses_table`; read where it
-exists) it adds the verdicts with the difference's CI and the effect the study could detect::
+exists) it adds the verdicts with the difference's CI and the effect the study could detect, and
+from its ``conditions.csv`` (:mod:`medirl.conditions`) each method's errors by window condition::
 
     python -m medirl.report.markdown                      # results/tables/splits.csv, every kind
     python -m medirl.report.markdown --splits other/results/tables/splits.csv --cell deterministic
@@ -22,6 +23,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from medirl.conditions import FACTORS, pooled_conditions
 from medirl.report.scope import panels
 from medirl.settings import BEST_OF_K
 
@@ -81,11 +83,33 @@ def hypotheses_markdown(hypotheses: pd.DataFrame) -> str:
     return "\n".join(lines)
 
 
+def conditions_markdown(table: pd.DataFrame) -> list[tuple[str, str]]:
+    """The report's ``conditions.csv`` (:mod:`medirl.conditions`): per dataset (its splits pooled) and
+    factor, a table of methods × bins, cells ``ADE / FDE`` and a row of the windows per bin."""
+    shown, out = pooled_conditions(table), []
+    for dataset in dict.fromkeys(shown["dataset"]):
+        for factor, (_, _, labels, meaning) in FACTORS.items():
+            g = shown[(shown["dataset"] == dataset) & (shown["factor"] == factor)]
+            bins = [b for b in labels if b in set(g["bin"])]
+            windows = g.groupby("bin")["n_windows"].max()
+            lines = [f"| method | {' | '.join(bins)} |", "|---" * (len(bins) + 1) + "|",
+                     f"| windows | {' | '.join(str(int(windows[b])) for b in bins)} |"]
+            for method, r in g.groupby("method", sort=False):
+                r = r.set_index("bin")
+                cells = [f"{r.loc[b, 'ade']:.3f} / {r.loc[b, 'fde']:.3f}" if b in r.index else "—" for b in bins]
+                lines.append(f"| {method} | {' | '.join(cells)} |")
+            out.append((f"{dataset}, where methods win and lose: {factor.replace('_', ' ')} ({meaning}), ADE / FDE (m)",
+                        "\n".join(lines)))
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m medirl.report.markdown", description=__doc__.split("\n\n")[0])
     parser.add_argument("--splits", default="results/tables/splits.csv", help="splits.csv of a finished study")
     parser.add_argument("--hypotheses", default="results/report/hypotheses.csv",
                         help="the report's hypotheses.csv (left out when the file does not exist)")
+    parser.add_argument("--conditions", default="results/report/conditions.csv",
+                        help="the report's conditions.csv (left out when the file does not exist)")
     parser.add_argument("--cell", choices=list(CELL_METRICS), action="append",
                         help="which kind of cell to print (repeatable; default: every kind)")
     args = parser.parse_args(argv)
@@ -97,6 +121,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     if Path(args.hypotheses).is_file():
         print("\n### Hypotheses\n")
         print(hypotheses_markdown(pd.read_csv(args.hypotheses)))
+    if Path(args.conditions).is_file():
+        for title, table in conditions_markdown(pd.read_csv(args.conditions, keep_default_na=False,
+                                                            na_values=[""])):
+            print(f"\n### {title}\n")
+            print(table)
     return 0
 
 
