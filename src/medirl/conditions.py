@@ -18,6 +18,7 @@ bin compares the methods on the same windows.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -25,7 +26,7 @@ import pandas as pd
 from medirl.data.windows import Windows
 
 __all__ = ["DENSITY_RADIUS", "LATE_STEPS", "CHANGE_THRESHOLD", "FACTORS", "window_conditions", "condition_table",
-           "pooled_conditions", "TABLE_COLUMNS", "study_conditions"]
+           "pooled_conditions", "TABLE_COLUMNS", "study_conditions", "ConditionPanel", "condition_panels"]
 
 DENSITY_RADIUS = 2.0
 """Metres around the pedestrian within which a neighbour counts toward the crowd density."""
@@ -106,3 +107,34 @@ def study_conditions(per_window: pd.DataFrame, test_windows: Mapping[tuple[str, 
         return pd.DataFrame(columns=TABLE_COLUMNS)
     conditions = pd.concat(parts, ignore_index=True).drop_duplicates(["dataset", "split", "window_id"])
     return condition_table(per_window, conditions)
+
+
+@dataclass(frozen=True)
+class ConditionPanel:
+    """One dataset's (its splits pooled) errors by one factor's bins, as the report and the markdown show them."""
+
+    dataset: str
+    factor: str
+    """A key of :data:`FACTORS`."""
+    meaning: str
+    """What the factor's column is."""
+    bins: tuple[str, ...]
+    """The factor's bins that hold windows, in order."""
+    windows: tuple[int, ...]
+    """Windows in each bin."""
+    errors: Mapping[str, Mapping[str, tuple[float, float]]]
+    """Method -> bin -> (ADE, FDE), methods in the table's order."""
+
+
+def condition_panels(table: pd.DataFrame) -> list[ConditionPanel]:
+    """The :func:`pooled_conditions` of ``table``, one panel per dataset and factor."""
+    shown, panels = pooled_conditions(table), []
+    for dataset in dict.fromkeys(shown["dataset"]):
+        for factor, (_, _, labels, meaning) in FACTORS.items():
+            g = shown[(shown["dataset"] == dataset) & (shown["factor"] == factor)]
+            bins = tuple(b for b in labels if b in set(g["bin"]))
+            windows = g.groupby("bin")["n_windows"].max()
+            errors = {method: {r["bin"]: (r["ade"], r["fde"]) for r in rows.to_dict("records")}
+                      for method, rows in g.groupby("method", sort=False)}
+            panels.append(ConditionPanel(dataset, factor, meaning, bins, tuple(int(windows[b]) for b in bins), errors))
+    return panels

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from medirl.conditions import FACTORS, pooled_conditions
+from medirl.conditions import condition_panels
 from medirl.report.scope import panels
 from medirl.settings import BEST_OF_K
 
@@ -86,20 +86,16 @@ def hypotheses_markdown(hypotheses: pd.DataFrame) -> str:
 def conditions_markdown(table: pd.DataFrame) -> list[tuple[str, str]]:
     """The report's ``conditions.csv`` (:mod:`medirl.conditions`): per dataset (its splits pooled) and
     factor, a table of methods × bins, cells ``ADE / FDE`` and a row of the windows per bin."""
-    shown, out = pooled_conditions(table), []
-    for dataset in dict.fromkeys(shown["dataset"]):
-        for factor, (_, _, labels, meaning) in FACTORS.items():
-            g = shown[(shown["dataset"] == dataset) & (shown["factor"] == factor)]
-            bins = [b for b in labels if b in set(g["bin"])]
-            windows = g.groupby("bin")["n_windows"].max()
-            lines = [f"| method | {' | '.join(bins)} |", "|---" * (len(bins) + 1) + "|",
-                     f"| windows | {' | '.join(str(int(windows[b])) for b in bins)} |"]
-            for method, r in g.groupby("method", sort=False):
-                r = r.set_index("bin")
-                cells = [f"{r.loc[b, 'ade']:.3f} / {r.loc[b, 'fde']:.3f}" if b in r.index else "—" for b in bins]
-                lines.append(f"| {method} | {' | '.join(cells)} |")
-            out.append((f"{dataset}, where methods win and lose: {factor.replace('_', ' ')} ({meaning}), ADE / FDE (m)",
-                        "\n".join(lines)))
+    out = []
+    for panel in condition_panels(table):
+        lines = [f"| method | {' | '.join(panel.bins)} |", "|---" * (len(panel.bins) + 1) + "|",
+                 f"| windows | {' | '.join(map(str, panel.windows))} |"]
+        for method, by_bin in panel.errors.items():
+            cells = [f"{by_bin[b][0]:.3f} / {by_bin[b][1]:.3f}" if b in by_bin else "—" for b in panel.bins]
+            lines.append(f"| {method} | {' | '.join(cells)} |")
+        title = panel.factor.replace("_", " ")
+        out.append((f"{panel.dataset}, where methods win and lose: {title} ({panel.meaning}), ADE / FDE (m)",
+                    "\n".join(lines)))
     return out
 
 

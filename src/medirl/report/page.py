@@ -19,7 +19,7 @@ import pandas as pd
 import yaml
 
 from medirl import aggregate, stats
-from medirl.conditions import FACTORS, pooled_conditions
+from medirl.conditions import condition_panels
 from medirl.data.subsets import BUILTIN, SubsetConfig
 from medirl.report.config import SCENE_FIGURES, ReportConfig
 from medirl.report.scope import ReportScope
@@ -220,22 +220,15 @@ def _benchmark(bench: pd.DataFrame, cfg: ReportConfig) -> dict:
 
 
 def _conditions(table: pd.DataFrame, scope: ReportScope) -> list[dict]:
-    """Per dataset (its splits pooled) and factor of :mod:`medirl.conditions`: the bins, the windows in
-    each, and per method its mean ADE / FDE in each bin."""
-    shown, out = pooled_conditions(table), []
-    for dataset in dict.fromkeys(shown["dataset"]):
-        for factor, (_, _, labels, meaning) in FACTORS.items():
-            g = shown[(shown["dataset"] == dataset) & (shown["factor"] == factor)]
-            bins = [b for b in labels if b in set(g["bin"])]
-            windows = g.groupby("bin")["n_windows"].max()
-            rows = []
-            for m in scope.methods:
-                r = g[g["method"] == m].set_index("bin")
-                if not r.empty:
-                    rows.append({"label": label(m), "cells": [f"{fmt(r.loc[b, 'ade'])} / {fmt(r.loc[b, 'fde'])}"
-                                                              if b in r.index else DASH for b in bins]})
-            out.append({"dataset": dataset, "factor": factor.replace("_", " "), "meaning": meaning, "bins": bins,
-                        "windows": [int(windows[b]) for b in bins], "rows": rows})
+    """Per :func:`medirl.conditions.condition_panels` panel: the bins, the windows in each, and per
+    method (in the study's order) its mean ADE / FDE in each bin."""
+    out = []
+    for panel in condition_panels(table):
+        rows = [{"label": label(m), "cells": [f"{fmt(panel.errors[m][b][0])} / {fmt(panel.errors[m][b][1])}"
+                                             if b in panel.errors[m] else DASH for b in panel.bins]}
+                for m in scope.methods if m in panel.errors]
+        out.append({"dataset": panel.dataset, "factor": panel.factor.replace("_", " "), "meaning": panel.meaning,
+                    "bins": list(panel.bins), "windows": list(panel.windows), "rows": rows})
     return out
 
 
