@@ -10,10 +10,14 @@ import sys
 import pytest
 import torch
 
-from medirl.bench import BenchConfig, lattice_next_state
+from conftest import REPO, load_config
+from factories import random_walkers
+from medirl.bench import BenchConfig, lattice_next_state, main, time_forecasts
+from medirl.data.windows import SplitData
 from medirl.mdp import soft_value_iteration, state_visitation
 from medirl.transitions import validate_transitions
 from medirl.mdp_reference import plain_soft_value_iteration, plain_state_visitation
+from medirl.study import Study
 
 
 def test_quick_run_prints_report_and_json():
@@ -77,12 +81,6 @@ def test_bench_config_from_dict_names_the_key():
 
 
 def test_the_forecast_line_times_a_variant_and_cv_sampled_on_a_window_file(tmp_path, capsys):
-    from conftest import REPO, load_config
-    from factories import random_walkers
-    from medirl.bench import main, time_forecasts
-    from medirl.data.windows import SplitData
-    from medirl.study import Study
-
     data = SplitData(train=random_walkers(12, seed=1), val=random_walkers(4, seed=2), test=random_walkers(6, seed=3))
     study = Study.from_config(load_config())
     result = time_forecasts(data, study, "original", n=4)
