@@ -91,8 +91,9 @@ ablations:
   # (shared weights: less overfitting than the dense net), the exact path likelihood
   # (gamma 1), and as deterministic forecast the point of least expected distance to the
   # pedestrian at each step under the policy (geometric median of its rollouts).
-  # The deterministic forecast is then mixed half and half with constant velocity
-  # (cv_blend: forecast only; the samples stay the policy's).
+  # The deterministic forecast is then mixed with constant velocity at a weight each run
+  # fits on its own validation windows after training (cv_blend: fit; forecast only, the
+  # samples stay the policy's; the rule: docs/tuning.md, "The fitted blend weight").
   # Training also sees each window's left-right mirror image (mirror: true).
   # How each setting was chosen, on validation windows only: docs/tuning.md.
   extended:
@@ -108,7 +109,7 @@ ablations:
     channels: [coords, sam, motion, history, scene]
     gamma: 1.0
     timing: median         # per-step geometric median of the rollouts
-    cv_blend: 0.5          # (1 - 0.5) x that median + 0.5 x constant velocity, per step
+    cv_blend: fit          # (1 - w) x that median + w x constant velocity per step, w fitted per run on validation
     learning_rate: 0.001
     epochs: 10
     early_stopping: false  # exactly `epochs` epochs, the last weights kept

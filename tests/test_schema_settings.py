@@ -66,7 +66,9 @@ def _accepts_dataclass(key: str, value) -> bool:
 
 
 def _probes(spec: dict) -> list:
-    """Values on and beside every numeric bound of a schema entry (of it or of its items)."""
+    """Values on and beside every numeric bound of a schema entry (of it, of its items or of its ``anyOf`` options)."""
+    if "anyOf" in spec:
+        return [v for option in spec["anyOf"] for v in _probes(option)]
     target = spec.get("items", spec)
     integer = target.get("type") == "integer"
     step = 1 if integer else 1e-9
@@ -76,6 +78,18 @@ def _probes(spec: dict) -> list:
             b = target[bound]
             out += [b - step, b, b + step]
     return [([v] if "items" in spec else v) for v in out]
+
+
+#: Settings that also take a word beside their numbers -> the word, and a misspelling of it.
+WORDS = {"cv_blend": (settings.FIT, "fitt")}
+
+
+@pytest.mark.parametrize("key", sorted(WORDS))
+def test_a_setting_s_word_is_accepted_and_its_misspelling_refused_by_both(key):
+    word, typo = WORDS[key]
+    assert {word} == {o["const"] for o in SETTINGS[key]["anyOf"] if "const" in o}
+    assert _accepts_schema(key, word) and _accepts_dataclass(key, word)
+    assert not _accepts_schema(key, typo) and not _accepts_dataclass(key, typo)
 
 
 BOUNDED = sorted(k for k, spec in SETTINGS.items() if _probes(spec))

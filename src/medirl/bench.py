@@ -56,7 +56,7 @@ import math
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 
 import numpy as np
@@ -370,6 +370,8 @@ def time_forecasts(data: SplitData, study: Study, variant_name: str, n: int,
     study's ``cv_sampled`` on the first ``n`` test windows of ``data``, each scored as its job scores it."""
     test = data.test.take(np.arange(min(n, len(data.test))))
     variant = study.variants[variant_name].for_data(test.has_z)
+    if variant.predict.fits_cv_blend:  # a run's fitted weight (medirl.blend) does not change the forecast's cost
+        variant = replace(variant, predict=replace(variant.predict, cv_blend=0.5))
     lattice = build_lattice(variant.lattice)
     net = build_model(variant, len(channel_names(variant.features)), lattice, seed=0).eval()
     started = time.perf_counter()

@@ -40,6 +40,10 @@ so a candidate that differs from a kept model only there needs no training of it
 
     python -m medirl forecast --model .../extended/seed0/model.pt --windows .../seed0.npz --set cv_blend=0.25
 
+A model whose variant has ``cv_blend: fit`` forecasts with the weight its record holds (fitted on
+its run's validation windows, :mod:`medirl.blend`); ``--set cv_blend=0.25`` forecasts with another,
+and the printed ``cv_blend`` is the weight used.
+
 ``--windows`` is a cell's draw (the run's own test windows: the study's per-window
 errors again) or a split's cache ``resources/windows/{dataset}/{split}.npz``;
 ``--metadata`` defaults to the ``model.json`` beside the model, ``--seed`` (the
@@ -171,7 +175,7 @@ def cmd_forecast(args: argparse.Namespace) -> int:
         score.write_errors(args.out)
     summary = summarise(score.errors)
     print(json.dumps({"model": args.model, "windows": args.windows, "part": args.part, "seed": seed,
-                      "set": args.set or [],
+                      "set": args.set or [], "cv_blend": model.record.forecast_variant.predict.cv_blend,
                       **{k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in summary.items()}}))
     return 0
 

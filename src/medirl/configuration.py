@@ -8,8 +8,8 @@ YAML/JSON mapping into it, with errors that name the key path
 typo never silently runs a default.
 
 Field annotations it understands: ``bool``, ``int``, ``float``, ``str``,
-``Literal[...]`` (one of the listed values), ``X | None``, a union of plain types
-(``str | int``: the first that fits), ``tuple[X, ...]`` (from a list),
+``Literal[...]`` (one of the listed values), ``X | None``, a union of plain types and
+literals (``str | int``, ``float | Literal["fit"]``: the first that fits), ``tuple[X, ...]`` (from a list),
 ``dict[str, X]`` (from a mapping), a nested config dataclass (from a mapping),
 and a union of config dataclasses told apart by their ``kind: Literal[...]``
 field (``kind: leave_out`` picks the class whose ``kind`` allows it). Any of these
@@ -82,12 +82,19 @@ def _union(value: Any, options: tuple, key: str) -> Any:
         return _coerce(value, options[0], key)
     if all(dataclasses.is_dataclass(o) for o in options):
         return _tagged(value, options, key)
-    for option in options:  # plain types: the first that fits
+    for option in options:  # plain types and literals: the first that fits
         try:
-            return _plain(value, option, key)
+            return _coerce(value, option, key)
         except ConfigError:
             continue
-    raise ConfigError(key, f"expected {' or '.join(_EXPECTED[o] for o in options)}, got {value!r}")
+    raise ConfigError(key, f"expected {' or '.join(map(_expected, options))}, got {value!r}")
+
+
+def _expected(annotation: Any) -> str:
+    """How an error message names a plain type or a ``Literal``'s values."""
+    if typing.get_origin(annotation) is typing.Literal:
+        return " or ".join(map(repr, typing.get_args(annotation)))
+    return _EXPECTED[annotation]
 
 
 def _coerce(value: Any, annotation: Any, key: str) -> Any:

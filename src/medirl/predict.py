@@ -36,7 +36,9 @@ Constant-velocity blend (``PredictConfig.cv_blend``, ``w``)
     velocity err differently (the policy bends and slows where its rewards say so, CV never
     does), so a convex mixture of two forecasts is never worse than the worse of the two in
     ADE and FDE (the norm is convex) and is a hedge where the rewards meet scenes unlike the
-    training ones. ``w`` is one number for every split, chosen on validation windows.
+    training ones. This function takes ``w`` as a number: a setting, or with ``cv_blend: fit``
+    the weight the run fitted on its validation windows (:mod:`medirl.blend`), which
+    :attr:`medirl.record.RunRecord.forecast_variant` puts in its place.
 
 Re-timing (:func:`retime`) walks the polyline ``m_0 .. m_12`` and extrapolates past its
 end along the direction of its last non-degenerate segment (the heading +x when the

@@ -8,7 +8,8 @@ No torch here: the report and the job-time summary read records without importin
 
 A record is refused, naming its file, when it is not JSON, lacks a field or has one of the
 wrong type: a ``model.json`` written before the record gained its present fields is not read
-as if it were one (rerun the run).
+as if it were one (rerun the run). The one field with a default, ``cv_blend_fit``, may be absent:
+a record without it is a run that fitted no forecast setting.
 """
 
 from __future__ import annotations
@@ -20,9 +21,11 @@ import os
 from dataclasses import dataclass
 from typing import Literal
 
+from medirl.blend import BlendFit
 from medirl.configuration import parse_config
 from medirl.fileio import rebuild_advice
 from medirl.layout import RunKey
+from medirl.settings import FIT
 from medirl.variant import Variant
 
 __all__ = ["LOSS_COLUMNS", "RunRecord", "read_record", "rerun_advice", "training_digest", "FORECAST_ONLY"]
@@ -72,6 +75,24 @@ class RunRecord:
     """Windows the run was scored on in its job; None for a model trained without scoring."""
     forecast_seconds: float | None
     """Wall seconds of forecasting and scoring those windows (:func:`medirl.scoring.score_run`); None like ``n_test``."""
+    cv_blend_fit: BlendFit | None = None
+    """With ``cv_blend: fit``: the weight fitted on the run's validation windows after training, with the
+    validation ADE of every weight of the grid (:mod:`medirl.blend`); None for a variant that fits nothing
+    (a record without this field is such a run's)."""
+
+    @property
+    def forecast_variant(self) -> Variant:
+        """:attr:`variant` as it forecasts: ``cv_blend: fit`` replaced by the weight :attr:`cv_blend_fit` recorded.
+
+        A ValueError, naming the run, where the variant fits its weight but the record holds none."""
+        predict = self.variant.predict
+        if not predict.fits_cv_blend:
+            return self.variant
+        if self.cv_blend_fit is None:
+            raise ValueError(f"{self.run.path()}: cv_blend is {FIT!r} but the record holds no fitted weight "
+                             f"(cv_blend_fit): the model was not fitted on its validation windows "
+                             f"(medirl.scoring.fit_forecast_settings); {rerun_advice(self.run.model_json())}")
+        return dataclasses.replace(self.variant, predict=dataclasses.replace(predict, cv_blend=self.cv_blend_fit.weight))
 
     def to_json(self) -> str:
         """The record as ``model.json`` text (sorted keys; :func:`read_record` reads it back)."""
@@ -82,7 +103,7 @@ class RunRecord:
         """The record of mapping ``d``; ``where`` (its file) names it in every error."""
         if not isinstance(d, dict):
             raise ValueError(f"{where}: a run record is a JSON object, got {type(d).__name__}")
-        missing = [f.name for f in dataclasses.fields(cls) if f.name not in d]
+        missing = [f.name for f in dataclasses.fields(cls) if f.name not in d and f.default is dataclasses.MISSING]
         if missing:
             raise ValueError(f"{where}: not a run record of this version of medirl (no {', '.join(missing)}); "
                              f"it was written before the record had these fields: {rerun_advice(where)}")

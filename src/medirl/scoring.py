@@ -3,7 +3,9 @@
 :func:`score_run` is the one forecast-then-errors sequence of a trained model
 (:class:`medirl.train.TrainedModel`, on the lattice it was trained with): the model job
 scores its run with it, ``python -m medirl forecast`` re-scores a kept model, the scene
-figures draw its forecasts.
+figures draw its forecasts. It forecasts with the record's
+:attr:`~medirl.record.RunRecord.forecast_variant`: a weight that :func:`fit_forecast_settings`
+fitted on the run's validation windows (``cv_blend: fit``, :mod:`medirl.blend`) in place of ``fit``.
 
 :func:`baseline_forecast` gives a baseline entry's forecasts of a cell's test windows as a
 model's (:class:`medirl.predict.Forecast`).
@@ -19,6 +21,7 @@ univ windows would be 9 GB at once), chunk ``i`` drawing from the generator seed
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import time
 from collections.abc import Mapping
@@ -29,6 +32,7 @@ import numpy as np
 import pandas as pd
 
 from medirl.baselines import BaselineSpec
+from medirl.blend import fit_blend
 from medirl.data.windows import Windows
 from medirl.fileio import atomic_write
 from medirl.forecasts import Forecast
@@ -40,7 +44,7 @@ if TYPE_CHECKING:  # annotations only: a deterministic baseline's job scores wit
     from medirl.scene import SceneMaps
     from medirl.train import TrainedModel
 
-__all__ = ["RunScore", "score_run", "baseline_forecast"]
+__all__ = ["RunScore", "score_run", "fit_forecast_settings", "baseline_forecast"]
 
 CHUNK = 512
 """Test windows drawn, reduced and scored together."""
@@ -73,10 +77,35 @@ def score_run(model: TrainedModel, windows: Windows, device: "torch.device", sce
     from medirl.predict import forecast  # torch: imported by the model's scoring only (module docstring)
 
     started = time.perf_counter()
-    fc = forecast(model.net, model.variant, model.lattice, windows, model.record.run.seed if seed is None else seed,
-                  device, scene_maps=scene_maps)
+    fc = forecast(model.net, model.record.forecast_variant, model.lattice, windows,
+                  model.record.run.seed if seed is None else seed, device, scene_maps=scene_maps)
     errors = forecast_errors(fc, windows)
     return RunScore(forecast=fc, errors=errors, seconds=time.perf_counter() - started)
+
+
+def fit_forecast_settings(model: TrainedModel, windows: Windows, device: "torch.device",
+                          scene_maps: "SceneMaps | None" = None) -> TrainedModel:
+    """``model`` with the forecast settings its variant fits on validation windows fitted on ``windows``
+    (the run's validation windows) and recorded in its record; a variant that fits none is returned as it is.
+
+    ``cv_blend: fit`` (:mod:`medirl.blend`): one forecast of ``windows`` with the variant's own settings
+    but no blend (``cv_blend = 0``), seeded by the run's seed, and the weight of the grid with the
+    lowest validation ADE, stored as :attr:`medirl.record.RunRecord.cv_blend_fit`, which :func:`score_run`
+    then forecasts with. No test window is involved; the network is unchanged.
+    """
+    if not model.variant.predict.fits_cv_blend:
+        return model
+    if len(windows) == 0:
+        raise ValueError(f"{model.record.run.path()}: cv_blend is 'fit' but the run has no validation windows "
+                         "to fit it on")
+    from medirl.predict import forecast  # torch: imported by the model's scoring only (module docstring)
+
+    started = time.perf_counter()
+    variant = model.variant
+    unblended = dataclasses.replace(variant, predict=dataclasses.replace(variant.predict, cv_blend=0.0))
+    fc = forecast(model.net, unblended, model.lattice, windows, model.record.run.seed, device, scene_maps=scene_maps)
+    fit = fit_blend(fc.mean, windows.obs, windows.fut, seconds=time.perf_counter() - started)
+    return dataclasses.replace(model, record=dataclasses.replace(model.record, cv_blend_fit=fit))
 
 
 def baseline_forecast(entry: BaselineSpec, train: Windows, test: Windows, sampler: Mapping[str, Any],

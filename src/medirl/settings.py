@@ -14,12 +14,13 @@ the reference for the flat variant key of the same name (``docs/DESIGN.md``,
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 from medirl.configuration import check, parse_config
 
 __all__ = ["LatticeConfig", "FeatureConfig", "ModelConfig", "TrainConfig", "PredictConfig",
            "CHANNEL_GROUPS", "STATE_DIMS", "ARCHITECTURES", "ACTIVATIONS", "LOSSES", "TIMINGS",
-           "REDUCTIONS", "HORIZON", "BEST_OF_K"]
+           "REDUCTIONS", "HORIZON", "BEST_OF_K", "FIT"]
 
 HORIZON = 12
 """Lattice moves per forecast = future samples per window (one move per 0.4 s sample)."""
@@ -40,6 +41,8 @@ LOSSES = ("maxent", "mse")
 """Training objectives (:mod:`medirl.train` module docstring)."""
 TIMINGS = ("expected_moves", "median")
 """Timing models of the deterministic forecast (:mod:`medirl.predict` module docstring)."""
+FIT = "fit"
+"""The value of ``cv_blend`` that fits the weight per run on its validation windows (:mod:`medirl.blend`)."""
 REDUCTIONS = ("none", "kmeans")
 """Reductions of oversampled trajectories to the K forecasts (:mod:`medirl.sampling`)."""
 
@@ -227,11 +230,14 @@ class PredictConfig:
     kde_samples: int = 2000
     """Draws per window of the KDE-NLL (:mod:`medirl.kde`): trajectories from the model's own
     distribution, not reduced; the first ``oversample`` of them are also the ones reduced."""
-    cv_blend: float = 0.0
+    cv_blend: float | Literal["fit"] = 0.0
     """Weight ``w`` in [0, 1] of constant velocity in the deterministic forecast,
     ``(1 - w) · policy forecast + w · constant velocity`` per step (:mod:`medirl.predict`);
     0 = the policy's forecast alone, 1 = exactly the ``cv`` baseline. Forecast only: training
-    and the sampled forecasts are unchanged (the blend is the K-means set's deterministic member)."""
+    and the sampled forecasts are unchanged (the blend is the K-means set's deterministic member).
+    ``fit``: each run fits ``w`` after training on its own validation windows, the weight of
+    :data:`medirl.blend.GRID` with the lowest validation ADE (ties: the smaller weight), records it
+    in its ``model.json`` (``cv_blend_fit``) and forecasts its test windows with it (:mod:`medirl.blend`)."""
 
     def __post_init__(self) -> None:
         _at_least(self, n_samples=1, kde_samples=3)
@@ -239,7 +245,13 @@ class PredictConfig:
         check(self.oversample is None or self.oversample >= self.n_samples, "oversample",
               f"must be >= n_samples ({self.n_samples}), got {self.oversample}")
         check(self.reduction in REDUCTIONS, "reduction", f"allowed {list(REDUCTIONS)}, got {self.reduction!r}")
-        check(0.0 <= self.cv_blend <= 1.0, "cv_blend", f"must be in [0, 1], got {self.cv_blend}")
+        check(self.cv_blend == FIT or 0.0 <= self.cv_blend <= 1.0, "cv_blend",
+              f"must be in [0, 1] or {FIT!r}, got {self.cv_blend!r}")
+
+    @property
+    def fits_cv_blend(self) -> bool:
+        """True when ``cv_blend`` is fitted per run on its validation windows (``cv_blend: fit``)."""
+        return self.cv_blend == FIT
 
     @property
     def draws(self) -> int:

@@ -31,18 +31,32 @@ def check_cross_references(config: Mapping[str, Any], study: Study) -> None:
     (config ``report``), ``stats.references``, the training windows each baseline is fitted on, each model
     job's memory estimate
     (:func:`medirl.footprint.model_job_parts`) against the rule's :data:`~medirl.footprint.MODEL_JOB_MEM_MB`,
-    and ``n_samples`` = :data:`~medirl.settings.BEST_OF_K` (the columns are named for it).
+    no ``cv_blend: fit`` on a subset scored on validation windows, and ``n_samples`` = :data:`~medirl.settings.BEST_OF_K` (the columns are named for it).
     """
     _check_names(study)
     _check_report_keys(config.get("report") or {}, study)
     _check_stats_references((config.get("stats") or {}).get("references"), study)
     _check_memory(study)
     _check_baseline_training(study)
+    _check_fitted_settings(study)
     for name, variant in study.variants.items():
         if variant.predict.n_samples != BEST_OF_K:
             raise ValueError(f"ablations.{name}.n_samples: {variant.predict.n_samples}, but the best-of-K columns "
                              f"(ade_best20, fde_best20) and the report are for K = {BEST_OF_K}; set n_samples: "
                              f"{BEST_OF_K}")
+
+
+def _check_fitted_settings(study: Study) -> None:
+    """No variant fits a forecast setting (``cv_blend: fit``, :mod:`medirl.blend`) on a subset scored on
+    its validation windows: the weight would be chosen on the very windows that score it."""
+    for subset, sizes in study.subset_configs.items():
+        if sizes.score_on != "val":
+            continue
+        for name in study.subset_variants.get(subset, tuple(study.variants)):
+            if study.variants[name].predict.fits_cv_blend:
+                raise ValueError(f"ablations.{name}.cv_blend: 'fit' chooses the weight on the run's validation "
+                                 f"windows, but subsets.{subset} (score_on: val) scores {name} on those very windows; "
+                                 f"give {name} a number for cv_blend in this study")
 
 
 def _check_baseline_training(study: Study) -> None:

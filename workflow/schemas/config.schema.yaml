@@ -261,4 +261,8 @@ $defs:
       oversample: {type: integer, minimum: 1, description: "Draws per window before the reduction to n_samples; at least n_samples (checked when the grid is built)."}
       reduction: {enum: [none, kmeans], description: How the draws become the n_samples forecasts.}
       kde_samples: {type: integer, minimum: 3, description: "Draws per window of the KDE-NLL (not reduced; medirl.kde)."}
-      cv_blend: {type: number, minimum: 0, maximum: 1, description: "Weight w of constant velocity in the deterministic forecast, (1 - w) policy forecast + w CV per step (0 = the policy alone; forecast only)."}
+      cv_blend:
+        description: "Weight w of constant velocity in the deterministic forecast, (1 - w) policy forecast + w CV per step (0 = the policy alone; forecast only); fit = each run fits w on its own validation windows (medirl.blend)."
+        anyOf:
+          - {type: number, minimum: 0, maximum: 1}
+          - {const: fit}

@@ -4,7 +4,9 @@ One job per (dataset, split, subset, variant) (:class:`medirl.study.ModelJob`); 
 seeds run one after the other in this process, so torch starts once per job and each
 trained model (with the lattice it was trained on) goes straight to the forecast without
 a checkpoint on disk. Per seed: :func:`medirl.train.train_variant` on the cell's
-train/val windows, then :func:`medirl.scoring.score_run` on its test windows, which are
+train/val windows, :func:`medirl.scoring.fit_forecast_settings` on its validation windows
+(``cv_blend: fit``: the blend weight, recorded in the run's ``model.json``), then
+:func:`medirl.scoring.score_run` on its test windows, which are
 the very windows the baselines of the cell are scored on (rule draw), so every
 comparison is paired. Each
 run is seeded again (:func:`medirl.runtime.seed_everything`), and training and
@@ -22,13 +24,14 @@ the runs config ``keep_models`` names (``params.keep``) also write the state dic
 Debug outside Snakemake: ``.venv/bin/python workflow/scripts/model.py``.
 """
 
+import dataclasses
 from pathlib import Path
 
 from _helpers import job_device, job_logging, mock_snakemake
 from medirl.data.windows import SplitData, file_identity
 from medirl.runtime import seed_everything
 from medirl.scene import load_scene_maps
-from medirl.scoring import score_run
+from medirl.scoring import fit_forecast_settings, score_run
 from medirl.study import ModelJob, Study
 from medirl.train import save_run, train_variant
 from medirl.variant import resolve_variant
@@ -56,6 +59,12 @@ with job_logging(snakemake):
         variant = resolved.for_data(data.train.has_z)
         print(f"{run.path()}: {len(data.train)} train, {len(data.val)} val, {len(data.test)} test windows on {device}")
         result = train_variant(data.train, data.val, variant, run, device, progress=print, scene_maps=scene_maps)
+        # cv_blend: fit: the weight fitted on this run's validation windows, before any test window.
+        result = dataclasses.replace(result, model=fit_forecast_settings(result.model, data.val, device, scene_maps))
+        fit = result.model.record.cv_blend_fit
+        if fit is not None:
+            print(f"{run.path()}: cv_blend fitted on {fit.n_val} validation windows in {fit.seconds:.1f} s: "
+                  f"w = {fit.weight:g} (validation ADE {min(fit.val_ade):.3f} m; at w = 0 {fit.val_ade[0]:.3f} m)")
         score = score_run(result.model, data.test, device, scene_maps=scene_maps)
         score.write_errors(run.eval_csv())
         save_run(result, run.train_dir(), keep_weights=seed in keep, n_test=len(data.test),
