@@ -19,6 +19,7 @@ import yaml
 from conftest import load_config
 from factories import random_walkers, run_record
 from medirl import aggregate, report, study
+from medirl.blend import GRID, BlendFit
 from medirl.data.windows import SplitData, file_identity
 from medirl.layout import LOSSES_CSV, MODEL_JSON
 from medirl.report import figures
@@ -49,9 +50,12 @@ def study_config(subset_seeds: dict | None = None, scored_on: dict | None = None
     subsets = {"seed_scale": {"train": 100, "val": 30, "test": 40}, "full": {"train": None, "val": None, "test": None}}
     for name, on in (scored_on or {}).items():
         subsets[name] = {**{k: v for k, v in subsets[name].items() if on == "test" or k != "test"}, "score_on": on}
+    ablations = {v: config["ablations"][v] for v in VARIANTS}
+    if "val" in (scored_on or {}).values():  # a fitted blend weight would be chosen on the scored windows
+        ablations["extended"] = {**ablations["extended"], "cv_blend": 0.5}
     config.update(splits={"eth_ucy": ["eth", "hotel"], "thor_magni": ["scenario5"]}, subsets=subsets,
                   seeds=list(SEEDS), subset_seeds=subset_seeds or {}, subset_variants={}, keep_models=None,
-                  ablations={v: config["ablations"][v] for v in VARIANTS}, stats={"n_boot": 200, "n_perm": 200},
+                  ablations=ablations, stats={"n_boot": 200, "n_perm": 200},
                   base={**config["base"], "oversample": 200}, report={})
     config.update(changes)
     return config
@@ -100,11 +104,11 @@ def make_study(root: Path, n_windows: int = 30, **config_changes) -> dict:
             df.to_csv(path, index=False)
             eval_files.append(path)
             if model:
-                loss_files.append(write_training(root / "train" / run.path(), run, rng))
+                loss_files.append(write_training(root / "train" / run.path(), run, rng, grid.variants[run.method]))
     tables = root / "tables"
     per_window = aggregate.load_per_window(eval_files)
     aggregate.aggregate_metrics(per_window, tables / "metrics.csv", scored_on=grid.scored_on)
-    aggregate.summary_table(per_window, grid.stats, tables / "summary.csv", scored_on=grid.scored_on)
+    aggregate.summary_table(per_window, grid.summary_stats, tables / "summary.csv", scored_on=grid.scored_on)
     checksums = root / "eth_ucy.sha256"
     checksums.write_text("ab" * 32 + "  eth_ucy_sgan_split/all_data/biwi_eth.txt\n")
     bench = root / "benchmarks" / "train.tsv"
@@ -116,14 +120,27 @@ def make_study(root: Path, n_windows: int = 30, **config_changes) -> dict:
                 assets_dir=root / "assets", provenance=provenance, draws=draws)
 
 
-def write_training(run_dir: Path, run: study.RunKey, rng: np.random.Generator) -> Path:
-    """A model run's losses.csv (seeds stop at different epochs, as early stopping does) and model.json."""
+#: The blend weight a ``cv_blend: fit`` run of the tiny study fitted, per split (plus 0.05 per seed).
+FITTED_WEIGHT = {"eth": 0.4, "hotel": 0.5, "scenario5": 0.2}
+
+
+def fitted(run: study.RunKey) -> BlendFit:
+    """The tiny study's fit of a ``cv_blend: fit`` run: :data:`FITTED_WEIGHT` and a validation ADE lowest there."""
+    weight = round(FITTED_WEIGHT[run.split] + 0.05 * run.seed, 2)
+    return BlendFit(weight=weight, grid=GRID, val_ade=tuple(0.3 + abs(w - weight) for w in GRID), n_val=30,
+                    seconds=0.2)
+
+
+def write_training(run_dir: Path, run: study.RunKey, rng: np.random.Generator, variant=None) -> Path:
+    """A model run's losses.csv (seeds stop at different epochs, as early stopping does) and model.json; a run
+    of a ``cv_blend: fit`` ``variant`` records its :func:`fitted` weight."""
     run_dir.mkdir(parents=True, exist_ok=True)
     epochs = np.arange(1, 6 + run.seed)
     loss = (10.0 if run.method == "mse_loss" else 50.0) * np.exp(-0.3 * epochs) + rng.random(epochs.size)
     pd.DataFrame({"epoch": epochs, "train_loss": loss, "val_loss": loss * 1.1}).to_csv(run_dir / LOSSES_CSV,
                                                                                        index=False)
-    (run_dir / MODEL_JSON).write_text(run_record(train_seconds=12.5 + run.seed).to_json())
+    fit = fitted(run) if variant is not None and variant.predict.fits_cv_blend else None
+    (run_dir / MODEL_JSON).write_text(run_record(train_seconds=12.5 + run.seed, cv_blend_fit=fit).to_json())
     return run_dir / LOSSES_CSV
 
 
@@ -260,7 +277,8 @@ def test_artifacts_written(rendered):
     assert set(out.figures) == expected
     for p in out.figures.values():
         assert p.read_bytes()[:4] == b"\x89PNG"
-    assert set(out.tables) == {"ranking", "hypotheses", "benchmark", "reproduction", "run_times", "conditions"}
+    assert set(out.tables) == {"ranking", "hypotheses", "parts", "benchmark", "reproduction", "run_times", "fitted_blend",
+                               "conditions"}
     times = pd.read_csv(out.tables["run_times"])
     assert np.allclose(times["train_seconds"], 13.0)  # seeds 0 and 1: 12.5, 13.5
 
@@ -292,8 +310,11 @@ def test_an_old_run_record_is_refused_naming_the_file(tmp_path):
         report.load_histories([run / "losses.csv"])
     (run / "model.json").write_text(run_record(train_seconds=2.5).to_json())
     hist, runs = report.load_histories([run / "losses.csv"])
-    assert runs.to_dict("records") == [{"dataset": "eth_ucy", "split": "eth", "subset": "full", "method": "original",
-                                        "seed": 0, "epochs": 1, "train_seconds": 2.5}]
+    fit = list(report.inputs.FIT_COLUMNS)
+    assert runs.drop(columns=fit).to_dict("records") == [{"dataset": "eth_ucy", "split": "eth", "subset": "full",
+                                                          "method": "original", "seed": 0, "epochs": 1,
+                                                          "train_seconds": 2.5}]
+    assert runs[fit].isna().all().all()  # a run that fitted no blend weight
     assert list(hist.columns) == list(report.inputs.HISTORY_COLUMNS)
     misplaced = run.parent / "losses.csv"  # no seed{N} folder: the path does not name a run
     misplaced.write_text("epoch,train_loss,val_loss\n1,1.0,1.0\n")

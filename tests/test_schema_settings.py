@@ -16,7 +16,7 @@ import yaml
 from conftest import REPO
 from medirl import settings
 from medirl.report.config import ReportConfig
-from medirl.study import LABEL_KEY, StatsConfig
+from medirl.study import EXTENDS_KEY, LABEL_KEY, StatsConfig
 from medirl.variant import CONCEPTS, resolve_variant
 
 SCHEMA = yaml.safe_load((REPO / "workflow/schemas/config.schema.yaml").read_text())
@@ -33,7 +33,7 @@ CROSS_FIELD = {"oversample": "n_samples"}
 
 def test_settings_keys_are_the_fields_of_the_concept_configs_each_described():
     fields = {f.name for cls in CONCEPTS.values() for f in dataclasses.fields(cls)}
-    assert set(SETTINGS) == fields | {LABEL_KEY}  # an ablations entry's display name, not a setting
+    assert set(SETTINGS) == fields | {LABEL_KEY, EXTENDS_KEY}  # an ablations entry's display name and parent
     assert not [key for key, spec in SETTINGS.items() if not spec.get("description")]
 
 

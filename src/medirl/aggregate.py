@@ -25,8 +25,8 @@ The report derives its own tables (``hypotheses.csv`` among them) from these
 The settings (replicates, CI level, references) are :class:`medirl.study.StatsConfig`, config
 ``stats``, which the :class:`~medirl.study.Study` holds parsed.
 
-Sign convention everywhere: a difference is ``method - reference`` in metres, so a
-negative difference means the method has the *lower* error.
+Sign convention everywhere: a difference is ``method - reference`` in metres (in nats for
+``kde_nll``), so a negative difference means the method has the *lower* error.
 """
 
 from __future__ import annotations
@@ -51,7 +51,7 @@ KEYS = RUN_FIELDS
 #: A block shares windows: every method of a block is scored on the same windows per seed.
 BLOCK = ("dataset", "split", "subset")
 #: Metrics that get bootstrap CIs and paired comparisons in ``summary.csv``.
-SUMMARY_METRICS = ("ade", "fde", "ade_best20", "fde_best20")
+SUMMARY_METRICS = ("ade", "fde", "ade_best20", "fde_best20", "kde_nll")
 #: Columns of ``metrics.csv`` after the keys (the contract of ``medirl.metrics.summarise``).
 METRIC_COLUMNS = ("n_windows", "ade", "fde", "nl_ade", "nl_fraction", *SAMPLED_COLUMNS, "accuracy")
 #: Column naming the windows a row was scored on (``test`` or ``val``), after the keys.

@@ -23,7 +23,7 @@ import yaml
 
 from medirl.baselines import BASELINE_KINDS, BaselineSpec
 from medirl.report.config import ReportConfig
-from medirl.study import LABEL_KEY, StatsConfig
+from medirl.study import EXTENDS_KEY, LABEL_KEY, StatsConfig
 from medirl.variant import CONCEPTS
 
 #: The workflow's schemas, beside the package in a clone.
@@ -109,7 +109,10 @@ def reference_markdown() -> str:
         "## Variant settings (`base:` and each `ablations:` entry)",
         "",
         "Flat keys; each is routed to the config object that owns it (`medirl.variant.resolve_variant`).",
-        f"An `ablations` entry may also give `{LABEL_KEY}`: the variant's display name in the report.",
+        f"An `ablations` entry may also give `{LABEL_KEY}`: the variant's display name in the report, and",
+        f"`{EXTENDS_KEY}`: another entry whose settings it starts from, its own keys on top",
+        f"(`extended_no_mirror: {{{EXTENDS_KEY}: extended, mirror: false}}`); the report compares such an entry",
+        "with the one it extends (\"What the extension's parts do\").",
         "",
         "| key | owner | type | default | what it does |",
         "|---|---|---|---|---|",

@@ -38,6 +38,7 @@ parses them back.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -53,7 +54,7 @@ from medirl.methods import (ANCHOR, BASELINE_LABELS, BASELINES, REFERENCE, REFER
 from medirl.study_checks import NAME_PATTERN, check_cross_references
 from medirl.variant import Variant, not_applicable_reason, resolve_variant
 
-__all__ = ["REFERENCE", "ANCHOR", "REMOVABLE_SECTIONS", "drop_removed_entries", "BASELINES",
+__all__ = ["REFERENCE", "ANCHOR", "REMOVABLE_SECTIONS", "LABEL_KEY", "EXTENDS_KEY", "drop_removed_entries", "BASELINES",
            "BASELINE_LABELS", "REFERENCES", "RUN_PATH", "CELL_PATH", "MODEL_JOB_PATH", "RUN_FIELDS", "Cell", "RunKey",
            "ModelJob", "KeepModels", "StatsConfig", "Study", "variant_order", "baseline_label", "NAME_PATTERN"]
 
@@ -133,6 +134,9 @@ UNKNOWN_COUNT = 10_000
 
 #: The key of an ablations entry that names the variant in the report (not a setting).
 LABEL_KEY = "label"
+#: The key of an ablations entry that names another entry whose settings it starts from (not a setting):
+#: ``extended_no_mirror: {extends: extended, mirror: false}`` is ``extended`` with ``mirror`` changed.
+EXTENDS_KEY = "extends"
 
 REMOVABLE_SECTIONS = ("subsets", "ablations", "subset_variants", "subset_seeds", "baselines")
 """Config sections whose entries an overlay removes by setting them to null."""
@@ -190,6 +194,10 @@ class Study:
     """The reference variant (:data:`REFERENCE`)."""
     labels: Mapping[str, str] = field(default_factory=dict)
     """Variant name -> the display name its ablation entry gives (``label``), for the report."""
+    parents: Mapping[str, str] = field(default_factory=dict)
+    """Variant name -> the ablations entry its entry ``extends`` (its :attr:`overrides` are that entry's with its
+    own on top), in config order; the report compares each such variant with its parent ("What the
+    extension's parts do")."""
 
     @classmethod
     def from_config(cls, config: Mapping[str, Any]) -> "Study":
@@ -212,14 +220,14 @@ class Study:
             if name in baselines:
                 raise ValueError(f"ablations.{name}: the name is taken by a baseline method ({list(baselines)})")
         base = config["base"]
-        if "label" in base:
-            raise ValueError("base.label: a display name belongs to an ablations entry, not to base")
+        for key in (LABEL_KEY, EXTENDS_KEY):
+            if key in base:
+                raise ValueError(f"base.{key}: belongs to an ablations entry, not to base")
         labels = {name: o[LABEL_KEY] for name, o in ablations.items() if isinstance(o, Mapping) and LABEL_KEY in o}
         for name, text in labels.items():
             if not isinstance(text, str) or not text.strip():
                 raise ValueError(f"ablations.{name}.label: expected a non-empty display name, got {text!r}")
-        ablations = {name: {k: v for k, v in o.items() if k != LABEL_KEY} if isinstance(o, Mapping) else o
-                     for name, o in ablations.items()}
+        ablations, parents = _extended_entries(ablations)
         subsets = dict(config["subsets"])
         subset_seeds = _subset_seeds(config.get("subset_seeds") or {}, subsets, tuple(config["seeds"]))
         study = cls(
@@ -238,6 +246,7 @@ class Study:
             keep_models=KeepModels.from_config(config.get("keep_models"), ablations, _union(subset_seeds), subsets),
             baselines=baselines,
             labels=labels,
+            parents=parents,
         )
         check_cross_references(config, study)
         return study
@@ -389,10 +398,70 @@ class Study:
         return self.variant_order + list(self.baselines)
 
     @property
+    def compared_with(self) -> tuple[str, ...]:
+        """The methods ``summary.csv`` pairs every other method with: ``stats.references``, then each entry
+        another one ``extends`` (:attr:`parents`), whose comparisons the report's "What the extension's
+        parts do" reads (rule ``aggregate``'s statistics settings)."""
+        return tuple(dict.fromkeys([*self.stats.references, *self.parents.values()]))
+
+    @property
+    def summary_stats(self) -> StatsConfig:
+        """The statistics settings ``summary.csv`` is computed with (rule ``aggregate``): config ``stats`` with
+        the references :attr:`compared_with`."""
+        return dataclasses.replace(self.stats, references=self.compared_with)
+
+    def own_changes(self, name: str) -> Mapping[str, Any]:
+        """The settings variant ``name`` changes in the entry it ``extends`` (:attr:`parents`), or in :attr:`base`."""
+        parent = self.parents.get(name)
+        if parent is None:
+            return self.overrides[name]
+        start = self.settings[parent]
+        return {k: v for k, v in self.settings[name].items() if k not in start or start[k] != v}
+
+    @property
     def references(self) -> list[str]:
         """Of :attr:`reference` and :data:`ANCHOR` (:data:`REFERENCES` by default), those with runs in this study."""
         present = set(self.run_variants) | set(self.baselines)
         return [r for r in (self.reference, ANCHOR) if r in present]
+
+
+def _extended_entries(ablations: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, str]]:
+    """Config ``ablations`` without the entries' ``label`` and with each ``extends`` resolved: an entry that
+    ``extends`` another starts from that entry's resolved overrides (chains resolve in turn), its own keys on
+    top. Returns (the overrides of base per entry, entry -> the entry it extends). An ``extends`` that names
+    no entry, itself or a chain back to itself, or an entry that changes nothing of its parent, is a ValueError
+    naming the key."""
+    own = {name: {k: v for k, v in o.items() if k != LABEL_KEY} if isinstance(o, Mapping) else o
+           for name, o in ablations.items()}
+    parents = {}
+    for name, entry in own.items():
+        if isinstance(entry, Mapping) and EXTENDS_KEY in entry:
+            parent = entry[EXTENDS_KEY]
+            if not isinstance(parent, str) or parent not in own or parent == name:
+                raise ValueError(f"ablations.{name}.{EXTENDS_KEY}: {parent!r} is not another ablations entry "
+                                 f"(entries: {list(own)})")
+            parents[name] = parent
+    resolved: dict[str, Any] = {}
+
+    def resolve(name: str, seen: tuple[str, ...]) -> Any:
+        if name in seen:
+            raise ValueError(f"ablations.{seen[0]}.{EXTENDS_KEY}: the chain {' -> '.join((*seen, name))} "
+                             "comes back to itself")
+        if name not in resolved:
+            entry = own[name]
+            if name in parents:
+                changes = {k: v for k, v in entry.items() if k != EXTENDS_KEY}
+                start = resolve(parents[name], (*seen, name)) or {}
+                if all(k in start and start[k] == v for k, v in changes.items()):
+                    raise ValueError(f"ablations.{name}: extends {parents[name]} but changes none of its settings "
+                                     f"(its own keys: {changes or 'none'})")
+                entry = {**start, **changes}
+            resolved[name] = entry
+        return resolved[name]
+
+    for name in own:
+        resolve(name, ())
+    return resolved, parents
 
 
 def _baselines(value: Mapping[str, Any] | None) -> Mapping[str, BaselineSpec]:

@@ -1,5 +1,6 @@
 """Aggregation over the grid and the HTML report."""
 
+import dataclasses
 import os
 
 #: Captions of the outputs registered for `snakemake --report` (relative to this file).
@@ -14,7 +15,8 @@ localrules:
 
 rule aggregate:
     """One metrics row per (dataset, split, subset, method, seed), the summary
-    statistics (CIs, paired tests against the original variant, Holm, effect size), and
+    statistics (CIs, paired tests against the original variant, constant velocity and each
+    entry another one extends, Holm, effect size), and
     the per-split seed means with their seed spread (splits.csv)."""
     input:
         errors=eval_inputs(),
@@ -38,7 +40,8 @@ rule aggregate:
         ),
     params:
         errors=eval_tables(),
-        stats=config["stats"],
+        # Config stats, its references joined by each entry another one extends (medirl.study.Study.summary_stats).
+        stats=dataclasses.asdict(STUDY.summary_stats),
         scored_on=dict(STUDY.scored_on),
     log:
         "logs/aggregate.log",
@@ -118,7 +121,8 @@ rule report:
                 labels={"table": name},
                 caption=f"{CAPTIONS}/{name}.rst",
             )
-            for name in ("ranking", "hypotheses", "benchmark", "reproduction", "run_times", "conditions")
+            for name in ("ranking", "hypotheses", "parts", "benchmark", "reproduction", "run_times",
+                         "fitted_blend", "conditions")
         ],
         conditions=report(
             f"{REPORT_ASSETS}/conditions.png",

@@ -114,6 +114,7 @@ properties:
         - {$ref: "#/$defs/settings"}
         - properties:
             label: {type: string, minLength: 1, maxLength: 80, description: "The variant's display name in the report (default: its paper wording, else its name)."}
+            extends: {$ref: "#/$defs/name", description: "Another ablations entry whose settings this one starts from (its own keys on top); the report compares it with that entry."}
   baselines:
     description: >
       Baseline name -> {kind, parameters} (medirl.baselines.BaselineSpec), scored in every
@@ -207,11 +208,12 @@ $defs:
   settings:
     description: >
       The flat variant keys (config/README.md), each routed to the config that owns it;
-      `label` is allowed in an ablations entry only.
+      `label` and `extends` are allowed in an ablations entry only.
     type: object
     additionalProperties: false
     properties:
       label: {type: string, description: "An ablations entry's display name in the report (not a setting; refused in base)."}
+      extends: {type: string, description: "The ablations entry an entry starts from (not a setting; refused in base)."}
       cells_forward: {type: integer, minimum: 1, description: Lattice cells ahead of the pedestrian.}
       cells_back: {type: integer, minimum: 0, description: Lattice cells behind the pedestrian.}
       cells_side: {type: integer, minimum: 0, description: Lattice cells to each side.}

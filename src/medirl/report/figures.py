@@ -26,7 +26,7 @@ import seaborn as sns  # noqa: E402
 from medirl import study  # noqa: E402
 from medirl.conditions import FACTORS, pooled_conditions  # noqa: E402
 from medirl.report.scope import ReportScope  # noqa: E402
-from medirl.report.published import EXTENSION_MARK, EXTENSION_NOTE, EXTENSIONS, label, tag  # noqa: E402
+from medirl.report.published import EXTENSION_MARK, EXTENSION_NOTE, is_extension, label, tag  # noqa: E402
 
 #: Grey of the anchor baseline and of the other baselines (variants get tab10 colours).
 ANCHOR_GREY, BASELINE_GREY = (0.35, 0.35, 0.35), (0.65, 0.65, 0.65)
@@ -266,7 +266,7 @@ def fig_conditions(table: pd.DataFrame, methods: Sequence[str], baselines: Seque
 
 def _mark_extensions(fig: plt.Figure, methods: Sequence[str]) -> plt.Figure:
     """Footnote what :data:`EXTENSION_MARK` means when the figure names an extension."""
-    if any(m in EXTENSIONS for m in methods):
+    if any(is_extension(m) for m in methods):
         fig.text(0.01, 0.005, f"{EXTENSION_MARK} {EXTENSION_NOTE}", fontsize=7, va="bottom")
     return fig
 

@@ -7,6 +7,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Iterable
 from pathlib import Path
@@ -14,12 +15,25 @@ from pathlib import Path
 import pandas as pd
 
 from medirl import aggregate, study
+from medirl.blend import BlendFit
 from medirl.layout import LOSSES_CSV, MODEL_JSON
 from medirl.record import LOSS_COLUMNS, read_record
 
-#: Columns of the per-epoch history frame and of the per-run frame of :func:`load_histories`.
+#: A run's fitted blend (``cv_blend: fit``) in the per-run frame: the weight, the validation ADE at it and
+#: at 0 (the policy alone), and the validation windows it was fitted on.
+FIT_COLUMNS = ("cv_blend", "cv_blend_val_ade", "cv_blend_val_ade_policy", "cv_blend_n_val")
+
+
+def fit_columns(fit: BlendFit | None) -> dict:
+    """:data:`FIT_COLUMNS` of a run's fit (NaN for a run without one)."""
+    if fit is None:
+        return dict.fromkeys(FIT_COLUMNS, math.nan)
+    return dict(zip(FIT_COLUMNS, (fit.weight, fit.val_ade[fit.grid.index(fit.weight)], fit.val_ade[fit.grid.index(0.0)], fit.n_val)))
+
+#: Columns of the per-epoch history frame and of the per-run frame of :func:`load_histories`: the
+#: fitted blend's columns are NaN for a run that fitted none (:attr:`medirl.record.RunRecord.cv_blend_fit`).
 HISTORY_COLUMNS = LOSS_COLUMNS + study.RUN_FIELDS
-RUN_COLUMNS = study.RUN_FIELDS + ("epochs", "train_seconds")
+RUN_COLUMNS = study.RUN_FIELDS + ("epochs", "train_seconds") + FIT_COLUMNS
 
 
 def read_tables(metrics_csv: str | os.PathLike, summary_csv: str | os.PathLike) -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -39,7 +53,7 @@ def load_histories(loss_files: Iterable[str | os.PathLike]) -> tuple[pd.DataFram
     ``loss_files`` are runs' per-epoch losses (:meth:`medirl.layout.RunKey.losses_csv`, columns
     :data:`medirl.record.LOSS_COLUMNS`) with the run's record beside each
     (:data:`medirl.layout.MODEL_JSON`). Returns (per-epoch long frame, one row per run with
-    ``epochs`` and ``train_seconds``).
+    ``epochs``, ``train_seconds`` and the fitted blend's :data:`FIT_COLUMNS`).
     """
     curves, runs = [], []
     for path in map(Path, loss_files):
@@ -47,8 +61,9 @@ def load_histories(loss_files: Iterable[str | os.PathLike]) -> tuple[pd.DataFram
         df = pd.read_csv(path)
         if tuple(df.columns) != LOSS_COLUMNS or df.empty:
             raise ValueError(f"{path}: expected columns {','.join(LOSS_COLUMNS)} and at least one row")
-        seconds = read_record(path.with_name(MODEL_JSON)).train_seconds
+        record = read_record(path.with_name(MODEL_JSON))
         curves.append(df.assign(**key))
-        runs.append({**key, "epochs": int(df["epoch"].max()), "train_seconds": seconds})
+        runs.append({**key, "epochs": int(df["epoch"].max()), "train_seconds": record.train_seconds,
+                     **fit_columns(record.cv_blend_fit)})
     hist = pd.concat(curves, ignore_index=True) if curves else pd.DataFrame(columns=list(HISTORY_COLUMNS))
     return hist, pd.DataFrame(runs, columns=list(RUN_COLUMNS))

@@ -7,7 +7,9 @@ mean over seeds with ``± sd`` (the standard deviation over seeds) where the sub
 than one seed. The kinds (``--cell``, all by default): the deterministic forecast's
 ``ADE / FDE``, the clustered and the raw best-of-20 ``ADE / FDE`` and the KDE-NLL. From the
 report's ``hypotheses.csv`` (:func:`medirl.report.tables.hypotheses_table`; read where it
-exists) it adds the verdicts with the difference's CI and the effect the study could detect, and
+exists) it adds the verdicts with the difference's CI and the effect the study could detect, from its
+``parts.csv`` (:func:`medirl.report.tables.parts_table`) what the extension's parts do in the same form,
+from its ``fitted_blend.csv`` the blend weights the runs fitted on their validation windows, and
 from its ``conditions.csv`` (:mod:`medirl.conditions`) each method's errors by window condition::
 
     python -m medirl.report.markdown                      # results/tables/splits.csv, every kind
@@ -83,6 +85,47 @@ def hypotheses_markdown(hypotheses: pd.DataFrame) -> str:
     return "\n".join(lines)
 
 
+#: How a metric of the extension's parts table (``parts.csv``) is named in its heading.
+PART_TITLES = {"ade": "ADE (m)", "fde": "FDE (m)", "ade_best20": f"best-of-{BEST_OF_K} ADE, clustered (m)",
+               "kde_nll": "KDE-NLL (nats)"}
+
+
+def parts_markdown(parts: pd.DataFrame) -> list[tuple[str, str]]:
+    """The report's ``parts.csv`` (:func:`medirl.report.tables.parts_table`): per metric, a row per entry that
+    extends another (its difference to that entry), a cell per split (reading, difference [CI], detectable)."""
+    out = []
+    order = [f"{d}/{s}" for d, s in panels(parts)]
+    for metric, g in parts.groupby("metric", sort=False):
+        lines = [f"| entry − the entry it extends | {' | '.join(order)} |", "|---" * (len(order) + 1) + "|"]
+        for variant, v in g.groupby("variant", sort=False):
+            cells = {}
+            for r in v.to_dict("records"):
+                text = r["reading"]
+                if math.isfinite(r.get("diff", math.nan)):
+                    text += (f": {r['diff']:+.3f} [{r['diff_lo']:+.3f}, {r['diff_hi']:+.3f}], "
+                             f"detectable {r['mde80']:.3f}")
+                cells[f"{r['dataset']}/{r['split']}"] = text
+            changes = v["changes"].iloc[0]
+            lines.append(f"| {variant} ({v['parent'].iloc[0]} with {changes}) | "
+                         f"{' | '.join(cells.get(p, '—') for p in order)} |")
+        out.append((f"What the extension's parts do: {PART_TITLES.get(metric, metric)}, subset {g['subset'].iloc[0]}",
+                    "\n".join(lines)))
+    return out
+
+
+def fitted_markdown(fitted: pd.DataFrame) -> str:
+    """The report's ``fitted_blend.csv`` (:func:`medirl.report.tables.fitted_blend_table`): a row per (method,
+    subset, split), the weights its seeds fitted and the validation ADE at the weight and at 0."""
+    lines = ["| method | subset | split | fitted w (by seed) | validation ADE at w (m) | at w = 0 (m) |",
+             "|---|---|---|---|---|---|"]
+    for (method, subset, dataset, split), g in fitted.groupby(["method", "subset", "dataset", "split"]):
+        g = g.sort_values("seed")
+        weights = ", ".join(f"{w:g}" for w in g["cv_blend"])
+        lines.append(f"| {method} | {subset} | {dataset}/{split} | {weights} | {g['cv_blend_val_ade'].mean():.3f} | "
+                     f"{g['cv_blend_val_ade_policy'].mean():.3f} |")
+    return "\n".join(lines)
+
+
 def conditions_markdown(table: pd.DataFrame) -> list[tuple[str, str]]:
     """The report's ``conditions.csv`` (:mod:`medirl.conditions`): per dataset (its splits pooled) and
     factor, a table of methods × bins, cells ``ADE / FDE`` and a row of the windows per bin."""
@@ -106,6 +149,12 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="the report's hypotheses.csv (left out when the file does not exist)")
     parser.add_argument("--conditions", default="results/report/conditions.csv",
                         help="the report's conditions.csv (left out when the file does not exist)")
+    parser.add_argument("--parts", default="results/report/parts.csv",
+                        help="the report's parts.csv, what the extension's parts do (left out when the file does "
+                             "not exist or has no rows)")
+    parser.add_argument("--fitted", default="results/report/fitted_blend.csv",
+                        help="the report's fitted_blend.csv, the cv_blend weights fitted per run (left out when "
+                             "the file does not exist or has no rows)")
     parser.add_argument("--cell", choices=list(CELL_METRICS), action="append",
                         help="which kind of cell to print (repeatable; default: every kind)")
     args = parser.parse_args(argv)
@@ -117,6 +166,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     if Path(args.hypotheses).is_file():
         print("\n### Hypotheses\n")
         print(hypotheses_markdown(pd.read_csv(args.hypotheses)))
+    if Path(args.parts).is_file():
+        for title, table in parts_markdown(pd.read_csv(args.parts, keep_default_na=False, na_values=[""])):
+            print(f"\n### {title}\n")
+            print(table)
+    if Path(args.fitted).is_file() and len(fitted := pd.read_csv(args.fitted)):
+        print("\n### cv_blend fitted on each run's validation windows\n")
+        print(fitted_markdown(fitted))
     if Path(args.conditions).is_file():
         for title, table in conditions_markdown(pd.read_csv(args.conditions, keep_default_na=False,
                                                             na_values=[""])):

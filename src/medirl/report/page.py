@@ -19,6 +19,7 @@ import pandas as pd
 import yaml
 
 from medirl import aggregate, stats
+from medirl.blend import GRID
 from medirl.conditions import condition_panels
 from medirl.data.subsets import BUILTIN, SubsetConfig
 from medirl.report.config import SCENE_FIGURES, ReportConfig
@@ -26,7 +27,7 @@ from medirl.report.scope import ReportScope
 from medirl.report.published import (baseline_note, BEST_OF_20, BEST_OF_K, KDE_NLL, CV_PROTOCOL, CV_PROTOCOL_TOLERANCE, ETH_UCY_SPLITS,
                                      EXTENSION_NOTE, EXTENSIONS, FAHAD_2018, HYPOTHESES, PUBLISHED_ETH_UCY,
                                      REPLICATION_2024, REPLICATION_2024_RANKING, label)
-from medirl.report.tables import ranking_sentence
+from medirl.report.tables import PART_METRICS, ranking_sentence
 from medirl.settings import PredictConfig
 from medirl.study import ANCHOR, Study
 
@@ -36,7 +37,8 @@ TEMPLATE = "report.html.j2"
 JUDGED = ("held", "did not hold", "inconclusive")
 DASH = "—"
 #: Heading of each statistics table's metric (:data:`medirl.aggregate.SUMMARY_METRICS`).
-METRIC_TITLES = {"ade": "ADE", "fde": "FDE", "ade_best20": f"ADE, {BEST_OF_20}", "fde_best20": f"FDE, {BEST_OF_20}"}
+METRIC_TITLES = {"ade": "ADE", "fde": "FDE", "ade_best20": f"ADE, {BEST_OF_20}", "fde_best20": f"FDE, {BEST_OF_20}",
+                 "kde_nll": "KDE-NLL (nats)"}
 
 
 def fmt(value, digits: int = 3) -> str:
@@ -96,8 +98,10 @@ def _stats_rows(summary: pd.DataFrame, subset: str, metric: str, scope: ReportSc
     return rows
 
 
-def _variant_rows(v: str, ade: pd.DataFrame, times: pd.DataFrame, scope: ReportScope) -> list[dict]:
-    """Per panel: the variant's ADE with CI, the anchor's ADE, their difference, epochs and training time."""
+def _variant_rows(v: str, ade: pd.DataFrame, times: pd.DataFrame, scope: ReportScope,
+                  fitted: pd.DataFrame | None = None) -> list[dict]:
+    """Per panel: the variant's ADE with CI, the anchor's ADE, their difference, epochs and training time,
+    and the blend weights its runs fitted there (``fitted``: :func:`medirl.report.tables.fitted_blend_table`)."""
     rows = []
     anchor = ANCHOR
     for dataset, split in scope.panels:
@@ -110,6 +114,9 @@ def _variant_rows(v: str, ade: pd.DataFrame, times: pd.DataFrame, scope: ReportS
         r = g.loc[v]
         t = times[(times["dataset"] == dataset) & (times["split"] == split) & (times["subset"] == scope.headline)
                   & (times["method"] == v)]
+        f = (fitted[(fitted["dataset"] == dataset) & (fitted["split"] == split)
+                    & (fitted["subset"] == scope.headline) & (fitted["method"] == v)]
+             if fitted is not None else fitted)
         rows.append({
             "panel": f"{dataset}/{split}", "na": None, "ade": fmt_ci(r["mean"], r["ci_lo"], r["ci_hi"]),
             "anchor": fmt(g.loc[anchor, "mean"]) if anchor in g.index else DASH,
@@ -117,6 +124,7 @@ def _variant_rows(v: str, ade: pd.DataFrame, times: pd.DataFrame, scope: ReportS
                                 r.get(f"vs_{anchor}_diff_hi")),
             "epochs": fmt(float(t["epochs"].iloc[0]), 1) if len(t) else DASH,
             "seconds": fmt(float(t["train_seconds"].iloc[0]), 1) if len(t) else DASH,
+            "weights": _weights(f) if f is not None and len(f) else DASH,
         })
     return rows
 
@@ -132,6 +140,10 @@ TIMING_WORDS = {
 def forecast_words(predict: PredictConfig) -> str:
     """In words, what a variant's deterministic forecast is (its timing and constant-velocity blend)."""
     words = TIMING_WORDS[predict.timing].format(draws=predict.draws)
+    if predict.fits_cv_blend:
+        return (f"{words}, blended per step with constant velocity at a weight w that each run fits on its own "
+                f"validation windows after training (cv_blend = fit: of w = {fmt_grid(GRID)}, the one with the lowest "
+                f"validation ADE, ties to the smaller): (1 − w) × that forecast + w × constant velocity")
     if predict.cv_blend == 0:
         return words
     w = f"{predict.cv_blend:g}"
@@ -139,15 +151,70 @@ def forecast_words(predict: PredictConfig) -> str:
             f"(1 − {w}) × that forecast + {w} × constant velocity")
 
 
+def fmt_grid(grid: Sequence[float]) -> str:
+    """A grid of weights as '0, 0.05, …, 1' (its first two and last values)."""
+    return f"{grid[0]:g}, {grid[1]:g}, …, {grid[-1]:g}" if len(grid) > 3 else ", ".join(f"{w:g}" for w in grid)
+
+
+def _weights(fitted: pd.DataFrame) -> str:
+    """The fitted weights of some runs, seed by seed: '0.45, 0.5 (seeds 0, 1)'."""
+    fitted = fitted.sort_values("seed")
+    weights = ", ".join(f"{w:g}" for w in fitted["cv_blend"])
+    seeds = ", ".join(str(int(x)) for x in fitted["seed"])
+    return f"{weights} (seed{'s' * (len(fitted) > 1)} {seeds})"
+
+
+def _spread(weights: pd.Series) -> str:
+    """'0.5' for one value, else 'min–max (median m)'."""
+    lo, hi = float(weights.min()), float(weights.max())
+    return f"{lo:g}" if lo == hi else f"{lo:g}–{hi:g} (median {float(weights.median()):g})"
+
+
+def fitted_sentence(fitted: pd.DataFrame) -> str:
+    """What one variant's fitted weights on one subset say across datasets: the one weight every run fitted,
+    else per dataset its range, saying so where the datasets' weights differ."""
+    by_dataset = {d: g["cv_blend"] for d, g in fitted.groupby("dataset", sort=True)}
+    if fitted["cv_blend"].nunique() == 1:
+        return f"Every run fitted w = {fitted['cv_blend'].iloc[0]:g}."
+    spreads = "; ".join(f"{d} {_spread(w)}" for d, w in by_dataset.items())
+    if len(by_dataset) > 1 and len({tuple(sorted(w)) for w in by_dataset.values()}) > 1:
+        return f"The fitted weight differs between datasets: {spreads}."
+    return f"The fitted weight varies between runs: {spreads}."
+
+
+def _fitted_blend(fitted: pd.DataFrame, variant: str, scope: ReportScope) -> list[dict]:
+    """Per subset of the page, the fitted weights of ``variant`` per split (seed by seed, with the validation
+    ADE at the weight and at 0) and :func:`fitted_sentence`; empty for a variant that fitted nothing."""
+    out = []
+    mine = fitted[fitted["method"] == variant]
+    for subset in _headline_first(scope):
+        sel = mine[mine["subset"] == subset]
+        if sel.empty:
+            continue
+        rows = []
+        for dataset, split in scope.panels:
+            g = sel[(sel["dataset"] == dataset) & (sel["split"] == split)]
+            if len(g):
+                rows.append({"panel": f"{dataset}/{split}", "weights": _weights(g), "n_val": fmt(int(g["cv_blend_n_val"].max())),
+                             "val_ade": fmt(float(g["cv_blend_val_ade"].mean())),
+                             "val_ade_policy": fmt(float(g["cv_blend_val_ade_policy"].mean()))})
+        out.append({"subset": subset, "rows": rows, "sentence": fitted_sentence(sel)})
+    return out
+
+
 def _variant_sections(summary: pd.DataFrame, times: pd.DataFrame, scope: ReportScope,
                       overrides: Mapping[str, Mapping], predict: Mapping[str, PredictConfig],
-                      uris: Mapping[str, str]) -> list[dict]:
-    """One section per variant: the settings it changes (``overrides``: :attr:`Study.overrides`), what its
-    deterministic forecast is (``predict``), its two figures (numbered 2i+1, 2i+2) and its rows."""
+                      uris: Mapping[str, str], fitted: pd.DataFrame) -> list[dict]:
+    """One section per variant: the settings it changes (``overrides``: :attr:`Study.overrides`; for an entry
+    that extends another, that entry and its own changes), what its deterministic forecast is (``predict``),
+    its two figures (numbered 2i+1, 2i+2), its rows and, where it fits its blend weight, the weights
+    (``fitted``: :func:`medirl.report.tables.fitted_blend_table`)."""
     ade = summary[(summary["subset"] == scope.headline) & (summary["metric"] == "ade")]
-    return [{"name": v, "label": label(v), "overrides": overrides[v], "forecast": forecast_words(predict[v]),
+    return [{"name": v, "label": label(v), "overrides": overrides[v], "parent": scope.parents.get(v),
+             "changes": scope.changes.get(v), "forecast": forecast_words(predict[v]),
+             "fits": predict[v].fits_cv_blend, "fitted": _fitted_blend(fitted, v, scope),
              "loss_fig": 2 * i + 1, "ade_fig": 2 * i + 2, "loss_uri": uris[f"loss_{v}"],
-             "ade_uri": uris[f"ade_{v}"], "rows": _variant_rows(v, ade, times, scope)}
+             "ade_uri": uris[f"ade_{v}"], "rows": _variant_rows(v, ade, times, scope, fitted)}
             for i, v in enumerate(scope.variants)]
 
 
@@ -229,6 +296,30 @@ def _conditions(table: pd.DataFrame, scope: ReportScope) -> list[dict]:
                 for m in scope.methods if m in panel.errors]
         out.append({"dataset": panel.dataset, "factor": panel.factor.replace("_", " "), "meaning": panel.meaning,
                     "bins": list(panel.bins), "windows": list(panel.windows), "rows": rows})
+    return out
+
+
+#: What a reading of :func:`medirl.report.tables.parts_table` says, for the page.
+PART_READINGS = {"lower": "lower without it", "higher": "higher without it", "inconclusive": "inconclusive"}
+
+
+def _parts(parts: pd.DataFrame, scope: ReportScope) -> list[dict]:
+    """Per variant of :func:`medirl.report.tables.parts_table` (an entry that extends another): what it changes,
+    and per metric its reading, difference [CI] and detectable effect on each panel."""
+    out = []
+    for variant, g in parts.groupby("variant", sort=False):
+        metrics = []
+        for metric, m in g.groupby("metric", sort=False):
+            cells = {f"{r['dataset']}/{r['split']}": {
+                "reading": r["reading"], "words": PART_READINGS.get(r["reading"], r["reading"]),
+                "diff": fmt_ci(r["diff"], r["diff_lo"], r["diff_hi"]), "mde": fmt(r["mde80"])}
+                for r in m.to_dict("records")}
+            metrics.append({"title": METRIC_TITLES[metric], "cells": [cells.get(p, {"reading": "not-run", "words": DASH,
+                                                                                    "diff": DASH, "mde": DASH})
+                                                                       for p in (f"{d}/{s}" for d, s in scope.panels)]})
+        parent = g["parent"].iloc[0]
+        out.append({"name": variant, "label": label(variant), "parent": parent, "parent_label": label(parent),
+                    "changes": g["changes"].iloc[0], "metrics": metrics})
     return out
 
 
@@ -329,7 +420,10 @@ def page_context(*, summary: pd.DataFrame, scope: ReportScope, study: Study, tab
         "extensions": [{"name": v, "label": label(v), "forecast": forecast_words(study.variants[v].predict)}
                        for v in scope.variants if v in EXTENSIONS],
         "variants": _variant_sections(summary, tables["run_times"], scope, study.overrides,
-                                      {v: study.variants[v].predict for v in scope.variants}, uris),
+                                      {v: study.variants[v].predict for v in scope.variants}, uris,
+                                      tables["fitted_blend"]),
+        "bench_fitted": [{"label": label(v), **f} for v in scope.variants
+                         for f in _fitted_blend(tables["fitted_blend"], v, scope) if f["subset"] == cfg.benchmark_subset],
         "loss_all_uri": uris["loss_all"], "loss_all_fig": 2 * len(scope.variants) + 1,
         "diff_uris": [{"ref": label(ref), "uri": uris[f"diff_vs_{ref}"]} for ref in scope.references],
         "rankings": _rankings(tables["ranking"]),
@@ -341,6 +435,7 @@ def page_context(*, summary: pd.DataFrame, scope: ReportScope, study: Study, tab
         **_benchmark(tables["benchmark"], cfg),
         "conditions": _conditions(tables["conditions"], scope), "conditions_uri": uris["conditions"],
         "hypotheses": _hypotheses(tables["hypotheses"]),
+        "parts": _parts(tables["parts"], scope), "parts_metrics": [METRIC_TITLES[m] for m in PART_METRICS],
         "na": [{"dataset": d, "variant": v, "label": label(v), "reason": r}
                for (d, v), r in scope.not_applicable.items()],
         "config_yaml": yaml.safe_dump(dict(config), sort_keys=False, default_flow_style=None, allow_unicode=True),

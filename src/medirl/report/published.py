@@ -7,7 +7,7 @@ which variant is the reference) is :mod:`medirl.study`'s.
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -77,18 +77,41 @@ def clustered(draws: int) -> str:
 #: The display names the study being reported gives its variants (ablations entries' ``label``),
 #: set by :func:`configured_labels` while a report is drawn.
 _CONFIGURED_LABELS: dict[str, str] = {}
+#: The study's variants that extend an extension (:func:`extension_family`), set likewise.
+_CONFIGURED_EXTENSIONS: set[str] = set()
 
 
 @contextmanager
-def configured_labels(labels: Mapping[str, str]) -> Iterator[None]:
-    """Within the block, :func:`label` names each variant of ``labels`` by its configured display name."""
-    saved = dict(_CONFIGURED_LABELS)
+def configured_labels(labels: Mapping[str, str], extensions: Iterable[str] = ()) -> Iterator[None]:
+    """Within the block, :func:`label` names each variant of ``labels`` by its configured display name,
+    and :func:`is_extension` counts each of ``extensions`` (:func:`extension_family`) as an extension."""
+    saved, saved_extensions = dict(_CONFIGURED_LABELS), set(_CONFIGURED_EXTENSIONS)
     _CONFIGURED_LABELS.update(labels)
+    _CONFIGURED_EXTENSIONS.update(extensions)
     try:
         yield
     finally:
         _CONFIGURED_LABELS.clear()
         _CONFIGURED_LABELS.update(saved)
+        _CONFIGURED_EXTENSIONS.clear()
+        _CONFIGURED_EXTENSIONS.update(saved_extensions)
+
+
+def extension_family(parents: Mapping[str, str]) -> frozenset[str]:
+    """The variants whose chain of ``extends`` (``parents``: :attr:`medirl.study.Study.parents`) reaches an
+    :data:`EXTENSIONS` entry: an ablation of the extension is an extension too, never ranked with the paper's."""
+    def root(name: str) -> str:
+        while name in parents:
+            name = parents[name]
+        return name
+
+    return frozenset(name for name in parents if root(name) in EXTENSIONS)
+
+
+def is_extension(method: str) -> bool:
+    """True for this project's extensions (:data:`EXTENSIONS`) and, while a report is drawn, the ablations of
+    them (:func:`configured_labels`)."""
+    return method in EXTENSIONS or method in _CONFIGURED_EXTENSIONS
 
 
 def label(method: str) -> str:
@@ -100,7 +123,7 @@ def label(method: str) -> str:
 
 def tag(method: str) -> str:
     """A method's name where only a name fits; an extension's ends in :data:`EXTENSION_MARK`."""
-    return method + EXTENSION_MARK if method in EXTENSIONS else method
+    return method + EXTENSION_MARK if is_extension(method) else method
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ from medirl.report.figures import draw_condition_figure, draw_figures
 from medirl.report.inputs import load_histories, read_tables
 from medirl.report.page import page_context, render_page, scene_section
 from medirl.report.provenance import collect_provenance
-from medirl.report.published import configured_labels
+from medirl.report.published import configured_labels, extension_family
 from medirl.report.scope import report_scope, study_rows
 from medirl.report.tables import derived_tables
 from medirl.study import Cell, RunKey, Study, baseline_label
@@ -57,7 +57,7 @@ def render_report(
     assets.mkdir(parents=True, exist_ok=True)
     # The study's own baseline entries and variant labels name its methods on the page.
     labels = {**{name: baseline_label(name, b) for name, b in study.baselines.items()}, **study.labels}
-    with configured_labels(labels):
+    with configured_labels(labels, extension_family(study.parents)):
         metrics, summary = (study_rows(table, study) for table in read_tables(metrics_csv, summary_csv))
         scope = report_scope(summary, study, cfg)
 

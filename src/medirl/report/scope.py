@@ -9,9 +9,10 @@ a table that belong to the study, and :func:`report_scope` settles the page's sc
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import pandas as pd
+import yaml
 
 from medirl.baselines import BaselineSpec
 from medirl.report.config import ReportConfig
@@ -41,6 +42,10 @@ class ReportScope:
     """The variant every ablation is compared with (:attr:`medirl.study.Study.reference`)."""
     references: tuple[str, ...]
     """The methods every other method is compared with that ran (:attr:`medirl.study.Study.references`)."""
+    parents: Mapping[str, str] = field(default_factory=dict)
+    """Variant that ran -> the entry it ``extends`` (:attr:`medirl.study.Study.parents`), in study order."""
+    changes: Mapping[str, str] = field(default_factory=dict)
+    """Each of those variants -> the settings it changes in its parent, in YAML words (``mirror: false``)."""
 
     @property
     def baselines(self) -> tuple[str, ...]:
@@ -98,7 +103,14 @@ def report_scope(summary: pd.DataFrame, study: Study, cfg: ReportConfig) -> Repo
     if headline not in subsets:
         raise ValueError(f"report.headline_subset: {headline!r} was not run (subsets: {subsets})")
     ran = {b: spec for b, spec in study.baselines.items() if b in present}
+    parents = {v: p for v, p in study.parents.items() if v in variants}
     return ReportScope(variants=variants, baseline_specs=ran, subsets=tuple(subsets),
                        headline=headline, panels=tuple(panels(summary)), not_applicable=study.not_applicable,
                        present=present, reference=study.reference,
-                       references=tuple(r for r in study.references if r in present))
+                       references=tuple(r for r in study.references if r in present), parents=parents,
+                       changes={v: setting_words(study.own_changes(v)) for v in parents})
+
+
+def setting_words(settings: Mapping[str, object]) -> str:
+    """Settings as YAML writes them in one line, comma-separated (``mirror: false, cv_blend: 0.0``)."""
+    return ", ".join(yaml.safe_dump({k: v}, default_flow_style=True).strip()[1:-1] for k, v in settings.items())

@@ -1,7 +1,7 @@
 """The derived tables of the report, each computed from ``summary.csv``/``metrics.csv`` only.
 
-Ranking, hypotheses, ETH/UCY benchmark, reproduction and run times; each is written
-as a CSV next to the report and printed on the page. Paired differences are the
+Ranking, hypotheses, the extension's parts, ETH/UCY benchmark, reproduction, run times and
+the fitted blend weights; each is written as a CSV next to the report and printed on the page. Paired differences are the
 ``vs_{reference}_*`` columns of :func:`medirl.aggregate.summary_table`.
 """
 
@@ -16,7 +16,7 @@ from scipy.stats import norm
 from medirl import study
 from medirl.report.config import ReportConfig
 from medirl.report.scope import ReportScope, panels
-from medirl.report.published import ETH_UCY_SPLITS, EXTENSIONS, HYPOTHESES, KDE_NLL, RAW, clustered, label
+from medirl.report.published import ETH_UCY_SPLITS, HYPOTHESES, KDE_NLL, RAW, clustered, is_extension, label
 
 #: Columns of the benchmark table after method, forecast and n_seeds: per split and for the mean over the
 #: splits, ADE and FDE (or, on a KDE-NLL row, kde_nll), each with its standard deviation over seeds (NaN: one seed).
@@ -34,7 +34,7 @@ def ranking_table(summary: pd.DataFrame, subset: str, variants: Sequence[str], b
 
     A dataset-level row ("mean" split) averages the split means and ranks only variants
     run on every split of that dataset. Baselines and this project's extensions
-    (:data:`~medirl.report.published.EXTENSIONS`) are listed alongside (``kind``
+    (:func:`~medirl.report.published.is_extension`) are listed alongside (``kind``
     ``baseline`` / ``extension``) so the sentence can place them, but only the paper's
     variants are counted in ``rank``.
     """
@@ -60,7 +60,7 @@ def ranking_table(summary: pd.DataFrame, subset: str, variants: Sequence[str], b
 def _kind(method: str, baselines: Sequence[str]) -> str:
     """``baseline`` (one of ``baselines``), ``extension`` (this project's, not the paper's) or ``variant``
     (the paper's ablations)."""
-    return "baseline" if method in baselines else "extension" if method in EXTENSIONS else "variant"
+    return "baseline" if method in baselines else "extension" if is_extension(method) else "variant"
 
 
 def ranking_sentence(ranking: pd.DataFrame, dataset: str, split: str) -> str:
@@ -116,7 +116,6 @@ def hypotheses_table(summary: pd.DataFrame, subset: str, variants: Sequence[str]
     would detect with 80 % power.
     """
     ade = _ade(summary, subset)
-    ref = f"vs_{reference}_"
     rows = []
     for h in HYPOTHESES:
         for dataset, split in panels(summary):
@@ -128,16 +127,89 @@ def hypotheses_table(summary: pd.DataFrame, subset: str, variants: Sequence[str]
             elif h.variant not in variants or hit.empty:
                 rows.append({**base, "verdict": "not run"})
             else:
-                r = hit.iloc[0]
-                found = r[ref + "direction"]
+                paired = paired_comparison(hit.iloc[0], reference, ci_level)
+                found = paired.pop("direction")
                 verdict = ("inconclusive" if found == "inconclusive" else "held" if found == h.expected
                            else "did not hold" if found in ("lower", "higher") else "no reference")
-                half, mde = detectable_effect(r[ref + "diff_lo"], r[ref + "diff_hi"], ci_level)
-                rows.append({**base, "diff": r[ref + "diff"], "diff_lo": r[ref + "diff_lo"],
-                             "diff_hi": r[ref + "diff_hi"], "p_holm": r[ref + "p_holm"],
-                             "ci_half_width": half, "mde80": mde, "verdict": verdict})
+                rows.append({**base, **paired, "verdict": verdict})
     return pd.DataFrame(rows, columns=["variant", "hypothesis", "expected", "dataset", "split", "subset",
-                                       "diff", "diff_lo", "diff_hi", "p_holm", "ci_half_width", "mde80", "verdict"])
+                                       *PAIRED_COLUMNS, "verdict"])
+
+
+#: What :func:`paired_comparison` gives of a comparison, in the order of the tables' columns.
+PAIRED_COLUMNS = ("diff", "diff_lo", "diff_hi", "p_holm", "ci_half_width", "mde80")
+
+
+def paired_comparison(row: pd.Series, reference: str, ci_level: float) -> dict:
+    """One ``summary.csv`` row's paired comparison with ``reference`` (its ``vs_{reference}_*`` columns,
+    :func:`medirl.aggregate.summary_table`): the difference ``method - reference`` with its CI, Holm's p,
+    the CI's half-width and the effect it would detect with 80 % power (:func:`detectable_effect`), and
+    ``direction``, the CI's reading (``lower``, ``higher``, ``inconclusive``; NaN where not compared).
+    The paper's hypotheses (:func:`hypotheses_table`) and the extension's parts (:func:`parts_table`) both read it."""
+    ref = f"vs_{reference}_"
+    if ref + "diff" not in row.index:  # a table whose statistics did not pair with this reference
+        return {**dict.fromkeys(PAIRED_COLUMNS, math.nan), "direction": math.nan}
+    half, mde = detectable_effect(row[ref + "diff_lo"], row[ref + "diff_hi"], ci_level)
+    return {"diff": row[ref + "diff"], "diff_lo": row[ref + "diff_lo"], "diff_hi": row[ref + "diff_hi"],
+            "p_holm": row[ref + "p_holm"], "ci_half_width": half, "mde80": mde, "direction": row[ref + "direction"]}
+
+
+#: The metrics the extension's ablation compares (:func:`parts_table`), in the order shown: the deterministic
+#: forecast's ADE and FDE, the clustered best-of-K ADE and the KDE-NLL.
+PART_METRICS = ("ade", "fde", "ade_best20", "kde_nll")
+#: Columns of :func:`parts_table`.
+PART_COLUMNS = ("variant", "parent", "changes", "metric", "dataset", "split", "subset", *PAIRED_COLUMNS, "reading")
+
+
+def parts_table(summary: pd.DataFrame, subset: str, parents: Mapping[str, str], changes: Mapping[str, str],
+                variants: Sequence[str], not_applicable: Mapping[tuple[str, str], str],
+                ci_level: float) -> pd.DataFrame:
+    """What each part of an entry does: per variant that ``extends`` another (``parents``: variant -> that
+    entry, :attr:`medirl.study.Study.parents`), metric of :data:`PART_METRICS` and (dataset, split) of
+    ``subset``, the paired difference variant - parent (same windows, same seeds) as :func:`paired_comparison`
+    reads it, with ``changes`` (variant -> the settings it changes, in words) beside it.
+
+    ``reading`` is the CI's: ``lower`` (the variant without the part has the lower error: the part costs
+    accuracy there), ``higher`` (the part helps), ``inconclusive``; or ``not applicable``, ``not run``, and
+    ``no reference`` (the parent did not run there, or the statistics did not pair with it).
+    """
+    sel = summary[summary["subset"] == subset]
+    rows = []
+    for variant, parent in parents.items():
+        if variant not in variants:
+            continue
+        for metric in PART_METRICS:
+            by_metric = sel[sel["metric"] == metric]
+            for dataset, split in panels(summary):
+                base = {"variant": variant, "parent": parent, "changes": changes.get(variant, ""), "metric": metric,
+                        "dataset": dataset, "split": split, "subset": subset}
+                hit = by_metric[(by_metric["dataset"] == dataset) & (by_metric["split"] == split)
+                                & (by_metric["method"] == variant)]
+                if (dataset, variant) in not_applicable:
+                    rows.append({**base, "reading": "not applicable"})
+                elif hit.empty:
+                    rows.append({**base, "reading": "not run"})
+                else:
+                    paired = paired_comparison(hit.iloc[0], parent, ci_level)
+                    found = paired.pop("direction")
+                    reading = found if found in ("lower", "higher", "inconclusive") else "no reference"
+                    rows.append({**base, **paired, "reading": reading})
+    return pd.DataFrame(rows, columns=list(PART_COLUMNS))
+
+
+#: Columns of :func:`fitted_blend_table`: a run's key, then :data:`medirl.report.inputs.FIT_COLUMNS`.
+FITTED_COLUMNS = ("dataset", "split", "subset", "method", "seed", "cv_blend", "cv_blend_val_ade",
+                  "cv_blend_val_ade_policy", "cv_blend_n_val")
+
+
+def fitted_blend_table(runs: pd.DataFrame) -> pd.DataFrame:
+    """The blend weight each run fitted on its validation windows (``cv_blend: fit``, :mod:`medirl.blend`), with
+    the validation ADE at that weight and at 0 (the policy alone) and the windows it was fitted on; one row per
+    run that fitted one (``runs``: :func:`medirl.report.inputs.load_histories`'s), sorted by run."""
+    if runs.empty or "cv_blend" not in runs:
+        return pd.DataFrame(columns=list(FITTED_COLUMNS))
+    fitted = runs[runs["cv_blend"].notna()][list(FITTED_COLUMNS)]
+    return fitted.sort_values(list(FITTED_COLUMNS[:5])).reset_index(drop=True)
 
 
 def benchmark_rows(scope: ReportScope, draws: int) -> list[tuple[str, tuple[str, ...], list[str]]]:
@@ -222,6 +294,9 @@ def derived_tables(summary: pd.DataFrame, metrics: pd.DataFrame, runs: pd.DataFr
         "ranking": ranking_table(summary, scope.headline, scope.variants, scope.baselines),
         "hypotheses": hypotheses_table(summary, scope.headline, scope.variants, scope.not_applicable,
                                        scope.reference, ci_level),
+        "parts": parts_table(summary, scope.headline, scope.parents, scope.changes, scope.variants,
+                             scope.not_applicable, ci_level),
+        "fitted_blend": fitted_blend_table(runs),
         "benchmark": benchmark_table(metrics, cfg, scope, draws),
         "reproduction": reproduction_table(summary, metrics, scope.headline, scope.variants, scope.baselines),
         "run_times": run_time_table(runs),
