@@ -48,9 +48,10 @@ ablations:
   leaky_relu: null
   mse_loss: null
   original: null
-  # config/config.yaml's extended, restated so that a candidate can take it whole (an
-  # ablation entry overrides `base`, not another entry) and so that the round reruns the
-  # settings it judged whatever config.yaml's extended becomes later.
+  # config/config.yaml's extended, restated so that the round reruns the settings it judged
+  # whatever config.yaml's extended becomes later, with a fixed cv_blend: 0.5 in place of
+  # `fit` (a weight fitted on the validation windows would be fitted on the windows that score
+  # it; the startup checks refuse it on a val-scored subset).
   extended: &extended
     cell_scale: 0.5
     forward_moves: 3

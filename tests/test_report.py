@@ -37,8 +37,9 @@ SUBSETS = ("seed_scale", "full")
 SEEDS = (0, 1)
 # Per-method mean shift of the ADE (m) relative to the original variant.
 # extended (this project's extension) is the lowest of all, but is not ranked with the paper's variants.
+# An ablation of the extension that test_report_parts.py runs is shifted as extended is.
 SHIFT = {"original": 0.0, "no_hidden_layer": 0.15, "no_state_dim": -0.15, "mse_loss": 0.0, "extended": -0.2,
-         "cv": 0.05, "linear": 0.3, **{b: 0.05 for b in SAMPLED_BASELINES}}
+         "extended_no_blend": -0.2, "cv": 0.05, "linear": 0.3, **{b: 0.05 for b in SAMPLED_BASELINES}}
 
 
 def study_config(subset_seeds: dict | None = None, scored_on: dict | None = None, **changes) -> dict:

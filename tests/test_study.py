@@ -101,14 +101,16 @@ def test_quick_study_grid():
     assert list(study.variants) == list(config["ablations"])
     assert study.cells() == [Cell("thor_magni", "scenario5", sub, 0) for sub in ("tiny", "tiny_all", "tiny_val")] + \
         [Cell("eth_ucy", "zara1", sub, 0) for sub in ("tiny", "tiny_all", "tiny_val")]
-    # Without z, removing z is the original model itself: left out on eth_ucy only.
-    assert list(study.not_applicable) == [("eth_ucy", "no_state_dim")]
+    # Without z, removing z is the original model itself: left out on eth_ucy only; without scene maps,
+    # removing the scene channels removes nothing: left out on thor_magni only.
+    assert list(study.not_applicable) == [("thor_magni", "extended_no_scene"), ("eth_ucy", "no_state_dim")]
     assert "eth_ucy (no height z recorded)" in study.not_applicable[("eth_ucy", "no_state_dim")]
+    assert "thor_magni (no scene maps)" in study.not_applicable[("thor_magni", "extended_no_scene")]
     runs = study.model_runs()
     # Every variant on tiny; subset_variants gives tiny_all and tiny_val the original only.
     assert dict(study.subset_variants) == {"tiny": tuple(config["ablations"]), "tiny_all": (REFERENCE,),
                                            "tiny_val": (REFERENCE,)}
-    assert len(runs) == 2 * len(config["ablations"]) - 1 + 2 + 2
+    assert len(runs) == 2 * len(config["ablations"]) - 2 + 2 + 2
     assert [r for r in runs if r.subset == "tiny_all"] == [RunKey("thor_magni", "scenario5", "tiny_all", REFERENCE, 0),
                                                            RunKey("eth_ucy", "zara1", "tiny_all", REFERENCE, 0)]
     assert RunKey("eth_ucy", "zara1", "tiny", "no_state_dim", 0) not in runs
@@ -116,16 +118,20 @@ def test_quick_study_grid():
     keep = config["keep_models"]
     assert study.kept_runs() == [r for r in runs if r.method in keep["variants"] and r.subset in keep["subsets"]
                                  and r.seed in keep.get("seeds", [r.seed])]
-    # Every baseline once in each of the 6 cells, before the 17 model runs.
+    # Every baseline once in each of the 6 cells, before the 28 model runs.
     cells = [(d, s, sub) for d, s in (("thor_magni", "scenario5"), ("eth_ucy", "zara1"))
              for sub in ("tiny", "tiny_all", "tiny_val")]
     assert study.baseline_runs() == [RunKey(*c, b, 0) for c in cells for b in BASELINES]
-    assert len(runs) == 17 and study.runs()[:6 * len(BASELINES)] == study.baseline_runs()
+    assert len(runs) == 28 and study.runs()[:6 * len(BASELINES)] == study.baseline_runs()
     assert study.runs()[6 * len(BASELINES):] == runs
     assert study.run_variants == ["original", "no_hidden_layer", "no_state_dim", "no_discount", "leaky_relu", "mse_loss",
-                                  "extended"]
-    # A variant's settings: the base with its own override, nothing of another ablation.
+                                  "extended", *(v for v in config["ablations"] if v.startswith("extended_"))]
+    # A variant's settings: the base with its own override, nothing of another ablation; an entry that
+    # extends extended: extended's, its own change on top.
     assert study.settings["no_discount"] == {**config["base"], **config["ablations"]["no_discount"]}
+    assert study.settings["extended_no_mirror"] == {**study.settings["extended"], "mirror": False}
+    assert set(study.parents) == {v for v in config["ablations"] if v.startswith("extended_")}
+    assert set(study.parents.values()) == {"extended"}
     assert study.method_order == variant_order(config["ablations"]) + list(BASELINES)
     assert study.references == [REFERENCE, ANCHOR]  # both run here, so both are compared against
 
@@ -193,6 +199,14 @@ def test_variant_order_puts_the_reference_first():
     # The best-of-K columns are named for K = 20.
     (lambda c: c["ablations"].update(k5={"n_samples": 5, "oversample": 40}), "ablations.k5.n_samples: 5, but"),
     (lambda c: c["base"].update(n_samples=21), "ablations.original.n_samples: 21, but"),
+    # An entry that extends another names an entry other than itself, reached without a loop, and changes it.
+    (lambda c: c["ablations"].update(x={"extends": "nosuch"}), "ablations.x.extends: 'nosuch' is not another"),
+    (lambda c: c["ablations"].update(x={"extends": "x", "gamma": 0.5}), "ablations.x.extends: 'x' is not another"),
+    (lambda c: c["ablations"].update(a={"extends": "b", "gamma": 0.5}, b={"extends": "a", "mirror": False}),
+     "ablations.a.extends: the chain a -> b -> a comes back to itself"),
+    (lambda c: c["ablations"].update(x={"extends": "extended", "mirror": True}),
+     "ablations.x: extends extended but changes none of its settings"),
+    (lambda c: c["base"].update(extends="extended"), "base.extends: belongs to an ablations entry"),
 ])
 def test_bad_entries_name_their_config_key(edit, message):
     config = copy.deepcopy(load_config("config/quick.yaml"))
@@ -328,3 +342,41 @@ def test_baselines_come_from_the_config_and_each_job_sees_only_its_entry():
                                                  "sampler": study.sampler}
     assert study.baseline_params(ANCHOR) == {"entry": {"kind": "cv"}, "sampler": {}}  # the sampler is not its input
     assert set(study.sampler) == {"n_samples", "draws", "reduction", "kde_samples"}
+
+
+def test_an_entry_that_extends_another_is_that_entry_with_its_own_keys_on_top():
+    config = copy.deepcopy(load_config("config/quick.yaml"))
+    config["ablations"]["ext_a"] = {"extends": "extended", "mirror": False, "label": "A"}
+    config["ablations"]["ext_b"] = {"extends": "ext_a", "gamma": 0.9}
+    study = Study.from_config(config)
+    extended = study.settings["extended"]
+    assert study.settings["ext_a"] == {**extended, "mirror": False}
+    assert study.settings["ext_b"] == {**extended, "mirror": False, "gamma": 0.9}  # a chain resolves in turn
+    assert study.variants["ext_b"] == resolve_variant(study.base, {**study.overrides["extended"], "mirror": False,
+                                                                   "gamma": 0.9}, "x")
+    assert {v: study.parents[v] for v in ("ext_a", "ext_b")} == {"ext_a": "extended", "ext_b": "ext_a"}
+    assert study.labels["ext_a"] == "A" and "ext_b" not in study.labels
+    assert study.own_changes("ext_a") == {"mirror": False} and study.own_changes("ext_b") == {"gamma": 0.9}
+    assert study.own_changes("no_discount") == {"gamma": 1.0}
+    # summary.csv pairs every method with the references and with each entry another one extends.
+    assert study.compared_with == (REFERENCE, ANCHOR, "extended", "ext_a")
+    assert study.summary_stats.references == study.compared_with and study.summary_stats.n_boot == study.stats.n_boot
+    plain = load_config()  # the default study: no entry extends another
+    assert Study.from_config(plain).compared_with == (REFERENCE, ANCHOR) and Study.from_config(plain).parents == {}
+    # An extended entry none of whose children runs is not paired with (benchmark_table_only.yaml).
+    table_only = Study.from_config(load_config("config/benchmark.yaml", "config/benchmark_table_only.yaml"))
+    assert table_only.parents and table_only.compared_with == (REFERENCE, ANCHOR)
+
+
+def test_an_ablation_of_the_scene_channels_does_not_run_where_there_are_no_scene_maps():
+    config = copy.deepcopy(load_config("config/quick.yaml"))
+    channels = [c for c in config["ablations"]["extended"]["channels"] if c != "scene"]
+    config["ablations"]["ext_no_scene"] = {"extends": "extended", "channels": channels}
+    study = Study.from_config(config)
+    assert study.datasets["thor_magni"].scene_context is None and study.datasets["eth_ucy"].scene_context is not None
+    ran = {(r.dataset, r.method) for r in study.model_runs()}
+    assert ("eth_ucy", "ext_no_scene") in ran and ("thor_magni", "ext_no_scene") not in ran
+    assert "(no scene maps) ext_no_scene is extended without its scene channels" in study.skip_reason(
+        "thor_magni", "ext_no_scene")
+    config["ablations"]["ext_no_sam"] = {"extends": "extended", "channels": [c for c in channels if c != "sam"]}
+    assert Study.from_config(config).applies("thor_magni", "ext_no_sam")  # a change that the data carry

@@ -290,10 +290,13 @@ class Study:
         """Why ``variant`` does not run on ``dataset`` (None: it runs).
 
         The height z is used where the data has it (``Variant.for_data``), so on data
-        without z an ablation that only removes z is the reference model itself: it is
-        left out of the grid and reported as not applicable.
+        without z an ablation that only removes z is the reference model itself (the entry
+        it extends, else :attr:`reference`): it is left out of the grid and reported as not
+        applicable; so is one that only removes the scene channels on a dataset without scene maps.
         """
-        return not_applicable_reason(variant, self.variants, self.reference, self.datasets[dataset].has_z, dataset)
+        entry = self.datasets[dataset]
+        return not_applicable_reason(variant, self.variants, self.parents.get(variant, self.reference), entry.has_z,
+                                     dataset, has_scene=entry.scene_context is not None)
 
     def applies(self, dataset: str, variant: str) -> bool:
         """True when ``variant`` runs on ``dataset``."""
@@ -400,9 +403,10 @@ class Study:
     @property
     def compared_with(self) -> tuple[str, ...]:
         """The methods ``summary.csv`` pairs every other method with: ``stats.references``, then each entry
-        another one ``extends`` (:attr:`parents`), whose comparisons the report's "What the extension's
-        parts do" reads (rule ``aggregate``'s statistics settings)."""
-        return tuple(dict.fromkeys([*self.stats.references, *self.parents.values()]))
+        that another entry with runs ``extends`` (:attr:`parents`), whose comparisons the report's "What the
+        extension's parts do" reads (rule ``aggregate``'s statistics settings)."""
+        ran = set(self.run_variants)
+        return tuple(dict.fromkeys([*self.stats.references, *(p for v, p in self.parents.items() if v in ran)]))
 
     @property
     def summary_stats(self) -> StatsConfig:

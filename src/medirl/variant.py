@@ -133,12 +133,15 @@ def _route(flat: Mapping[str, Any], where: str) -> Variant:
 
 
 def not_applicable_reason(name: str, variants: Mapping[str, Variant], reference: str, has_z: bool,
-                          dataset: str) -> str | None:
+                          dataset: str, has_scene: bool = True) -> str | None:
     """Why variant ``name`` does not run on ``dataset``, or None when it does.
 
     An ablation is void on a dataset when, as it runs there (:meth:`Variant.for_data`),
-    it is the very same model as the reference variant although its settings differ:
-    removing z on data that has no z. Running it would only repeat the reference.
+    it is the very same model as ``reference`` (the reference variant, or the entry it extends)
+    although its settings differ: removing z on data that has no z. Running it would only repeat
+    the reference. Likewise an ablation that only removes the ``scene`` channels on a dataset
+    without scene maps (``has_scene`` false), where those channels are 'unknown' for every window
+    and carry nothing (:mod:`medirl.scene`).
     """
     if name == reference or reference not in variants:
         return None
@@ -146,4 +149,13 @@ def not_applicable_reason(name: str, variants: Mapping[str, Variant], reference:
     if variant != base and variant.for_data(has_z) == base.for_data(has_z):
         return (f"on {dataset} (no height z recorded) {name} is the same model as {reference}: "
                 f"the settings it changes do not exist in these data")
+    if not has_scene and variant != base and _without_scene(variant.for_data(has_z)) == _without_scene(base.for_data(has_z)):
+        return (f"on {dataset} (no scene maps) {name} is {reference} without its scene channels, which are "
+                f"'unknown' for every window there: the settings it changes carry nothing in these data")
     return None
+
+
+def _without_scene(variant: Variant) -> Variant:
+    """``variant`` without the ``scene`` channel group (the comparison of :func:`not_applicable_reason`)."""
+    channels = tuple(c for c in variant.features.channels if c != "scene")
+    return dataclasses.replace(variant, features=dataclasses.replace(variant.features, channels=channels))
