@@ -141,3 +141,25 @@ def test_fit_on_a_subset_scored_on_its_validation_windows_is_a_startup_error():
         Study.from_config(config)
     config["ablations"]["extended"]["cv_blend"] = 0.5
     Study.from_config(config)
+
+
+def test_a_kept_fitted_model_re_forecasts_with_its_recorded_weight_from_the_command_line(trained, tmp_path, capsys):
+    from medirl.cli import main
+    from medirl.data.windows import SplitData
+    from medirl.layout import MODEL_PT
+    from medirl.train import TrainResult, save_run
+
+    model, val, test = trained
+    fitted = fit_forecast_settings(model, val, CPU)
+    save_run(TrainResult(model=fitted, history=({"epoch": 1, "train_loss": 1.0, "val_loss": 1.0},)), tmp_path / "run",
+             keep_weights=True)
+    assert read_record(tmp_path / "run" / MODEL_JSON).cv_blend_fit == fitted.record.cv_blend_fit
+    SplitData(train=val, val=val, test=test).save(tmp_path / "windows.npz")
+    command = ["forecast", "--model", str(tmp_path / "run" / MODEL_PT), "--windows", str(tmp_path / "windows.npz")]
+    assert main([*command, "--out", str(tmp_path / "errors.csv")]) == 0
+    printed = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert printed["cv_blend"] == fitted.record.cv_blend_fit.weight
+    score_run(fitted, test, CPU).write_errors(tmp_path / "expected.csv")
+    assert (tmp_path / "errors.csv").read_bytes() == (tmp_path / "expected.csv").read_bytes()
+    assert main([*command, "--set", "cv_blend=0.25"]) == 0  # another weight, for this forecast only
+    assert json.loads(capsys.readouterr().out.strip().splitlines()[-1])["cv_blend"] == 0.25

@@ -321,7 +321,16 @@ def test_quick_study_writes_the_html_report(quick_study):
     # name in the HTML would prove nothing).
     sections = re.findall(r'id="variant-([A-Za-z0-9_]+)"', html)
     ran = Study.from_config(load_config("config/quick.yaml")).run_variants
-    assert sorted(sections) == sorted(ran) and len(ran) == 7 and sections[0] == "original", sections
+    assert sorted(sections) == sorted(ran) and len(ran) == 13 and sections[0] == "original", sections
+    # The extension's ablation ran: its section pairs each entry with extended on every split.
+    parts = pd.read_csv(quick_study.workdir / "results/report/parts.csv")
+    assert '<h2 id="parts">' in html and set(parts["variant"]) == set(Study.from_config(
+        load_config("config/quick.yaml")).parents)
+    assert set(parts[parts["reading"] != "not applicable"]["reading"]) <= {"lower", "higher", "inconclusive"}
+    # extended fitted its blend weight on each run's validation windows, and the page shows it.
+    fitted = pd.read_csv(quick_study.workdir / "results/report/fitted_blend.csv")
+    assert set(fitted[fitted["method"] == "extended"]["split"]) == {"zara1", "scenario5"}
+    assert "Fitted cv_blend, subset tiny:" in html
 
 
 @pytest.mark.e2e
