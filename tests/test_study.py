@@ -206,6 +206,8 @@ def test_variant_order_puts_the_reference_first():
      "ablations.a.extends: the chain a -> b -> a comes back to itself"),
     (lambda c: c["ablations"].update(x={"extends": "extended", "mirror": True}),
      "ablations.x: extends extended but changes none of its settings"),
+    (lambda c: c["ablations"].update(x={"extends": "extended", "weight_decay": 0.0}),  # base's value: no change
+     "ablations.x: extends extended but changes none of its settings"),
     (lambda c: c["base"].update(extends="extended"), "base.extends: belongs to an ablations entry"),
 ])
 def test_bad_entries_name_their_config_key(edit, message):

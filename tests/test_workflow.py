@@ -110,6 +110,8 @@ def workdir(tmp_path_factory) -> Path:
         (("baselines", "cv", "kind"), "kalman", "kalman"),               # unknown baseline kind
         (("seeds",), [0, 2**64], 2**64),                                 # a seed no generator takes
         (("subset_seeds", "benchmark"), [2**32], 2**32),
+        (("ablations", "extended", "cv_blend"), "fitt", "fitt"),         # a number in [0, 1] or fit
+        (("ablations", "extended", "cv_blend"), 1.5, 1.5),
     ],
 )
 def test_unknown_keys_and_bad_values_are_schema_errors(path, value, key):

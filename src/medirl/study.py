@@ -52,7 +52,7 @@ from medirl.layout import CELL_PATH, MODEL_JOB_PATH, RUN_FIELDS, RUN_PATH, Cell,
 from medirl.methods import (ANCHOR, BASELINE_LABELS, BASELINES, REFERENCE, REFERENCES, baseline_label,
                             variant_order)
 from medirl.study_checks import NAME_PATTERN, check_cross_references
-from medirl.variant import Variant, not_applicable_reason, resolve_variant
+from medirl.variant import EXTENDS_KEY, Variant, extended_entries, not_applicable_reason, resolve_variant
 
 __all__ = ["REFERENCE", "ANCHOR", "REMOVABLE_SECTIONS", "LABEL_KEY", "EXTENDS_KEY", "drop_removed_entries", "BASELINES",
            "BASELINE_LABELS", "REFERENCES", "RUN_PATH", "CELL_PATH", "MODEL_JOB_PATH", "RUN_FIELDS", "Cell", "RunKey",
@@ -134,9 +134,6 @@ UNKNOWN_COUNT = 10_000
 
 #: The key of an ablations entry that names the variant in the report (not a setting).
 LABEL_KEY = "label"
-#: The key of an ablations entry that names another entry whose settings it starts from (not a setting):
-#: ``extended_no_mirror: {extends: extended, mirror: false}`` is ``extended`` with ``mirror`` changed.
-EXTENDS_KEY = "extends"
 
 REMOVABLE_SECTIONS = ("subsets", "ablations", "subset_variants", "subset_seeds", "baselines")
 """Config sections whose entries an overlay removes by setting them to null."""
@@ -227,7 +224,7 @@ class Study:
         for name, text in labels.items():
             if not isinstance(text, str) or not text.strip():
                 raise ValueError(f"ablations.{name}.label: expected a non-empty display name, got {text!r}")
-        ablations, parents = _extended_entries(ablations)
+        ablations, parents = extended_entries(ablations, strip=(LABEL_KEY,))
         subsets = dict(config["subsets"])
         subset_seeds = _subset_seeds(config.get("subset_seeds") or {}, subsets, tuple(config["seeds"]))
         study = cls(
@@ -427,45 +424,6 @@ class Study:
         """Of :attr:`reference` and :data:`ANCHOR` (:data:`REFERENCES` by default), those with runs in this study."""
         present = set(self.run_variants) | set(self.baselines)
         return [r for r in (self.reference, ANCHOR) if r in present]
-
-
-def _extended_entries(ablations: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, str]]:
-    """Config ``ablations`` without the entries' ``label`` and with each ``extends`` resolved: an entry that
-    ``extends`` another starts from that entry's resolved overrides (chains resolve in turn), its own keys on
-    top. Returns (the overrides of base per entry, entry -> the entry it extends). An ``extends`` that names
-    no entry, itself or a chain back to itself, or an entry that changes nothing of its parent, is a ValueError
-    naming the key."""
-    own = {name: {k: v for k, v in o.items() if k != LABEL_KEY} if isinstance(o, Mapping) else o
-           for name, o in ablations.items()}
-    parents = {}
-    for name, entry in own.items():
-        if isinstance(entry, Mapping) and EXTENDS_KEY in entry:
-            parent = entry[EXTENDS_KEY]
-            if not isinstance(parent, str) or parent not in own or parent == name:
-                raise ValueError(f"ablations.{name}.{EXTENDS_KEY}: {parent!r} is not another ablations entry "
-                                 f"(entries: {list(own)})")
-            parents[name] = parent
-    resolved: dict[str, Any] = {}
-
-    def resolve(name: str, seen: tuple[str, ...]) -> Any:
-        if name in seen:
-            raise ValueError(f"ablations.{seen[0]}.{EXTENDS_KEY}: the chain {' -> '.join((*seen, name))} "
-                             "comes back to itself")
-        if name not in resolved:
-            entry = own[name]
-            if name in parents:
-                changes = {k: v for k, v in entry.items() if k != EXTENDS_KEY}
-                start = resolve(parents[name], (*seen, name)) or {}
-                if all(k in start and start[k] == v for k, v in changes.items()):
-                    raise ValueError(f"ablations.{name}: extends {parents[name]} but changes none of its settings "
-                                     f"(its own keys: {changes or 'none'})")
-                entry = {**start, **changes}
-            resolved[name] = entry
-        return resolved[name]
-
-    for name in own:
-        resolve(name, ())
-    return resolved, parents
 
 
 def _baselines(value: Mapping[str, Any] | None) -> Mapping[str, BaselineSpec]:

@@ -31,7 +31,8 @@ def check_cross_references(config: Mapping[str, Any], study: Study) -> None:
     (config ``report``), ``stats.references``, the training windows each baseline is fitted on, each model
     job's memory estimate
     (:func:`medirl.footprint.model_job_parts`) against the rule's :data:`~medirl.footprint.MODEL_JOB_MEM_MB`,
-    no ``cv_blend: fit`` on a subset scored on validation windows, and ``n_samples`` = :data:`~medirl.settings.BEST_OF_K` (the columns are named for it).
+    no ``cv_blend: fit`` on a subset scored on validation windows, an entry that ``extends`` another and
+    changes something of it, and ``n_samples`` = :data:`~medirl.settings.BEST_OF_K` (the columns are named for it).
     """
     _check_names(study)
     _check_report_keys(config.get("report") or {}, study)
@@ -39,6 +40,10 @@ def check_cross_references(config: Mapping[str, Any], study: Study) -> None:
     _check_memory(study)
     _check_baseline_training(study)
     _check_fitted_settings(study)
+    for name, parent in study.parents.items():
+        if study.variants[name] == study.variants[parent]:
+            raise ValueError(f"ablations.{name}: extends {parent} but changes none of its settings "
+                             f"(its own keys: {dict(study.own_changes(name)) or 'none'})")
     for name, variant in study.variants.items():
         if variant.predict.n_samples != BEST_OF_K:
             raise ValueError(f"ablations.{name}.n_samples: {variant.predict.n_samples}, but the best-of-K columns "

@@ -19,6 +19,7 @@ concept config         keys
 checked against them by ``tests/test_variant.py``). A key no concept owns is an error
 naming ``where`` and the key, so a typo in an ablation can never silently run the
 base model. Every concept config is parsed by :func:`medirl.configuration.parse_config`.
+An ablations entry may start from another entry (``extends``, :func:`extended_entries`).
 """
 
 from __future__ import annotations
@@ -31,7 +32,11 @@ from typing import Any, Mapping
 from medirl.configuration import parse_config
 from medirl.settings import FeatureConfig, LatticeConfig, ModelConfig, PredictConfig, TrainConfig
 
-__all__ = ["Variant", "CONCEPTS", "resolve_variant", "not_applicable_reason"]
+__all__ = ["Variant", "CONCEPTS", "EXTENDS_KEY", "resolve_variant", "extended_entries", "not_applicable_reason"]
+
+#: The key of an ablations entry that names another entry whose settings it starts from (not a setting):
+#: ``extended_no_mirror: {extends: extended, mirror: false}`` is ``extended`` with ``mirror`` changed.
+EXTENDS_KEY = "extends"
 
 CONCEPTS: Mapping[str, type] = MappingProxyType({
     "lattice": LatticeConfig,
@@ -130,6 +135,42 @@ def _route(flat: Mapping[str, Any], where: str) -> Variant:
         routed[owner[key]][key] = value
     # Errors name the flat key under ``where`` (the user wrote flat keys, not sections).
     return Variant(**{concept: parse_config(c, routed[concept], where) for concept, c in CONCEPTS.items()})
+
+
+def extended_entries(ablations: Mapping[str, Any], strip: tuple[str, ...] = ()) -> tuple[dict[str, Any], dict[str, str]]:
+    """Config ``ablations`` without the entries' keys ``strip`` (a display name) and with each ``extends``
+    (:data:`EXTENDS_KEY`) resolved: an entry that ``extends`` another starts from that entry's resolved
+    overrides (chains resolve in turn), its own keys on top. Returns (the overrides of base per entry,
+    entry -> the entry it extends). An ``extends`` that names no other entry, or a chain that comes back
+    to itself, is a ValueError naming the key (an entry that changes nothing of its parent is refused when
+    the study is built, :func:`medirl.study_checks.check_cross_references`)."""
+    own = {name: {k: v for k, v in o.items() if k not in strip} if isinstance(o, Mapping) else o
+           for name, o in ablations.items()}
+    parents = {}
+    for name, entry in own.items():
+        if isinstance(entry, Mapping) and EXTENDS_KEY in entry:
+            parent = entry[EXTENDS_KEY]
+            if not isinstance(parent, str) or parent not in own or parent == name:
+                raise ValueError(f"ablations.{name}.{EXTENDS_KEY}: {parent!r} is not another ablations entry "
+                                 f"(entries: {list(own)})")
+            parents[name] = parent
+    resolved: dict[str, Any] = {}
+
+    def resolve(name: str, seen: tuple[str, ...]) -> Any:
+        if name in seen:
+            raise ValueError(f"ablations.{seen[0]}.{EXTENDS_KEY}: the chain {' -> '.join((*seen, name))} "
+                             "comes back to itself")
+        if name not in resolved:
+            entry = own[name]
+            if name in parents:
+                changes = {k: v for k, v in entry.items() if k != EXTENDS_KEY}
+                entry = {**(resolve(parents[name], (*seen, name)) or {}), **changes}
+            resolved[name] = entry
+        return resolved[name]
+
+    for name in own:
+        resolve(name, ())
+    return resolved, parents
 
 
 def not_applicable_reason(name: str, variants: Mapping[str, Variant], reference: str, has_z: bool,
