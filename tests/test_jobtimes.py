@@ -3,6 +3,7 @@
 import pytest
 
 from factories import run_record
+from medirl.blend import GRID, BlendFit
 from medirl.jobtimes import model_overhead
 from medirl.layout import ModelJob
 
@@ -25,6 +26,13 @@ def test_the_overhead_is_the_wall_time_less_every_runs_epochs_and_forecast(tmp_p
     summary = model_overhead(tmp_path)
     assert summary.runs == 2 and summary.n_train == 25 and summary.epoch_s == 4.5 and summary.forecast_s == 0.75
     assert summary.overhead_s == pytest.approx(4.75) and summary.overhead_per_run_s == pytest.approx(4.75 / 2)
+
+
+def test_a_fitted_blend_s_validation_forecast_counts_as_forecasting(tmp_path):
+    fit = BlendFit(weight=0.5, grid=GRID, val_ade=tuple(1.0 for _ in GRID), n_val=40, seconds=0.4)
+    write_job(tmp_path, 10.0, [run_record(JOB.run(0), epoch_seconds=(1.0, 2.0), forecast_seconds=0.5, cv_blend_fit=fit)])
+    summary = model_overhead(tmp_path)
+    assert summary.forecast_s == pytest.approx(0.9) and summary.overhead_s == pytest.approx(10.0 - 3.0 - 0.9)
 
 
 def test_a_run_that_was_not_scored_is_named(tmp_path):

@@ -5,12 +5,13 @@ Read from what a run leaves behind (no config needed): Snakemake's
 start of its process to its end; ``cpu_time``: CPU seconds Snakemake sampled) and
 each model run's record (:class:`medirl.record.RunRecord`, :meth:`RunKey.model_json`:
 ``epoch_seconds``, the wall seconds of each training epoch, and ``forecast_seconds``,
-forecasting and scoring the test windows; ``n_train``).
+forecasting and scoring the test windows, plus a fitted blend's ``cv_blend_fit.seconds``,
+forecasting the validation windows (:mod:`medirl.blend`); ``n_train``).
 
 Overhead of a model job (rule ``model``: one variant, every seed of its subset, in
 one process; :class:`medirl.study.ModelJob`)::
 
-    overhead = s - sum over its runs (sum(epoch_seconds) + forecast_seconds)
+    overhead = s - sum over its runs (sum(epoch_seconds) + forecast_seconds [+ cv_blend_fit.seconds])
     overhead per run = overhead / runs
 
 i.e. everything the job spends on neither learning nor forecasting: the interpreter
@@ -93,7 +94,8 @@ def _model_rows(study_dir: Path, times: pd.DataFrame) -> pd.DataFrame:
             raise ValueError(f"{unscored[0]}: the run was not scored in its job (no forecast_seconds)")
         extra.append({"runs": len(records), "n_train": sum(r.n_train for r in records) / len(records),
                       "epoch_s": sum(sum(r.epoch_seconds) for r in records),
-                      "forecast_s": sum(r.forecast_seconds for r in records)})
+                      "forecast_s": sum(r.forecast_seconds + (r.cv_blend_fit.seconds if r.cv_blend_fit else 0.0)
+                                        for r in records)})
     models = pd.concat([models.reset_index(drop=True), pd.DataFrame(extra)], axis=1)
     overhead = models["s"] - models["epoch_s"] - models["forecast_s"]
     return models.assign(overhead_s=overhead, overhead_per_run_s=overhead / models["runs"])
