@@ -17,14 +17,6 @@ subset_variants:
   tiny_all: null
   tiny_val: null
 
-ablations:            # the extension's ablation of config/quick.yaml is left out
-  extended_no_blend: null
-  extended_no_mirror: null
-  extended_no_scene: null
-  extended_king_moves: null
-  extended_dense: null
-  extended_no_clustering: null
-
 report:
   benchmark_subset: tiny
   headline_subset: tiny
