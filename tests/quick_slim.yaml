@@ -1,4 +1,4 @@
-# The quick study's one ETH/UCY cell: zara1, subset tiny, the six variants that apply
+# The quick study's one ETH/UCY cell: zara1, subset tiny, every variant that applies
 # there and the four baselines. For the tests that run a study a second time
 # (through SLURM, tests/test_slurm.py; killed and resumed, tests/test_resume.py) and
 # compare it with the quick study: every job of this study is one of the quick study's,

@@ -1,6 +1,6 @@
 """A hard-killed study resumes to the same numbers (docs/operations.md, "Interrupted runs").
 
-The quick study's ETH/UCY cell (``tests/quick_slim.yaml``: six model jobs) is started in
+The quick study's ETH/UCY cell (``tests/quick_slim.yaml``: twelve model jobs) is started in
 a fresh working copy and SIGKILLed, with all its job processes, once a few model jobs
 have finished; the test checks that the kill
 really fell mid-run (no ``metrics.csv`` yet, Snakemake's lock left behind, the next
@@ -28,7 +28,7 @@ from conftest import QUICK_SLIM, QUICK_TIMEOUT_S, copy_workflow, reference_rows,
 METRICS = Path("results/tables/metrics.csv")
 #: Benchmark folders of the jobs that come before any model is trained.
 UPSTREAM_RULES = {"fetch_data", "prepare_windows", "draw", "baseline"}
-#: Model jobs finished before the kill (the study has six; two run at a time).
+#: Model jobs finished before the kill (the study has twelve; two run at a time).
 KILL_AFTER_MODEL_JOBS = 3
 
 
