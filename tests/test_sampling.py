@@ -8,7 +8,7 @@ import pytest
 import torch
 
 from medirl.lattice import Geometry
-from medirl.sampling import reduce_samples
+from medirl.sampling import distinct_endpoints, reduce_samples
 
 
 def _two_bundles(n_each=30):
@@ -71,3 +71,24 @@ def test_clustering_endpoints_in_metres_and_averaging_in_cells_is_the_reduction_
     lattice = reduce_samples(torch.from_numpy(cells), deterministic, 20, reduction,
                              endpoints=to_world(cells[:, :, -1]), to_frame=to_world)
     np.testing.assert_allclose(lattice, plain, atol=1e-9)
+
+
+def test_clustering_the_distinct_endpoints_of_lattice_draws_is_clustering_every_draw():
+    """Rollouts end in few distinct states: the K-means over those, each standing for its draws,
+    gives the same representatives as the K-means over every draw, bit for bit (ties included:
+    integer endpoints of a symmetric lattice sit at equal distances)."""
+    cells, to_world = _lattice_draws(2, n=7, m=400)
+    states = torch.from_numpy((cells[:, :, -1, 0] + 20) * 64 + cells[:, :, -1, 1] + 20).long()  # an end-state label
+    distinct = distinct_endpoints(states, 64 * 64)
+    assert distinct.labels.shape[1] < 400 and (distinct.counts.sum(dim=1) == 400).all()
+    per_draw_ends = to_world(cells[:, :, -1])
+    ends = np.take_along_axis(per_draw_ends, distinct.first.clamp_max(399)[..., None].numpy(), axis=1)
+    deterministic = to_world(cells).mean(axis=1)
+    every_draw = reduce_samples(torch.from_numpy(cells), deterministic, 20, "kmeans",
+                                endpoints=per_draw_ends, to_frame=to_world)
+    by_distinct = reduce_samples(torch.from_numpy(cells), deterministic, 20, "kmeans",
+                                 endpoints=ends, to_frame=to_world, distinct=distinct)
+    np.testing.assert_array_equal(by_distinct, every_draw)
+    with pytest.raises(ValueError, match="do not match the distinct endpoints"):
+        reduce_samples(torch.from_numpy(cells), deterministic, 20, "kmeans", endpoints=per_draw_ends,
+                       to_frame=to_world, distinct=distinct)

@@ -80,7 +80,7 @@ from medirl.kde import kde_nll
 from medirl.lattice import ACTIONS, HORIZON, Lattice, expert_states, window_geometry
 from medirl.mdp import sample_paths, soft_value_iteration, state_distribution_per_step
 from medirl.model import RewardNet
-from medirl.sampling import reduce_samples
+from medirl.sampling import distinct_endpoints, reduce_samples
 from medirl.variant import Variant
 
 if TYPE_CHECKING:
@@ -218,10 +218,12 @@ def forecast(net: RewardNet, variant: Variant, lattice: Lattice, windows: "Windo
         means.append(mean_world)
         # Clustered in metres by their endpoints, averaged in cells (medirl.sampling.reduce_samples):
         # only the endpoints and the representatives are mapped into the world, not every rollout.
+        # The rollouts end in few distinct states: those are clustered, each weighted by its rollouts.
         drawn_cells = coords[drawn].cpu()  # (n, oversample, H, 2)
+        distinct = distinct_endpoints(drawn[:, :, -1], lattice.n_states)
         samples.append(reduce_samples(drawn_cells, mean_world, k, cfg.reduction,
-                                      endpoints=geometry.to_world(drawn_cells[:, :, -1].numpy()),
-                                      to_frame=geometry.to_world))
+                                      endpoints=geometry.to_world(coords[distinct.labels].cpu().numpy()),
+                                      to_frame=geometry.to_world, distinct=distinct))
         raw.append(geometry.to_world(drawn_cells[:, :k].numpy()))
     if not means:
         empty = np.zeros((0, k, HORIZON, 2))

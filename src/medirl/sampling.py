@@ -29,33 +29,69 @@ mapped, not every draw.
 
 from __future__ import annotations
 
-from typing import Callable
+from typing import Callable, NamedTuple
+
+import math
 
 import numpy as np
 import torch
 
 from medirl.settings import REDUCTIONS
 
-__all__ = ["reduce_samples"]
+__all__ = ["DistinctEndpoints", "distinct_endpoints", "reduce_samples"]
 
 REDUCE_CHUNK = 256
-"""Windows reduced together (bounds the (windows, draws, clusters) temporaries)."""
+"""Windows reduced together (bounds the (windows, points, clusters) temporaries)."""
 
 KMEANS_ITERATIONS = 15
-"""Lloyd iterations; assignments of 500 endpoints to 19 clusters settle within about 10."""
+"""Most Lloyd iterations; a chunk stops earlier once no assignment changes (a fixed point: every
+further iteration would give the same centres)."""
 
 
-def _seed_indices(end: torch.Tensor, k: int) -> torch.Tensor:
-    """Farthest-point seeding ``(N, k)`` of endpoints ``(N, M, 2)``; first = nearest the mean."""
-    n, m, _ = end.shape
-    rows = torch.arange(n)
-    first = (end - end.mean(dim=1, keepdim=True)).norm(dim=-1).argmin(dim=1)
+class DistinctEndpoints(NamedTuple):
+    """The distinct endpoints of discrete draws (:func:`distinct_endpoints`)."""
+
+    labels: torch.Tensor
+    """long (N, U) each window's distinct end labels in the order of their first draw (padded)."""
+    counts: torch.Tensor
+    """float64 (N, U) draws ending at each label (0 = padding)."""
+    member: torch.Tensor
+    """long (N, M) the position of each draw's label in ``labels``."""
+    first: torch.Tensor
+    """long (N, U) the first draw ending at each label (M for padding)."""
+
+
+def distinct_endpoints(end_labels: torch.Tensor, n_labels: int) -> DistinctEndpoints:
+    """The distinct endpoints of discrete draws ``end_labels`` ``(N, M)`` in ``[0, n_labels)`` (a lattice
+    forecaster's end states), in the order of their first draw, padded with count 0 to the largest
+    number U of distinct labels of a window.
+
+    Identical endpoints share every K-means assignment, so :func:`reduce_samples` computes the
+    distances to the centres once per distinct point, in U instead of M terms.
+    """
+    n, m = end_labels.shape
+    device = end_labels.device
+    draw = torch.arange(m, device=device).expand(n, m)
+    first = torch.full((n, n_labels), m, dtype=torch.long, device=device).scatter_reduce_(1, end_labels, draw, reduce="amin")
+    counts = torch.zeros(n, n_labels, dtype=torch.float64, device=device).scatter_add_(
+        1, end_labels, torch.ones(n, m, dtype=torch.float64, device=device))
+    order = first.argsort(dim=1, stable=True)  # labels by first draw; labels never drawn last
+    rank = torch.empty_like(order).scatter_(1, order, torch.arange(n_labels, device=device).expand(n, n_labels))
+    labels = order[:, :int((counts > 0).sum(dim=1).max()) if n else 0]
+    return DistinctEndpoints(labels, counts.gather(1, labels), rank.gather(1, end_labels), first.gather(1, labels))
+
+
+def _seed_indices(points: torch.Tensor, present: torch.Tensor, mean: torch.Tensor, k: int) -> torch.Tensor:
+    """Farthest-point seeding ``(N, k)`` of points ``(N, U, 2)``: the first is the one nearest ``mean``
+    ``(N, 2)``; points not ``present`` (padding) are never chosen; ties go to the lowest index."""
+    rows = torch.arange(len(points))
+    first = (points - mean[:, None]).norm(dim=-1).masked_fill_(~present, math.inf).argmin(dim=1)
     chosen = [first]
-    nearest = (end - end[rows, first][:, None]).norm(dim=-1)  # (N, M) distance to the chosen set
+    nearest = (points - points[rows, first][:, None]).norm(dim=-1).masked_fill_(~present, -1.0)  # distance to the chosen set
     for _ in range(1, k):
         nxt = nearest.argmax(dim=1)
         chosen.append(nxt)
-        nearest = torch.minimum(nearest, (end - end[rows, nxt][:, None]).norm(dim=-1))
+        nearest = torch.minimum(nearest, (points - points[rows, nxt][:, None]).norm(dim=-1))
     return torch.stack(chosen, dim=1)
 
 
@@ -67,33 +103,57 @@ def _cluster_means(values: torch.Tensor, assign: torch.Tensor, k: int) -> tuple[
     return sums, counts
 
 
-def _kmeans(trajectories: torch.Tensor, end: torch.Tensor, k: int) -> torch.Tensor:
-    """Member-mean trajectories ``(N, k, H, 2)`` of K-means clusters of the endpoints ``end`` ``(N, M, 2)``."""
-    n, m, h, _ = trajectories.shape
-    rows = torch.arange(n)[:, None]
-    centres = end[rows, _seed_indices(end, k)]  # (N, k, 2)
+def _lloyd(points: torch.Tensor, present: torch.Tensor, member: torch.Tensor, k: int) -> tuple[torch.Tensor, torch.Tensor]:
+    """K-means of the draws whose endpoints are ``points[member]`` (``points`` ``(N, U, 2)`` the distinct
+    ones, ``member`` ``(N, M)``): the centres ``(N, k, 2)`` and each distinct point's cluster ``(N, U)``.
+
+    Distances and assignments are computed once per distinct point; the centres are the means
+    over the draws, summed draw by draw."""
+    rows = torch.arange(len(points))[:, None]
+    ends = points.gather(1, member[..., None].expand(-1, -1, 2))  # (N, M, 2) every draw's endpoint
+    centres = points[rows, _seed_indices(points, present, ends.mean(dim=1), k)]  # (N, k, 2)
+    assign = torch.cdist(points, centres).argmin(dim=-1).masked_fill_(~present, 0)
     for _ in range(KMEANS_ITERATIONS):
-        sums, counts = _cluster_means(end, torch.cdist(end, centres).argmin(dim=-1), k)
+        sums, counts = _cluster_means(ends, assign.gather(1, member), k)
         # A cluster that lost all members keeps its centre (it is re-tried next round).
         centres = torch.where(counts[..., None] > 0, sums / counts.clamp_min(1)[..., None], centres)
-    sums, counts = _cluster_means(trajectories.reshape(n, m, h * 2), torch.cdist(end, centres).argmin(dim=-1), k)
+        previous, assign = assign, torch.cdist(points, centres).argmin(dim=-1).masked_fill_(~present, 0)
+        if torch.equal(assign, previous):
+            break
+    return centres, assign
+
+
+def _kmeans(trajectories: torch.Tensor, points: torch.Tensor, present: torch.Tensor, member: torch.Tensor,
+            first: torch.Tensor, k: int) -> torch.Tensor:
+    """Member-mean trajectories ``(N, k, H, 2)`` of K-means clusters of the draws ``(N, M, H, 2)``, whose
+    endpoints are ``points[member]`` (:func:`_lloyd`), point u first drawn as draw ``first[u]``."""
+    n, m, h, _ = trajectories.shape
+    rows = torch.arange(n)[:, None]
+    centres, assign = _lloyd(points, present, member, k)
+    sums, counts = _cluster_means(trajectories.reshape(n, m, h * 2), assign.gather(1, member), k)
     means = sums / counts.clamp_min(1)[..., None]
-    # An empty final cluster (duplicate endpoints) takes the trajectory nearest its centre.
-    fallback = trajectories[rows, torch.cdist(centres, end).argmin(dim=-1)].reshape(n, k, h * 2)
+    # An empty final cluster (duplicate endpoints) takes the first draw of the point nearest its centre.
+    nearest = torch.cdist(centres, points).masked_fill_(~present[:, None, :], math.inf).argmin(dim=-1)
+    fallback = trajectories[rows, first.gather(1, nearest)].reshape(n, k, h * 2)
     return torch.where(counts[..., None] > 0, means, fallback).reshape(n, k, h, 2)
 
 
 def reduce_samples(trajectories: np.ndarray | torch.Tensor, deterministic: np.ndarray, n_samples: int, reduction: str,
                    endpoints: np.ndarray | None = None,
-                   to_frame: Callable[[np.ndarray], np.ndarray] | None = None) -> np.ndarray:
+                   to_frame: Callable[[np.ndarray], np.ndarray] | None = None,
+                   distinct: DistinctEndpoints | None = None) -> np.ndarray:
     """Reduce ``(N, M, H, 2)`` drawn trajectories to ``(N, K, H, 2)`` forecasts, K = ``n_samples``.
 
     ``deterministic`` ``(N, H, 2)`` is the forecaster's deterministic forecast, kept as the
     first of the K by ``kmeans`` (module docstring). The reduction draws
     nothing: the randomness is all in the (seeded) draws, so the same draws give the same K.
-    The clusters are those of ``endpoints`` ``(N, M, 2)`` (default: the trajectories' last
-    points); the representatives are made from ``trajectories`` and mapped by ``to_frame``
-    (default: as they are) into the frame of ``deterministic`` and ``endpoints``.
+    The clusters are those of the endpoints (default: the trajectories' last points); the
+    representatives are made from ``trajectories`` and mapped by ``to_frame`` (default: as they
+    are) into the frame of ``deterministic`` and the endpoints.
+
+    Discrete draws (a lattice forecaster's) come with their ``distinct`` endpoints
+    (:func:`distinct_endpoints`), and ``endpoints`` ``(N, U, 2)`` are then the points of its
+    labels; else ``endpoints`` ``(N, M, 2)`` is one point per draw.
     """
     trajectories = torch.as_tensor(trajectories, dtype=torch.float64)
     n, m, h, d = trajectories.shape
@@ -109,10 +169,20 @@ def reduce_samples(trajectories: np.ndarray | torch.Tensor, deterministic: np.nd
     k = n_samples - 1
     if k == 0:
         return deterministic[:, None].copy()
-    end = trajectories[:, :, -1] if endpoints is None else torch.from_numpy(np.ascontiguousarray(endpoints, dtype=np.float64))
+    if distinct is None:
+        points = trajectories[:, :, -1] if endpoints is None else torch.from_numpy(np.ascontiguousarray(endpoints, dtype=np.float64))
+        present = torch.ones(n, m, dtype=torch.bool)
+        member = first = torch.arange(m).expand(n, m)
+    else:
+        points = torch.from_numpy(np.ascontiguousarray(endpoints, dtype=np.float64))
+        if tuple(points.shape) != tuple(distinct.labels.shape) + (2,) or tuple(distinct.member.shape) != (n, m):
+            raise ValueError(f"reduce_samples: endpoints {tuple(points.shape)} and draws {(n, m)} do not match "
+                             f"the distinct endpoints {tuple(distinct.labels.shape)}")
+        present, member, first = distinct.counts.cpu() > 0, distinct.member.cpu(), distinct.first.cpu()
     picked = torch.empty(n, k, h, d, dtype=torch.float64)
-    # Chunks of windows keep the (windows, draws, clusters) temporaries in cache: one pass over
+    # Chunks of windows keep the (windows, points, clusters) temporaries in cache: one pass over
     # 24 334 windows x 500 draws at once took 110 s, in chunks of 256 about 10 s.
     for lo in range(0, n, REDUCE_CHUNK):
-        picked[lo:lo + REDUCE_CHUNK] = _kmeans(trajectories[lo:lo + REDUCE_CHUNK], end[lo:lo + REDUCE_CHUNK], k)
+        c = slice(lo, lo + REDUCE_CHUNK)
+        picked[c] = _kmeans(trajectories[c], points[c], present[c], member[c], first[c], k)
     return np.concatenate([deterministic[:, None], to_frame(picked.numpy())], axis=1)
