@@ -56,6 +56,9 @@ def _clamped_exp(log_values: torch.Tensor, out: torch.Tensor) -> torch.Tensor:
     return torch.clamp(log_values, min=floor, out=out).exp_()
 
 
+SEARCH_BLOCK = 1 << 14
+"""Rollouts whose policy rows :func:`sample_paths` gathers and searches together (rows of 24 floats: 1.5 MB)."""
+
 _CHUNK_ELEMENTS = 1 << 17
 """Batch rows processed together: work buffers of ~128 K entries (512 KB float32) stay
 in a core's L2 cache across a step's passes; whole-batch buffers (9 MB at S = 1024,
@@ -354,10 +357,11 @@ def sample_paths(
     is the first ``a`` with ``F_t(a | s) >= u``, i.e. the number of ``a < A - 1`` with
     ``F_t(a | s) < u`` (``F_t(A-1 | s) = 1`` exactly, so it is never passed; an action of
     probability zero has ``F_t(a) = F_t(a - 1)`` and is never the first; ``u = 0`` is
-    excluded because it would pick action 0 whatever its probability). The count runs over
-    the actions, each a gather of one column of the (A, B·S) transposed cumulative table
-    and one comparison per rollout: about 10x ``torch.multinomial`` per row (``python -m
-    medirl.bench``, (e)). The uniforms come from one numpy PCG64 stream seeded by a draw of
+    excluded because it would pick action 0 whatever its probability). Each step builds
+    ``F_t`` only for the (window, state) rows some rollout is in (a few hundred of a
+    window's states by step 12) and finds each rollout's action by a binary search of its
+    row (``torch.searchsorted``, in blocks of :data:`SEARCH_BLOCK` rollouts whose rows stay
+    in cache). The uniforms come from one numpy PCG64 stream seeded by a draw of
     ``generator`` (numpy's float32 uniforms cost a third of ``torch.rand``'s), so the
     rollouts are a deterministic function of the generator's state.
 
@@ -378,21 +382,26 @@ def sample_paths(
     stream_seed = int(torch.randint(0, 2 ** 62, (), generator=generator,
                                     device=generator.device if generator is not None else "cpu"))
     uniform = np.random.default_rng(stream_seed).random((horizon, batch * n_samples), dtype=np.float32)
-    threshold = torch.from_numpy(1.0 - uniform).to(device=device, dtype=log_policy.dtype)  # U(0, 1]
+    threshold = torch.from_numpy(np.subtract(1.0, uniform, out=uniform)).to(device=device, dtype=log_policy.dtype)  # U(0, 1]
     row_base = torch.arange(batch, device=device).repeat_interleave(n_samples) * n_states
     flat_next = next_state.reshape(-1)
+    seen = torch.empty(batch * n_states, dtype=torch.bool, device=device)
+    compact = torch.empty(batch * n_states, dtype=torch.long, device=device)
     # Step-major buffer, returned as a transposed view: stacking the steps into the last axis
     # cost a quarter of the sampler's time.
     path = torch.empty(horizon + 1, batch * n_samples, dtype=torch.long, device=device)
+    action = torch.empty(batch * n_samples, 1, dtype=torch.long, device=device)
     state = path[0] = start_state.reshape(batch).repeat_interleave(n_samples)
     for t in range(horizon):
-        # One step's table at a time (a (B, H, S, A) copy would double a chunk's memory); transposed so
-        # that each action's column is one contiguous gather.
-        cumulative = log_policy[:, t].exp().cumsum(dim=-1)
-        columns = (cumulative / cumulative[..., -1:]).reshape(-1, n_actions).t().contiguous()  # (A, B * S)
-        rows = row_base + state
-        action = (columns[0].index_select(0, rows) < threshold[t]).to(torch.uint8)  # uint8 sums: half int64's time
-        for a in range(1, n_actions - 1):
-            action += columns[a].index_select(0, rows) < threshold[t]
-        state = path[t + 1] = flat_next.index_select(0, state * n_actions + action)
+        rows = row_base + state  # (window, state) row of each rollout
+        seen.zero_()[rows] = True
+        occupied = seen.nonzero().squeeze(1)
+        compact[occupied] = torch.arange(len(occupied), device=device)
+        cumulative = log_policy[occupied // n_states, t, occupied % n_states].exp_().cumsum(dim=-1)  # (rows, A)
+        table = (cumulative[:, :-1] / cumulative[:, -1:]).contiguous()  # F_t(a | s), a < A - 1
+        row = compact.index_select(0, rows)
+        for lo in range(0, len(row), SEARCH_BLOCK):
+            block = slice(lo, lo + SEARCH_BLOCK)
+            torch.searchsorted(table.index_select(0, row[block]), threshold[t, block, None], out=action[block])
+        state = path[t + 1] = flat_next.index_select(0, state * n_actions + action[:, 0])
     return path.t().view(batch, n_samples, horizon + 1)
