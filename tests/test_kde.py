@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import torch
 from scipy.stats import gaussian_kde, multivariate_normal
 
-from medirl.kde import LOG_DENSITY_FLOOR, MIN_BANDWIDTH, kde_nll
+from medirl.kde import LOG_DENSITY_FLOOR, MIN_BANDWIDTH, kde_nll, kde_nll_of_counts
 
 AGREEMENT = 0.005
 """Nats per window within which the KDE-NLL equals scipy's wherever scipy can score."""
@@ -132,3 +133,22 @@ def test_shape_checks():
         kde_nll(np.zeros((1, 2, 12, 2)), np.zeros((1, 12, 2)))
     with pytest.raises(ValueError, match=r"truth \(N, T, 2\)"):
         kde_nll(np.zeros((1, 5, 12, 2)), np.zeros((1, 11, 2)))
+
+
+def test_the_kde_of_counted_states_is_the_kde_of_the_draws_they_count():
+    """A lattice forecaster's draws sit on a few states: the KDE over the states, each weighted by its
+    draws, is the KDE over every draw (float32 kernel sums: to about 1e-6 nats), degenerate steps included."""
+    rng = np.random.default_rng(4)
+    points = rng.normal(size=(30, 2)) * [2.0, 0.5]
+    states = rng.integers(0, 30, size=(3, 500, 12))
+    states[1, :, :3] = 7  # every draw in one state for three steps: a singular kernel
+    states[2, :, 5] = rng.integers(0, 2, 500)  # two states: collinear draws
+    truth = rng.normal(size=(3, 12, 2))
+    scale = np.array([0.3, 1.0, 2.5])
+    counts = torch.zeros(3, 12, 30, dtype=torch.float64).scatter_add_(
+        2, torch.from_numpy(states).transpose(1, 2), torch.ones(3, 12, 500, dtype=torch.float64))
+    expected = kde_nll(points[states], truth, scale=scale)
+    np.testing.assert_allclose(kde_nll_of_counts(counts, torch.from_numpy(points), truth, scale=scale), expected,
+                               rtol=0, atol=1e-5)
+    with pytest.raises(ValueError, match="same number of draws"):
+        kde_nll_of_counts(counts[:, :, :29], torch.from_numpy(points[:29]), truth)

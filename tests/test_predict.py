@@ -8,7 +8,7 @@ from factories import make_windows, random_walkers, run_key, walker
 from medirl.baselines import constant_velocity
 from medirl.lattice import build_lattice
 from medirl.model import build_reward_net
-from medirl.predict import WEISZFELD_ITERATIONS, forecast, geometric_median, retime
+from medirl.predict import WEISZFELD_ITERATIONS, forecast, geometric_median, retime, state_counts
 from medirl.settings import TIMINGS, PredictConfig
 from medirl.train import train_variant
 from medirl.variant import resolve_variant
@@ -125,7 +125,8 @@ def _median_of(points: np.ndarray) -> np.ndarray:
     """:func:`medirl.predict.geometric_median` of ``(N, M, T, 2)`` points, handed over as lattice
     states (every distinct point a state of its own)."""
     table, states = np.unique(points.reshape(-1, 2), axis=0, return_inverse=True)
-    return geometric_median(torch.from_numpy(states.reshape(points.shape[:-1])), torch.from_numpy(table))
+    counts = state_counts(torch.from_numpy(states.reshape(points.shape[:-1])), len(table))
+    return geometric_median(counts, torch.from_numpy(table))
 
 
 def test_geometric_median_is_the_l1_optimal_point():
@@ -155,7 +156,7 @@ def test_geometric_median_over_visited_states_is_weiszfeld_over_every_rollout():
     for _ in range(WEISZFELD_ITERATIONS):  # the textbook iteration over all M points
         weight = 1.0 / np.maximum(np.linalg.norm(points - median[:, None], axis=-1), 1e-9)
         median = (points * weight[..., None]).sum(axis=1) / weight.sum(axis=1)[..., None]
-    got = geometric_median(torch.from_numpy(states), torch.from_numpy(coords))
+    got = geometric_median(state_counts(torch.from_numpy(states), 9), torch.from_numpy(coords))
     np.testing.assert_allclose(got, median, atol=1e-12)
     np.testing.assert_allclose(got[1, 2], coords[5], atol=1e-9)
 

@@ -132,6 +132,13 @@ def _sam(windows: "Windows", lattice: Lattice, geometry: Geometry, cfg: FeatureC
     # The squared-distance prefilter is slightly wider than the outer ring, so that the
     # ring itself is decided on the exact distance (d <= edge_k -> ring k) below.
     reach2 = (edges[-1] * (1 + 1e-9)) ** 2
+    # A pair farther from the lattice's box than the outer ring plus the distance it moves
+    # by the last state's time (|p + t v - c| >= |p - c| - t |v|) counts in no bin.
+    size = geometry.cell_size[win]
+    box_gap = np.hypot(np.maximum(0.0, np.maximum(cell[:, 0].min() * size - pos[:, 0], pos[:, 0] - cell[:, 0].max() * size)),
+                       np.maximum(0.0, np.maximum(cell[:, 1].min() * size - pos[:, 1], pos[:, 1] - cell[:, 1].max() * size)))
+    near = box_gap - t.max() * np.hypot(vel[:, 0], vel[:, 1]) <= edges[-1] * (1 + 1e-6) + 1e-9
+    win, pos, vel = win[near], pos[near], vel[near]
     pairs_per_chunk = max(1, (1 << 21) // s)  # bounds the (pairs x states) temporaries
     hits = [np.empty(0, dtype=np.int64)]  # flat (window, state, bin) index of every count
     for lo in range(0, len(win), pairs_per_chunk):
@@ -254,11 +261,9 @@ def compute_features(windows: "Windows", lattice: Lattice, geometry: Geometry, c
         blocks = []
         for group in cfg.channels:
             if group == "coords":
-                xy = np.broadcast_to(coords, (len(part), lattice.n_states, 2))
-                blocks.append(xy)
+                blocks.append(coords[None])
                 if wants_z:
-                    height = part.obs[:, -1, 2]
-                    blocks.append(np.broadcast_to(height[:, None, None], (len(part), lattice.n_states, 1)))
+                    blocks.append(part.obs[:, -1, 2, None, None])  # the height, the same in every state
             elif group == "sam":
                 blocks.append(_sam(part, lattice, geo, cfg))
             elif group == "motion":
@@ -266,10 +271,13 @@ def compute_features(windows: "Windows", lattice: Lattice, geometry: Geometry, c
             elif group == "scene":
                 world = geo.to_world(np.broadcast_to(lattice.coords.astype(np.float64), (len(part), lattice.n_states, 2)))
                 blocks.append(scene_channels(world, part.scene, scene_maps) if scene_maps is not None
-                              else np.zeros((len(part), lattice.n_states, len(SCENE_CHANNELS))))
+                              else np.zeros((1, 1, len(SCENE_CHANNELS))))
             else:
                 blocks.append(_history(part, lattice, geo))
-        out[rows] = np.concatenate(blocks, axis=-1)
+        column = 0
+        for block in blocks:  # each written (broadcast) into its columns, not concatenated first
+            out[rows, :, column:column + block.shape[-1]] = block
+            column += block.shape[-1]
     if not np.isfinite(out).all():
         raise ValueError("compute_features: non-finite feature values (NaN in the observed positions?)")
     return out, names

@@ -53,7 +53,7 @@ import math
 import numpy as np
 import torch
 
-__all__ = ["LOG_DENSITY_FLOOR", "MIN_BANDWIDTH", "SINGULAR_RATIO", "kde_nll"]
+__all__ = ["LOG_DENSITY_FLOOR", "MIN_BANDWIDTH", "SINGULAR_RATIO", "kde_nll", "kde_nll_of_counts"]
 
 LOG_DENSITY_FLOOR = -20.0
 """Lower clip of the per-step log-density (Trajectron++'s ``log_pdf_lower_bound``)."""
@@ -68,6 +68,40 @@ KDE_CHUNK = 32
 """Windows per vectorised block: 32 x 2000 draws x 12 steps keeps the temporaries at a few tens of MB."""
 
 
+def _check_scale(scale: np.ndarray | None, n: int, device: torch.device) -> torch.Tensor:
+    unit = np.ones(n) if scale is None else np.asarray(scale, dtype=np.float64)
+    if unit.shape != (n,) or not (unit > 0).all():
+        raise ValueError(f"kde_nll: scale must be ({n},) positive metres per unit, got shape {unit.shape}")
+    return torch.as_tensor(unit, device=device)
+
+
+def _nll(dx: torch.Tensor, dy: torch.Tensor, count: torch.Tensor | None, n_draws: int, s: torch.Tensor) -> torch.Tensor:
+    """Per-window KDE-NLL from the offsets ``dx, dy`` ``(n, P, T)`` (float64, consumed) of the truth from
+    P points, each standing for ``count`` ``(n, P, T)`` of the ``n_draws`` draws (None: one each), in a
+    frame of ``s`` ``(n, 1)`` metres per unit (module docstring)."""
+    bandwidth = n_draws ** (-2.0 / 6.0) / (n_draws - 1)  # Scott's factor squared (d = 2) over the covariance divisor
+    if count is None:
+        cx, cy = dx - dx.mean(dim=1, keepdim=True), dy - dy.mean(dim=1, keepdim=True)  # covariance of dx = of x
+        wx, wy = cx, cy
+    else:
+        cx = dx - (count * dx).sum(dim=1, keepdim=True) / n_draws
+        cy = dy - (count * dy).sum(dim=1, keepdim=True) / n_draws
+        wx, wy = count * cx, count * cy
+    a, c, b = ((u * v).sum(dim=1) * bandwidth for u, v in ((wx, cx), (wy, cy), (wx, cy)))  # H_t, (n, T)
+    half_gap = torch.sqrt((0.5 * (a - c)) ** 2 + b ** 2)
+    smallest, largest = 0.5 * (a + c) - half_gap, 0.5 * (a + c) + half_gap  # eigenvalues of H_t
+    lift = torch.where(smallest <= SINGULAR_RATIO * largest, (MIN_BANDWIDTH / s) ** 2 - smallest, 0.0)
+    a, c = a + lift, c + lift
+    det = a * c - b * b
+    along = torch.addcmul(dx, dy, (-b / c)[:, None]).mul_((c / det).sqrt()[:, None])  # (r_x - (b/c) r_y) sqrt(c / det H)
+    across = dy.mul_(c.rsqrt()[:, None])
+    quadratic = along.mul_(along).addcmul_(across, across)  # r^T H^-1 r, (n, P, T)
+    kernel = quadratic.float().mul_(-0.5).exp_()
+    log_sum = (kernel if count is None else kernel.mul_(count)).sum(dim=1).double().log()
+    log_density = log_sum - math.log(n_draws) - math.log(2 * math.pi) - 0.5 * det.log() - 2 * s.log()
+    return -log_density.clamp_min(LOG_DENSITY_FLOOR).mean(dim=1)
+
+
 def kde_nll(samples: np.ndarray | torch.Tensor, truth: np.ndarray, scale: np.ndarray | None = None) -> np.ndarray:
     """Per-window KDE-NLL (nats) of ``truth`` ``(N, T, 2)`` under draws ``samples`` ``(N, M, T, 2)``, both in
     a frame of ``scale`` ``(N,)`` metres per unit (default 1: metres; module docstring)."""
@@ -79,27 +113,40 @@ def kde_nll(samples: np.ndarray | torch.Tensor, truth: np.ndarray, scale: np.nda
     n_draws = samples.shape[1]
     if n_draws < 3:
         raise ValueError(f"kde_nll: {n_draws} draws per window; a 2-D KDE needs at least 3")
-    unit = np.ones(len(samples)) if scale is None else np.asarray(scale, dtype=np.float64)
-    if unit.shape != (len(samples),) or not (unit > 0).all():
-        raise ValueError(f"kde_nll: scale must be ({len(samples)},) positive metres per unit, got shape {unit.shape}")
-    unit = torch.as_tensor(unit, device=samples.device)
-    bandwidth = n_draws ** (-2.0 / 6.0) / (n_draws - 1)  # Scott's factor squared (d = 2) over the covariance divisor
+    unit = _check_scale(scale, len(samples), samples.device)
     out = []
     for lo in range(0, len(samples), KDE_CHUNK):
         x, y = samples[lo:lo + KDE_CHUNK], truth[lo:lo + KDE_CHUNK, None]
         dx, dy = y[..., 0] - x[..., 0], y[..., 1] - x[..., 1]  # float64 offsets from the truth (n, M, T)
-        cx, cy = dx - dx.mean(dim=1, keepdim=True), dy - dy.mean(dim=1, keepdim=True)  # covariance of dx = of x
-        a, c, b = ((u * v).sum(dim=1) * bandwidth for u, v in ((cx, cx), (cy, cy), (cx, cy)))  # H_t, (n, T)
-        half_gap = torch.sqrt((0.5 * (a - c)) ** 2 + b ** 2)
-        smallest, largest = 0.5 * (a + c) - half_gap, 0.5 * (a + c) + half_gap  # eigenvalues of H_t
-        s = unit[lo:lo + KDE_CHUNK, None]
-        lift = torch.where(smallest <= SINGULAR_RATIO * largest, (MIN_BANDWIDTH / s) ** 2 - smallest, 0.0)
-        a, c = a + lift, c + lift
-        det = a * c - b * b
-        along = torch.addcmul(dx, dy, (-b / c)[:, None]).mul_((c / det).sqrt()[:, None])  # (r_x - (b/c) r_y) sqrt(c / det H)
-        across = dy.mul_(c.rsqrt()[:, None])
-        quadratic = along.mul_(along).addcmul_(across, across)  # r^T H^-1 r, (n, M, T)
-        log_sum = quadratic.float().mul_(-0.5).exp_().sum(dim=1).double().log()
-        log_density = log_sum - math.log(n_draws) - math.log(2 * math.pi) - 0.5 * det.log() - 2 * s.log()
-        out.append(-log_density.clamp_min(LOG_DENSITY_FLOOR).mean(dim=1))
+        out.append(_nll(dx, dy, None, n_draws, unit[lo:lo + KDE_CHUNK, None]))
+    return torch.cat(out).cpu().numpy() if out else np.zeros(0)
+
+
+def kde_nll_of_counts(counts: torch.Tensor, points: torch.Tensor, truth: np.ndarray,
+                      scale: np.ndarray | None = None) -> np.ndarray:
+    """:func:`kde_nll` of draws that take a few distinct positions: ``counts`` ``(N, T, P)`` draws of each
+    window and step at ``points`` ``(P, 2)`` (a lattice forecaster's states), ``truth`` ``(N, T, 2)``.
+
+    The KDE of M draws of which ``counts[n, t, p]`` sit at ``points[p]`` (M = each step's sum):
+    the same sums in P terms, each weighted by its count, instead of M."""
+    if counts.dim() != 3 or points.dim() != 2 or counts.shape[-1] != points.shape[0] or points.shape[-1] != 2:
+        raise ValueError(f"kde_nll_of_counts: need counts (N, T, P) and points (P, 2), got {tuple(counts.shape)} "
+                         f"and {tuple(points.shape)}")
+    truth = torch.as_tensor(np.asarray(truth, dtype=np.float64), device=counts.device)
+    if tuple(truth.shape) != tuple(counts.shape[:2]) + (2,):
+        raise ValueError(f"kde_nll_of_counts: truth {tuple(truth.shape)} for counts {tuple(counts.shape)}")
+    totals = counts.sum(dim=-1)
+    n_draws = int(totals[0, 0]) if counts.numel() else 0
+    if counts.numel() and not (totals == n_draws).all():
+        raise ValueError("kde_nll_of_counts: every window and step must count the same number of draws")
+    if counts.numel() and n_draws < 3:
+        raise ValueError(f"kde_nll_of_counts: {n_draws} draws per window; a 2-D KDE needs at least 3")
+    unit = _check_scale(scale, len(counts), counts.device)
+    points = points.double()
+    out = []
+    for lo in range(0, len(counts), KDE_CHUNK):
+        count = counts[lo:lo + KDE_CHUNK].transpose(1, 2).double()  # (n, P, T)
+        y = truth[lo:lo + KDE_CHUNK, None]
+        dx, dy = y[..., 0] - points[None, :, 0, None], y[..., 1] - points[None, :, 1, None]
+        out.append(_nll(dx, dy, count, n_draws, unit[lo:lo + KDE_CHUNK, None]))
     return torch.cat(out).cpu().numpy() if out else np.zeros(0)

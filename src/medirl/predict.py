@@ -76,7 +76,7 @@ from medirl.baselines import constant_velocity
 from medirl.features import compute_features
 from medirl.footprint import FORECAST_CHUNK
 from medirl.forecasts import Forecast
-from medirl.kde import kde_nll
+from medirl.kde import kde_nll_of_counts
 from medirl.lattice import ACTIONS, HORIZON, Lattice, expert_states, window_geometry
 from medirl.mdp import sample_paths, soft_value_iteration, state_distribution_per_step
 from medirl.model import RewardNet
@@ -148,27 +148,36 @@ WEISZFELD_ITERATIONS = 20
 """Weiszfeld steps of :func:`geometric_median` (from the mean; 20 move the median by < 1e-3 cells)."""
 
 
-def geometric_median(states: torch.Tensor, coords: torch.Tensor) -> np.ndarray:
-    """Per-step geometric median ``(N, H, 2)`` of rollouts ``states`` ``(N, M, H)`` on a lattice
-    whose states lie at ``coords`` ``(S, 2)`` (Weiszfeld 1937).
+def state_counts(states: torch.Tensor, n_states: int) -> torch.Tensor:
+    """float64 ``(N, H, S)``: how many of the rollouts ``states`` ``(N, M, H)`` are in each state at each step."""
+    n, m, h = states.shape
+    return torch.zeros(n, h, n_states, dtype=torch.float64, device=states.device).scatter_add_(
+        2, states.transpose(1, 2), torch.ones(1, 1, 1, dtype=torch.float64, device=states.device).expand(n, h, m))
+
+
+def geometric_median(counts: torch.Tensor, coords: torch.Tensor) -> np.ndarray:
+    """Per-step geometric median ``(N, H, 2)`` of rollouts on a lattice whose states lie at ``coords``
+    ``(S, 2)``, given as their :func:`state_counts` ``(N, H, S)`` (Weiszfeld 1937).
 
     ``y <- sum_m x_m / |x_m - y| / sum_m 1 / |x_m - y|``, started from the mean; the
     distances are floored at 1e-9 so a median that lands on a draw stays finite. The sums run
     over the distinct states each step's rollouts visit, each weighted by how many rollouts
     are there, not over every rollout: the same iteration in fewer terms, in float64.
     """
-    n, m, h = states.shape
-    flat = states.transpose(1, 2).reshape(n * h, m)
+    n, h, _ = counts.shape
     coords = coords.double()
-    counts = coords.new_zeros(n * h, len(coords)).scatter_add_(1, flat, coords.new_ones(n * h, m))
+    counts = counts.reshape(n * h, -1)
     row, state = counts.nonzero(as_tuple=True)  # the states each step visits, row by row
-    weight, points = counts[row, state], coords[state]
-    median = counts @ coords / m
+    weight, x, y = counts[row, state], coords[state, 0], coords[state, 1]
+    median = counts @ coords / counts.sum(dim=1, keepdim=True)
+    median_x, median_y = median[:, 0].contiguous(), median[:, 1].contiguous()
     for _ in range(WEISZFELD_ITERATIONS):
-        coefficient = weight / (points - median[row]).norm(dim=-1).clamp_min_(1e-9)
-        numerator = coords.new_zeros(n * h, 2).index_add_(0, row, points * coefficient[:, None])
-        median = numerator / coords.new_zeros(n * h).index_add_(0, row, coefficient)[:, None]
-    return median.reshape(n, h, 2).cpu().numpy()
+        dx, dy = x - median_x.index_select(0, row), y - median_y.index_select(0, row)
+        coefficient = torch.div(weight, dx.mul_(dx).addcmul_(dy, dy).sqrt_().clamp_min_(1e-9))
+        total = torch.bincount(row, weights=coefficient, minlength=n * h)
+        median_x = torch.bincount(row, weights=x * coefficient, minlength=n * h) / total
+        median_y = torch.bincount(row, weights=y * coefficient, minlength=n * h) / total
+    return torch.stack([median_x, median_y], dim=1).reshape(n, h, 2).cpu().numpy()
 
 
 def forecast(net: RewardNet, variant: Variant, lattice: Lattice, windows: "Windows", seed: int,
@@ -179,7 +188,6 @@ def forecast(net: RewardNet, variant: Variant, lattice: Lattice, windows: "Windo
     ``scene_maps`` (:func:`medirl.scene.load_scene_maps`) feeds the ``scene`` channels."""
     next_state = lattice.next_state.to(device)
     coords = torch.from_numpy(lattice.coords.astype(np.float64)).to(device)
-    coords32 = coords.float()
     start = torch.zeros(lattice.n_states, device=device)
     start[lattice.start_index] = 1.0
     generator = torch.Generator(device=device).manual_seed(seed)
@@ -199,11 +207,12 @@ def forecast(net: RewardNet, variant: Variant, lattice: Lattice, windows: "Windo
             start_state = torch.full((len(part),), lattice.start_index, dtype=torch.long, device=device)
             paths = sample_paths(log_policy, next_state, start_state, n_draws, generator)[:, :, 1:]  # (n, draws, H)
             drawn = paths[:, :cfg.draws]  # (n, oversample, H) the rollouts that are reduced
-            # The KDE in lattice cells (medirl.kde: same numbers as in metres, without converting 2000 draws).
-            nll.append(kde_nll(coords32[paths[:, :cfg.kde_samples]], geometry.to_cells(part.fut[..., :2]),
-                               scale=geometry.cell_size))
+            # The KDE in lattice cells, over the states the rollouts visit (medirl.kde: the same numbers
+            # as over every draw in metres).
+            nll.append(kde_nll_of_counts(state_counts(paths[:, :cfg.kde_samples], lattice.n_states), coords,
+                                         geometry.to_cells(part.fut[..., :2]), scale=geometry.cell_size))
             if cfg.timing == "median":  # from the rollouts alone: no forward pass needed
-                mean_cells = geometric_median(drawn, coords)
+                mean_cells = geometric_median(state_counts(drawn, lattice.n_states), coords)
             else:
                 distribution = state_distribution_per_step(log_policy, next_state, start)  # (n, H+1, S)
                 mean_cells = _expected_moves(distribution, log_policy, coords, step_cells)

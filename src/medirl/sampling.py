@@ -44,8 +44,8 @@ REDUCE_CHUNK = 256
 """Windows reduced together (bounds the (windows, points, clusters) temporaries)."""
 
 KMEANS_ITERATIONS = 15
-"""Most Lloyd iterations; a chunk stops earlier once no assignment changes (a fixed point: every
-further iteration would give the same centres)."""
+"""Most Lloyd iterations; a window stops earlier once none of its assignments changes (a fixed
+point: every further iteration would give it the same centres)."""
 
 
 class DistinctEndpoints(NamedTuple):
@@ -113,12 +113,17 @@ def _lloyd(points: torch.Tensor, present: torch.Tensor, member: torch.Tensor, k:
     ends = points.gather(1, member[..., None].expand(-1, -1, 2))  # (N, M, 2) every draw's endpoint
     centres = points[rows, _seed_indices(points, present, ends.mean(dim=1), k)]  # (N, k, 2)
     assign = torch.cdist(points, centres).argmin(dim=-1).masked_fill_(~present, 0)
+    active = torch.arange(len(points))  # the windows whose assignments still change
     for _ in range(KMEANS_ITERATIONS):
-        sums, counts = _cluster_means(ends, assign.gather(1, member), k)
+        sums, counts = _cluster_means(ends[active], assign[active].gather(1, member[active]), k)
         # A cluster that lost all members keeps its centre (it is re-tried next round).
-        centres = torch.where(counts[..., None] > 0, sums / counts.clamp_min(1)[..., None], centres)
-        previous, assign = assign, torch.cdist(points, centres).argmin(dim=-1).masked_fill_(~present, 0)
-        if torch.equal(assign, previous):
+        moved_centres = torch.where(counts[..., None] > 0, sums / counts.clamp_min(1)[..., None], centres[active])
+        centres[active] = moved_centres
+        now = torch.cdist(points[active], moved_centres).argmin(dim=-1).masked_fill_(~present[active], 0)
+        changed = (now != assign[active]).any(dim=1)
+        assign[active] = now
+        active = active[changed]
+        if not len(active):
             break
     return centres, assign
 
