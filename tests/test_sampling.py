@@ -61,16 +61,30 @@ def _lattice_draws(seed: int, n: int = 5, m: int = 300):
 
 
 @pytest.mark.parametrize("reduction", ["kmeans", "none"])
-def test_clustering_endpoints_in_metres_and_averaging_in_cells_is_the_reduction_in_metres(reduction):
-    """What medirl.predict hands over (the paths in cells, their endpoints in metres, the map)
-    gives the reduction of the paths in metres, up to rounding."""
+def test_reducing_draws_in_their_own_frame_and_mapping_the_representatives_is_the_reduction_in_metres(reduction):
+    """Draws in a frame that a similarity map takes into metres (a lattice forecaster's cells, here
+    jittered so that no two distances tie) give the reduction of the draws in metres, up to rounding."""
     cells, to_world = _lattice_draws(1)
+    cells = cells + np.random.default_rng(7).normal(0, 0.05, cells.shape)
     world = to_world(cells)
     deterministic = world.mean(axis=1)
     plain = reduce_samples(world, deterministic, 20, reduction)
-    lattice = reduce_samples(torch.from_numpy(cells), deterministic, 20, reduction,
-                             endpoints=to_world(cells[:, :, -1]), to_frame=to_world)
-    np.testing.assert_allclose(lattice, plain, atol=1e-9)
+    framed = reduce_samples(torch.from_numpy(cells), deterministic, 20, reduction, to_frame=to_world)
+    np.testing.assert_allclose(framed, plain, atol=1e-9)
+
+
+def test_lattice_draws_are_clustered_alike_wherever_the_window_lies():
+    """On integer cells the seeding's and the first assignment's distances are exact, so a tie goes to
+    the lowest index whatever the window's rotation, scale and position: the same draws in two
+    placements give the same representatives, mapped."""
+    cells, _ = _lattice_draws(3, n=6, m=300)
+    deterministic = np.zeros((6, 12, 2))
+    here, there = (Geometry(origin=np.full((6, 2), shift), rotation=np.stack([np.eye(2)] * 6) if shift == 0 else
+                            np.stack([[[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]] for a in np.linspace(0.3, 5, 6)]),
+                            cell_size=np.full(6, size)) for shift, size in ((0.0, 1.0), (13.7, 0.37)))
+    a = reduce_samples(torch.from_numpy(cells), deterministic, 20, "kmeans", to_frame=here.to_world)
+    b = reduce_samples(torch.from_numpy(cells), deterministic, 20, "kmeans", to_frame=there.to_world)
+    np.testing.assert_allclose(there.to_world(here.to_cells(a[:, 1:])), b[:, 1:], atol=1e-9)
 
 
 def test_clustering_the_distinct_endpoints_of_lattice_draws_is_clustering_every_draw():
@@ -80,15 +94,11 @@ def test_clustering_the_distinct_endpoints_of_lattice_draws_is_clustering_every_
     cells, to_world = _lattice_draws(2, n=7, m=400)
     states = torch.from_numpy((cells[:, :, -1, 0] + 20) * 64 + cells[:, :, -1, 1] + 20).long()  # an end-state label
     distinct = distinct_endpoints(states, 64 * 64)
-    assert distinct.labels.shape[1] < 400 and (distinct.counts.sum(dim=1) == 400).all()
-    per_draw_ends = to_world(cells[:, :, -1])
-    ends = np.take_along_axis(per_draw_ends, distinct.first.clamp_max(399)[..., None].numpy(), axis=1)
+    assert distinct.counts.shape[1] < 400 and (distinct.counts.sum(dim=1) == 400).all()
     deterministic = to_world(cells).mean(axis=1)
-    every_draw = reduce_samples(torch.from_numpy(cells), deterministic, 20, "kmeans",
-                                endpoints=per_draw_ends, to_frame=to_world)
-    by_distinct = reduce_samples(torch.from_numpy(cells), deterministic, 20, "kmeans",
-                                 endpoints=ends, to_frame=to_world, distinct=distinct)
+    every_draw = reduce_samples(torch.from_numpy(cells), deterministic, 20, "kmeans", to_frame=to_world)
+    by_distinct = reduce_samples(torch.from_numpy(cells), deterministic, 20, "kmeans", to_frame=to_world,
+                                 distinct=distinct)
     np.testing.assert_array_equal(by_distinct, every_draw)
-    with pytest.raises(ValueError, match="do not match the distinct endpoints"):
-        reduce_samples(torch.from_numpy(cells), deterministic, 20, "kmeans", endpoints=per_draw_ends,
-                       to_frame=to_world, distinct=distinct)
+    with pytest.raises(ValueError, match="distinct endpoints of"):
+        reduce_samples(torch.from_numpy(cells[:, :399]), deterministic, 20, "kmeans", distinct=distinct)

@@ -225,14 +225,11 @@ def forecast(net: RewardNet, variant: Variant, lattice: Lattice, windows: "Windo
         if cfg.cv_blend:
             mean_world = (1.0 - cfg.cv_blend) * mean_world + cfg.cv_blend * constant_velocity(part.obs, HORIZON)
         means.append(mean_world)
-        # Clustered in metres by their endpoints, averaged in cells (medirl.sampling.reduce_samples):
-        # only the endpoints and the representatives are mapped into the world, not every rollout.
-        # The rollouts end in few distinct states: those are clustered, each weighted by its rollouts.
+        # Clustered by their end states and averaged in cells; only the representatives are mapped
+        # into the world (medirl.sampling.reduce_samples).
         drawn_cells = coords[drawn].cpu()  # (n, oversample, H, 2)
-        distinct = distinct_endpoints(drawn[:, :, -1], lattice.n_states)
-        samples.append(reduce_samples(drawn_cells, mean_world, k, cfg.reduction,
-                                      endpoints=geometry.to_world(coords[distinct.labels].cpu().numpy()),
-                                      to_frame=geometry.to_world, distinct=distinct))
+        samples.append(reduce_samples(drawn_cells, mean_world, k, cfg.reduction, to_frame=geometry.to_world,
+                                      distinct=distinct_endpoints(drawn[:, :, -1], lattice.n_states)))
         raw.append(geometry.to_world(drawn_cells[:, :k].numpy()))
     if not means:
         empty = np.zeros((0, k, HORIZON, 2))

@@ -21,17 +21,23 @@ Reduction (``PredictConfig.reduction``; ``PredictConfig.oversample`` draws per w
 With ``kmeans`` the deterministic forecast is one of the K, so best-of-K is never worse
 than the deterministic error.
 
-The clusters are those of the endpoints in the deterministic forecast's frame (metres); the
-representatives may be averaged in another frame that a similarity map takes there (a lattice
-forecaster's cells): the mean commutes with the map, so only the K - 1 representatives are
-mapped, not every draw.
+The draws may come in another frame than the deterministic forecast's metres, one that a
+similarity map takes there (a lattice forecaster's cells): distances in it are the metres'
+over one scale, so its clusters are those in metres, and the mean commutes with the map, so
+only the K - 1 representatives are mapped, not every draw. A lattice forecaster's draws end
+on integer cells, where the distances of the seeding and of the first assignment are exact
+and a tie (frequent on a lattice) goes to the lowest index wherever in the world the
+window lies; in rotated metres, rounding would decide it.
+
+Lattice rollouts end in few distinct states (170 of 1000 on univ): they come with their
+:func:`distinct_endpoints`, and the distances to the centres are computed once per distinct
+endpoint; the centres are still the means over the draws, summed draw by draw.
 """
 
 from __future__ import annotations
 
-from typing import Callable, NamedTuple
-
 import math
+from typing import Callable, NamedTuple
 
 import numpy as np
 import torch
@@ -40,8 +46,8 @@ from medirl.settings import REDUCTIONS
 
 __all__ = ["DistinctEndpoints", "distinct_endpoints", "reduce_samples"]
 
-REDUCE_CHUNK = 256
-"""Windows reduced together (bounds the (windows, points, clusters) temporaries)."""
+REDUCE_CHUNK = 32
+"""Windows reduced together: their (windows, points, clusters) distances (5 MB at 1000 points) stay in cache."""
 
 KMEANS_ITERATIONS = 15
 """Most Lloyd iterations; a window stops earlier once none of its assignments changes (a fixed
@@ -49,25 +55,23 @@ point: every further iteration would give it the same centres)."""
 
 
 class DistinctEndpoints(NamedTuple):
-    """The distinct endpoints of discrete draws (:func:`distinct_endpoints`)."""
+    """The distinct endpoints of discrete draws (:func:`distinct_endpoints`), U of them per window
+    at most, in the order of their first draw (padded with count 0)."""
 
-    labels: torch.Tensor
-    """long (N, U) each window's distinct end labels in the order of their first draw (padded)."""
     counts: torch.Tensor
-    """float64 (N, U) draws ending at each label (0 = padding)."""
+    """float64 (N, U) draws ending at each distinct endpoint (0 = padding)."""
     member: torch.Tensor
-    """long (N, M) the position of each draw's label in ``labels``."""
+    """long (N, M) the distinct endpoint of each draw."""
     first: torch.Tensor
-    """long (N, U) the first draw ending at each label (M for padding)."""
+    """long (N, U) the first draw ending at each distinct endpoint (M for padding)."""
 
 
 def distinct_endpoints(end_labels: torch.Tensor, n_labels: int) -> DistinctEndpoints:
-    """The distinct endpoints of discrete draws ``end_labels`` ``(N, M)`` in ``[0, n_labels)`` (a lattice
-    forecaster's end states), in the order of their first draw, padded with count 0 to the largest
-    number U of distinct labels of a window.
+    """The distinct endpoints of discrete draws whose ends are ``end_labels`` ``(N, M)`` in
+    ``[0, n_labels)`` (a lattice forecaster's end states).
 
     Identical endpoints share every K-means assignment, so :func:`reduce_samples` computes the
-    distances to the centres once per distinct point, in U instead of M terms.
+    distances to the centres once per distinct endpoint, in U instead of M terms.
     """
     n, m = end_labels.shape
     device = end_labels.device
@@ -78,7 +82,7 @@ def distinct_endpoints(end_labels: torch.Tensor, n_labels: int) -> DistinctEndpo
     order = first.argsort(dim=1, stable=True)  # labels by first draw; labels never drawn last
     rank = torch.empty_like(order).scatter_(1, order, torch.arange(n_labels, device=device).expand(n, n_labels))
     labels = order[:, :int((counts > 0).sum(dim=1).max()) if n else 0]
-    return DistinctEndpoints(labels, counts.gather(1, labels), rank.gather(1, end_labels), first.gather(1, labels))
+    return DistinctEndpoints(counts.gather(1, labels), rank.gather(1, end_labels), first.gather(1, labels))
 
 
 def _seed_indices(points: torch.Tensor, present: torch.Tensor, mean: torch.Tensor, k: int) -> torch.Tensor:
@@ -103,6 +107,15 @@ def _cluster_means(values: torch.Tensor, assign: torch.Tensor, k: int) -> tuple[
     return sums, counts
 
 
+def _distances(points: torch.Tensor, centres: torch.Tensor) -> torch.Tensor:
+    """Squared Euclidean distances ``(N, U, k)`` from points ``(N, U, 2)`` to centres ``(N, k, 2)``, from the
+    differences (``torch.cdist`` expands the square, which loses digits where the points are far from
+    the origin and close to each other, and takes a root that no comparison needs)."""
+    dx = points[:, :, None, 0] - centres[:, None, :, 0]
+    dy = points[:, :, None, 1] - centres[:, None, :, 1]
+    return dx.mul_(dx).addcmul_(dy, dy)
+
+
 def _lloyd(points: torch.Tensor, present: torch.Tensor, member: torch.Tensor, k: int) -> tuple[torch.Tensor, torch.Tensor]:
     """K-means of the draws whose endpoints are ``points[member]`` (``points`` ``(N, U, 2)`` the distinct
     ones, ``member`` ``(N, M)``): the centres ``(N, k, 2)`` and each distinct point's cluster ``(N, U)``.
@@ -112,14 +125,14 @@ def _lloyd(points: torch.Tensor, present: torch.Tensor, member: torch.Tensor, k:
     rows = torch.arange(len(points))[:, None]
     ends = points.gather(1, member[..., None].expand(-1, -1, 2))  # (N, M, 2) every draw's endpoint
     centres = points[rows, _seed_indices(points, present, ends.mean(dim=1), k)]  # (N, k, 2)
-    assign = torch.cdist(points, centres).argmin(dim=-1).masked_fill_(~present, 0)
+    assign = _distances(points, centres).argmin(dim=-1).masked_fill_(~present, 0)
     active = torch.arange(len(points))  # the windows whose assignments still change
     for _ in range(KMEANS_ITERATIONS):
         sums, counts = _cluster_means(ends[active], assign[active].gather(1, member[active]), k)
         # A cluster that lost all members keeps its centre (it is re-tried next round).
         moved_centres = torch.where(counts[..., None] > 0, sums / counts.clamp_min(1)[..., None], centres[active])
         centres[active] = moved_centres
-        now = torch.cdist(points[active], moved_centres).argmin(dim=-1).masked_fill_(~present[active], 0)
+        now = _distances(points[active], moved_centres).argmin(dim=-1).masked_fill_(~present[active], 0)
         changed = (now != assign[active]).any(dim=1)
         assign[active] = now
         active = active[changed]
@@ -138,13 +151,12 @@ def _kmeans(trajectories: torch.Tensor, points: torch.Tensor, present: torch.Ten
     sums, counts = _cluster_means(trajectories.reshape(n, m, h * 2), assign.gather(1, member), k)
     means = sums / counts.clamp_min(1)[..., None]
     # An empty final cluster (duplicate endpoints) takes the first draw of the point nearest its centre.
-    nearest = torch.cdist(centres, points).masked_fill_(~present[:, None, :], math.inf).argmin(dim=-1)
+    nearest = _distances(centres, points).masked_fill_(~present[:, None, :], math.inf).argmin(dim=-1)
     fallback = trajectories[rows, first.gather(1, nearest)].reshape(n, k, h * 2)
     return torch.where(counts[..., None] > 0, means, fallback).reshape(n, k, h, 2)
 
 
 def reduce_samples(trajectories: np.ndarray | torch.Tensor, deterministic: np.ndarray, n_samples: int, reduction: str,
-                   endpoints: np.ndarray | None = None,
                    to_frame: Callable[[np.ndarray], np.ndarray] | None = None,
                    distinct: DistinctEndpoints | None = None) -> np.ndarray:
     """Reduce ``(N, M, H, 2)`` drawn trajectories to ``(N, K, H, 2)`` forecasts, K = ``n_samples``.
@@ -152,13 +164,10 @@ def reduce_samples(trajectories: np.ndarray | torch.Tensor, deterministic: np.nd
     ``deterministic`` ``(N, H, 2)`` is the forecaster's deterministic forecast, kept as the
     first of the K by ``kmeans`` (module docstring). The reduction draws
     nothing: the randomness is all in the (seeded) draws, so the same draws give the same K.
-    The clusters are those of the endpoints (default: the trajectories' last points); the
-    representatives are made from ``trajectories`` and mapped by ``to_frame`` (default: as they
-    are) into the frame of ``deterministic`` and the endpoints.
-
-    Discrete draws (a lattice forecaster's) come with their ``distinct`` endpoints
-    (:func:`distinct_endpoints`), and ``endpoints`` ``(N, U, 2)`` are then the points of its
-    labels; else ``endpoints`` ``(N, M, 2)`` is one point per draw.
+    The clusters are those of the trajectories' endpoints in their own frame; the
+    representatives are mapped by ``to_frame`` (default: as they are) into the frame of
+    ``deterministic``. Discrete draws (a lattice forecaster's) may come with their
+    ``distinct`` endpoints (:func:`distinct_endpoints`): the same clusters, in fewer terms.
     """
     trajectories = torch.as_tensor(trajectories, dtype=torch.float64)
     n, m, h, d = trajectories.shape
@@ -175,18 +184,15 @@ def reduce_samples(trajectories: np.ndarray | torch.Tensor, deterministic: np.nd
     if k == 0:
         return deterministic[:, None].copy()
     if distinct is None:
-        points = trajectories[:, :, -1] if endpoints is None else torch.from_numpy(np.ascontiguousarray(endpoints, dtype=np.float64))
         present = torch.ones(n, m, dtype=torch.bool)
         member = first = torch.arange(m).expand(n, m)
     else:
-        points = torch.from_numpy(np.ascontiguousarray(endpoints, dtype=np.float64))
-        if tuple(points.shape) != tuple(distinct.labels.shape) + (2,) or tuple(distinct.member.shape) != (n, m):
-            raise ValueError(f"reduce_samples: endpoints {tuple(points.shape)} and draws {(n, m)} do not match "
-                             f"the distinct endpoints {tuple(distinct.labels.shape)}")
+        if tuple(distinct.member.shape) != (n, m):
+            raise ValueError(f"reduce_samples: distinct endpoints of {tuple(distinct.member.shape)} draws "
+                             f"for {(n, m)} draws")
         present, member, first = distinct.counts.cpu() > 0, distinct.member.cpu(), distinct.first.cpu()
+    points = trajectories[torch.arange(n)[:, None], first.clamp_max(m - 1), -1]  # (N, U, 2) distinct endpoints
     picked = torch.empty(n, k, h, d, dtype=torch.float64)
-    # Chunks of windows keep the (windows, points, clusters) temporaries in cache: one pass over
-    # 24 334 windows x 500 draws at once took 110 s, in chunks of 256 about 10 s.
     for lo in range(0, n, REDUCE_CHUNK):
         c = slice(lo, lo + REDUCE_CHUNK)
         picked[c] = _kmeans(trajectories[c], points[c], present[c], member[c], first[c], k)
