@@ -182,3 +182,21 @@ def test_cv_blend_mixes_the_deterministic_forecast_with_constant_velocity_only()
     for bad in (-0.1, 1.5):
         with pytest.raises(ValueError, match="cv_blend"):
             resolve_variant(SMALL, {"cv_blend": bad}, "test")
+
+
+@pytest.mark.parametrize("timing", ["median", "expected_moves"])
+def test_the_forecast_does_not_depend_on_how_many_windows_go_through_together(monkeypatch, timing):
+    """The uniforms are drawn per chunk and handed to each block: blocks of 2 and of a whole chunk
+    give the same draws and so the same forecasts (to the float32 rounding of the network's batched
+    forward pass, which may depend on the batch); a different chunk size draws differently."""
+    import medirl.predict as predict
+    v = resolve_variant(SMALL, {"n_samples": 5, "oversample": 30, "kde_samples": 40, "timing": timing}, "test")
+    windows = random_walkers(7, seed=5)
+    net = untrained(v, 31)
+    whole = forecast(net, v, LAT, windows, seed=3, device=CPU)
+    monkeypatch.setattr(predict, "BLOCK", 2)
+    blocks = forecast(net, v, LAT, windows, seed=3, device=CPU)
+    for field in ("mean", "samples", "raw_samples", "kde_nll", "move_accuracy"):
+        np.testing.assert_allclose(getattr(blocks, field), getattr(whole, field), rtol=0, atol=1e-5)
+    monkeypatch.setattr(predict, "CHUNK", 4)
+    assert not np.array_equal(forecast(net, v, LAT, windows, seed=3, device=CPU).raw_samples, whole.raw_samples)

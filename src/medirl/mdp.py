@@ -28,6 +28,7 @@ __all__ = [
     "soft_value_iteration",
     "state_distribution_per_step",
     "state_visitation",
+    "rollout_thresholds",
     "sample_paths",
 ]
 
@@ -343,12 +344,23 @@ def state_visitation(
     return state_distribution_per_step(log_policy, next_state, start).sum(dim=-2)
 
 
+def rollout_thresholds(horizon: int, n_rollouts: int, generator: torch.Generator | None = None,
+                       device: torch.device | str = "cpu", dtype: torch.dtype = torch.float32) -> torch.Tensor:
+    """The uniforms ``u ~ U(0, 1]`` of :func:`sample_paths`, ``(horizon, n_rollouts)``: one numpy PCG64
+    stream seeded by a draw of ``generator`` (numpy's float32 uniforms cost a third of ``torch.rand``'s)."""
+    stream_seed = int(torch.randint(0, 2 ** 62, (), generator=generator,
+                                    device=generator.device if generator is not None else "cpu"))
+    uniform = np.random.default_rng(stream_seed).random((horizon, n_rollouts), dtype=np.float32)
+    return torch.from_numpy(np.subtract(1.0, uniform, out=uniform)).to(device=device, dtype=dtype)
+
+
 def sample_paths(
     log_policy: torch.Tensor,
     next_state: torch.Tensor,
     start_state: torch.Tensor,
     n_samples: int,
     generator: torch.Generator | None = None,
+    thresholds: torch.Tensor | None = None,
 ) -> torch.Tensor:
     """Sample state sequences ``s_0..s_H`` by rolling out the stochastic policy.
 
@@ -361,9 +373,9 @@ def sample_paths(
     ``F_t`` only for the (window, state) rows some rollout is in (a few hundred of a
     window's states by step 12) and finds each rollout's action by a binary search of its
     row (``torch.searchsorted``, in blocks of :data:`SEARCH_BLOCK` rollouts whose rows stay
-    in cache). The uniforms come from one numpy PCG64 stream seeded by a draw of
-    ``generator`` (numpy's float32 uniforms cost a third of ``torch.rand``'s), so the
-    rollouts are a deterministic function of the generator's state.
+    in cache). The uniforms are :func:`rollout_thresholds` drawn from ``generator``, so the
+    rollouts are a deterministic function of the generator's state; or they are given
+    (``thresholds``), so that the windows of one draw can be rolled out in parts.
 
     Args:
         log_policy: ``(B, H, S, A)`` log-policy for a flat batch of B windows.
@@ -371,6 +383,8 @@ def sample_paths(
         start_state: ``(B,)`` long start-state index per window.
         n_samples: rollouts per window.
         generator: torch generator for reproducible draws.
+        thresholds: ``(H, B * n_samples)`` the uniforms of the rollouts, window-major (instead of
+            drawing them from ``generator``).
 
     Returns:
         ``(B, n_samples, H + 1)`` long state indices.
@@ -379,10 +393,12 @@ def sample_paths(
         raise ValueError(f"log_policy must have shape (B, H, S, A), got {tuple(log_policy.shape)}")
     batch, horizon, n_states, n_actions = log_policy.shape
     device = log_policy.device
-    stream_seed = int(torch.randint(0, 2 ** 62, (), generator=generator,
-                                    device=generator.device if generator is not None else "cpu"))
-    uniform = np.random.default_rng(stream_seed).random((horizon, batch * n_samples), dtype=np.float32)
-    threshold = torch.from_numpy(np.subtract(1.0, uniform, out=uniform)).to(device=device, dtype=log_policy.dtype)  # U(0, 1]
+    if thresholds is None:
+        threshold = rollout_thresholds(horizon, batch * n_samples, generator, device, log_policy.dtype)
+    elif tuple(thresholds.shape) != (horizon, batch * n_samples):
+        raise ValueError(f"sample_paths: thresholds of shape {tuple(thresholds.shape)}, need {(horizon, batch * n_samples)}")
+    else:
+        threshold = thresholds.to(device=device, dtype=log_policy.dtype)
     row_base = torch.arange(batch, device=device).repeat_interleave(n_samples) * n_states
     flat_next = next_state.reshape(-1)
     seen = torch.empty(batch * n_states, dtype=torch.bool, device=device)

@@ -61,8 +61,10 @@ Other outputs
   of the 12 steps at which the most probable action ``argmax_a pi_t(a | s_t)`` in the
   demonstrated (projected) state ``s_t`` equals the demonstrated projected action.
 
-Windows are processed in chunks of ``CHUNK`` so a 24 000-window test set never holds
-more than one chunk's ``(windows, H, S, A)`` policy.
+The rollouts' uniforms are drawn per chunk of ``CHUNK`` windows, and the windows are forecast in
+blocks of ``BLOCK`` (each with its share of the chunk's uniforms, so the draws do not depend on the
+block size): a 24 000-window test set never holds more than one block's ``(windows, H, S, A)``
+policy.
 """
 
 from __future__ import annotations
@@ -78,7 +80,7 @@ from medirl.footprint import FORECAST_CHUNK
 from medirl.forecasts import Forecast
 from medirl.kde import kde_nll_of_counts
 from medirl.lattice import ACTIONS, HORIZON, Lattice, expert_states, window_geometry
-from medirl.mdp import sample_paths, soft_value_iteration, state_distribution_per_step
+from medirl.mdp import rollout_thresholds, sample_paths, soft_value_iteration, state_distribution_per_step
 from medirl.model import RewardNet
 from medirl.sampling import distinct_endpoints, reduce_samples
 from medirl.variant import Variant
@@ -90,7 +92,11 @@ if TYPE_CHECKING:
 __all__ = ["forecast", "retime"]
 
 CHUNK = FORECAST_CHUNK
-"""Windows per forward pass (:data:`medirl.footprint.FORECAST_CHUNK`, which the memory estimate reads)."""
+"""Windows per draw of the rollouts' uniforms (:data:`medirl.footprint.FORECAST_CHUNK`)."""
+
+BLOCK = 32
+"""Windows forecast together: a block's (windows, H, S, A) policy (19 MB at 495 states and 25 moves)
+and its rollouts stay near the cache instead of streaming a chunk's through memory."""
 
 STAY = 0
 """Index of the stay action in :data:`medirl.lattice.ACTIONS`."""
@@ -196,41 +202,47 @@ def forecast(net: RewardNet, variant: Variant, lattice: Lattice, windows: "Windo
     n_draws = max(cfg.draws, cfg.kde_samples)
     means, samples, raw, nll, accuracy = [], [], [], [], []
     net.eval()
-    for _, part in windows.chunks(CHUNK):
-        geometry = window_geometry(part, variant.lattice)  # once per chunk: features, expert path, world frame
-        features, _ = compute_features(part, lattice, geometry, variant.features, scene_maps=scene_maps)
-        # Observed step |p_7 - p_6| in cells (1 / cell_scale unless min_cell_size clamps the cell).
-        step_cells = np.linalg.norm(part.obs[:, -1, :2] - part.obs[:, -2, :2], axis=-1) / geometry.cell_size
-        with torch.no_grad():
-            reward, action_reward = net.rewards(torch.from_numpy(features).to(device))
-            log_policy = soft_value_iteration(reward, next_state, HORIZON, variant.train.gamma, action_reward)
-            start_state = torch.full((len(part),), lattice.start_index, dtype=torch.long, device=device)
-            paths = sample_paths(log_policy, next_state, start_state, n_draws, generator)[:, :, 1:]  # (n, draws, H)
-            drawn = paths[:, :cfg.draws]  # (n, oversample, H) the rollouts that are reduced
-            # The KDE in lattice cells, over the states the rollouts visit (medirl.kde: the same numbers
-            # as over every draw in metres).
-            nll.append(kde_nll_of_counts(state_counts(paths[:, :cfg.kde_samples], lattice.n_states), coords,
-                                         geometry.to_cells(part.fut[..., :2]), scale=geometry.cell_size))
-            if cfg.timing == "median":  # from the rollouts alone: no forward pass needed
-                mean_cells = geometric_median(state_counts(drawn, lattice.n_states), coords)
-            else:
-                distribution = state_distribution_per_step(log_policy, next_state, start)  # (n, H+1, S)
-                mean_cells = _expected_moves(distribution, log_policy, coords, step_cells)
-            states, actions = (torch.from_numpy(a).to(device) for a in expert_states(part, lattice, geometry))
-            rows = torch.arange(len(part), device=device)[:, None]
-            steps = torch.arange(HORIZON, device=device)[None, :]
-            best_action = log_policy[rows, steps, states[:, :HORIZON]].argmax(dim=-1)  # (n, H)
-            accuracy.append((best_action == actions).double().mean(dim=1).cpu().numpy())
-        mean_world = geometry.to_world(mean_cells)
-        if cfg.cv_blend:
-            mean_world = (1.0 - cfg.cv_blend) * mean_world + cfg.cv_blend * constant_velocity(part.obs, HORIZON)
-        means.append(mean_world)
-        # Clustered by their end states and averaged in cells; only the representatives are mapped
-        # into the world (medirl.sampling.reduce_samples).
-        drawn_cells = coords[drawn].cpu()  # (n, oversample, H, 2)
-        samples.append(reduce_samples(drawn_cells, mean_world, k, cfg.reduction, to_frame=geometry.to_world,
-                                      distinct=distinct_endpoints(drawn[:, :, -1], lattice.n_states)))
-        raw.append(geometry.to_world(drawn_cells[:, :k].numpy()))
+    for _, chunk in windows.chunks(CHUNK):
+        # One draw of uniforms per chunk; its windows are rolled out block by block (each block's
+        # policy and rollouts stay in cache), with the block's share of the uniforms.
+        thresholds = rollout_thresholds(HORIZON, len(chunk) * n_draws, generator, device)
+        for rows, part in chunk.chunks(BLOCK):
+            block_thresholds = thresholds[:, rows.start * n_draws:rows.stop * n_draws]
+            geometry = window_geometry(part, variant.lattice)  # once per block: features, expert path, world frame
+            features, _ = compute_features(part, lattice, geometry, variant.features, scene_maps=scene_maps)
+            # Observed step |p_7 - p_6| in cells (1 / cell_scale unless min_cell_size clamps the cell).
+            step_cells = np.linalg.norm(part.obs[:, -1, :2] - part.obs[:, -2, :2], axis=-1) / geometry.cell_size
+            with torch.no_grad():
+                reward, action_reward = net.rewards(torch.from_numpy(features).to(device))
+                log_policy = soft_value_iteration(reward, next_state, HORIZON, variant.train.gamma, action_reward)
+                start_state = torch.full((len(part),), lattice.start_index, dtype=torch.long, device=device)
+                paths = sample_paths(log_policy, next_state, start_state, n_draws,
+                                     thresholds=block_thresholds)[:, :, 1:]  # (n, draws, H)
+                drawn = paths[:, :cfg.draws]  # (n, oversample, H) the rollouts that are reduced
+                # The KDE in lattice cells, over the states the rollouts visit (medirl.kde: the same numbers
+                # as over every draw in metres).
+                nll.append(kde_nll_of_counts(state_counts(paths[:, :cfg.kde_samples], lattice.n_states), coords,
+                                             geometry.to_cells(part.fut[..., :2]), scale=geometry.cell_size))
+                if cfg.timing == "median":  # from the rollouts alone: no forward pass needed
+                    mean_cells = geometric_median(state_counts(drawn, lattice.n_states), coords)
+                else:
+                    distribution = state_distribution_per_step(log_policy, next_state, start)  # (n, H+1, S)
+                    mean_cells = _expected_moves(distribution, log_policy, coords, step_cells)
+                states, actions = (torch.from_numpy(a).to(device) for a in expert_states(part, lattice, geometry))
+                window = torch.arange(len(part), device=device)[:, None]
+                steps = torch.arange(HORIZON, device=device)[None, :]
+                best_action = log_policy[window, steps, states[:, :HORIZON]].argmax(dim=-1)  # (n, H)
+                accuracy.append((best_action == actions).double().mean(dim=1).cpu().numpy())
+            mean_world = geometry.to_world(mean_cells)
+            if cfg.cv_blend:
+                mean_world = (1.0 - cfg.cv_blend) * mean_world + cfg.cv_blend * constant_velocity(part.obs, HORIZON)
+            means.append(mean_world)
+            # Clustered by their end states and averaged in cells; only the representatives are mapped
+            # into the world (medirl.sampling.reduce_samples).
+            drawn_cells = coords[drawn].cpu()  # (n, oversample, H, 2)
+            samples.append(reduce_samples(drawn_cells, mean_world, k, cfg.reduction, to_frame=geometry.to_world,
+                                          distinct=distinct_endpoints(drawn[:, :, -1], lattice.n_states)))
+            raw.append(geometry.to_world(drawn_cells[:, :k].numpy()))
     if not means:
         empty = np.zeros((0, k, HORIZON, 2))
         return Forecast(np.zeros((0, HORIZON, 2)), empty, empty, np.zeros(0), np.zeros(0))
