@@ -38,14 +38,15 @@ machine-readable line with every number.
 reads a finished study's ``benchmarks/`` and ``model.json`` files and reports the
 per-job overhead of its model jobs and the seconds per job type (:mod:`medirl.jobtimes`).
 
-``python -m medirl.bench forecast --windows NPZ [--variant extended] [--n 500] [--json]``
+``python -m medirl.bench forecast --windows NPZ [--model PT | --variant extended] [--n 500] [--json]``
 times (f), the forecast on real windows: the test windows of a window file (a cell's draw
 ``resources/draws/...``) forecast and scored as a model job does (:func:`medirl.scoring.score_run`:
 the deterministic forecast, the study's sampler of ``oversample`` draws reduced to K, the
-``kde_samples`` draws of the KDE-NLL, the per-window errors) by the variant of
-``config/config.yaml`` with an untrained network (the forecast's cost does not depend on the
-weights), and by the ``cv_sampled`` baseline fitted on the file's training windows, in windows
-per second.
+``kde_samples`` draws of the KDE-NLL, the per-window errors) by a kept model (``--model``) or the
+variant of ``config/config.yaml`` with an untrained network (whose near-uniform policy visits
+more states than a trained one's, so it forecasts slower), and by the ``cv_sampled`` baseline
+fitted on the file's training windows, in windows per second; and each by its plain reference
+(:mod:`medirl.predict_reference`: the forecast draw by draw), with the ratio.
 """
 
 from __future__ import annotations
@@ -75,11 +76,12 @@ from medirl.metrics import forecast_errors
 from medirl.model import build_reward_net
 from medirl.optim import FusedAdam
 from medirl.predict import forecast
+from medirl.predict_reference import reference_baseline_forecast, reference_forecast
 from medirl.scene import SceneMaps, load_scene_maps
 from medirl.scoring import baseline_forecast
 from medirl.settings import FeatureConfig, LatticeConfig, ModelConfig, TrainConfig
 from medirl.study import Study
-from medirl.train import batch_loss, build_model
+from medirl.train import TrainedModel, batch_loss, build_model, load_checkpoint
 
 __all__ = ["BenchConfig", "lattice_next_state", "run", "time_forecasts", "main"]
 
@@ -365,23 +367,41 @@ def _read_yaml(path: str) -> dict:
 
 
 def time_forecasts(data: SplitData, study: Study, variant_name: str, n: int,
-                   scene_maps: SceneMaps | None = None) -> dict[str, float | int | str]:
-    """(f): windows per second of ``variant_name``'s forecast (untrained network, seed 0) and of the
-    study's ``cv_sampled`` on the first ``n`` test windows of ``data``, each scored as its job scores it."""
+                   scene_maps: SceneMaps | None = None, model: TrainedModel | None = None) -> dict[str, float | int | str]:
+    """(f): windows per second of a variant's forecast and of the study's ``cv_sampled`` on the first
+    ``n`` test windows of ``data``, each scored as its job scores it, and of their plain references
+    (:mod:`medirl.predict_reference`) on the same windows, with the ratios.
+
+    ``model``: a kept model (its variant, lattice and weights); None: ``variant_name``'s untrained
+    network (seed 0), whose near-uniform policy visits more states than a trained one's."""
     test = data.test.take(np.arange(min(n, len(data.test))))
-    variant = study.variants[variant_name].for_data(test.has_z)
-    lattice = build_lattice(variant.lattice)
-    net = build_model(variant, len(channel_names(variant.features)), lattice, seed=0).eval()
-    started = time.perf_counter()
-    forecast_errors(forecast(net, variant, lattice, test, 0, torch.device("cpu"), scene_maps=scene_maps), test)
-    model_s = time.perf_counter() - started
-    started = time.perf_counter()
-    fc, _ = baseline_forecast(study.baselines[CV_SAMPLED], data.train, test, study.sampler, seed=0)
-    forecast_errors(fc, test)
-    baseline_s = time.perf_counter() - started
+    if model is None:
+        variant = study.variants[variant_name].for_data(test.has_z)
+        lattice = build_lattice(variant.lattice)
+        net = build_model(variant, len(channel_names(variant.features)), lattice, seed=0).eval()
+    else:
+        variant, lattice, net = model.variant, model.lattice, model.net
+        variant_name = model.record.run.method
+    entry = study.baselines[CV_SAMPLED]
+    timings = {
+        "forecast": lambda: forecast(net, variant, lattice, test, 0, torch.device("cpu"), scene_maps=scene_maps),
+        "reference": lambda: reference_forecast(net, variant, lattice, test, 0, scene_maps=scene_maps),
+        "cv_sampled": lambda: baseline_forecast(entry, data.train, test, study.sampler, seed=0)[0],
+        "cv_sampled_reference": lambda: reference_baseline_forecast(entry, data.train, test, study.sampler, seed=0),
+    }
+    per_s = {}
+    for name, run_forecast in timings.items():
+        started = time.perf_counter()
+        forecast_errors(run_forecast(), test)
+        per_s[name] = len(test) / (time.perf_counter() - started)
     return {"forecast_variant": variant_name, "forecast_windows": len(test), "forecast_states": lattice.n_states,
             "forecast_draws": variant.predict.draws, "forecast_kde_samples": variant.predict.kde_samples,
-            "forecast_windows_per_s": len(test) / model_s, "cv_sampled_windows_per_s": len(test) / baseline_s}
+            "forecast_trained": model is not None,
+            "forecast_windows_per_s": per_s["forecast"], "reference_windows_per_s": per_s["reference"],
+            "forecast_speedup": per_s["forecast"] / per_s["reference"],
+            "cv_sampled_windows_per_s": per_s["cv_sampled"],
+            "cv_sampled_reference_windows_per_s": per_s["cv_sampled_reference"],
+            "cv_sampled_speedup": per_s["cv_sampled"] / per_s["cv_sampled_reference"]}
 
 
 def forecast_main(argv: list[str]) -> int:
@@ -394,6 +414,9 @@ def forecast_main(argv: list[str]) -> int:
     parser.add_argument("--config", default="config/config.yaml",
                         help="the study whose variant and sampler are timed (its datasets from datasets.yaml beside it)")
     parser.add_argument("--variant", default="extended", help="an ablations entry of the config (default extended)")
+    parser.add_argument("--model", default=None,
+                        help="a kept model (results/train/.../model.pt, its model.json beside it) to time instead of "
+                             "the variant's untrained network")
     parser.add_argument("--data-dir", default=None, help="the data folder of the scene maps (default: the config's "
                                                           "data_dir; a data mirror such as ../shared/data works too)")
     parser.add_argument("--n", type=int, default=500, help="test windows timed (default 500)")
@@ -405,21 +428,29 @@ def forecast_main(argv: list[str]) -> int:
     try:
         config = {**_read_yaml(str(Path(args.config).parent / DATASETS_CONFIG)), **_read_yaml(args.config)}
         study = Study.from_config(config)
+        model = None
+        if args.model is not None:
+            model = load_checkpoint(args.model, Path(args.model).with_name("model.json"), torch.device("cpu"))
+            args.variant = model.record.run.method
         if args.variant not in study.variants:
             raise ValueError(f"--variant {args.variant!r}: not an ablations entry of {args.config} "
                              f"({list(study.variants)})")
         data = SplitData.load(args.windows)
         scene_maps = None
-        if "scene" in study.variants[args.variant].features.channels:
+        features = (model.variant if model is not None else study.variants[args.variant]).features
+        if "scene" in features.channels:
             scene_maps = load_scene_maps(study.datasets[args.dataset], args.data_dir or config.get("data_dir", "data"))
     except (OSError, ValueError) as exc:
         parser.exit(2, f"error: {exc}\n")
-    result = time_forecasts(data, study, args.variant, args.n, scene_maps)
+    result = time_forecasts(data, study, args.variant, args.n, scene_maps, model)
     print(f"torch {torch.__version__}, {torch.get_num_threads()} CPU thread(s)")
-    print(f"(f) forecast of {result['forecast_windows']} test windows of {args.windows}: {args.variant} "
-          f"({result['forecast_states']} states, {result['forecast_draws']} draws reduced to K, "
-          f"{result['forecast_kde_samples']} KDE draws) {result['forecast_windows_per_s']:.1f} windows/s; "
-          f"{CV_SAMPLED} {result['cv_sampled_windows_per_s']:.1f} windows/s", flush=True)
+    network = f"the kept model {args.model}" if model is not None else "an untrained network"
+    print(f"(f) forecast of {result['forecast_windows']} test windows of {args.windows}: {result['forecast_variant']} "
+          f"({network}, {result['forecast_states']} states, {result['forecast_draws']} draws reduced to K, "
+          f"{result['forecast_kde_samples']} KDE draws) {result['forecast_windows_per_s']:.1f} windows/s, "
+          f"{result['forecast_speedup']:.2f}x its plain reference ({result['reference_windows_per_s']:.1f}); "
+          f"{CV_SAMPLED} {result['cv_sampled_windows_per_s']:.1f} windows/s, {result['cv_sampled_speedup']:.2f}x "
+          f"its plain reference ({result['cv_sampled_reference_windows_per_s']:.1f})", flush=True)
     if args.json:
         print(json.dumps(result, sort_keys=True))
     return 0
