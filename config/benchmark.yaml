@@ -5,8 +5,8 @@
 # (docs/results.md: the tables; docs/performance.md: the wall time on 2 cores.)
 #
 # - subset `benchmark`: original and extended, the benchmark table, on 4000 training windows
-#   and every test window (config.yaml's default study runs extended alone there, at 2000
-#   training and at most 2000 test windows per split).
+#   and every test window (config.yaml's default study runs extended alone there, on 2000
+#   training windows).
 # - subset `ablation`: the paper's ablation study at scale, EVERY ablation entry of
 #   config/config.yaml (the paper's five, original and extended) on 2000 training windows. The report
 #   judges the replication's hypotheses here (headline subset), where effects can be measured.

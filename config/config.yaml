@@ -23,12 +23,10 @@ splits:
 # Named data subsets, drawn reproducibly from the run seed (null count = every window).
 subsets:
   seed_scale: {train: 100, val: 40, test: 40}    # the replication's size (the built-in subset seed_scale)
-  # The benchmark table's subset, a sample of it: 2000 training windows and at most 2000 test
-  # windows per split (every one of eth's 181 and hotel's 1053; 2000 of univ's 24334, zara1's
-  # 2253 and zara2's 5833), drawn from the seed, for extended and the baselines
-  # (subset_variants). config/benchmark.yaml replaces it with the benchmark as published:
-  # 4000 training windows and EVERY test window, with original beside extended.
-  benchmark: {train: 2000, val: 500, test: 2000}
+  # The benchmark table's subset: 2000 training windows and EVERY test window of each split
+  # (33 654 on ETH/UCY), for extended and the baselines (subset_variants).
+  # config/benchmark.yaml trains on 4000 windows, with original beside extended.
+  benchmark: {train: 2000, val: 500, test: null}
 
 # Subset -> the variants run on it (a subset not listed runs every variant; the
 # baselines run in every cell).  The ablation grid is the seed_scale subset, original

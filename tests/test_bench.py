@@ -86,11 +86,17 @@ def test_the_forecast_line_times_a_variant_and_cv_sampled_on_a_window_file(tmp_p
     result = time_forecasts(data, study, "original", n=4)
     assert result["forecast_windows"] == 4 and result["forecast_draws"] == study.sampler["draws"]
     assert result["forecast_windows_per_s"] > 0 and result["cv_sampled_windows_per_s"] > 0
+    # Each beside its plain reference on the same windows.
+    for name, reference in (("forecast", "reference"), ("cv_sampled", "cv_sampled_reference")):
+        assert result[f"{reference}_windows_per_s"] > 0
+        assert result[f"{name}_speedup"] == pytest.approx(result[f"{name}_windows_per_s"]
+                                                          / result[f"{reference}_windows_per_s"])
     path = tmp_path / "draw.npz"
     data.save(path)
     config = str(REPO / "config/config.yaml")
     assert main(["forecast", "--windows", str(path), "--config", config, "--variant", "no_discount", "--n", "2"]) == 0
-    assert "(f) forecast of 2 test windows" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "(f) forecast of 2 test windows" in out and "x its plain reference" in out
     with pytest.raises(SystemExit) as exit_:
         main(["forecast", "--windows", str(path), "--config", config, "--variant", "nosuch"])
     assert exit_.value.code == 2 and "--variant 'nosuch': not an ablations entry" in capsys.readouterr().err
