@@ -28,6 +28,7 @@ __all__ = [
     "soft_value_iteration",
     "state_distribution_per_step",
     "state_visitation",
+    "rollout_thresholds",
     "sample_paths",
 ]
 
@@ -55,6 +56,9 @@ def _clamped_exp(log_values: torch.Tensor, out: torch.Tensor) -> torch.Tensor:
     floor = math.log(torch.finfo(log_values.dtype).tiny) + 1.0
     return torch.clamp(log_values, min=floor, out=out).exp_()
 
+
+SEARCH_BLOCK = 1 << 14
+"""Rollouts whose policy rows :func:`sample_paths` gathers and searches together (rows of 24 floats: 1.5 MB)."""
 
 _CHUNK_ELEMENTS = 1 << 17
 """Batch rows processed together: work buffers of ~128 K entries (512 KB float32) stay
@@ -340,12 +344,23 @@ def state_visitation(
     return state_distribution_per_step(log_policy, next_state, start).sum(dim=-2)
 
 
+def rollout_thresholds(horizon: int, n_rollouts: int, generator: torch.Generator | None = None,
+                       device: torch.device | str = "cpu", dtype: torch.dtype = torch.float32) -> torch.Tensor:
+    """The uniforms ``u ~ U(0, 1]`` of :func:`sample_paths`, ``(horizon, n_rollouts)``: one numpy PCG64
+    stream seeded by a draw of ``generator`` (numpy's float32 uniforms cost a third of ``torch.rand``'s)."""
+    stream_seed = int(torch.randint(0, 2 ** 62, (), generator=generator,
+                                    device=generator.device if generator is not None else "cpu"))
+    uniform = np.random.default_rng(stream_seed).random((horizon, n_rollouts), dtype=np.float32)
+    return torch.from_numpy(np.subtract(1.0, uniform, out=uniform)).to(device=device, dtype=dtype)
+
+
 def sample_paths(
     log_policy: torch.Tensor,
     next_state: torch.Tensor,
     start_state: torch.Tensor,
     n_samples: int,
     generator: torch.Generator | None = None,
+    thresholds: torch.Tensor | None = None,
 ) -> torch.Tensor:
     """Sample state sequences ``s_0..s_H`` by rolling out the stochastic policy.
 
@@ -354,12 +369,13 @@ def sample_paths(
     is the first ``a`` with ``F_t(a | s) >= u``, i.e. the number of ``a < A - 1`` with
     ``F_t(a | s) < u`` (``F_t(A-1 | s) = 1`` exactly, so it is never passed; an action of
     probability zero has ``F_t(a) = F_t(a - 1)`` and is never the first; ``u = 0`` is
-    excluded because it would pick action 0 whatever its probability). The count runs over
-    the actions, each a gather of one column of the (A, B·S) transposed cumulative table
-    and one comparison per rollout: about 10x ``torch.multinomial`` per row (``python -m
-    medirl.bench``, (e)). The uniforms come from one numpy PCG64 stream seeded by a draw of
-    ``generator`` (numpy's float32 uniforms cost a third of ``torch.rand``'s), so the
-    rollouts are a deterministic function of the generator's state.
+    excluded because it would pick action 0 whatever its probability). Each step builds
+    ``F_t`` only for the (window, state) rows some rollout is in (a few hundred of a
+    window's states by step 12) and finds each rollout's action by a binary search of its
+    row (``torch.searchsorted``, in blocks of :data:`SEARCH_BLOCK` rollouts whose rows stay
+    in cache). The uniforms are :func:`rollout_thresholds` drawn from ``generator``, so the
+    rollouts are a deterministic function of the generator's state; or they are given
+    (``thresholds``), so that the windows of one draw can be rolled out in parts.
 
     Args:
         log_policy: ``(B, H, S, A)`` log-policy for a flat batch of B windows.
@@ -367,6 +383,8 @@ def sample_paths(
         start_state: ``(B,)`` long start-state index per window.
         n_samples: rollouts per window.
         generator: torch generator for reproducible draws.
+        thresholds: ``(H, B * n_samples)`` the uniforms of the rollouts, window-major (instead of
+            drawing them from ``generator``).
 
     Returns:
         ``(B, n_samples, H + 1)`` long state indices.
@@ -375,24 +393,31 @@ def sample_paths(
         raise ValueError(f"log_policy must have shape (B, H, S, A), got {tuple(log_policy.shape)}")
     batch, horizon, n_states, n_actions = log_policy.shape
     device = log_policy.device
-    stream_seed = int(torch.randint(0, 2 ** 62, (), generator=generator,
-                                    device=generator.device if generator is not None else "cpu"))
-    uniform = np.random.default_rng(stream_seed).random((horizon, batch * n_samples), dtype=np.float32)
-    threshold = torch.from_numpy(1.0 - uniform).to(device=device, dtype=log_policy.dtype)  # U(0, 1]
+    if thresholds is None:
+        threshold = rollout_thresholds(horizon, batch * n_samples, generator, device, log_policy.dtype)
+    elif tuple(thresholds.shape) != (horizon, batch * n_samples):
+        raise ValueError(f"sample_paths: thresholds of shape {tuple(thresholds.shape)}, need {(horizon, batch * n_samples)}")
+    else:
+        threshold = thresholds.to(device=device, dtype=log_policy.dtype)
     row_base = torch.arange(batch, device=device).repeat_interleave(n_samples) * n_states
     flat_next = next_state.reshape(-1)
+    seen = torch.empty(batch * n_states, dtype=torch.bool, device=device)
+    compact = torch.empty(batch * n_states, dtype=torch.long, device=device)
     # Step-major buffer, returned as a transposed view: stacking the steps into the last axis
     # cost a quarter of the sampler's time.
     path = torch.empty(horizon + 1, batch * n_samples, dtype=torch.long, device=device)
+    action = torch.empty(batch * n_samples, 1, dtype=torch.long, device=device)
     state = path[0] = start_state.reshape(batch).repeat_interleave(n_samples)
     for t in range(horizon):
-        # One step's table at a time (a (B, H, S, A) copy would double a chunk's memory); transposed so
-        # that each action's column is one contiguous gather.
-        cumulative = log_policy[:, t].exp().cumsum(dim=-1)
-        columns = (cumulative / cumulative[..., -1:]).reshape(-1, n_actions).t().contiguous()  # (A, B * S)
-        rows = row_base + state
-        action = (columns[0].index_select(0, rows) < threshold[t]).to(torch.uint8)  # uint8 sums: half int64's time
-        for a in range(1, n_actions - 1):
-            action += columns[a].index_select(0, rows) < threshold[t]
-        state = path[t + 1] = flat_next.index_select(0, state * n_actions + action)
+        rows = row_base + state  # (window, state) row of each rollout
+        seen.zero_()[rows] = True
+        occupied = seen.nonzero().squeeze(1)
+        compact[occupied] = torch.arange(len(occupied), device=device)
+        cumulative = log_policy[occupied // n_states, t, occupied % n_states].exp_().cumsum(dim=-1)  # (rows, A)
+        table = (cumulative[:, :-1] / cumulative[:, -1:]).contiguous()  # F_t(a | s), a < A - 1
+        row = compact.index_select(0, rows)
+        for lo in range(0, len(row), SEARCH_BLOCK):
+            block = slice(lo, lo + SEARCH_BLOCK)
+            torch.searchsorted(table.index_select(0, row[block]), threshold[t, block, None], out=action[block])
+        state = path[t + 1] = flat_next.index_select(0, state * n_actions + action[:, 0])
     return path.t().view(batch, n_samples, horizon + 1)

@@ -63,8 +63,10 @@ Other outputs
   of the 12 steps at which the most probable action ``argmax_a pi_t(a | s_t)`` in the
   demonstrated (projected) state ``s_t`` equals the demonstrated projected action.
 
-Windows are processed in chunks of ``CHUNK`` so a 24 000-window test set never holds
-more than one chunk's ``(windows, H, S, A)`` policy.
+The rollouts' uniforms are drawn per chunk of ``CHUNK`` windows, and the windows are forecast in
+blocks of ``BLOCK`` (each with its share of the chunk's uniforms, so the draws do not depend on the
+block size): a 24 000-window test set never holds more than one block's ``(windows, H, S, A)``
+policy.
 """
 
 from __future__ import annotations
@@ -78,11 +80,11 @@ from medirl.baselines import constant_velocity
 from medirl.features import compute_features
 from medirl.footprint import FORECAST_CHUNK
 from medirl.forecasts import Forecast
-from medirl.kde import kde_nll
+from medirl.kde import kde_nll_of_counts
 from medirl.lattice import ACTIONS, HORIZON, Lattice, expert_states, window_geometry
-from medirl.mdp import sample_paths, soft_value_iteration, state_distribution_per_step
+from medirl.mdp import rollout_thresholds, sample_paths, soft_value_iteration, state_distribution_per_step
 from medirl.model import RewardNet
-from medirl.sampling import reduce_samples
+from medirl.sampling import distinct_endpoints, reduce_samples
 from medirl.variant import Variant
 
 if TYPE_CHECKING:
@@ -92,7 +94,11 @@ if TYPE_CHECKING:
 __all__ = ["forecast", "retime"]
 
 CHUNK = FORECAST_CHUNK
-"""Windows per forward pass (:data:`medirl.footprint.FORECAST_CHUNK`, which the memory estimate reads)."""
+"""Windows per draw of the rollouts' uniforms (:data:`medirl.footprint.FORECAST_CHUNK`)."""
+
+BLOCK = 32
+"""Windows forecast together: a block's (windows, H, S, A) policy (19 MB at 495 states and 25 moves)
+and its rollouts stay near the cache instead of streaming a chunk's through memory."""
 
 STAY = 0
 """Index of the stay action in :data:`medirl.lattice.ACTIONS`."""
@@ -150,27 +156,36 @@ WEISZFELD_ITERATIONS = 20
 """Weiszfeld steps of :func:`geometric_median` (from the mean; 20 move the median by < 1e-3 cells)."""
 
 
-def geometric_median(states: torch.Tensor, coords: torch.Tensor) -> np.ndarray:
-    """Per-step geometric median ``(N, H, 2)`` of rollouts ``states`` ``(N, M, H)`` on a lattice
-    whose states lie at ``coords`` ``(S, 2)`` (Weiszfeld 1937).
+def state_counts(states: torch.Tensor, n_states: int) -> torch.Tensor:
+    """float64 ``(N, H, S)``: how many of the rollouts ``states`` ``(N, M, H)`` are in each state at each step."""
+    n, m, h = states.shape
+    return torch.zeros(n, h, n_states, dtype=torch.float64, device=states.device).scatter_add_(
+        2, states.transpose(1, 2), torch.ones(1, 1, 1, dtype=torch.float64, device=states.device).expand(n, h, m))
+
+
+def geometric_median(counts: torch.Tensor, coords: torch.Tensor) -> np.ndarray:
+    """Per-step geometric median ``(N, H, 2)`` of rollouts on a lattice whose states lie at ``coords``
+    ``(S, 2)``, given as their :func:`state_counts` ``(N, H, S)`` (Weiszfeld 1937).
 
     ``y <- sum_m x_m / |x_m - y| / sum_m 1 / |x_m - y|``, started from the mean; the
     distances are floored at 1e-9 so a median that lands on a draw stays finite. The sums run
     over the distinct states each step's rollouts visit, each weighted by how many rollouts
     are there, not over every rollout: the same iteration in fewer terms, in float64.
     """
-    n, m, h = states.shape
-    flat = states.transpose(1, 2).reshape(n * h, m)
+    n, h, _ = counts.shape
     coords = coords.double()
-    counts = coords.new_zeros(n * h, len(coords)).scatter_add_(1, flat, coords.new_ones(n * h, m))
+    counts = counts.reshape(n * h, -1)
     row, state = counts.nonzero(as_tuple=True)  # the states each step visits, row by row
-    weight, points = counts[row, state], coords[state]
-    median = counts @ coords / m
+    weight, x, y = counts[row, state], coords[state, 0], coords[state, 1]
+    median = counts @ coords / counts.sum(dim=1, keepdim=True)
+    median_x, median_y = median[:, 0].contiguous(), median[:, 1].contiguous()
     for _ in range(WEISZFELD_ITERATIONS):
-        coefficient = weight / (points - median[row]).norm(dim=-1).clamp_min_(1e-9)
-        numerator = coords.new_zeros(n * h, 2).index_add_(0, row, points * coefficient[:, None])
-        median = numerator / coords.new_zeros(n * h).index_add_(0, row, coefficient)[:, None]
-    return median.reshape(n, h, 2).cpu().numpy()
+        dx, dy = x - median_x.index_select(0, row), y - median_y.index_select(0, row)
+        coefficient = torch.div(weight, dx.mul_(dx).addcmul_(dy, dy).sqrt_().clamp_min_(1e-9))
+        total = torch.bincount(row, weights=coefficient, minlength=n * h)
+        median_x = torch.bincount(row, weights=x * coefficient, minlength=n * h) / total
+        median_y = torch.bincount(row, weights=y * coefficient, minlength=n * h) / total
+    return torch.stack([median_x, median_y], dim=1).reshape(n, h, 2).cpu().numpy()
 
 
 def forecast(net: RewardNet, variant: Variant, lattice: Lattice, windows: "Windows", seed: int,
@@ -181,7 +196,6 @@ def forecast(net: RewardNet, variant: Variant, lattice: Lattice, windows: "Windo
     ``scene_maps`` (:func:`medirl.scene.load_scene_maps`) feeds the ``scene`` channels."""
     next_state = lattice.next_state.to(device)
     coords = torch.from_numpy(lattice.coords.astype(np.float64)).to(device)
-    coords32 = coords.float()
     start = torch.zeros(lattice.n_states, device=device)
     start[lattice.start_index] = 1.0
     generator = torch.Generator(device=device).manual_seed(seed)
@@ -190,41 +204,47 @@ def forecast(net: RewardNet, variant: Variant, lattice: Lattice, windows: "Windo
     n_draws = max(cfg.draws, cfg.kde_samples)
     means, samples, raw, nll, accuracy = [], [], [], [], []
     net.eval()
-    for _, part in windows.chunks(CHUNK):
-        geometry = window_geometry(part, variant.lattice)  # once per chunk: features, expert path, world frame
-        features, _ = compute_features(part, lattice, geometry, variant.features, scene_maps=scene_maps)
-        # Observed step |p_7 - p_6| in cells (1 / cell_scale unless min_cell_size clamps the cell).
-        step_cells = np.linalg.norm(part.obs[:, -1, :2] - part.obs[:, -2, :2], axis=-1) / geometry.cell_size
-        with torch.no_grad():
-            reward, action_reward = net.rewards(torch.from_numpy(features).to(device))
-            log_policy = soft_value_iteration(reward, next_state, HORIZON, variant.train.gamma, action_reward)
-            start_state = torch.full((len(part),), lattice.start_index, dtype=torch.long, device=device)
-            paths = sample_paths(log_policy, next_state, start_state, n_draws, generator)[:, :, 1:]  # (n, draws, H)
-            drawn = paths[:, :cfg.draws]  # (n, oversample, H) the rollouts that are reduced
-            # The KDE in lattice cells (medirl.kde: same numbers as in metres, without converting 2000 draws).
-            nll.append(kde_nll(coords32[paths[:, :cfg.kde_samples]], geometry.to_cells(part.fut[..., :2]),
-                               scale=geometry.cell_size))
-            if cfg.timing == "median":  # from the rollouts alone: no forward pass needed
-                mean_cells = geometric_median(drawn, coords)
-            else:
-                distribution = state_distribution_per_step(log_policy, next_state, start)  # (n, H+1, S)
-                mean_cells = _expected_moves(distribution, log_policy, coords, step_cells)
-            states, actions = (torch.from_numpy(a).to(device) for a in expert_states(part, lattice, geometry))
-            rows = torch.arange(len(part), device=device)[:, None]
-            steps = torch.arange(HORIZON, device=device)[None, :]
-            best_action = log_policy[rows, steps, states[:, :HORIZON]].argmax(dim=-1)  # (n, H)
-            accuracy.append((best_action == actions).double().mean(dim=1).cpu().numpy())
-        mean_world = geometry.to_world(mean_cells)
-        if cfg.cv_blend:
-            mean_world = (1.0 - cfg.cv_blend) * mean_world + cfg.cv_blend * constant_velocity(part.obs, HORIZON)
-        means.append(mean_world)
-        # Clustered in metres by their endpoints, averaged in cells (medirl.sampling.reduce_samples):
-        # only the endpoints and the representatives are mapped into the world, not every rollout.
-        drawn_cells = coords[drawn].cpu()  # (n, oversample, H, 2)
-        samples.append(reduce_samples(drawn_cells, mean_world, k, cfg.reduction,
-                                      endpoints=geometry.to_world(drawn_cells[:, :, -1].numpy()),
-                                      to_frame=geometry.to_world))
-        raw.append(geometry.to_world(drawn_cells[:, :k].numpy()))
+    for _, chunk in windows.chunks(CHUNK):
+        # One draw of uniforms per chunk; its windows are rolled out block by block (each block's
+        # policy and rollouts stay in cache), with the block's share of the uniforms.
+        thresholds = rollout_thresholds(HORIZON, len(chunk) * n_draws, generator, device)
+        for rows, part in chunk.chunks(BLOCK):
+            block_thresholds = thresholds[:, rows.start * n_draws:rows.stop * n_draws]
+            geometry = window_geometry(part, variant.lattice)  # once per block: features, expert path, world frame
+            features, _ = compute_features(part, lattice, geometry, variant.features, scene_maps=scene_maps)
+            # Observed step |p_7 - p_6| in cells (1 / cell_scale unless min_cell_size clamps the cell).
+            step_cells = np.linalg.norm(part.obs[:, -1, :2] - part.obs[:, -2, :2], axis=-1) / geometry.cell_size
+            with torch.no_grad():
+                reward, action_reward = net.rewards(torch.from_numpy(features).to(device))
+                log_policy = soft_value_iteration(reward, next_state, HORIZON, variant.train.gamma, action_reward)
+                start_state = torch.full((len(part),), lattice.start_index, dtype=torch.long, device=device)
+                paths = sample_paths(log_policy, next_state, start_state, n_draws,
+                                     thresholds=block_thresholds)[:, :, 1:]  # (n, draws, H)
+                drawn = paths[:, :cfg.draws]  # (n, oversample, H) the rollouts that are reduced
+                # The KDE in lattice cells, over the states the rollouts visit (medirl.kde: the same numbers
+                # as over every draw in metres).
+                nll.append(kde_nll_of_counts(state_counts(paths[:, :cfg.kde_samples], lattice.n_states), coords,
+                                             geometry.to_cells(part.fut[..., :2]), scale=geometry.cell_size))
+                if cfg.timing == "median":  # from the rollouts alone: no forward pass needed
+                    mean_cells = geometric_median(state_counts(drawn, lattice.n_states), coords)
+                else:
+                    distribution = state_distribution_per_step(log_policy, next_state, start)  # (n, H+1, S)
+                    mean_cells = _expected_moves(distribution, log_policy, coords, step_cells)
+                states, actions = (torch.from_numpy(a).to(device) for a in expert_states(part, lattice, geometry))
+                window = torch.arange(len(part), device=device)[:, None]
+                steps = torch.arange(HORIZON, device=device)[None, :]
+                best_action = log_policy[window, steps, states[:, :HORIZON]].argmax(dim=-1)  # (n, H)
+                accuracy.append((best_action == actions).double().mean(dim=1).cpu().numpy())
+            mean_world = geometry.to_world(mean_cells)
+            if cfg.cv_blend:
+                mean_world = (1.0 - cfg.cv_blend) * mean_world + cfg.cv_blend * constant_velocity(part.obs, HORIZON)
+            means.append(mean_world)
+            # Clustered by their end states and averaged in cells; only the representatives are mapped
+            # into the world (medirl.sampling.reduce_samples).
+            drawn_cells = coords[drawn].cpu()  # (n, oversample, H, 2)
+            samples.append(reduce_samples(drawn_cells, mean_world, k, cfg.reduction, to_frame=geometry.to_world,
+                                          distinct=distinct_endpoints(drawn[:, :, -1], lattice.n_states)))
+            raw.append(geometry.to_world(drawn_cells[:, :k].numpy()))
     if not means:
         empty = np.zeros((0, k, HORIZON, 2))
         return Forecast(np.zeros((0, HORIZON, 2)), empty, empty, np.zeros(0), np.zeros(0))
