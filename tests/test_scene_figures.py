@@ -12,6 +12,7 @@ import yaml
 
 from conftest import MIRROR
 from factories import run_record
+from medirl.blend import GRID, BlendFit
 from medirl.data import load_datasets
 from medirl.data.splits import load_split
 from medirl.data.windows import SplitData
@@ -96,8 +97,10 @@ def test_draw_scene_figures_writes_both_pngs(zara1, maps, frames, tmp_path):
     names = channel_names(variant.features)
     torch.manual_seed(0)
     net = build_reward_net(variant.model, len(names), lattice.coords, len(lattice.actions))
+    fit = BlendFit(weight=0.5, grid=GRID, val_ade=tuple(1.0 for _ in GRID), n_val=1, seconds=0.0)  # cv_blend: fit
     model = TrainedModel(net=net.eval(), lattice=lattice,
-                         record=run_record(variant=variant, channel_names=tuple(names), n_states=lattice.n_states))
+                         record=run_record(variant=variant, channel_names=tuple(names), n_states=lattice.n_states,
+                                           cv_blend_fit=fit if variant.predict.fits_cv_blend else None))
     out = {name: tmp_path / f"{name}.png" for name in SCENE_FIGURES}
     rows = draw_scene_figures(model, zara1, maps, frames, seed=0, device=torch.device("cpu"),
                               n_windows=2, out=out, title="untrained")
