@@ -6,8 +6,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from factories import make_windows, walker
+from factories import make_windows, random_walkers, walker
 from medirl.conditions import DENSITY_RADIUS, condition_table, window_conditions
+from medirl.data.windows import SplitData, file_identity
+from medirl.layout import Cell, RunKey
+from medirl.metrics import per_window_errors
+from medirl.report.render import _conditions
 
 
 def test_density_speed_and_speed_change_by_hand():
@@ -42,3 +46,20 @@ def test_condition_table_bins_each_method_on_the_same_windows_and_pools_the_spli
     assert row("a", "extended", "speed_change", "decelerating").n_windows == 1
     assert row("b", "extended", "speed", "≥ 1.5").ade == pytest.approx(4.005)
     assert set(table[table.factor == "density"].bin) == {"0", "3–5", "6+"}  # no window with 1-2 neighbours
+
+
+def test_a_validation_round_s_conditions_are_those_of_the_windows_it_scores(tmp_path):
+    """A subset scored on validation windows is binned by its validation windows' conditions,
+    not by the test windows its draw also holds."""
+    cell = Cell("eth_ucy", "eth_loso", "parts_val", 0)
+    data = SplitData(train=random_walkers(4, seed=1), val=random_walkers(6, seed=2), test=random_walkers(5, seed=3))
+    draw = tmp_path / "seed0.npz"
+    data.save(draw, identity=file_identity(cell))
+    errors = tmp_path / RunKey("eth_ucy", "eth_loso", "parts_val", "cv", 0).eval_csv()
+    errors.parent.mkdir(parents=True)
+    per_window_errors(data.val.fut[:, :, :2], data.val.fut, window_id=data.val.window_id).to_csv(errors, index=False)
+    table = _conditions([errors], {cell: draw}, "parts_val", "val")
+    speed = table[table.factor == "speed"].set_index("bin")["n_windows"]
+    expected = pd.cut(window_conditions(data.val)["speed"], [0, 0.5, 1.0, 1.5, np.inf], right=False,
+                      labels=["< 0.5", "0.5–1.0", "1.0–1.5", "≥ 1.5"]).value_counts()
+    assert speed.sum() == 6 and all(speed[b] == expected[b] for b in speed.index)

@@ -67,7 +67,8 @@ def render_report(
         figures, uris = draw_figures(scope, summary, per_window, hist[hist["subset"] == scope.headline],
                                      study.stats.ci_level, assets, cfg.dpi)
         tables = derived_tables(summary, metrics, runs, scope, cfg, study.sampler["draws"], study.stats.ci_level)
-        tables["conditions"] = _conditions(eval_files, draws or {}, cfg.benchmark_subset)
+        tables["conditions"] = _conditions(eval_files, draws or {}, cfg.benchmark_subset,
+                                           study.scored_on.get(cfg.benchmark_subset, "test"))
         figures["conditions"] = assets / "conditions.png"
         uris["conditions"] = draw_condition_figure(tables["conditions"], scope, cfg.benchmark_subset,
                                                    figures["conditions"], cfg.dpi)
@@ -84,13 +85,14 @@ def render_report(
 
 
 def _conditions(eval_files: Sequence[str | os.PathLike], draws: Mapping[Cell, str | os.PathLike],
-                subset: str) -> pd.DataFrame:
-    """:func:`medirl.conditions.study_conditions` of ``subset``'s per-window files on its cells' test windows."""
+                subset: str, scored_on: str) -> pd.DataFrame:
+    """:func:`medirl.conditions.study_conditions` of ``subset``'s per-window files on the windows its cells
+    score (``scored_on``: ``test``, or ``val`` for a validation round)."""
     files = [f for f in eval_files if RunKey.from_eval_csv(f).subset == subset]
     cells = {cell: path for cell, path in draws.items() if cell.subset == subset}
     test_windows: dict[tuple[str, str], list] = {}
     for cell, path in cells.items():
         test_windows.setdefault((cell.dataset, cell.split), []).append(
-            SplitData.load(path, identity=file_identity(cell)).test)
+            getattr(SplitData.load(path, identity=file_identity(cell)), scored_on))
     per_window = aggregate.load_per_window(files) if files and cells else pd.DataFrame()
     return study_conditions(per_window, test_windows)
