@@ -22,11 +22,14 @@ bound (:func:`model_job_parts`):
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
+import functools
 import math
 
 from medirl.settings import HORIZON
 
-__all__ = ["FORECAST_CHUNK", "MODEL_JOB_MEM_MB", "model_job_mb", "model_job_parts"]
+__all__ = ["FORECAST_CHUNK", "MODEL_JOB_MEM_MB", "model_job_mb", "model_job_parts", "release_freed_memory"]
 
 FORECAST_CHUNK = 512
 """Windows per forecast pass (:mod:`medirl.predict`; a chunk's oversampled rollouts are held at once)."""
@@ -79,3 +82,24 @@ def model_job_mb(variant, test_windows: int | None, train_windows: int | None = 
     """Lower bound (MB, 2**20 bytes) on the memory of a model job of ``variant``: the sum of
     :func:`model_job_parts`."""
     return sum(model_job_parts(variant, test_windows, train_windows).values())
+
+
+@functools.cache
+def _malloc_trim():
+    """glibc's ``malloc_trim``, or None where the C library has none (macOS, musl)."""
+    try:
+        return ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6").malloc_trim
+    except (OSError, AttributeError):
+        return None
+
+
+def release_freed_memory() -> None:
+    """Return the C heap's freed pages to the system (glibc's ``malloc_trim(0)``; nothing elsewhere).
+
+    A forecast of many chunks allocates and frees arrays of many sizes; glibc's dynamic mmap
+    threshold then serves them from its heap, whose freed pages it keeps, so that a job's memory
+    grew with every chunk: 24 334 univ test windows took a model job to 7.9 GB, against 1.4 GB with
+    this call once per chunk (:mod:`medirl.predict`, :mod:`medirl.scoring`)."""
+    trim = _malloc_trim()
+    if trim is not None:
+        trim(0)

@@ -78,7 +78,7 @@ import torch
 
 from medirl.baselines import constant_velocity
 from medirl.features import compute_features
-from medirl.footprint import FORECAST_CHUNK
+from medirl.footprint import FORECAST_CHUNK, release_freed_memory
 from medirl.forecasts import Forecast
 from medirl.kde import kde_nll_of_counts
 from medirl.lattice import ACTIONS, HORIZON, Lattice, expert_states, window_geometry
@@ -207,6 +207,7 @@ def forecast(net: RewardNet, variant: Variant, lattice: Lattice, windows: "Windo
     for _, chunk in windows.chunks(CHUNK):
         # One draw of uniforms per chunk; its windows are rolled out block by block (each block's
         # policy and rollouts stay in cache), with the block's share of the uniforms.
+        release_freed_memory()  # the previous chunk's temporaries (medirl.footprint.release_freed_memory)
         thresholds = rollout_thresholds(HORIZON, len(chunk) * n_draws, generator, device)
         for rows, part in chunk.chunks(BLOCK):
             block_thresholds = thresholds[:, rows.start * n_draws:rows.stop * n_draws]

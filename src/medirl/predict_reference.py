@@ -190,12 +190,12 @@ def reference_baseline_forecast(entry: "BaselineSpec", train: "Windows", test: "
         trajectories, _ = kind.draws(train, part, max(draws, n_kde), (seed, i), entry)
         drawn = torch.from_numpy(np.ascontiguousarray(trajectories[:, :draws]))
         if (kind.reduction or sampler["reduction"]) == "none":
-            samples.append(trajectories[:, :k])
+            samples.append(trajectories[:, :k].copy())
         else:
             picked = torch.cat([plain_kmeans(drawn[lo:lo + PLAIN_REDUCE_CHUNK], k - 1)
                                 for lo in range(0, len(part), PLAIN_REDUCE_CHUNK)])
             samples.append(np.concatenate([mean[rows][:, None], picked.numpy()], axis=1))
-        raw.append(trajectories[:, :k])
+        raw.append(trajectories[:, :k].copy())
         nll.append(kde_nll(trajectories[:, :n_kde], part.fut[..., :2]))
     nan = np.full(len(test), np.nan)
     return Forecast(mean=mean, samples=np.concatenate(samples), raw_samples=np.concatenate(raw),

@@ -35,6 +35,7 @@ from medirl.baselines import BaselineSpec
 from medirl.blend import fit_blend
 from medirl.data.windows import Windows
 from medirl.fileio import atomic_write
+from medirl.footprint import release_freed_memory
 from medirl.forecasts import Forecast
 from medirl.metrics import forecast_errors
 
@@ -127,9 +128,10 @@ def baseline_forecast(entry: BaselineSpec, train: Windows, test: Windows, sample
     k, draws, n_kde = sampler["n_samples"], sampler["draws"], sampler["kde_samples"]
     samples, raw, nll, fitted = [], [], [], None
     for i, (rows, part) in enumerate(test.chunks(CHUNK)):
+        release_freed_memory()  # the previous chunk's draws (medirl.footprint.release_freed_memory)
         trajectories, fitted = kind.draws(train, part, max(draws, n_kde), (seed, i), entry)
         samples.append(reduce_samples(trajectories[:, :draws], mean[rows], k, kind.reduction or sampler["reduction"]))
-        raw.append(trajectories[:, :k])
+        raw.append(trajectories[:, :k].copy())  # a view would keep the chunk's every draw alive
         nll.append(kde_nll(trajectories[:, :n_kde], part.fut[..., :2]))
     return Forecast(mean=mean, samples=np.concatenate(samples), raw_samples=np.concatenate(raw),
                     kde_nll=np.concatenate(nll), move_accuracy=nan), fitted
