@@ -1,29 +1,44 @@
 """A job's memory (medirl.footprint): freed heap pages go back to the system."""
 
 import platform
+import subprocess
+import sys
 
-import numpy as np
-import psutil
 import pytest
 
+# In a fresh process (a test run's own heap is in whatever state its earlier tests left it): arrays
+# of a few MB, freed between small survivors once freeing a 32 MB array has raised glibc's mmap
+# threshold, stay in the heap (the forecast's chunks did this: 7.9 GB for 24 334 windows); prints
+# the MB they held and the MB the resident set then shrinks by.
+SCENARIO = """
+import sys
+import numpy as np, psutil
 from medirl import footprint
+process, rng = psutil.Process(), np.random.default_rng(0)
+freed_large = np.ones(4_000_000)
+del freed_large
+arrays, survivors = [], []
+for _ in range(100):
+    arrays.append(np.ones(int(rng.integers(125_000, 500_000))))
+    survivors.append(np.ones(1000))
+held = sum(a.nbytes for a in arrays)
+del arrays
+before = process.memory_info().rss
+if sys.argv[1] == "release":
+    footprint.release_freed_memory()
+print(held / 2**20, (before - process.memory_info().rss) / 2**20)
+"""
+
+
+def _released_mb(call: str) -> tuple[float, float]:
+    out = subprocess.run([sys.executable, "-c", SCENARIO, call], capture_output=True, text=True, check=True).stdout
+    held, released = map(float, out.split())
+    return held, released
 
 
 @pytest.mark.skipif(platform.libc_ver()[0] != "glibc", reason="malloc_trim is glibc's; elsewhere the call does nothing")
 def test_freed_heap_memory_goes_back_to_the_system():
-    """Arrays of a few MB freed between small survivors stay in glibc's heap once its mmap threshold
-    has risen (the forecast's chunks did this: 7.9 GB for 24 334 windows); release_freed_memory
-    hands their pages back."""
-    process = psutil.Process()
-    rng = np.random.default_rng(0)
-    freed_large = np.ones(4_000_000)  # 32 MB, mmapped; freeing it raises the mmap threshold to its size
-    del freed_large
-    arrays, survivors = [], []
-    for _ in range(100):
-        arrays.append(np.ones(int(rng.integers(125_000, 500_000))))  # 1-4 MB each, now from the heap
-        survivors.append(np.ones(1000))
-    held = sum(a.nbytes for a in arrays)
-    del arrays
-    before = process.memory_info().rss
-    footprint.release_freed_memory()
-    assert before - process.memory_info().rss > held / 2
+    held, kept = _released_mb("keep")
+    assert kept < held / 4  # without the call the freed pages stay resident
+    held, released = _released_mb("release")
+    assert released > held / 2
