@@ -213,8 +213,6 @@ def forecast(net: RewardNet, variant: Variant, lattice: Lattice, windows: "Windo
             block_thresholds = thresholds[:, rows.start * n_draws:rows.stop * n_draws]
             geometry = window_geometry(part, variant.lattice)  # once per block: features, expert path, world frame
             features, _ = compute_features(part, lattice, geometry, variant.features, scene_maps=scene_maps)
-            # Observed step |p_7 - p_6| in cells (1 / cell_scale unless min_cell_size clamps the cell).
-            step_cells = np.linalg.norm(part.obs[:, -1, :2] - part.obs[:, -2, :2], axis=-1) / geometry.cell_size
             with torch.no_grad():
                 reward, action_reward = net.rewards(torch.from_numpy(features).to(device))
                 log_policy = soft_value_iteration(reward, next_state, HORIZON, variant.train.gamma, action_reward)
@@ -222,13 +220,19 @@ def forecast(net: RewardNet, variant: Variant, lattice: Lattice, windows: "Windo
                 paths = sample_paths(log_policy, next_state, start_state, n_draws,
                                      thresholds=block_thresholds)[:, :, 1:]  # (n, draws, H)
                 drawn = paths[:, :cfg.draws]  # (n, oversample, H) the rollouts that are reduced
+                drawn_counts = state_counts(drawn, lattice.n_states)
+                # The KDE draws are the first kde_samples: the reduced ones counted once, plus the rest.
+                kde_counts = (drawn_counts + state_counts(paths[:, cfg.draws:cfg.kde_samples], lattice.n_states)
+                              if cfg.kde_samples >= cfg.draws else state_counts(paths[:, :cfg.kde_samples], lattice.n_states))
                 # The KDE in lattice cells, over the states the rollouts visit (medirl.kde: the same numbers
                 # as over every draw in metres).
-                nll.append(kde_nll_of_counts(state_counts(paths[:, :cfg.kde_samples], lattice.n_states), coords,
-                                             geometry.to_cells(part.fut[..., :2]), scale=geometry.cell_size))
+                nll.append(kde_nll_of_counts(kde_counts, coords, geometry.to_cells(part.fut[..., :2]),
+                                             scale=geometry.cell_size))
                 if cfg.timing == "median":  # from the rollouts alone: no forward pass needed
-                    mean_cells = geometric_median(state_counts(drawn, lattice.n_states), coords)
+                    mean_cells = geometric_median(drawn_counts, coords)
                 else:
+                    # Observed step |p_7 - p_6| in cells (1 / cell_scale unless min_cell_size clamps the cell).
+                    step_cells = np.linalg.norm(part.obs[:, -1, :2] - part.obs[:, -2, :2], axis=-1) / geometry.cell_size
                     distribution = state_distribution_per_step(log_policy, next_state, start)  # (n, H+1, S)
                     mean_cells = _expected_moves(distribution, log_policy, coords, step_cells)
                 states, actions = (torch.from_numpy(a).to(device) for a in expert_states(part, lattice, geometry))

@@ -69,18 +69,24 @@ def split_markdown(splits: pd.DataFrame, dataset: str, subset: str, methods: Seq
     return "\n".join(lines)
 
 
+def _comparison_cells(rows: pd.DataFrame, word: str) -> dict[str, str]:
+    """Panel (``dataset/split``) -> "word: difference [CI], detectable effect" of paired-comparison rows
+    (``hypotheses.csv``, ``parts.csv``), the word alone where there is no difference."""
+    cells = {}
+    for r in rows.to_dict("records"):
+        text = r[word]
+        if math.isfinite(r.get("diff", math.nan)):
+            text += f": {r['diff']:+.3f} [{r['diff_lo']:+.3f}, {r['diff_hi']:+.3f}], detectable {r['mde80']:.3f}"
+        cells[f"{r['dataset']}/{r['split']}"] = text
+    return cells
+
+
 def hypotheses_markdown(hypotheses: pd.DataFrame) -> str:
     """The verdicts of ``hypotheses.csv``: a row per variant, a cell per split (verdict, difference, detectable)."""
     order = [f"{d}/{s}" for d, s in panels(hypotheses)]
     lines = [f"| variant (predicted vs original) | {' | '.join(order)} |", "|---" * (len(order) + 1) + "|"]
     for variant, g in hypotheses.groupby("variant", sort=False):
-        cells = {}
-        for r in g.to_dict("records"):
-            text = r["verdict"]
-            if math.isfinite(r.get("diff", math.nan)):
-                text += (f": {r['diff']:+.3f} [{r['diff_lo']:+.3f}, {r['diff_hi']:+.3f}], "
-                         f"detectable {r['mde80']:.3f}")
-            cells[f"{r['dataset']}/{r['split']}"] = text
+        cells = _comparison_cells(g, "verdict")
         lines.append(f"| {variant} ({g['expected'].iloc[0]}) | {' | '.join(cells.get(p, '—') for p in order)} |")
     return "\n".join(lines)
 
@@ -98,13 +104,7 @@ def parts_markdown(parts: pd.DataFrame) -> list[tuple[str, str]]:
     for metric, g in parts.groupby("metric", sort=False):
         lines = [f"| entry − the entry it extends | {' | '.join(order)} |", "|---" * (len(order) + 1) + "|"]
         for variant, v in g.groupby("variant", sort=False):
-            cells = {}
-            for r in v.to_dict("records"):
-                text = r["reading"]
-                if math.isfinite(r.get("diff", math.nan)):
-                    text += (f": {r['diff']:+.3f} [{r['diff_lo']:+.3f}, {r['diff_hi']:+.3f}], "
-                             f"detectable {r['mde80']:.3f}")
-                cells[f"{r['dataset']}/{r['split']}"] = text
+            cells = _comparison_cells(v, "reading")
             changes = v["changes"].iloc[0]
             lines.append(f"| {variant} ({v['parent'].iloc[0]} with {changes}) | "
                          f"{' | '.join(cells.get(p, '—') for p in order)} |")
