@@ -68,7 +68,7 @@ def render_report(
                                      study.stats.ci_level, assets, cfg.dpi)
         tables = derived_tables(summary, metrics, runs, scope, cfg, study.sampler["draws"], study.stats.ci_level)
         tables["conditions"] = _conditions(eval_files, draws or {}, cfg.benchmark_subset,
-                                           study.scores_on(cfg.benchmark_subset))
+                                           study.scored_on.get(cfg.benchmark_subset, "test"))
         figures["conditions"] = assets / "conditions.png"
         uris["conditions"] = draw_condition_figure(tables["conditions"], scope, cfg.benchmark_subset,
                                                    figures["conditions"], cfg.dpi)
