@@ -659,3 +659,17 @@ def test_the_page_shows_where_methods_win_and_lose_on_the_benchmark_subset(rende
     bare = report.render_report(**{**kwargs, "draws": None, "out_html": tmp_path / "r.html", "assets_dir": tmp_path / "a"})
     assert "Not run: the breakdown reads the test windows" in bare.html.read_text(encoding="utf-8")
     assert pd.read_csv(bare.tables["conditions"]).empty and bare.figures["conditions"].is_file()
+
+
+def test_a_study_without_the_paper_s_variants_ranks_none_of_them():
+    # A study of the extension and baselines only: the reproduction section lists no ranking of the
+    # paper's variants for it (it raised IndexError).
+    from medirl.report.page import _reproduction
+    ranking = pd.DataFrame([{"dataset": "eth_ucy", "split": "mean", "subset": "benchmark", "kind": kind,
+                             "rank": pd.NA, "method": method, "ade": ade}
+                            for kind, method, ade in [("baseline", "cv", 0.52), ("extension", "extended", 0.48)]])
+    repro = pd.DataFrame(columns=["dataset", "n_splits", "method", "ade", "fde", "nl_ade", "nl_fraction", "accuracy"])
+    assert _reproduction(repro, ranking)["our_rank"] == {}
+    ranking.loc[len(ranking)] = {"dataset": "eth_ucy", "split": "mean", "subset": "benchmark", "kind": "variant",
+                                 "rank": 1, "method": "original", "ade": 0.6}
+    assert _reproduction(repro, ranking)["our_rank"] == {"eth_ucy": "Original"}

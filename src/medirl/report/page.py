@@ -236,6 +236,8 @@ def _reproduction(repro: pd.DataFrame, ranking: pd.DataFrame) -> dict:
     our_rank = {}
     for dataset in sorted(ranking["dataset"].unique()):
         g = ranking[(ranking["dataset"] == dataset) & (ranking["kind"] == "variant")]
+        if not len(g):  # a study of extensions and baselines only ranks none of the paper's variants
+            continue
         split = "mean" if "mean" in set(g["split"]) else g["split"].iloc[0]
         our_rank[dataset] = ", ".join(label(m) for m in g[g["split"] == split]["method"])
     return {"fahad": FAHAD_2018, "repro_rows": rows, "our_rank": our_rank,
