@@ -165,27 +165,35 @@ def state_counts(states: torch.Tensor, n_states: int) -> torch.Tensor:
 
 def geometric_median(counts: torch.Tensor, coords: torch.Tensor) -> np.ndarray:
     """Per-step geometric median ``(N, H, 2)`` of rollouts on a lattice whose states lie at ``coords``
-    ``(S, 2)``, given as their :func:`state_counts` ``(N, H, S)`` (Weiszfeld 1937).
+    ``(S, 2)``, given as their :func:`state_counts` ``(N, H, S)`` (Weiszfeld 1937); every step
+    counts at least one rollout.
 
     ``y <- sum_m x_m / |x_m - y| / sum_m 1 / |x_m - y|``, started from the mean; the
     distances are floored at 1e-9 so a median that lands on a draw stays finite. The sums run
     over the distinct states each step's rollouts visit, each weighted by how many rollouts
-    are there, not over every rollout: the same iteration in fewer terms, in float64.
+    are there, not over every rollout: the same iteration in fewer terms, in float64. The
+    visited states are laid out step by step (row-major), so each step's terms are one
+    contiguous segment: its median is repeated over the segment and its sums are segment sums.
     """
-    n, h, _ = counts.shape
-    coords = coords.double()
-    counts = counts.reshape(n * h, -1)
-    row, state = counts.nonzero(as_tuple=True)  # the states each step visits, row by row
-    weight, x, y = counts[row, state], coords[state, 0], coords[state, 1]
-    median = counts @ coords / counts.sum(dim=1, keepdim=True)
-    median_x, median_y = median[:, 0].contiguous(), median[:, 1].contiguous()
+    n, h, n_states = counts.shape
+    coords = coords.cpu().numpy().astype(np.float64)
+    flat = counts.reshape(-1).cpu().numpy()
+    visited = np.flatnonzero(flat != 0)  # (row, state) of each visited state, row-major
+    weight, state = flat[visited], visited % n_states
+    start = np.searchsorted(visited, np.arange(n * h) * n_states)  # where each row's segment begins
+    per_row = np.diff(start, append=len(visited))
+    x, y = coords[state, 0], coords[state, 1]
+    total = np.add.reduceat(weight, start)
+    median_x, median_y = np.add.reduceat(weight * x, start) / total, np.add.reduceat(weight * y, start) / total
     for _ in range(WEISZFELD_ITERATIONS):
-        dx, dy = x - median_x.index_select(0, row), y - median_y.index_select(0, row)
-        coefficient = torch.div(weight, dx.mul_(dx).addcmul_(dy, dy).sqrt_().clamp_min_(1e-9))
-        total = torch.bincount(row, weights=coefficient, minlength=n * h)
-        median_x = torch.bincount(row, weights=x * coefficient, minlength=n * h) / total
-        median_y = torch.bincount(row, weights=y * coefficient, minlength=n * h) / total
-    return torch.stack([median_x, median_y], dim=1).reshape(n, h, 2).cpu().numpy()
+        dx, dy = x - np.repeat(median_x, per_row), y - np.repeat(median_y, per_row)
+        squared = np.add(dx * dx, dy * dy, out=dx)
+        distance = np.maximum(np.sqrt(squared, out=squared), 1e-9, out=squared)
+        coefficient = np.divide(weight, distance, out=distance)
+        total = np.add.reduceat(coefficient, start)
+        median_x = np.add.reduceat(x * coefficient, start) / total
+        median_y = np.add.reduceat(y * coefficient, start) / total
+    return np.stack([median_x, median_y], axis=1).reshape(n, h, 2)
 
 
 def forecast(net: RewardNet, variant: Variant, lattice: Lattice, windows: "Windows", seed: int,
