@@ -48,7 +48,7 @@ from typing import TYPE_CHECKING, Mapping
 
 import numpy as np
 
-from medirl.lattice import HORIZON, STILL_DISPLACEMENT, Geometry, Lattice
+from medirl.lattice import HORIZON, STILL_DISPLACEMENT, Geometry, Lattice, rotate
 from medirl.scene import SCENE_CHANNELS, scene_channels
 from medirl.settings import FeatureConfig
 
@@ -125,8 +125,8 @@ def _sam(windows: "Windows", lattice: Lattice, geometry: Geometry, cfg: FeatureC
     # A neighbour seen only at the last time gets zero velocity rather than being dropped.
     velocity = np.where(np.isnan(p_prev), 0.0, p_last - p_prev)
     rotation = geometry.rotation[win]
-    pos = np.einsum("pji,pj->pi", rotation, p_last - geometry.origin[win])  # agent frame, metres
-    vel = np.einsum("pji,pj->pi", rotation, velocity)
+    pos = rotate(rotation, (p_last - geometry.origin[win])[:, None], inverse=True)[:, 0]  # agent frame, metres
+    vel = rotate(rotation, velocity[:, None], inverse=True)[:, 0]
     t = lattice.steps_to_reach.astype(np.float64)  # SAM time of each state
     cell = lattice.coords.astype(np.float64)
     # The squared-distance prefilter is slightly wider than the outer ring, so that the
@@ -190,7 +190,7 @@ def _gap_ahead(windows: "Windows", geometry: Geometry) -> tuple[np.ndarray, np.n
         return np.full(n, GAP_CAP), np.zeros(n)
     last = nb[:, :, -1]
     prev = np.where(np.isnan(nb[:, :, -2]), last, nb[:, :, -2])
-    rel = np.einsum("nji,nmj->nmi", geometry.rotation, last - geometry.origin[:, None, :])  # agent frame
+    rel = rotate(geometry.rotation, last - geometry.origin[:, None, :], inverse=True)  # agent frame
     gap = np.hypot(rel[..., 0], rel[..., 1])
     ahead = np.abs(np.arctan2(rel[..., 1], rel[..., 0])) <= AHEAD_CONE
     gap = np.where(ahead & ~np.isnan(gap), gap, np.inf)  # NaN (absent) compares False -> excluded

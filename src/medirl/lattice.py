@@ -45,7 +45,7 @@ from medirl.settings import HORIZON, LatticeConfig
 if TYPE_CHECKING:
     from medirl.data.windows import Windows
 
-__all__ = ["HORIZON", "ACTIONS", "lattice_actions", "STILL_DISPLACEMENT", "Lattice", "Geometry", "build_lattice", "window_geometry",
+__all__ = ["HORIZON", "ACTIONS", "lattice_actions", "STILL_DISPLACEMENT", "Lattice", "Geometry", "rotate", "build_lattice", "window_geometry",
            "expert_states", "mirror_path", "lattice_floor", "projection_errors"]
 
 ACTIONS = np.array([(0, 0), (1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)], dtype=np.int64)
@@ -122,6 +122,20 @@ def build_lattice(cfg: LatticeConfig) -> Lattice:
                    steps_to_reach=steps, actions=actions)
 
 
+def rotate(rotation: np.ndarray, xy: np.ndarray, inverse: bool = False) -> np.ndarray:
+    """``R xy`` (``R^T xy`` with ``inverse``) of each window's points: rotations ``(N, 2, 2)``, points ``(N, K, 2)``.
+
+    Written out per coordinate, ``out_i = r_i0 x + r_i1 y``: the two products and the one sum of the
+    matrix product (the same numbers to the bit), without einsum's per-point overhead (ten times
+    slower on a block's lattice states).
+    """
+    r = (rotation.swapaxes(1, 2) if inverse else rotation)[:, None]  # (N, 1, 2, 2) against the K points
+    out = np.empty(np.broadcast_shapes(xy.shape, r.shape[:2] + (2,)), dtype=np.result_type(rotation, xy))
+    for i in range(2):
+        out[..., i] = r[..., i, 0] * xy[..., 0] + r[..., i, 1] * xy[..., 1]
+    return out
+
+
 @dataclass(frozen=True)
 class Geometry:
     """Where each window's lattice lies in the world."""
@@ -150,14 +164,14 @@ class Geometry:
         """Cell coordinates ``(N, ..., 2)`` (may be fractional) -> world metres ``(N, ..., 2)``."""
         n = self._check(cell_xy, "to_world")
         flat = cell_xy.reshape(n, -1, 2) * self.cell_size[:, None, None]
-        world = np.einsum("nij,nkj->nki", self.rotation, flat) + self.origin[:, None, :]
+        world = rotate(self.rotation, flat) + self.origin[:, None, :]
         return world.reshape(cell_xy.shape)
 
     def to_cells(self, world_xy: np.ndarray) -> np.ndarray:
         """World metres ``(N, ..., 2)`` -> fractional cell coordinates ``(N, ..., 2)`` (inverse of :meth:`to_world`)."""
         n = self._check(world_xy, "to_cells")
         flat = world_xy.reshape(n, -1, 2) - self.origin[:, None, :]
-        local = np.einsum("nji,nkj->nki", self.rotation, flat) / self.cell_size[:, None, None]
+        local = rotate(self.rotation, flat, inverse=True) / self.cell_size[:, None, None]
         return local.reshape(world_xy.shape)
 
 
