@@ -102,6 +102,22 @@ def _turn_rate(displacements: np.ndarray) -> np.ndarray:
     return np.where(valid, angle / 4.0, 0.0)
 
 
+def _ring(distance: np.ndarray, rx: np.ndarray, ry: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """Ring of each offset ``(rx, ry)``: the number of ``edges`` below ``hypot(rx, ry)`` (``d <= edge_k`` ->
+    ring ``k``), given ``distance = sqrt(rx^2 + ry^2)``.
+
+    ``distance`` is within a few ulps of ``hypot`` (which is several times slower), so only the
+    offsets within that rounding of an edge are decided on ``hypot`` itself.
+    """
+    ring = np.zeros(len(distance), dtype=np.int64)
+    close = np.zeros(len(distance), dtype=bool)
+    for edge in edges:
+        ring += distance > edge
+        close |= np.abs(distance - edge) <= 8 * np.finfo(np.float64).eps * edge
+    ring[close] = np.searchsorted(edges, np.hypot(rx[close], ry[close]), side="left")
+    return ring
+
+
 def _sam(windows: "Windows", lattice: Lattice, geometry: Geometry, cfg: FeatureConfig) -> np.ndarray:
     """Social Affinity Map counts ``(N, S, rings * sectors)`` (module docstring).
 
@@ -110,7 +126,11 @@ def _sam(windows: "Windows", lattice: Lattice, geometry: Geometry, cfg: FeatureC
     takes the angle only of the (pair, state) entries inside the outer ring (most are
     beyond it). Rotation is linear, so each pair is put in the agent frame once:
     position ``R^T (p - o)`` and velocity ``R^T v``; at state ``s`` the neighbour is at
-    ``R^T (p - o) + t_s R^T v``.
+    ``q_t = R^T (p - o) + t_s R^T v``. The states are taken in groups of one SAM time
+    ``t``, which share that point: a pair whose ``q_t`` is farther from the bounding box
+    of the group's states than the outer ring counts in no bin of the group, so only the
+    entries of the other (pair, group) combinations are computed (in univ a quarter of
+    the (pair, state) entries).
     """
     n, s = len(windows), lattice.n_states
     edges = np.asarray(cfg.sam_ring_edges, dtype=np.float64)
@@ -127,32 +147,35 @@ def _sam(windows: "Windows", lattice: Lattice, geometry: Geometry, cfg: FeatureC
     rotation = geometry.rotation[win]
     pos = rotate(rotation, (p_last - geometry.origin[win])[:, None], inverse=True)[:, 0]  # agent frame, metres
     vel = rotate(rotation, velocity[:, None], inverse=True)[:, 0]
-    t = lattice.steps_to_reach.astype(np.float64)  # SAM time of each state
+    size = geometry.cell_size[win]
     cell = lattice.coords.astype(np.float64)
+    times = np.unique(lattice.steps_to_reach)
+    groups = [np.flatnonzero(lattice.steps_to_reach == t) for t in times]  # the states of each SAM time
+    at = pos[:, None, :] + times.astype(np.float64)[None, :, None] * vel[:, None, :]  # q_t, (pairs, times, 2)
+    box_low = np.array([cell[states].min(axis=0) for states in groups])[None] * size[:, None, None]
+    box_high = np.array([cell[states].max(axis=0) for states in groups])[None] * size[:, None, None]
+    box_gap = np.maximum(0.0, np.maximum(box_low - at, at - box_high))
+    # The margin keeps the group test conservative against the rounding of the exact test below.
+    reachable = np.hypot(box_gap[..., 0], box_gap[..., 1]) <= edges[-1] * (1 + 1e-6) + 1e-9  # (pairs, times)
     # The squared-distance prefilter is slightly wider than the outer ring, so that the
     # ring itself is decided on the exact distance (d <= edge_k -> ring k) below.
     reach2 = (edges[-1] * (1 + 1e-9)) ** 2
-    # A pair farther from the lattice's box than the outer ring plus the distance it moves
-    # by the last state's time (|p + t v - c| >= |p - c| - t |v|) counts in no bin.
-    size = geometry.cell_size[win]
-    box_gap = np.hypot(np.maximum(0.0, np.maximum(cell[:, 0].min() * size - pos[:, 0], pos[:, 0] - cell[:, 0].max() * size)),
-                       np.maximum(0.0, np.maximum(cell[:, 1].min() * size - pos[:, 1], pos[:, 1] - cell[:, 1].max() * size)))
-    near = box_gap - t.max() * np.hypot(vel[:, 0], vel[:, 1]) <= edges[-1] * (1 + 1e-6) + 1e-9
-    win, pos, vel = win[near], pos[near], vel[near]
-    pairs_per_chunk = max(1, (1 << 21) // s)  # bounds the (pairs x states) temporaries
     hits = [np.empty(0, dtype=np.int64)]  # flat (window, state, bin) index of every count
-    for lo in range(0, len(win), pairs_per_chunk):
-        c = slice(lo, lo + pairs_per_chunk)
-        size = geometry.cell_size[win[c], None]
-        rel_x = pos[c, 0, None] + t[None, :] * vel[c, 0, None] - cell[None, :, 0] * size
-        rel_y = pos[c, 1, None] + t[None, :] * vel[c, 1, None] - cell[None, :, 1] * size
-        pair, state = np.nonzero(rel_x * rel_x + rel_y * rel_y <= reach2)
-        rx, ry = rel_x[pair, state], rel_y[pair, state]
-        ring = np.searchsorted(edges, np.hypot(rx, ry), side="left")
-        inside = ring < n_rings
-        pair, state, ring, rx, ry = pair[inside], state[inside], ring[inside], rx[inside], ry[inside]
-        sector = np.floor((np.arctan2(ry, rx) + np.pi / n_sectors) / (2 * np.pi / n_sectors)).astype(np.int64) % n_sectors
-        hits.append((win[c][pair] * s + state) * n_bins + ring * n_sectors + sector)
+    for k, states in enumerate(groups):
+        near = np.flatnonzero(reachable[:, k])
+        pairs_per_chunk = max(1, (1 << 21) // len(states))  # bounds the (pairs x states) temporaries
+        for lo in range(0, len(near), pairs_per_chunk):
+            pair = near[lo:lo + pairs_per_chunk]
+            rel_x = at[pair, k, 0, None] - cell[None, states, 0] * size[pair, None]
+            rel_y = at[pair, k, 1, None] - cell[None, states, 1] * size[pair, None]
+            squared = rel_x * rel_x + rel_y * rel_y
+            entry = np.flatnonzero(squared <= reach2)  # row-major (pair, state)
+            rx, ry = rel_x.ravel()[entry], rel_y.ravel()[entry]
+            ring = _ring(np.sqrt(squared.ravel()[entry]), rx, ry, edges)
+            sector = np.floor((np.arctan2(ry, rx) + np.pi / n_sectors) / (2 * np.pi / n_sectors)).astype(np.int64)
+            sector += n_sectors * (sector < 0)  # the floor is >= -n_sectors / 2: one wrap is the modulo
+            flat = (win[pair][entry // len(states)] * s + states[entry % len(states)]) * n_bins + ring * n_sectors + sector
+            hits.append(flat[ring < n_rings])
     counts = np.bincount(np.concatenate(hits), minlength=n * s * n_bins)
     return counts.reshape(n, s, n_bins).astype(np.float64)
 
