@@ -43,7 +43,14 @@ a million times longer than wide keeps its quadratic form to about 1e-6. Only th
 ``exp(-r^T H^-1 r / 2)`` and their sum over the draws are float32 (relative error about 1e-6).
 Without the max-subtraction of a log-sum-exp: every log-kernel is <= 0, so the sum cannot
 overflow, and when every term underflows (float32, below about -87) the log-density is far
-below the -20 clip, which is then what it scores anyway.
+below the -20 clip, which is then what it scores anyway. A kernel below float32's smallest
+normal number (log-kernel below :data:`NORMAL_LOG_KERNEL`) is taken as 0 without its ``exp``,
+which on x86 takes a slow path for a subnormal or zero result (ten times slower than the
+normal range), and most of a lattice's states are that far from the truth. Such a kernel is
+below 1.2e-38 per draw, whereas a step clears the -20 clip only where its kernel sum per draw
+exceeds ``2 pi e^-20 sqrt(det H)`` (metres), above 1e-27 unless the draws lie within a
+micrometre (``det H`` is at least 1e-12 of its larger eigenvalue squared): dropping it
+changes no step's score.
 """
 
 from __future__ import annotations
@@ -63,6 +70,9 @@ MIN_BANDWIDTH = 0.01
 
 SINGULAR_RATIO = 1e-12
 """A kernel covariance whose smaller eigenvalue is at most this fraction of its larger is singular (module docstring)."""
+
+NORMAL_LOG_KERNEL = math.log(float(np.finfo(np.float32).tiny))
+"""Log-kernel (about -87.34) below which the float32 kernel is subnormal or 0, and is taken as 0 (module docstring)."""
 
 KDE_CHUNK = 32
 """Windows per vectorised block: 32 x 2000 draws x 12 steps keeps the temporaries at a few tens of MB."""
@@ -96,7 +106,9 @@ def _nll(dx: torch.Tensor, dy: torch.Tensor, count: torch.Tensor | None, n_draws
     along = torch.addcmul(dx, dy, (-b / c)[:, None]).mul_((c / det).sqrt()[:, None])  # (r_x - (b/c) r_y) sqrt(c / det H)
     across = dy.mul_(c.rsqrt()[:, None])
     quadratic = along.mul_(along).addcmul_(across, across)  # r^T H^-1 r, (n, P, T)
-    kernel = quadratic.float().mul_(-0.5).exp_()
+    log_kernel = quadratic.float().mul_(-0.5)
+    normal = log_kernel >= NORMAL_LOG_KERNEL
+    kernel = log_kernel.masked_fill_(~normal, 0.0).exp_().mul_(normal)  # exp(0) = 1, then 0
     log_sum = (kernel if count is None else kernel.mul_(count)).sum(dim=1).double().log()
     log_density = log_sum - math.log(n_draws) - math.log(2 * math.pi) - 0.5 * det.log() - 2 * s.log()
     return -log_density.clamp_min(LOG_DENSITY_FLOOR).mean(dim=1)
@@ -145,7 +157,7 @@ def kde_nll_of_counts(counts: torch.Tensor, points: torch.Tensor, truth: np.ndar
     points = points.double()
     out = []
     for lo in range(0, len(counts), KDE_CHUNK):
-        count = counts[lo:lo + KDE_CHUNK].transpose(1, 2).double()  # (n, P, T)
+        count = counts[lo:lo + KDE_CHUNK].transpose(1, 2).double().contiguous()  # (n, P, T), like the offsets
         y = truth[lo:lo + KDE_CHUNK, None]
         dx, dy = y[..., 0] - points[None, :, 0, None], y[..., 1] - points[None, :, 1, None]
         out.append(_nll(dx, dy, count, n_draws, unit[lo:lo + KDE_CHUNK, None]))
