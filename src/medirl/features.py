@@ -106,8 +106,9 @@ def _ring(distance: np.ndarray, rx: np.ndarray, ry: np.ndarray, edges: np.ndarra
     """Ring of each offset ``(rx, ry)``: the number of ``edges`` below ``hypot(rx, ry)`` (``d <= edge_k`` ->
     ring ``k``), given ``distance = sqrt(rx^2 + ry^2)``.
 
-    ``distance`` is within a few ulps of ``hypot`` (which is several times slower), so only the
-    offsets within that rounding of an edge are decided on ``hypot`` itself.
+    ``distance`` (the square root of a rounded sum of rounded squares) is within 3 float64
+    epsilons (relative) of ``hypot``, which is ten times slower, so only the offsets within
+    8 epsilons of an edge are decided on ``hypot`` itself: the same rings as ``hypot`` alone.
     """
     ring = np.zeros(len(distance), dtype=np.int64)
     close = np.zeros(len(distance), dtype=bool)
@@ -123,14 +124,14 @@ def _sam(windows: "Windows", lattice: Lattice, geometry: Geometry, cfg: FeatureC
 
     Works on the (window, neighbour) pairs that are present at the last observed time,
     not on the NaN-padded neighbour axis (in univ most of that axis is padding), and
-    takes the angle only of the (pair, state) entries inside the outer ring (most are
+    takes the angle only of the (pair, state) entries within the outer ring (most are
     beyond it). Rotation is linear, so each pair is put in the agent frame once:
     position ``R^T (p - o)`` and velocity ``R^T v``; at state ``s`` the neighbour is at
-    ``q_t = R^T (p - o) + t_s R^T v``. The states are taken in groups of one SAM time
-    ``t``, which share that point: a pair whose ``q_t`` is farther from the bounding box
-    of the group's states than the outer ring counts in no bin of the group, so only the
-    entries of the other (pair, group) combinations are computed (in univ a quarter of
-    the (pair, state) entries).
+    ``q_t = R^T (p - o) + t R^T v``, ``t = t_s``. The states are taken in groups of one SAM
+    time ``t``, which share that point: a pair whose ``q_t`` is farther than the outer ring
+    from the bounding box of the group's states counts in no bin of the group, so only the
+    entries of the other (pair, group) combinations are computed (in univ 14 % of the
+    (pair, state) entries).
     """
     n, s = len(windows), lattice.n_states
     edges = np.asarray(cfg.sam_ring_edges, dtype=np.float64)
@@ -172,9 +173,10 @@ def _sam(windows: "Windows", lattice: Lattice, geometry: Geometry, cfg: FeatureC
             entry = np.flatnonzero(squared <= reach2)  # row-major (pair, state)
             rx, ry = rel_x.ravel()[entry], rel_y.ravel()[entry]
             ring = _ring(np.sqrt(squared.ravel()[entry]), rx, ry, edges)
-            sector = np.floor((np.arctan2(ry, rx) + np.pi / n_sectors) / (2 * np.pi / n_sectors)).astype(np.int64)
-            sector += n_sectors * (sector < 0)  # the floor is >= -n_sectors / 2: one wrap is the modulo
-            flat = (win[pair][entry // len(states)] * s + states[entry % len(states)]) * n_bins + ring * n_sectors + sector
+            angle = np.arctan2(ry, rx)
+            sector = np.floor((angle + np.pi / n_sectors) / (2 * np.pi / n_sectors)).astype(np.int64) % n_sectors
+            pair_of, state_of = np.divmod(entry, len(states))
+            flat = (win[pair][pair_of] * s + states[state_of]) * n_bins + ring * n_sectors + sector
             hits.append(flat[ring < n_rings])
     counts = np.bincount(np.concatenate(hits), minlength=n * s * n_bins)
     return counts.reshape(n, s, n_bins).astype(np.float64)
