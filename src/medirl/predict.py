@@ -254,7 +254,8 @@ def forecast(net: RewardNet, variant: Variant, lattice: Lattice, windows: "Windo
             means.append(mean_world)
             # Clustered by their end states and averaged in cells; only the representatives are mapped
             # into the world (medirl.sampling.reduce_samples).
-            drawn_cells = coords[drawn].cpu()  # (n, oversample, H, 2)
+            # (n, oversample, H, 2); a flat index_select gathers faster than advanced indexing.
+            drawn_cells = coords.index_select(0, drawn.reshape(-1)).reshape(drawn.shape + (2,)).cpu()
             samples.append(reduce_samples(drawn_cells, mean_world, k, cfg.reduction, to_frame=geometry.to_world,
                                           distinct=distinct_endpoints(drawn[:, :, -1], lattice.n_states)))
             raw.append(geometry.to_world(drawn_cells[:, :k].numpy()))
