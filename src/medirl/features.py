@@ -152,12 +152,14 @@ def _sam(windows: "Windows", lattice: Lattice, geometry: Geometry, cfg: FeatureC
     cell = lattice.coords.astype(np.float64)
     times = np.unique(lattice.steps_to_reach)
     groups = [np.flatnonzero(lattice.steps_to_reach == t) for t in times]  # the states of each SAM time
-    at = pos[:, None, :] + times.astype(np.float64)[None, :, None] * vel[:, None, :]  # q_t, (pairs, times, 2)
-    box_low = np.array([cell[states].min(axis=0) for states in groups])[None] * size[:, None, None]
-    box_high = np.array([cell[states].max(axis=0) for states in groups])[None] * size[:, None, None]
-    box_gap = np.maximum(0.0, np.maximum(box_low - at, at - box_high))
+    box_low = np.array([cell[states].min(axis=0) for states in groups])  # (times, 2) cells
+    box_high = np.array([cell[states].max(axis=0) for states in groups])
+    # Per coordinate, as contiguous (pairs, times) arrays: q_t and its distance outside each group's box.
+    at = [pos[:, d, None] + times.astype(np.float64)[None, :] * vel[:, d, None] for d in range(2)]
+    gap = [np.maximum(0.0, np.maximum(box_low[:, d] * size[:, None] - at[d], at[d] - box_high[:, d] * size[:, None]))
+           for d in range(2)]
     # The margin keeps the group test conservative against the rounding of the exact test below.
-    reachable = np.hypot(box_gap[..., 0], box_gap[..., 1]) <= edges[-1] * (1 + 1e-6) + 1e-9  # (pairs, times)
+    reachable = gap[0] * gap[0] + gap[1] * gap[1] <= (edges[-1] * (1 + 1e-6) + 1e-9) ** 2  # (pairs, times)
     # The squared-distance prefilter is slightly wider than the outer ring, so that the
     # ring itself is decided on the exact distance (d <= edge_k -> ring k) below.
     reach2 = (edges[-1] * (1 + 1e-9)) ** 2
@@ -167,8 +169,8 @@ def _sam(windows: "Windows", lattice: Lattice, geometry: Geometry, cfg: FeatureC
         pairs_per_chunk = max(1, (1 << 21) // len(states))  # bounds the (pairs x states) temporaries
         for lo in range(0, len(near), pairs_per_chunk):
             pair = near[lo:lo + pairs_per_chunk]
-            rel_x = at[pair, k, 0, None] - cell[None, states, 0] * size[pair, None]
-            rel_y = at[pair, k, 1, None] - cell[None, states, 1] * size[pair, None]
+            rel_x = at[0][pair, k, None] - cell[None, states, 0] * size[pair, None]
+            rel_y = at[1][pair, k, None] - cell[None, states, 1] * size[pair, None]
             squared = rel_x * rel_x + rel_y * rel_y
             entry = np.flatnonzero(squared <= reach2)  # row-major (pair, state)
             rx, ry = rel_x.ravel()[entry], rel_y.ravel()[entry]
