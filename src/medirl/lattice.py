@@ -45,8 +45,8 @@ from medirl.settings import HORIZON, LatticeConfig
 if TYPE_CHECKING:
     from medirl.data.windows import Windows
 
-__all__ = ["HORIZON", "ACTIONS", "lattice_actions", "STILL_DISPLACEMENT", "Lattice", "Geometry", "rotate", "build_lattice", "window_geometry",
-           "expert_states", "mirror_path", "lattice_floor", "projection_errors"]
+__all__ = ["HORIZON", "ACTIONS", "lattice_actions", "STILL_DISPLACEMENT", "Lattice", "Geometry", "rotate", "build_lattice",
+           "window_geometry", "expert_states", "mirror_path", "lattice_floor", "projection_errors"]
 
 ACTIONS = np.array([(0, 0), (1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)], dtype=np.int64)
 """Action index -> cell step (dx, dy): 0 = stay, 1 = forward, then counter-clockwise."""
