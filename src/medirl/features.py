@@ -48,7 +48,7 @@ from typing import TYPE_CHECKING, Mapping
 
 import numpy as np
 
-from medirl.lattice import HORIZON, STILL_DISPLACEMENT, Geometry, Lattice
+from medirl.lattice import HORIZON, STILL_DISPLACEMENT, Geometry, Lattice, rotate
 from medirl.scene import SCENE_CHANNELS, scene_channels
 from medirl.settings import FeatureConfig
 
@@ -102,15 +102,36 @@ def _turn_rate(displacements: np.ndarray) -> np.ndarray:
     return np.where(valid, angle / 4.0, 0.0)
 
 
+def _ring(distance: np.ndarray, rx: np.ndarray, ry: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """Ring of each offset ``(rx, ry)``: the number of ``edges`` below ``hypot(rx, ry)`` (``d <= edge_k`` ->
+    ring ``k``), given ``distance = sqrt(rx^2 + ry^2)``.
+
+    ``distance`` (the square root of a rounded sum of rounded squares) is within 3 float64
+    epsilons (relative) of ``hypot``, which is ten times slower, so only the offsets within
+    8 epsilons of an edge are decided on ``hypot`` itself: the same rings as ``hypot`` alone.
+    """
+    ring = np.zeros(len(distance), dtype=np.int64)
+    close = np.zeros(len(distance), dtype=bool)
+    for edge in edges:
+        ring += distance > edge
+        close |= np.abs(distance - edge) <= 8 * np.finfo(np.float64).eps * edge
+    ring[close] = np.searchsorted(edges, np.hypot(rx[close], ry[close]), side="left")
+    return ring
+
+
 def _sam(windows: "Windows", lattice: Lattice, geometry: Geometry, cfg: FeatureConfig) -> np.ndarray:
     """Social Affinity Map counts ``(N, S, rings * sectors)`` (module docstring).
 
     Works on the (window, neighbour) pairs that are present at the last observed time,
     not on the NaN-padded neighbour axis (in univ most of that axis is padding), and
-    takes the angle only of the (pair, state) entries inside the outer ring (most are
+    takes the angle only of the (pair, state) entries within the outer ring (most are
     beyond it). Rotation is linear, so each pair is put in the agent frame once:
     position ``R^T (p - o)`` and velocity ``R^T v``; at state ``s`` the neighbour is at
-    ``R^T (p - o) + t_s R^T v``.
+    ``q_t = R^T (p - o) + t R^T v``, ``t = t_s``. The states are taken in groups of one SAM
+    time ``t``, which share that point: a pair whose ``q_t`` is farther than the outer ring
+    from the bounding box of the group's states counts in no bin of the group, so only the
+    entries of the other (pair, group) combinations are computed (in univ 14 % of the
+    (pair, state) entries).
     """
     n, s = len(windows), lattice.n_states
     edges = np.asarray(cfg.sam_ring_edges, dtype=np.float64)
@@ -125,34 +146,40 @@ def _sam(windows: "Windows", lattice: Lattice, geometry: Geometry, cfg: FeatureC
     # A neighbour seen only at the last time gets zero velocity rather than being dropped.
     velocity = np.where(np.isnan(p_prev), 0.0, p_last - p_prev)
     rotation = geometry.rotation[win]
-    pos = np.einsum("pji,pj->pi", rotation, p_last - geometry.origin[win])  # agent frame, metres
-    vel = np.einsum("pji,pj->pi", rotation, velocity)
-    t = lattice.steps_to_reach.astype(np.float64)  # SAM time of each state
+    pos = rotate(rotation, (p_last - geometry.origin[win])[:, None], inverse=True)[:, 0]  # agent frame, metres
+    vel = rotate(rotation, velocity[:, None], inverse=True)[:, 0]
+    size = geometry.cell_size[win]
     cell = lattice.coords.astype(np.float64)
+    times = np.unique(lattice.steps_to_reach)
+    groups = [np.flatnonzero(lattice.steps_to_reach == t) for t in times]  # the states of each SAM time
+    box_low = np.array([cell[states].min(axis=0) for states in groups])  # (times, 2) cells
+    box_high = np.array([cell[states].max(axis=0) for states in groups])
+    # Per coordinate, as contiguous (pairs, times) arrays: q_t and its distance outside each group's box.
+    at = [pos[:, d, None] + times.astype(np.float64)[None, :] * vel[:, d, None] for d in range(2)]
+    gap = [np.maximum(0.0, np.maximum(box_low[:, d] * size[:, None] - at[d], at[d] - box_high[:, d] * size[:, None]))
+           for d in range(2)]
+    # The margin keeps the group test conservative against the rounding of the exact test below.
+    reachable = gap[0] * gap[0] + gap[1] * gap[1] <= (edges[-1] * (1 + 1e-6) + 1e-9) ** 2  # (pairs, times)
     # The squared-distance prefilter is slightly wider than the outer ring, so that the
     # ring itself is decided on the exact distance (d <= edge_k -> ring k) below.
     reach2 = (edges[-1] * (1 + 1e-9)) ** 2
-    # A pair farther from the lattice's box than the outer ring plus the distance it moves
-    # by the last state's time (|p + t v - c| >= |p - c| - t |v|) counts in no bin.
-    size = geometry.cell_size[win]
-    box_gap = np.hypot(np.maximum(0.0, np.maximum(cell[:, 0].min() * size - pos[:, 0], pos[:, 0] - cell[:, 0].max() * size)),
-                       np.maximum(0.0, np.maximum(cell[:, 1].min() * size - pos[:, 1], pos[:, 1] - cell[:, 1].max() * size)))
-    near = box_gap - t.max() * np.hypot(vel[:, 0], vel[:, 1]) <= edges[-1] * (1 + 1e-6) + 1e-9
-    win, pos, vel = win[near], pos[near], vel[near]
-    pairs_per_chunk = max(1, (1 << 21) // s)  # bounds the (pairs x states) temporaries
     hits = [np.empty(0, dtype=np.int64)]  # flat (window, state, bin) index of every count
-    for lo in range(0, len(win), pairs_per_chunk):
-        c = slice(lo, lo + pairs_per_chunk)
-        size = geometry.cell_size[win[c], None]
-        rel_x = pos[c, 0, None] + t[None, :] * vel[c, 0, None] - cell[None, :, 0] * size
-        rel_y = pos[c, 1, None] + t[None, :] * vel[c, 1, None] - cell[None, :, 1] * size
-        pair, state = np.nonzero(rel_x * rel_x + rel_y * rel_y <= reach2)
-        rx, ry = rel_x[pair, state], rel_y[pair, state]
-        ring = np.searchsorted(edges, np.hypot(rx, ry), side="left")
-        inside = ring < n_rings
-        pair, state, ring, rx, ry = pair[inside], state[inside], ring[inside], rx[inside], ry[inside]
-        sector = np.floor((np.arctan2(ry, rx) + np.pi / n_sectors) / (2 * np.pi / n_sectors)).astype(np.int64) % n_sectors
-        hits.append((win[c][pair] * s + state) * n_bins + ring * n_sectors + sector)
+    for k, states in enumerate(groups):
+        near = np.flatnonzero(reachable[:, k])
+        pairs_per_chunk = max(1, (1 << 21) // len(states))  # bounds the (pairs x states) temporaries
+        for lo in range(0, len(near), pairs_per_chunk):
+            pair = near[lo:lo + pairs_per_chunk]
+            rel_x = at[0][pair, k, None] - cell[None, states, 0] * size[pair, None]
+            rel_y = at[1][pair, k, None] - cell[None, states, 1] * size[pair, None]
+            squared = rel_x * rel_x + rel_y * rel_y
+            entry = np.flatnonzero(squared <= reach2)  # row-major (pair, state)
+            rx, ry = rel_x.ravel()[entry], rel_y.ravel()[entry]
+            ring = _ring(np.sqrt(squared.ravel()[entry]), rx, ry, edges)
+            angle = np.arctan2(ry, rx)
+            sector = np.floor((angle + np.pi / n_sectors) / (2 * np.pi / n_sectors)).astype(np.int64) % n_sectors
+            pair_of, state_of = np.divmod(entry, len(states))
+            flat = (win[pair][pair_of] * s + states[state_of]) * n_bins + ring * n_sectors + sector
+            hits.append(flat[ring < n_rings])
     counts = np.bincount(np.concatenate(hits), minlength=n * s * n_bins)
     return counts.reshape(n, s, n_bins).astype(np.float64)
 
@@ -174,7 +201,9 @@ def _motion(windows: "Windows", lattice: Lattice, geometry: Geometry) -> np.ndar
     steps = np.stack([np.cos(k[None, :] * turn[:, None]), np.sin(k[None, :] * turn[:, None])], axis=-1)
     path = np.cumsum(steps, axis=1) / lattice.config.cell_scale  # (N, H, 2) cells, path[:, k-1] = after k steps
     target = path[:, lattice.steps_to_reach - 1]  # (N, S, 2)
-    turn_dist = np.linalg.norm(coords[None] - target, axis=-1)
+    # Written out: the same sum of squares as np.linalg.norm over the last axis, six times faster.
+    offset_x, offset_y = coords[None, :, 0] - target[..., 0], coords[None, :, 1] - target[..., 1]
+    turn_dist = np.sqrt(offset_x * offset_x + offset_y * offset_y)
     per_window = np.stack([speed, speed_change, turn], axis=1)[:, None, :].repeat(s, axis=1)
     return np.concatenate([per_window, np.broadcast_to(align, (n, s))[..., None], turn_dist[..., None]], axis=-1)
 
@@ -190,7 +219,7 @@ def _gap_ahead(windows: "Windows", geometry: Geometry) -> tuple[np.ndarray, np.n
         return np.full(n, GAP_CAP), np.zeros(n)
     last = nb[:, :, -1]
     prev = np.where(np.isnan(nb[:, :, -2]), last, nb[:, :, -2])
-    rel = np.einsum("nji,nmj->nmi", geometry.rotation, last - geometry.origin[:, None, :])  # agent frame
+    rel = rotate(geometry.rotation, last - geometry.origin[:, None, :], inverse=True)  # agent frame
     gap = np.hypot(rel[..., 0], rel[..., 1])
     ahead = np.abs(np.arctan2(rel[..., 1], rel[..., 0])) <= AHEAD_CONE
     gap = np.where(ahead & ~np.isnan(gap), gap, np.inf)  # NaN (absent) compares False -> excluded
