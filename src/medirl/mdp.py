@@ -57,8 +57,16 @@ def _clamped_exp(log_values: torch.Tensor, out: torch.Tensor) -> torch.Tensor:
     return torch.clamp(log_values, min=floor, out=out).exp_()
 
 
-SEARCH_BLOCK = 1 << 14
-"""Rollouts whose policy rows :func:`sample_paths` gathers and searches together (rows of 24 floats: 1.5 MB)."""
+_SAME_WIDTH_INTEGER = {torch.float16: torch.int16, torch.bfloat16: torch.int16,
+                       torch.float32: torch.int32, torch.float64: torch.int64}
+"""The integer type whose values :func:`sample_paths` reads a float type's bit patterns as."""
+
+
+def _search_width(n_actions: int) -> int:
+    """Entries of a row of :func:`sample_paths`' search table: the least power of two ``W >= A``,
+    so that the halvings ``W/2, .., 1`` reach every count ``0 .. A - 1`` of entries below ``u``."""
+    return 1 << (n_actions - 1).bit_length()
+
 
 _CHUNK_ELEMENTS = 1 << 17
 """Batch rows processed together: work buffers of ~128 K entries (512 KB float32) stay
@@ -371,11 +379,14 @@ def sample_paths(
     probability zero has ``F_t(a) = F_t(a - 1)`` and is never the first; ``u = 0`` is
     excluded because it would pick action 0 whatever its probability). Each step builds
     ``F_t`` only for the (window, state) rows some rollout is in (a few hundred of a
-    window's states by step 12) and finds each rollout's action by a binary search of its
-    row (``torch.searchsorted``, in blocks of :data:`SEARCH_BLOCK` rollouts whose rows stay
-    in cache). The uniforms are :func:`rollout_thresholds` drawn from ``generator``, so the
-    rollouts are a deterministic function of the generator's state; or they are given
-    (``thresholds``), so that the windows of one draw can be rolled out in parts.
+    window's states by step 12), in rows of :func:`_search_width` entries padded with
+    ``+inf``, and finds every rollout's action by the same branch-free binary search of its
+    row: with ``p = 0`` and ``h = W/2, W/4, .., 1``, ``p += h`` where ``F_t(p + h - 1 | s) < u``
+    (the count of entries below ``u``, as ``F_t`` is non-decreasing along a row), one gather
+    and comparison of all rollouts per halving. The uniforms are :func:`rollout_thresholds`
+    drawn from ``generator``, so the rollouts are a deterministic function of the generator's
+    state; or they are given (``thresholds``), so that the windows of one draw can be rolled
+    out in parts.
 
     Args:
         log_policy: ``(B, H, S, A)`` log-policy for a flat batch of B windows.
@@ -399,25 +410,53 @@ def sample_paths(
         raise ValueError(f"sample_paths: thresholds of shape {tuple(thresholds.shape)}, need {(horizon, batch * n_samples)}")
     else:
         threshold = thresholds.to(device=device, dtype=log_policy.dtype)
-    row_base = torch.arange(batch, device=device).repeat_interleave(n_samples) * n_states
-    flat_next = next_state.reshape(-1)
-    seen = torch.empty(batch * n_states, dtype=torch.bool, device=device)
-    compact = torch.empty(batch * n_states, dtype=torch.long, device=device)
-    # Step-major buffer, returned as a transposed view: stacking the steps into the last axis
-    # cost a quarter of the sampler's time.
-    path = torch.empty(horizon + 1, batch * n_samples, dtype=torch.long, device=device)
-    action = torch.empty(batch * n_samples, 1, dtype=torch.long, device=device)
-    state = path[0] = start_state.reshape(batch).repeat_interleave(n_samples)
+    # The comparisons F < u run on the floats' bit patterns (integers of the same width), whose
+    # order is the floats' for non-negative non-NaN values: the sign of F_bits - u_bits is the
+    # comparison, as an integer that moves the search without a bool-to-integer conversion.
+    bits_dtype = _SAME_WIDTH_INTEGER[threshold.dtype]
+    sign_shift = torch.iinfo(bits_dtype).bits - 1
+    threshold_bits = threshold.view(bits_dtype)
+    if thresholds is not None:  # a negative or NaN one would move the search out of its row
+        lowest, highest = threshold_bits.aminmax()
+        infinity_bits = torch.tensor(float("inf"), dtype=threshold.dtype).view(bits_dtype)
+        if int(lowest) < 0 or int(highest) > int(infinity_bits):
+            raise ValueError("sample_paths: thresholds must be non-negative numbers (uniforms in (0, 1])")
+    width = _search_width(n_actions)
+    n_rows = batch * n_states
+    # int32 halves the memory traffic of the per-rollout index arithmetic, the bulk of a step.
+    index_dtype = torch.int32 if n_rows * width < 2 ** 31 else torch.long
+    # A rollout is tracked by its (window, state) row b * S + s; successor_row[b * S + s, a] is
+    # the row reached by action a (b * S - 1 for an unavailable one, which is never drawn).
+    row_base = torch.arange(batch, device=device, dtype=index_dtype) * n_states
+    successor_row = next_state.new_zeros(n_states, width, dtype=index_dtype)
+    successor_row[:, :n_actions] = next_state
+    successor_row = (successor_row + row_base[:, None, None]).view(n_rows, width)
+    # The rows of F_t (A - 1 entries each, the last F_t(A - 1 | s) = 1 left out) padded with +inf,
+    # which no uniform passes, so the search never leaves its row.
+    table = log_policy.new_full((n_rows, width), float("inf"))
+    table_bits = table.view(bits_dtype).view(-1)
+    row_start = torch.empty(n_rows, dtype=index_dtype, device=device)
+    position = torch.empty(batch * n_samples, dtype=index_dtype, device=device)
+    probe = torch.empty(batch * n_samples, dtype=bits_dtype, device=device)
+    # Step-major buffer of rows, returned as states in a transposed view: stacking the steps into
+    # the last axis cost a quarter of the sampler's time.
+    rows = torch.empty(horizon + 1, batch * n_samples, dtype=index_dtype, device=device)
+    rows[0] = (row_base + start_state.reshape(batch)).repeat_interleave(n_samples)
     for t in range(horizon):
-        rows = row_base + state  # (window, state) row of each rollout
-        seen.zero_()[rows] = True
-        occupied = seen.nonzero().squeeze(1)
-        compact[occupied] = torch.arange(len(occupied), device=device)
+        occupied = torch.bincount(rows[t], minlength=n_rows).nonzero().squeeze(1)  # ascending rows
+        n_occupied = len(occupied)
         cumulative = log_policy[occupied // n_states, t, occupied % n_states].exp_().cumsum(dim=-1)  # (rows, A)
-        table = (cumulative[:, :-1] / cumulative[:, -1:]).contiguous()  # F_t(a | s), a < A - 1
-        row = compact.index_select(0, rows)
-        for lo in range(0, len(row), SEARCH_BLOCK):
-            block = slice(lo, lo + SEARCH_BLOCK)
-            torch.searchsorted(table.index_select(0, row[block]), threshold[t, block, None], out=action[block])
-        state = path[t + 1] = flat_next.index_select(0, state * n_actions + action[:, 0])
+        torch.div(cumulative[:, :-1], cumulative[:, -1:], out=table[:n_occupied, :n_actions - 1])
+        row_start[occupied] = torch.arange(0, n_occupied * width, width, dtype=index_dtype, device=device)
+        torch.index_select(row_start, 0, rows[t], out=position)
+        half = width // 2
+        while half:
+            torch.index_select(table_bits[half - 1:], 0, position, out=probe)
+            probe.sub_(threshold_bits[t]).bitwise_right_shift_(sign_shift)  # -1 where F < u, else 0
+            position.sub_(probe, alpha=half)
+            half //= 2
+        successor = successor_row.index_select(0, occupied)  # (occupied rows, W), as the table
+        torch.index_select(successor.view(-1), 0, position, out=rows[t + 1])
+    # In index_dtype, then widened: a subtraction into a wider output runs element by element.
+    path = rows.sub_(row_base.repeat_interleave(n_samples)).long()
     return path.t().view(batch, n_samples, horizon + 1)
