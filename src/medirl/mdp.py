@@ -425,38 +425,39 @@ def sample_paths(
     n_rows = batch * n_states
     # int32 halves the memory traffic of the per-rollout index arithmetic, the bulk of a step.
     index_dtype = torch.int32 if n_rows * width < 2 ** 31 else torch.long
-    # A rollout is tracked by its (window, state) row b * S + s; successor_row[b * S + s, a] is
-    # the row reached by action a (b * S - 1 for an unavailable one, which is never drawn).
-    row_base = torch.arange(batch, device=device, dtype=index_dtype) * n_states
-    successor_row = next_state.new_zeros(n_states, width, dtype=index_dtype)
-    successor_row[:, :n_actions] = next_state
-    successor_row = (successor_row + row_base[:, None, None]).view(n_rows, width)
+    # A rollout's policy row is its (window, state) row b * S + s.
+    rollout_base = (torch.arange(batch, device=device, dtype=index_dtype) * n_states).repeat_interleave(n_samples)
+    # successor[s, a] = next_state[s, a] in rows of W, so that the search's final position
+    # (occupied row) * W + action also addresses the occupied rows' successors.
+    successor = next_state.new_zeros(n_states, width, dtype=index_dtype)
+    successor[:, :n_actions] = next_state
     # The rows of F_t (A - 1 entries each, the last F_t(A - 1 | s) = 1 left out) padded with +inf,
     # which no uniform passes, so the search never leaves its row.
     table = log_policy.new_full((n_rows, width), float("inf"))
     table_bits = table.view(bits_dtype).view(-1)
     row_start = torch.empty(n_rows, dtype=index_dtype, device=device)
-    position = torch.empty(batch * n_samples, dtype=index_dtype, device=device)
+    rows = torch.empty(batch * n_samples, dtype=index_dtype, device=device)
+    position = torch.empty_like(rows)
     probe = torch.empty(batch * n_samples, dtype=bits_dtype, device=device)
-    # Step-major buffer of rows, returned as states in a transposed view: stacking the steps into
-    # the last axis cost a quarter of the sampler's time.
-    rows = torch.empty(horizon + 1, batch * n_samples, dtype=index_dtype, device=device)
-    rows[0] = (row_base + start_state.reshape(batch)).repeat_interleave(n_samples)
+    # Step-major buffer, widened and returned as a transposed view: stacking the steps into the
+    # last axis cost a quarter of the sampler's time.
+    path = torch.empty(horizon + 1, batch * n_samples, dtype=index_dtype, device=device)
+    path[0] = start_state.reshape(batch).repeat_interleave(n_samples)
     for t in range(horizon):
-        occupied = torch.bincount(rows[t], minlength=n_rows).nonzero().squeeze(1)  # ascending rows
+        torch.add(path[t], rollout_base, out=rows)
+        occupied = torch.bincount(rows, minlength=n_rows).nonzero().squeeze(1)  # ascending rows
         n_occupied = len(occupied)
-        cumulative = log_policy[occupied // n_states, t, occupied % n_states].exp_().cumsum(dim=-1)  # (rows, A)
+        state = occupied % n_states
+        cumulative = log_policy[occupied // n_states, t, state].exp_().cumsum(dim=-1)  # (rows, A)
         torch.div(cumulative[:, :-1], cumulative[:, -1:], out=table[:n_occupied, :n_actions - 1])
         row_start[occupied] = torch.arange(0, n_occupied * width, width, dtype=index_dtype, device=device)
-        torch.index_select(row_start, 0, rows[t], out=position)
+        torch.index_select(row_start, 0, rows, out=position)
         half = width // 2
         while half:
             torch.index_select(table_bits[half - 1:], 0, position, out=probe)
             probe.sub_(threshold_bits[t]).bitwise_right_shift_(sign_shift)  # -1 where F < u, else 0
             position.sub_(probe, alpha=half)
             half //= 2
-        successor = successor_row.index_select(0, occupied)  # (occupied rows, W), as the table
-        torch.index_select(successor.view(-1), 0, position, out=rows[t + 1])
-    # In index_dtype, then widened: a subtraction into a wider output runs element by element.
-    path = rows.sub_(row_base.repeat_interleave(n_samples)).long()
+        torch.index_select(successor.index_select(0, state).view(-1), 0, position, out=path[t + 1])
+    path = path.long()
     return path.t().view(batch, n_samples, horizon + 1)
