@@ -106,29 +106,37 @@ class _SoftValueIteration(torch.autograd.Function):
         # Action-major storage; the caller gets the (N, H, S, A) view of it.
         storage = reward.new_empty(n_rows, horizon, n_actions, n_states)
         chunks, size = _row_chunks(n_rows, transitions)
+        # gamma * V_{t+1} is written straight into the buffer that the next step pulls from.
+        value_buffer = transitions.value_buffer(size, float("-inf"), reward)
         continuation_buffer = reward.new_empty(size, n_actions, n_states)
         exponential_buffer = torch.empty_like(continuation_buffer)
+        row_max_buffer = reward.new_empty(size, 1, n_states)
+        log_normaliser_buffer = torch.empty_like(row_max_buffer)
         for rows in chunks:
             chunk_reward = reward[rows]
             n = chunk_reward.shape[0]
-            value = chunk_reward  # V_H
+            padded_value, continuation, exponential = value_buffer[:n], continuation_buffer[:n], exponential_buffer[:n]
+            row_max, log_normaliser = row_max_buffer[:n], log_normaliser_buffer[:n]
+            chunk_action_reward = None if action_reward is None else action_reward[rows].unsqueeze(-1)
+            value = padded_value[:, :-1]
+            value.copy_(chunk_reward)  # V_H
             for t in reversed(range(horizon)):
-                continuation = transitions.pull(
-                    value if gamma == 1.0 else gamma * value, float("-inf"), out=continuation_buffer[:n]
-                )
-                if action_reward is not None:  # -inf + r stays -inf where unavailable
-                    continuation.add_(action_reward[rows].unsqueeze(-1))
+                if gamma != 1.0:
+                    value.mul_(gamma)
+                transitions.pull_padded(padded_value, out=continuation)
+                if chunk_action_reward is not None:  # -inf + r stays -inf where unavailable
+                    continuation.add_(chunk_action_reward)
                 # R(s) is common to every action of s, so it cancels in Q_t - V_t: the
                 # policy is the softmax of the continuation values alone. Shifting by
                 # the row maximum before exponentiating makes the shifted values exact
                 # (nearby floats subtract exactly), so the policy stays normalised to
                 # float precision even when values are of order 1e4 or more.
-                row_max = continuation.amax(dim=-2, keepdim=True)
+                torch.amax(continuation, dim=-2, keepdim=True, out=row_max)
                 continuation.sub_(row_max)
-                exponential = _clamped_exp(continuation, out=exponential_buffer[:n])
-                log_normaliser = exponential.sum(dim=-2, keepdim=True).log_()
+                _clamped_exp(continuation, out=exponential)
+                torch.sum(exponential, dim=-2, keepdim=True, out=log_normaliser).log_()
                 torch.sub(continuation, log_normaliser, out=storage[rows, t])
-                value = chunk_reward + (row_max + log_normaliser).squeeze(-2)
+                torch.add(chunk_reward, row_max.add_(log_normaliser).squeeze(-2), out=value)  # V_t
         log_policy = storage.transpose(-1, -2)
         ctx.save_for_backward(log_policy)
         ctx.transitions, ctx.gamma = transitions, gamma

@@ -88,7 +88,20 @@ class Transitions:
         Written into ``out``, a contiguous ``(N, A, S)`` work buffer, which is returned.
         """
         padded = torch.cat([values, values.new_full((values.shape[0], 1), fill)], dim=-1)
-        torch.index_select(padded, -1, self.successor, out=out.view(values.shape[0], -1))
+        return self.pull_padded(padded, out)
+
+    def value_buffer(self, n_rows: int, fill: float, like: torch.Tensor) -> torch.Tensor:
+        """A ``(N, S + 1)`` work buffer for :meth:`pull_padded`: values go into its first S
+        columns, the last holds ``fill``."""
+        buffer = like.new_empty(n_rows, self.n_states + 1)
+        buffer[:, -1] = fill
+        return buffer
+
+    def pull_padded(self, padded: torch.Tensor, out: torch.Tensor) -> torch.Tensor:
+        """:meth:`pull` of the values in the first S columns of a :meth:`value_buffer` ``padded``
+        ``(N, S + 1)``, its last column the fill: a recursion that writes its values there
+        pulls them without a copy."""
+        torch.index_select(padded, -1, self.successor, out=out.view(padded.shape[0], -1))
         return out
 
     def push_buffer(self, n_rows: int, like: torch.Tensor) -> torch.Tensor:
