@@ -57,8 +57,16 @@ def _clamped_exp(log_values: torch.Tensor, out: torch.Tensor) -> torch.Tensor:
     return torch.clamp(log_values, min=floor, out=out).exp_()
 
 
-SEARCH_BLOCK = 1 << 14
-"""Rollouts whose policy rows :func:`sample_paths` gathers and searches together (rows of 24 floats: 1.5 MB)."""
+_SAME_WIDTH_INTEGER = {torch.float16: torch.int16, torch.bfloat16: torch.int16,
+                       torch.float32: torch.int32, torch.float64: torch.int64}
+"""The integer type whose values :func:`sample_paths` reads a float type's bit patterns as."""
+
+
+def _search_width(n_actions: int) -> int:
+    """Entries of a row of :func:`sample_paths`' search table: the least power of two ``W >= A``,
+    so that the halvings ``W/2, .., 1`` reach every count ``0 .. A - 1`` of entries below ``u``."""
+    return 1 << (n_actions - 1).bit_length()
+
 
 _CHUNK_ELEMENTS = 1 << 17
 """Batch rows processed together: work buffers of ~128 K entries (512 KB float32) stay
@@ -98,29 +106,37 @@ class _SoftValueIteration(torch.autograd.Function):
         # Action-major storage; the caller gets the (N, H, S, A) view of it.
         storage = reward.new_empty(n_rows, horizon, n_actions, n_states)
         chunks, size = _row_chunks(n_rows, transitions)
+        # gamma * V_{t+1} is written straight into the buffer that the next step pulls from.
+        value_buffer = transitions.value_buffer(size, float("-inf"), reward)
         continuation_buffer = reward.new_empty(size, n_actions, n_states)
         exponential_buffer = torch.empty_like(continuation_buffer)
+        row_max_buffer = reward.new_empty(size, 1, n_states)
+        log_normaliser_buffer = torch.empty_like(row_max_buffer)
         for rows in chunks:
             chunk_reward = reward[rows]
             n = chunk_reward.shape[0]
-            value = chunk_reward  # V_H
+            padded_value, continuation, exponential = value_buffer[:n], continuation_buffer[:n], exponential_buffer[:n]
+            row_max, log_normaliser = row_max_buffer[:n], log_normaliser_buffer[:n]
+            chunk_action_reward = None if action_reward is None else action_reward[rows].unsqueeze(-1)
+            value = padded_value[:, :-1]
+            value.copy_(chunk_reward)  # V_H
             for t in reversed(range(horizon)):
-                continuation = transitions.pull(
-                    value if gamma == 1.0 else gamma * value, float("-inf"), out=continuation_buffer[:n]
-                )
-                if action_reward is not None:  # -inf + r stays -inf where unavailable
-                    continuation.add_(action_reward[rows].unsqueeze(-1))
+                if gamma != 1.0:
+                    value.mul_(gamma)
+                transitions.pull_padded(padded_value, out=continuation)
+                if chunk_action_reward is not None:  # -inf + r stays -inf where unavailable
+                    continuation.add_(chunk_action_reward)
                 # R(s) is common to every action of s, so it cancels in Q_t - V_t: the
                 # policy is the softmax of the continuation values alone. Shifting by
                 # the row maximum before exponentiating makes the shifted values exact
                 # (nearby floats subtract exactly), so the policy stays normalised to
                 # float precision even when values are of order 1e4 or more.
-                row_max = continuation.amax(dim=-2, keepdim=True)
+                torch.amax(continuation, dim=-2, keepdim=True, out=row_max)
                 continuation.sub_(row_max)
-                exponential = _clamped_exp(continuation, out=exponential_buffer[:n])
-                log_normaliser = exponential.sum(dim=-2, keepdim=True).log_()
+                _clamped_exp(continuation, out=exponential)
+                torch.sum(exponential, dim=-2, keepdim=True, out=log_normaliser).log_()
                 torch.sub(continuation, log_normaliser, out=storage[rows, t])
-                value = chunk_reward + (row_max + log_normaliser).squeeze(-2)
+                torch.add(chunk_reward, row_max.add_(log_normaliser).squeeze(-2), out=value)  # V_t
         log_policy = storage.transpose(-1, -2)
         ctx.save_for_backward(log_policy)
         ctx.transitions, ctx.gamma = transitions, gamma
@@ -371,11 +387,14 @@ def sample_paths(
     probability zero has ``F_t(a) = F_t(a - 1)`` and is never the first; ``u = 0`` is
     excluded because it would pick action 0 whatever its probability). Each step builds
     ``F_t`` only for the (window, state) rows some rollout is in (a few hundred of a
-    window's states by step 12) and finds each rollout's action by a binary search of its
-    row (``torch.searchsorted``, in blocks of :data:`SEARCH_BLOCK` rollouts whose rows stay
-    in cache). The uniforms are :func:`rollout_thresholds` drawn from ``generator``, so the
-    rollouts are a deterministic function of the generator's state; or they are given
-    (``thresholds``), so that the windows of one draw can be rolled out in parts.
+    window's states by step 12), in rows of :func:`_search_width` entries padded with
+    ``+inf``, and finds every rollout's action by the same branch-free binary search of its
+    row: with ``p = 0`` and ``h = W/2, W/4, .., 1``, ``p += h`` where ``F_t(p + h - 1 | s) < u``
+    (the count of entries below ``u``, as ``F_t`` is non-decreasing along a row), one gather
+    and comparison of all rollouts per halving. The uniforms are :func:`rollout_thresholds`
+    drawn from ``generator``, so the rollouts are a deterministic function of the generator's
+    state; or they are given (``thresholds``), so that the windows of one draw can be rolled
+    out in parts.
 
     Args:
         log_policy: ``(B, H, S, A)`` log-policy for a flat batch of B windows.
@@ -399,25 +418,54 @@ def sample_paths(
         raise ValueError(f"sample_paths: thresholds of shape {tuple(thresholds.shape)}, need {(horizon, batch * n_samples)}")
     else:
         threshold = thresholds.to(device=device, dtype=log_policy.dtype)
-    row_base = torch.arange(batch, device=device).repeat_interleave(n_samples) * n_states
-    flat_next = next_state.reshape(-1)
-    seen = torch.empty(batch * n_states, dtype=torch.bool, device=device)
-    compact = torch.empty(batch * n_states, dtype=torch.long, device=device)
-    # Step-major buffer, returned as a transposed view: stacking the steps into the last axis
-    # cost a quarter of the sampler's time.
-    path = torch.empty(horizon + 1, batch * n_samples, dtype=torch.long, device=device)
-    action = torch.empty(batch * n_samples, 1, dtype=torch.long, device=device)
-    state = path[0] = start_state.reshape(batch).repeat_interleave(n_samples)
+    # The comparisons F < u run on the floats' bit patterns (integers of the same width), whose
+    # order is the floats' for non-negative non-NaN values: the sign of F_bits - u_bits is the
+    # comparison, as an integer that moves the search without a bool-to-integer conversion.
+    bits_dtype = _SAME_WIDTH_INTEGER[threshold.dtype]
+    sign_shift = torch.iinfo(bits_dtype).bits - 1
+    threshold_bits = threshold.view(bits_dtype)
+    if thresholds is not None:  # a negative or NaN one would move the search out of its row
+        lowest, highest = threshold_bits.aminmax()
+        infinity_bits = torch.tensor(float("inf"), dtype=threshold.dtype).view(bits_dtype)
+        if int(lowest) < 0 or int(highest) > int(infinity_bits):
+            raise ValueError("sample_paths: thresholds must be non-negative numbers (uniforms in (0, 1])")
+    width = _search_width(n_actions)
+    n_rows = batch * n_states
+    # int32 halves the memory traffic of the per-rollout index arithmetic, the bulk of a step.
+    index_dtype = torch.int32 if n_rows * width < 2 ** 31 else torch.long
+    # A rollout's policy row is its (window, state) row b * S + s.
+    rollout_base = (torch.arange(batch, device=device, dtype=index_dtype) * n_states).repeat_interleave(n_samples)
+    # successor[s, a] = next_state[s, a] in rows of W, so that the search's final position
+    # (occupied row) * W + action also addresses the occupied rows' successors.
+    successor = next_state.new_zeros(n_states, width, dtype=index_dtype)
+    successor[:, :n_actions] = next_state
+    # The rows of F_t (A - 1 entries each, the last F_t(A - 1 | s) = 1 left out) padded with +inf,
+    # which no uniform passes, so the search never leaves its row.
+    table = log_policy.new_full((n_rows, width), float("inf"))
+    table_bits = table.view(bits_dtype).view(-1)
+    row_start = torch.empty(n_rows, dtype=index_dtype, device=device)
+    rows = torch.empty(batch * n_samples, dtype=index_dtype, device=device)
+    position = torch.empty_like(rows)
+    probe = torch.empty(batch * n_samples, dtype=bits_dtype, device=device)
+    # Step-major buffer, widened and returned as a transposed view: stacking the steps into the
+    # last axis cost a quarter of the sampler's time.
+    path = torch.empty(horizon + 1, batch * n_samples, dtype=index_dtype, device=device)
+    path[0] = start_state.reshape(batch).repeat_interleave(n_samples)
     for t in range(horizon):
-        rows = row_base + state  # (window, state) row of each rollout
-        seen.zero_()[rows] = True
-        occupied = seen.nonzero().squeeze(1)
-        compact[occupied] = torch.arange(len(occupied), device=device)
-        cumulative = log_policy[occupied // n_states, t, occupied % n_states].exp_().cumsum(dim=-1)  # (rows, A)
-        table = (cumulative[:, :-1] / cumulative[:, -1:]).contiguous()  # F_t(a | s), a < A - 1
-        row = compact.index_select(0, rows)
-        for lo in range(0, len(row), SEARCH_BLOCK):
-            block = slice(lo, lo + SEARCH_BLOCK)
-            torch.searchsorted(table.index_select(0, row[block]), threshold[t, block, None], out=action[block])
-        state = path[t + 1] = flat_next.index_select(0, state * n_actions + action[:, 0])
+        torch.add(path[t], rollout_base, out=rows)
+        occupied = torch.bincount(rows, minlength=n_rows).nonzero().squeeze(1)  # ascending rows
+        n_occupied = len(occupied)
+        state = occupied % n_states
+        cumulative = log_policy[occupied // n_states, t, state].exp_().cumsum(dim=-1)  # (rows, A)
+        torch.div(cumulative[:, :-1], cumulative[:, -1:], out=table[:n_occupied, :n_actions - 1])
+        row_start[occupied] = torch.arange(0, n_occupied * width, width, dtype=index_dtype, device=device)
+        torch.index_select(row_start, 0, rows, out=position)
+        half = width // 2
+        while half:
+            torch.index_select(table_bits[half - 1:], 0, position, out=probe)
+            probe.sub_(threshold_bits[t]).bitwise_right_shift_(sign_shift)  # -1 where F < u, else 0
+            position.sub_(probe, alpha=half)
+            half //= 2
+        torch.index_select(successor.index_select(0, state).view(-1), 0, position, out=path[t + 1])
+    path = path.long()
     return path.t().view(batch, n_samples, horizon + 1)
