@@ -31,7 +31,8 @@ window lies; in rotated metres, rounding would decide it.
 
 Lattice rollouts end in few distinct states (170 of 1000 on univ): they come with their
 :func:`distinct_endpoints`, and the distances to the centres are computed once per distinct
-endpoint; the centres are still the means over the draws, summed draw by draw.
+endpoint; the centres are still the means over the draws: of integer cells, the count-weighted
+sums over the distinct endpoints are the sums draw by draw exactly.
 """
 
 from __future__ import annotations
@@ -87,15 +88,23 @@ def distinct_endpoints(end_labels: torch.Tensor, n_labels: int) -> DistinctEndpo
 
 def _seed_indices(points: torch.Tensor, present: torch.Tensor, mean: torch.Tensor, k: int) -> torch.Tensor:
     """Farthest-point seeding ``(N, k)`` of points ``(N, U, 2)``: the first is the one nearest ``mean``
-    ``(N, 2)``; points not ``present`` (padding) are never chosen; ties go to the lowest index."""
+    ``(N, 2)``; points not ``present`` (padding) are never chosen; ties go to the lowest index.
+
+    The offsets and distances of each step go into the same two buffers (fresh ones would be
+    fresh pages each step, :class:`_Workspace`)."""
     rows = torch.arange(len(points))
-    first = (points - mean[:, None]).norm(dim=-1).masked_fill_(~present, math.inf).argmin(dim=1)
+    offsets, distances = torch.empty_like(points), points.new_empty(points.shape[:2])
+
+    def distances_to(centre: torch.Tensor) -> torch.Tensor:
+        return torch.linalg.vector_norm(torch.sub(points, centre[:, None], out=offsets), dim=-1, out=distances)
+
+    first = distances_to(mean).masked_fill_(~present, math.inf).argmin(dim=1)
     chosen = [first]
-    nearest = (points - points[rows, first][:, None]).norm(dim=-1).masked_fill_(~present, -1.0)  # distance to the chosen set
+    nearest = distances_to(points[rows, first]).masked_fill(~present, -1.0)  # distance to the chosen set
     for _ in range(1, k):
         nxt = nearest.argmax(dim=1)
         chosen.append(nxt)
-        nearest = torch.minimum(nearest, (points - points[rows, nxt][:, None]).norm(dim=-1))
+        torch.minimum(nearest, distances_to(points[rows, nxt]), out=nearest)
     return torch.stack(chosen, dim=1)
 
 
@@ -107,51 +116,109 @@ def _cluster_means(values: torch.Tensor, assign: torch.Tensor, k: int) -> tuple[
     return sums, counts
 
 
-def _distances(points: torch.Tensor, centres: torch.Tensor) -> torch.Tensor:
-    """Squared Euclidean distances ``(N, U, k)`` from points ``(N, U, 2)`` to centres ``(N, k, 2)``, from the
-    differences (``torch.cdist`` expands the square, which loses digits where the points are far from
-    the origin and close to each other, and takes a root that no comparison needs)."""
-    dx = points[:, :, None, 0] - centres[:, None, :, 0]
-    dy = points[:, :, None, 1] - centres[:, None, :, 1]
+def _squared_distances(px: torch.Tensor, py: torch.Tensor, cx: torch.Tensor, cy: torch.Tensor,
+                       out: tuple[torch.Tensor, torch.Tensor] | None = None) -> torch.Tensor:
+    """Squared Euclidean distances ``(N, k, U)`` from centres ``(cx, cy)`` ``(N, k)`` to points ``(px, py)``
+    ``(N, U)``, from the differences (``torch.cdist`` expands the square, which loses digits where the
+    points are far from the origin and close to each other, and takes a root that no comparison needs),
+    into the first of ``out`` (two ``(N, k, U)`` buffers) if given.
+
+    Points last: each coordinate is one contiguous row per window, so the broadcasts stream."""
+    dx, dy = (px[:, None, :] - cx[:, :, None], py[:, None, :] - cy[:, :, None]) if out is None else (
+        torch.sub(px[:, None, :], cx[:, :, None], out=out[0]), torch.sub(py[:, None, :], cy[:, :, None], out=out[1]))
     return dx.mul_(dx).addcmul_(dy, dy)
 
 
-def _lloyd(points: torch.Tensor, present: torch.Tensor, member: torch.Tensor, k: int) -> tuple[torch.Tensor, torch.Tensor]:
-    """K-means of the draws whose endpoints are ``points[member]`` (``points`` ``(N, U, 2)`` the distinct
-    ones, ``member`` ``(N, M)``): the centres ``(N, k, 2)`` and each distinct point's cluster ``(N, U)``.
+class _Workspace(NamedTuple):
+    """The buffers of :func:`_nearest_centres` for up to N windows, U points and k centres, allocated once
+    per :func:`_lloyd`: the temporaries of one assignment are megabytes, which the allocator takes
+    from the OS afresh each time, and faulting their pages in costs more than the arithmetic."""
 
-    Distances and assignments are computed once per distinct point; the centres are the means
-    over the draws, summed draw by draw."""
+    dx: torch.Tensor
+    """float64 (N, k, U) x offsets, then the squared distances."""
+    dy: torch.Tensor
+    """float64 (N, k, U) y offsets."""
+    at_min: torch.Tensor
+    """bool (N, k, U) centres at a point's smallest distance."""
+    priority: torch.Tensor
+    """int16 (N, k, U) their priorities (:func:`_nearest_centres`)."""
+
+    @classmethod
+    def for_shape(cls, n: int, k: int, u: int) -> "_Workspace":
+        shape = (n, k, u)
+        return cls(torch.empty(shape, dtype=torch.float64), torch.empty(shape, dtype=torch.float64),
+                   torch.empty(shape, dtype=torch.bool), torch.empty(shape, dtype=torch.int16))
+
+
+def _nearest_centres(px: torch.Tensor, py: torch.Tensor, cx: torch.Tensor, cy: torch.Tensor,
+                     work: _Workspace) -> torch.Tensor:
+    """The nearest centre ``(N, U)`` of :func:`_squared_distances`' to each point, the lowest index on ties
+    (``argmin``'s rule), in the first N windows' part of ``work``.
+
+    The lowest tied index j is the one of the highest priority k - j among the minima: a minimum and a
+    maximum over the centres' dimension vectorise across the points, an ``argmin`` over it does not."""
+    n, k = cx.shape
+    squared = _squared_distances(px, py, cx, cy, out=(work.dx[:n], work.dy[:n]))
+    at_min = torch.eq(squared, squared.amin(dim=1, keepdim=True), out=work.at_min[:n])
+    priorities = torch.arange(k, 0, -1, dtype=torch.int16)[:, None]  # int16: the narrowest max that vectorises
+    return k - torch.mul(at_min, priorities, out=work.priority[:n]).amax(dim=1).long()
+
+
+def _lloyd(points: torch.Tensor, present: torch.Tensor, weight: torch.Tensor | None,
+           k: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """K-means of the draws' endpoints, ``points`` ``(N, U, 2)`` each standing for ``weight`` ``(N, U)`` draws
+    (None: one each, every draw a point): the centres' coordinates ``(N, k)`` and ``(N, k)``, and each
+    point's cluster ``(N, U)``.
+
+    Distances and assignments are computed once per point. The means (the draws' mean, which starts
+    the seeding, and the centres) are over the draws: with ``weight`` (integer cells, :func:`reduce_samples`)
+    from the count-weighted sums of the points, which are the sums draw by draw exactly (integers);
+    without, from the sums point by point in draw order, as the draws come."""
     rows = torch.arange(len(points))[:, None]
-    ends = points.gather(1, member[..., None].expand(-1, -1, 2))  # (N, M, 2) every draw's endpoint
-    centres = points[rows, _seed_indices(points, present, ends.mean(dim=1), k)]  # (N, k, 2)
-    assign = _distances(points, centres).argmin(dim=-1).masked_fill_(~present, 0)
+    px, py = points[..., 0].contiguous(), points[..., 1].contiguous()
+    if weight is None:
+        mean = points.mean(dim=1)
+        weight, wx, wy = torch.ones_like(px), px, py
+    else:
+        mean = (weight[..., None] * points).sum(dim=1) / weight.sum(dim=1, keepdim=True)
+        wx, wy = weight * px, weight * py
+    centres = points[rows, _seed_indices(points, present, mean, k)]  # (N, k, 2)
+    cx, cy = centres[..., 0].contiguous(), centres[..., 1].contiguous()
+    work = _Workspace.for_shape(len(points), k, points.shape[1])
+    assign = _nearest_centres(px, py, cx, cy, work).masked_fill_(~present, 0)
     active = torch.arange(len(points))  # the windows whose assignments still change
     for _ in range(KMEANS_ITERATIONS):
-        sums, counts = _cluster_means(ends[active], assign[active].gather(1, member[active]), k)
+        members = assign[active]
+        counts = weight.new_zeros(len(active), k).scatter_add_(1, members, weight[active])
+        occupied, divisor = counts > 0, counts.clamp_min(1)
         # A cluster that lost all members keeps its centre (it is re-tried next round).
-        moved_centres = torch.where(counts[..., None] > 0, sums / counts.clamp_min(1)[..., None], centres[active])
-        centres[active] = moved_centres
-        now = _distances(points[active], moved_centres).argmin(dim=-1).masked_fill_(~present[active], 0)
-        changed = (now != assign[active]).any(dim=1)
+        moved_x = torch.where(occupied, weight.new_zeros(len(active), k).scatter_add_(1, members, wx[active]) / divisor,
+                              cx[active])
+        moved_y = torch.where(occupied, weight.new_zeros(len(active), k).scatter_add_(1, members, wy[active]) / divisor,
+                              cy[active])
+        cx[active], cy[active] = moved_x, moved_y
+        now = _nearest_centres(px[active], py[active], moved_x, moved_y, work).masked_fill_(~present[active], 0)
+        changed = (now != members).any(dim=1)
         assign[active] = now
         active = active[changed]
         if not len(active):
             break
-    return centres, assign
+    return cx, cy, assign
 
 
-def _kmeans(trajectories: torch.Tensor, points: torch.Tensor, present: torch.Tensor, member: torch.Tensor,
-            first: torch.Tensor, k: int) -> torch.Tensor:
+def _kmeans(trajectories: torch.Tensor, points: torch.Tensor, present: torch.Tensor, weight: torch.Tensor | None,
+            member: torch.Tensor, first: torch.Tensor, k: int) -> torch.Tensor:
     """Member-mean trajectories ``(N, k, H, 2)`` of K-means clusters of the draws ``(N, M, H, 2)``, whose
-    endpoints are ``points[member]`` (:func:`_lloyd`), point u first drawn as draw ``first[u]``."""
+    endpoints are ``points[member]`` (:func:`_lloyd`, ``weight`` draws per point), point u first drawn
+    as draw ``first[u]``."""
     n, m, h, _ = trajectories.shape
     rows = torch.arange(n)[:, None]
-    centres, assign = _lloyd(points, present, member, k)
+    cx, cy, assign = _lloyd(points, present, weight, k)
     sums, counts = _cluster_means(trajectories.reshape(n, m, h * 2), assign.gather(1, member), k)
     means = sums / counts.clamp_min(1)[..., None]
     # An empty final cluster (duplicate endpoints) takes the first draw of the point nearest its centre.
-    nearest = _distances(centres, points).masked_fill_(~present[:, None, :], math.inf).argmin(dim=-1)
+    squared = _squared_distances(points[..., 0].contiguous(), points[..., 1].contiguous(), cx, cy)
+    nearest = squared.masked_fill_(~present[:, None, :], math.inf).argmin(dim=-1)
     fallback = trajectories[rows, first.gather(1, nearest)].reshape(n, k, h * 2)
     return torch.where(counts[..., None] > 0, means, fallback).reshape(n, k, h, 2)
 
@@ -167,7 +234,8 @@ def reduce_samples(trajectories: np.ndarray | torch.Tensor, deterministic: np.nd
     The clusters are those of the trajectories' endpoints in their own frame; the
     representatives are mapped by ``to_frame`` (default: as they are) into the frame of
     ``deterministic``. Discrete draws (a lattice forecaster's) may come with their
-    ``distinct`` endpoints (:func:`distinct_endpoints`): the same clusters, in fewer terms.
+    ``distinct`` endpoints (:func:`distinct_endpoints`), which must be integer cells: the same
+    clusters, in fewer terms.
     """
     trajectories = torch.as_tensor(trajectories, dtype=torch.float64)
     n, m, h, d = trajectories.shape
@@ -184,16 +252,21 @@ def reduce_samples(trajectories: np.ndarray | torch.Tensor, deterministic: np.nd
     if k == 0:
         return deterministic[:, None].copy()
     if distinct is None:
-        present = torch.ones(n, m, dtype=torch.bool)
+        present, weight = torch.ones(n, m, dtype=torch.bool), None
         member = first = torch.arange(m).expand(n, m)
     else:
         if tuple(distinct.member.shape) != (n, m):
             raise ValueError(f"reduce_samples: distinct endpoints of {tuple(distinct.member.shape)} draws "
                              f"for {(n, m)} draws")
-        present, member, first = distinct.counts.cpu() > 0, distinct.member.cpu(), distinct.first.cpu()
+        weight, member, first = distinct.counts.cpu(), distinct.member.cpu(), distinct.first.cpu()
+        present = weight > 0
     points = trajectories[torch.arange(n)[:, None], first.clamp_max(m - 1), -1]  # (N, U, 2) distinct endpoints
+    if distinct is not None and not torch.equal(points, points.round()):
+        raise ValueError("reduce_samples: distinct endpoints must be integer cells (their count-weighted sums "
+                         "are then the sums over the draws exactly)")
     picked = torch.empty(n, k, h, d, dtype=torch.float64)
     for lo in range(0, n, REDUCE_CHUNK):
         c = slice(lo, lo + REDUCE_CHUNK)
-        picked[c] = _kmeans(trajectories[c], points[c], present[c], member[c], first[c], k)
+        picked[c] = _kmeans(trajectories[c], points[c], present[c], None if weight is None else weight[c], member[c],
+                            first[c], k)
     return np.concatenate([deterministic[:, None], to_frame(picked.numpy())], axis=1)
