@@ -109,9 +109,12 @@ def _seed_indices(points: torch.Tensor, present: torch.Tensor, mean: torch.Tenso
 
 
 def _cluster_means(values: torch.Tensor, assign: torch.Tensor, k: int) -> tuple[torch.Tensor, torch.Tensor]:
-    """Per-cluster sums ``(N, k, F)`` of ``values`` ``(N, M, F)`` under ``assign`` ``(N, M)``, and the counts ``(N, k)``."""
-    n, _, f = values.shape
-    sums = values.new_zeros(n, k, f).scatter_add_(1, assign.unsqueeze(-1).expand(-1, -1, f), values)
+    """Per-cluster sums ``(N, k, ...)`` of ``values`` ``(N, M, ...)`` under ``assign`` ``(N, M)``, and the counts
+    ``(N, k)``. The values are read in their own layout (a lattice forecaster's draws come step-major),
+    not copied into a contiguous one."""
+    n, m = assign.shape
+    index = assign.reshape(n, m, *(1,) * (values.dim() - 2)).expand_as(values)
+    sums = values.new_zeros(n, k, *values.shape[2:]).scatter_add_(1, index, values)
     counts = values.new_zeros(n, k).scatter_add_(1, assign, torch.ones_like(assign, dtype=values.dtype))
     return sums, counts
 
@@ -150,60 +153,64 @@ class _Workspace(NamedTuple):
                    torch.empty(shape, dtype=torch.bool), torch.empty(shape, dtype=torch.int16))
 
 
-def _nearest_centres(px: torch.Tensor, py: torch.Tensor, cx: torch.Tensor, cy: torch.Tensor,
-                     work: _Workspace) -> torch.Tensor:
-    """The nearest centre ``(N, U)`` of :func:`_squared_distances`' to each point, the lowest index on ties
-    (``argmin``'s rule), in the first N windows' part of ``work``.
+def _nearest_centres(coords: torch.Tensor, centres: torch.Tensor, work: _Workspace) -> torch.Tensor:
+    """The nearest of the centres ``(N, 2, k)`` to each of the points ``(N, 2, U)`` (:func:`_squared_distances`),
+    ``(N, U)``, the lowest index on ties (``argmin``'s rule), in the first N windows' part of ``work``.
 
     The lowest tied index j is the one of the highest priority k - j among the minima: a minimum and a
     maximum over the centres' dimension vectorise across the points, an ``argmin`` over it does not."""
-    n, k = cx.shape
-    squared = _squared_distances(px, py, cx, cy, out=(work.dx[:n], work.dy[:n]))
+    n, _, k = centres.shape
+    squared = _squared_distances(coords[:, 0], coords[:, 1], centres[:, 0], centres[:, 1],
+                                 out=(work.dx[:n], work.dy[:n]))
     at_min = torch.eq(squared, squared.amin(dim=1, keepdim=True), out=work.at_min[:n])
     priorities = torch.arange(k, 0, -1, dtype=torch.int16)[:, None]  # int16: the narrowest max that vectorises
     return k - torch.mul(at_min, priorities, out=work.priority[:n]).amax(dim=1).long()
 
 
 def _lloyd(points: torch.Tensor, present: torch.Tensor, weight: torch.Tensor | None,
-           k: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+           k: int) -> tuple[torch.Tensor, torch.Tensor]:
     """K-means of the draws' endpoints, ``points`` ``(N, U, 2)`` each standing for ``weight`` ``(N, U)`` draws
-    (None: one each, every draw a point): the centres' coordinates ``(N, k)`` and ``(N, k)``, and each
-    point's cluster ``(N, U)``.
+    (None: one each, every draw a point): the centres ``(N, 2, k)`` and each point's cluster ``(N, U)``.
 
     Distances and assignments are computed once per point. The means (the draws' mean, which starts
     the seeding, and the centres) are over the draws: with ``weight`` (integer cells, :func:`reduce_samples`)
     from the count-weighted sums of the points, which are the sums draw by draw exactly (integers);
     without, from the sums point by point in draw order, as the draws come."""
-    rows = torch.arange(len(points))[:, None]
-    px, py = points[..., 0].contiguous(), points[..., 1].contiguous()
+    n, u = present.shape
+    rows = torch.arange(n)[:, None]
+    coords = points.transpose(1, 2).contiguous()  # (N, 2, U): each coordinate a contiguous row per window
     if weight is None:
         mean = points.mean(dim=1)
-        weight, wx, wy = torch.ones_like(px), px, py
+        weight = torch.ones(n, 1, u, dtype=points.dtype)
     else:
         mean = (weight[..., None] * points).sum(dim=1) / weight.sum(dim=1, keepdim=True)
-        wx, wy = weight * px, weight * py
-    centres = points[rows, _seed_indices(points, present, mean, k)]  # (N, k, 2)
-    cx, cy = centres[..., 0].contiguous(), centres[..., 1].contiguous()
-    work = _Workspace.for_shape(len(points), k, points.shape[1])
-    assign = _nearest_centres(px, py, cx, cy, work).masked_fill_(~present, 0)
-    active = torch.arange(len(points))  # the windows whose assignments still change
+        weight = weight[:, None]
+    terms = torch.cat([coords * weight, weight], dim=1)  # (N, 3, U) the terms of the sums: x, y, draws
+    centres = points[rows, _seed_indices(points, present, mean, k)].transpose(1, 2).contiguous()  # (N, 2, k)
+    work = _Workspace.for_shape(n, k, u)
+    assign = _nearest_centres(coords, centres, work).masked_fill_(~present, 0)
+    # The windows whose assignments still change, and their points, terms and state, gathered anew
+    # only when some reach a fixed point.
+    active = torch.arange(n)
+    moving = coords, terms, present, centres, assign
     for _ in range(KMEANS_ITERATIONS):
-        members = assign[active]
-        counts = weight.new_zeros(len(active), k).scatter_add_(1, members, weight[active])
-        occupied, divisor = counts > 0, counts.clamp_min(1)
+        at_coords, at_terms, at_present, at_centres, at_assign = moving
+        sums = at_terms.new_zeros(len(active), 3, k).scatter_add_(2, at_assign[:, None].expand(-1, 3, -1), at_terms)
+        counts = sums[:, 2:]
         # A cluster that lost all members keeps its centre (it is re-tried next round).
-        moved_x = torch.where(occupied, weight.new_zeros(len(active), k).scatter_add_(1, members, wx[active]) / divisor,
-                              cx[active])
-        moved_y = torch.where(occupied, weight.new_zeros(len(active), k).scatter_add_(1, members, wy[active]) / divisor,
-                              cy[active])
-        cx[active], cy[active] = moved_x, moved_y
-        now = _nearest_centres(px[active], py[active], moved_x, moved_y, work).masked_fill_(~present[active], 0)
-        changed = (now != members).any(dim=1)
-        assign[active] = now
-        active = active[changed]
-        if not len(active):
-            break
-    return cx, cy, assign
+        at_centres = torch.where(counts > 0, sums[:, :2] / counts.clamp_min(1), at_centres)
+        now = _nearest_centres(at_coords, at_centres, work).masked_fill_(~at_present, 0)
+        changed = (now != at_assign).any(dim=1)
+        moving = at_coords, at_terms, at_present, at_centres, now
+        if not changed.all():
+            fixed = active[~changed]
+            centres[fixed], assign[fixed] = at_centres[~changed], now[~changed]
+            active = active[changed]
+            moving = tuple(t[changed] for t in moving)
+            if not len(active):
+                break
+    centres[active], assign[active] = moving[3], moving[4]
+    return centres, assign
 
 
 def _kmeans(trajectories: torch.Tensor, points: torch.Tensor, present: torch.Tensor, weight: torch.Tensor | None,
@@ -211,16 +218,15 @@ def _kmeans(trajectories: torch.Tensor, points: torch.Tensor, present: torch.Ten
     """Member-mean trajectories ``(N, k, H, 2)`` of K-means clusters of the draws ``(N, M, H, 2)``, whose
     endpoints are ``points[member]`` (:func:`_lloyd`, ``weight`` draws per point), point u first drawn
     as draw ``first[u]``."""
-    n, m, h, _ = trajectories.shape
-    rows = torch.arange(n)[:, None]
-    cx, cy, assign = _lloyd(points, present, weight, k)
-    sums, counts = _cluster_means(trajectories.reshape(n, m, h * 2), assign.gather(1, member), k)
-    means = sums / counts.clamp_min(1)[..., None]
+    rows = torch.arange(len(trajectories))[:, None]
+    centres, assign = _lloyd(points, present, weight, k)
+    sums, counts = _cluster_means(trajectories, assign.gather(1, member), k)
+    means = sums / counts.clamp_min(1)[..., None, None]
     # An empty final cluster (duplicate endpoints) takes the first draw of the point nearest its centre.
-    squared = _squared_distances(points[..., 0].contiguous(), points[..., 1].contiguous(), cx, cy)
+    squared = _squared_distances(points[..., 0].contiguous(), points[..., 1].contiguous(), centres[:, 0], centres[:, 1])
     nearest = squared.masked_fill_(~present[:, None, :], math.inf).argmin(dim=-1)
-    fallback = trajectories[rows, first.gather(1, nearest)].reshape(n, k, h * 2)
-    return torch.where(counts[..., None] > 0, means, fallback).reshape(n, k, h, 2)
+    fallback = trajectories[rows, first.gather(1, nearest)]
+    return torch.where(counts[..., None, None] > 0, means, fallback)
 
 
 def reduce_samples(trajectories: np.ndarray | torch.Tensor, deterministic: np.ndarray, n_samples: int, reduction: str,
