@@ -138,33 +138,27 @@ class _Workspace(NamedTuple):
     from the OS afresh each time, and faulting their pages in costs more than the arithmetic."""
 
     dx: torch.Tensor
-    """float64 (N, k, U) x offsets, then the squared distances."""
+    """float64 (N, k, U) x offsets, then the squared distances, then the priorities of the nearest."""
     dy: torch.Tensor
     """float64 (N, k, U) y offsets."""
-    at_min: torch.Tensor
-    """bool (N, k, U) centres at a point's smallest distance."""
-    priority: torch.Tensor
-    """int16 (N, k, U) their priorities (:func:`_nearest_centres`)."""
 
     @classmethod
     def for_shape(cls, n: int, k: int, u: int) -> "_Workspace":
-        shape = (n, k, u)
-        return cls(torch.empty(shape, dtype=torch.float64), torch.empty(shape, dtype=torch.float64),
-                   torch.empty(shape, dtype=torch.bool), torch.empty(shape, dtype=torch.int16))
+        return cls(torch.empty(n, k, u, dtype=torch.float64), torch.empty(n, k, u, dtype=torch.float64))
 
 
 def _nearest_centres(coords: torch.Tensor, centres: torch.Tensor, work: _Workspace) -> torch.Tensor:
     """The nearest of the centres ``(N, 2, k)`` to each of the points ``(N, 2, U)`` (:func:`_squared_distances`),
     ``(N, U)``, the lowest index on ties (``argmin``'s rule), in the first N windows' part of ``work``.
 
-    The lowest tied index j is the one of the highest priority k - j among the minima: a minimum and a
-    maximum over the centres' dimension vectorise across the points, an ``argmin`` over it does not."""
+    The lowest tied index j is the one of the highest priority k - j among the centres at the minimum
+    (``<=`` the minimum: equal to it), in place in the distances' buffer: a minimum and a maximum over
+    the centres' dimension vectorise across the points, an ``argmin`` over it does not."""
     n, _, k = centres.shape
     squared = _squared_distances(coords[:, 0], coords[:, 1], centres[:, 0], centres[:, 1],
                                  out=(work.dx[:n], work.dy[:n]))
-    at_min = torch.eq(squared, squared.amin(dim=1, keepdim=True), out=work.at_min[:n])
-    priorities = torch.arange(k, 0, -1, dtype=torch.int16)[:, None]  # int16: the narrowest max that vectorises
-    return k - torch.mul(at_min, priorities, out=work.priority[:n]).amax(dim=1).long()
+    priorities = torch.arange(k, 0, -1, dtype=squared.dtype)[:, None]
+    return k - squared.le_(squared.amin(dim=1, keepdim=True)).mul_(priorities).amax(dim=1).long()
 
 
 def _lloyd(points: torch.Tensor, present: torch.Tensor, weight: torch.Tensor | None,
