@@ -212,15 +212,18 @@ def _kmeans(trajectories: torch.Tensor, points: torch.Tensor, present: torch.Ten
     """Member-mean trajectories ``(N, k, H, 2)`` of K-means clusters of the draws ``(N, M, H, 2)``, whose
     endpoints are ``points[member]`` (:func:`_lloyd`, ``weight`` draws per point), point u first drawn
     as draw ``first[u]``."""
-    rows = torch.arange(len(trajectories))[:, None]
     centres, assign = _lloyd(points, present, weight, k)
     sums, counts = _cluster_means(trajectories, assign.gather(1, member), k)
     means = sums / counts.clamp_min(1)[..., None, None]
-    # An empty final cluster (duplicate endpoints) takes the first draw of the point nearest its centre.
-    squared = _squared_distances(points[..., 0].contiguous(), points[..., 1].contiguous(), centres[:, 0], centres[:, 1])
-    nearest = squared.masked_fill_(~present[:, None, :], math.inf).argmin(dim=-1)
-    fallback = trajectories[rows, first.gather(1, nearest)]
-    return torch.where(counts[..., None, None] > 0, means, fallback)
+    # An empty final cluster (duplicate endpoints) takes the first draw of the point nearest its centre;
+    # the distances only in the (few) windows with one.
+    empty = (counts == 0).any(dim=1).nonzero().flatten()
+    if len(empty):
+        squared = _squared_distances(points[empty, :, 0], points[empty, :, 1], centres[empty, 0], centres[empty, 1])
+        nearest = squared.masked_fill_(~present[empty, None, :], math.inf).argmin(dim=-1)
+        fallback = trajectories[empty[:, None], first[empty].gather(1, nearest)]
+        means[empty] = torch.where(counts[empty, :, None, None] > 0, means[empty], fallback)
+    return means
 
 
 def reduce_samples(trajectories: np.ndarray | torch.Tensor, deterministic: np.ndarray, n_samples: int, reduction: str,
