@@ -102,3 +102,5 @@ def test_clustering_the_distinct_endpoints_of_lattice_draws_is_clustering_every_
     np.testing.assert_array_equal(by_distinct, every_draw)
     with pytest.raises(ValueError, match="distinct endpoints of"):
         reduce_samples(torch.from_numpy(cells[:, :399]), deterministic, 20, "kmeans", distinct=distinct)
+    with pytest.raises(ValueError, match="integer cells"):
+        reduce_samples(torch.from_numpy(cells + 0.5), deterministic, 20, "kmeans", distinct=distinct)

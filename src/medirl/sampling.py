@@ -48,7 +48,8 @@ from medirl.settings import REDUCTIONS
 __all__ = ["DistinctEndpoints", "distinct_endpoints", "reduce_samples"]
 
 REDUCE_CHUNK = 32
-"""Windows reduced together: their (windows, points, clusters) distances (5 MB at 1000 points) stay in cache."""
+"""Windows reduced together: the two (windows, clusters, points) buffers of their distances (5 MB each at
+1000 points, :class:`_Workspace`) stay in cache."""
 
 KMEANS_ITERATIONS = 15
 """Most Lloyd iterations; a window stops earlier once none of its assignments changes (a fixed
@@ -175,11 +176,11 @@ def _lloyd(points: torch.Tensor, present: torch.Tensor, weight: torch.Tensor | N
     coords = points.transpose(1, 2).contiguous()  # (N, 2, U): each coordinate a contiguous row per window
     if weight is None:
         mean = points.mean(dim=1)
-        weight = torch.ones(n, 1, u, dtype=points.dtype)
+        draws = torch.ones(n, 1, u, dtype=points.dtype)
     else:
         mean = (weight[..., None] * points).sum(dim=1) / weight.sum(dim=1, keepdim=True)
-        weight = weight[:, None]
-    terms = torch.cat([coords * weight, weight], dim=1)  # (N, 3, U) the terms of the sums: x, y, draws
+        draws = weight[:, None]
+    terms = torch.cat([coords * draws, draws], dim=1)  # (N, 3, U) the terms of the sums: x, y, draws
     centres = points[rows, _seed_indices(points, present, mean, k)].transpose(1, 2).contiguous()  # (N, 2, k)
     work = _Workspace.for_shape(n, k, u)
     assign = _nearest_centres(coords, centres, work).masked_fill_(~present, 0)
