@@ -36,7 +36,8 @@ Scott's kernel, transforms with it), so positions may be given in any per-window
 log-density gains ``-2 log s`` and :data:`MIN_BANDWIDTH` is ``MIN_BANDWIDTH / s`` units,
 which gives the world-frame numbers without converting thousands of draws per window.
 
-Vectorised over windows, draws and steps (torch), in chunks of :data:`KDE_CHUNK` windows. The
+Vectorised over windows, draws and steps (torch), in chunks of :data:`KDE_CHUNK` windows
+(:data:`KDE_DRAWS_CHUNK` over every draw). The
 offsets from the truth, the covariance and the whitened offsets are float64: with the closed-form
 factor ``r^T H^-1 r = r_y^2 / c + (r_x - (b/c) r_y)^2 c / det H`` (``H = [[a, b], [b, c]]``) a kernel
 a million times longer than wide keeps its quadratic form to about 1e-6. Only the kernels
@@ -66,6 +67,11 @@ SINGULAR_RATIO = 1e-12
 
 KDE_CHUNK = 32
 """Windows per vectorised block: 32 x 2000 draws x 12 steps keeps the temporaries at a few tens of MB."""
+
+KDE_DRAWS_CHUNK = 8
+"""Windows per vectorised block of :func:`kde_nll` (every draw a term): 8 x 2000 draws x 12 steps are 1.5 MB
+per temporary, which stay in the core's cache and in the allocator's heap, where :data:`KDE_CHUNK`'s 6 MB
+are fresh pages from the OS each block (a quarter of the time on 500 windows of 2000 draws)."""
 
 
 def _check_scale(scale: np.ndarray | None, n: int, device: torch.device) -> torch.Tensor:
@@ -115,10 +121,10 @@ def kde_nll(samples: np.ndarray | torch.Tensor, truth: np.ndarray, scale: np.nda
         raise ValueError(f"kde_nll: {n_draws} draws per window; a 2-D KDE needs at least 3")
     unit = _check_scale(scale, len(samples), samples.device)
     out = []
-    for lo in range(0, len(samples), KDE_CHUNK):
-        x, y = samples[lo:lo + KDE_CHUNK], truth[lo:lo + KDE_CHUNK, None]
+    for lo in range(0, len(samples), KDE_DRAWS_CHUNK):
+        x, y = samples[lo:lo + KDE_DRAWS_CHUNK], truth[lo:lo + KDE_DRAWS_CHUNK, None]
         dx, dy = y[..., 0] - x[..., 0], y[..., 1] - x[..., 1]  # float64 offsets from the truth (n, M, T)
-        out.append(_nll(dx, dy, None, n_draws, unit[lo:lo + KDE_CHUNK, None]))
+        out.append(_nll(dx, dy, None, n_draws, unit[lo:lo + KDE_DRAWS_CHUNK, None]))
     return torch.cat(out).cpu().numpy() if out else np.zeros(0)
 
 
