@@ -92,12 +92,15 @@ def _seed_indices(points: torch.Tensor, present: torch.Tensor, mean: torch.Tenso
     ``(N, 2)``; points not ``present`` (padding) are never chosen; ties go to the lowest index.
 
     The offsets and distances of each step go into the same two buffers (fresh ones would be
-    fresh pages each step, :class:`_Workspace`)."""
+    fresh pages each step, :class:`_Workspace`), the offsets a coordinate at a time (a broadcast over
+    the interleaved pair takes three times as long)."""
     rows = torch.arange(len(points))
     offsets, distances = torch.empty_like(points), points.new_empty(points.shape[:2])
 
     def distances_to(centre: torch.Tensor) -> torch.Tensor:
-        return torch.linalg.vector_norm(torch.sub(points, centre[:, None], out=offsets), dim=-1, out=distances)
+        for axis in range(2):
+            torch.sub(points[..., axis], centre[:, axis, None], out=offsets[..., axis])
+        return torch.linalg.vector_norm(offsets, dim=-1, out=distances)
 
     first = distances_to(mean).masked_fill_(~present, math.inf).argmin(dim=1)
     chosen = [first]
