@@ -128,15 +128,15 @@ def cv_sampled_draws(obs: np.ndarray, noise: CVNoise, n_draws: int, seed: int | 
     theta = rng.normal(0.0, noise.heading_sd, (len(xy), n_draws))
     factor = np.exp(rng.normal(0.0, noise.speed_sd, (len(xy), n_draws)))
     cos, sin = np.cos(theta) * factor, np.sin(theta) * factor
-    velocity = np.stack([cos * v[:, None, 0] - sin * v[:, None, 1], sin * v[:, None, 0] + cos * v[:, None, 1]], axis=-1)
+    velocity = cos * v[:, None, 0] - sin * v[:, None, 1], sin * v[:, None, 0] + cos * v[:, None, 1]  # x, y (N, draws)
     t = np.arange(1, horizon + 1, dtype=np.float64)
     # In place: one (N, n_draws, H, 2) array instead of two (2000 draws of 512 windows are 196 MB each).
     # A coordinate at a time: the broadcasts' inner loops then run over the H steps, not over the
     # two coordinates (0.08 s instead of 0.2 s for 500 windows of 2000 draws); the same product and sum,
     # so the same numbers.
     out = np.empty((len(xy), n_draws, horizon, 2))
-    for axis in range(2):
-        np.multiply(velocity[:, :, axis, None], t, out=out[..., axis])
+    for axis, component in enumerate(velocity):
+        np.multiply(component[..., None], t, out=out[..., axis])
         out[..., axis] += xy[:, -1, None, None, axis]
     return out
 
