@@ -31,7 +31,8 @@ window lies; in rotated metres, rounding would decide it.
 
 Lattice rollouts end in few distinct states (170 of 1000 on univ): they come with their
 :func:`distinct_endpoints`, and the distances to the centres are computed once per distinct
-endpoint; the centres are still the means over the draws, summed draw by draw.
+endpoint; the centres are still the means over the draws: of integer cells, the count-weighted
+sums over the distinct endpoints are the sums draw by draw exactly.
 """
 
 from __future__ import annotations
@@ -47,7 +48,8 @@ from medirl.settings import REDUCTIONS
 __all__ = ["DistinctEndpoints", "distinct_endpoints", "reduce_samples"]
 
 REDUCE_CHUNK = 32
-"""Windows reduced together: their (windows, points, clusters) distances (5 MB at 1000 points) stay in cache."""
+"""Windows reduced together: the two (windows, clusters, points) buffers of their distances (5 MB each at
+1000 points, :class:`_Workspace`) stay in cache."""
 
 KMEANS_ITERATIONS = 15
 """Most Lloyd iterations; a window stops earlier once none of its assignments changes (a fixed
@@ -87,73 +89,145 @@ def distinct_endpoints(end_labels: torch.Tensor, n_labels: int) -> DistinctEndpo
 
 def _seed_indices(points: torch.Tensor, present: torch.Tensor, mean: torch.Tensor, k: int) -> torch.Tensor:
     """Farthest-point seeding ``(N, k)`` of points ``(N, U, 2)``: the first is the one nearest ``mean``
-    ``(N, 2)``; points not ``present`` (padding) are never chosen; ties go to the lowest index."""
+    ``(N, 2)``; points not ``present`` (padding) are never chosen; ties go to the lowest index.
+
+    The offsets and distances of each step go into the same two buffers (fresh ones would be
+    fresh pages each step, :class:`_Workspace`), the offsets a coordinate at a time (a broadcast over
+    the interleaved pair takes three times as long)."""
     rows = torch.arange(len(points))
-    first = (points - mean[:, None]).norm(dim=-1).masked_fill_(~present, math.inf).argmin(dim=1)
+    offsets, distances = torch.empty_like(points), points.new_empty(points.shape[:2])
+
+    def distances_to(centre: torch.Tensor) -> torch.Tensor:
+        for axis in range(2):
+            torch.sub(points[..., axis], centre[:, axis, None], out=offsets[..., axis])
+        return torch.linalg.vector_norm(offsets, dim=-1, out=distances)
+
+    first = distances_to(mean).masked_fill_(~present, math.inf).argmin(dim=1)
     chosen = [first]
-    nearest = (points - points[rows, first][:, None]).norm(dim=-1).masked_fill_(~present, -1.0)  # distance to the chosen set
+    nearest = distances_to(points[rows, first]).masked_fill(~present, -1.0)  # distance to the chosen set
     for _ in range(1, k):
         nxt = nearest.argmax(dim=1)
         chosen.append(nxt)
-        nearest = torch.minimum(nearest, (points - points[rows, nxt][:, None]).norm(dim=-1))
+        torch.minimum(nearest, distances_to(points[rows, nxt]), out=nearest)
     return torch.stack(chosen, dim=1)
 
 
 def _cluster_means(values: torch.Tensor, assign: torch.Tensor, k: int) -> tuple[torch.Tensor, torch.Tensor]:
-    """Per-cluster sums ``(N, k, F)`` of ``values`` ``(N, M, F)`` under ``assign`` ``(N, M)``, and the counts ``(N, k)``."""
-    n, _, f = values.shape
-    sums = values.new_zeros(n, k, f).scatter_add_(1, assign.unsqueeze(-1).expand(-1, -1, f), values)
+    """Per-cluster sums ``(N, k, ...)`` of ``values`` ``(N, M, ...)`` under ``assign`` ``(N, M)``, and the counts
+    ``(N, k)``. The values are read in their own layout (a lattice forecaster's draws come step-major),
+    not copied into a contiguous one."""
+    n, m = assign.shape
+    index = assign.reshape(n, m, *(1,) * (values.dim() - 2)).expand_as(values)
+    sums = values.new_zeros(n, k, *values.shape[2:]).scatter_add_(1, index, values)
     counts = values.new_zeros(n, k).scatter_add_(1, assign, torch.ones_like(assign, dtype=values.dtype))
     return sums, counts
 
 
-def _distances(points: torch.Tensor, centres: torch.Tensor) -> torch.Tensor:
-    """Squared Euclidean distances ``(N, U, k)`` from points ``(N, U, 2)`` to centres ``(N, k, 2)``, from the
-    differences (``torch.cdist`` expands the square, which loses digits where the points are far from
-    the origin and close to each other, and takes a root that no comparison needs)."""
-    dx = points[:, :, None, 0] - centres[:, None, :, 0]
-    dy = points[:, :, None, 1] - centres[:, None, :, 1]
+def _squared_distances(px: torch.Tensor, py: torch.Tensor, cx: torch.Tensor, cy: torch.Tensor,
+                       out: tuple[torch.Tensor, torch.Tensor] | None = None) -> torch.Tensor:
+    """Squared Euclidean distances ``(N, k, U)`` from centres ``(cx, cy)`` ``(N, k)`` to points ``(px, py)``
+    ``(N, U)``, from the differences (``torch.cdist`` expands the square, which loses digits where the
+    points are far from the origin and close to each other, and takes a root that no comparison needs),
+    into the first of ``out`` (two ``(N, k, U)`` buffers) if given.
+
+    Points last: each coordinate is one contiguous row per window, so the broadcasts stream."""
+    dx, dy = (px[:, None, :] - cx[:, :, None], py[:, None, :] - cy[:, :, None]) if out is None else (
+        torch.sub(px[:, None, :], cx[:, :, None], out=out[0]), torch.sub(py[:, None, :], cy[:, :, None], out=out[1]))
     return dx.mul_(dx).addcmul_(dy, dy)
 
 
-def _lloyd(points: torch.Tensor, present: torch.Tensor, member: torch.Tensor, k: int) -> tuple[torch.Tensor, torch.Tensor]:
-    """K-means of the draws whose endpoints are ``points[member]`` (``points`` ``(N, U, 2)`` the distinct
-    ones, ``member`` ``(N, M)``): the centres ``(N, k, 2)`` and each distinct point's cluster ``(N, U)``.
+class _Workspace(NamedTuple):
+    """The buffers of :func:`_nearest_centres` for up to N windows, U points and k centres, allocated once
+    per :func:`_lloyd`: the temporaries of one assignment are megabytes, which the allocator takes
+    from the OS afresh each time, and faulting their pages in costs more than the arithmetic."""
 
-    Distances and assignments are computed once per distinct point; the centres are the means
-    over the draws, summed draw by draw."""
-    rows = torch.arange(len(points))[:, None]
-    ends = points.gather(1, member[..., None].expand(-1, -1, 2))  # (N, M, 2) every draw's endpoint
-    centres = points[rows, _seed_indices(points, present, ends.mean(dim=1), k)]  # (N, k, 2)
-    assign = _distances(points, centres).argmin(dim=-1).masked_fill_(~present, 0)
-    active = torch.arange(len(points))  # the windows whose assignments still change
+    dx: torch.Tensor
+    """float64 (N, k, U) x offsets, then the squared distances, then the priorities of the nearest."""
+    dy: torch.Tensor
+    """float64 (N, k, U) y offsets."""
+
+    @classmethod
+    def for_shape(cls, n: int, k: int, u: int) -> "_Workspace":
+        return cls(torch.empty(n, k, u, dtype=torch.float64), torch.empty(n, k, u, dtype=torch.float64))
+
+
+def _nearest_centres(coords: torch.Tensor, centres: torch.Tensor, work: _Workspace) -> torch.Tensor:
+    """The nearest of the centres ``(N, 2, k)`` to each of the points ``(N, 2, U)`` (:func:`_squared_distances`),
+    ``(N, U)``, the lowest index on ties (``argmin``'s rule), in the first N windows' part of ``work``.
+
+    The lowest tied index j is the one of the highest priority k - j among the centres at the minimum
+    (``<=`` the minimum: equal to it), in place in the distances' buffer: a minimum and a maximum over
+    the centres' dimension vectorise across the points, an ``argmin`` over it does not."""
+    n, _, k = centres.shape
+    squared = _squared_distances(coords[:, 0], coords[:, 1], centres[:, 0], centres[:, 1],
+                                 out=(work.dx[:n], work.dy[:n]))
+    priorities = torch.arange(k, 0, -1, dtype=squared.dtype)[:, None]
+    return k - squared.le_(squared.amin(dim=1, keepdim=True)).mul_(priorities).amax(dim=1).long()
+
+
+def _lloyd(points: torch.Tensor, present: torch.Tensor, weight: torch.Tensor | None,
+           k: int) -> tuple[torch.Tensor, torch.Tensor]:
+    """K-means of the draws' endpoints, ``points`` ``(N, U, 2)`` each standing for ``weight`` ``(N, U)`` draws
+    (None: one each, every draw a point): the centres ``(N, 2, k)`` and each point's cluster ``(N, U)``.
+
+    Distances and assignments are computed once per point. The means (the draws' mean, which starts
+    the seeding, and the centres) are over the draws: with ``weight`` (integer cells, :func:`reduce_samples`)
+    from the count-weighted sums of the points, which are the sums draw by draw exactly (integers);
+    without, from the sums point by point in draw order, as the draws come."""
+    n, u = present.shape
+    rows = torch.arange(n)[:, None]
+    coords = points.transpose(1, 2).contiguous()  # (N, 2, U): each coordinate a contiguous row per window
+    if weight is None:
+        mean = points.mean(dim=1)
+        draws = torch.ones(n, 1, u, dtype=points.dtype)
+    else:
+        mean = (weight[..., None] * points).sum(dim=1) / weight.sum(dim=1, keepdim=True)
+        draws = weight[:, None]
+    terms = torch.cat([coords * draws, draws], dim=1)  # (N, 3, U) the terms of the sums: x, y, draws
+    centres = points[rows, _seed_indices(points, present, mean, k)].transpose(1, 2).contiguous()  # (N, 2, k)
+    work = _Workspace.for_shape(n, k, u)
+    assign = _nearest_centres(coords, centres, work).masked_fill_(~present, 0)
+    # The windows whose assignments still change, and their points, terms and state, gathered anew
+    # only when some reach a fixed point.
+    active = torch.arange(n)
+    moving = coords, terms, present, centres, assign
     for _ in range(KMEANS_ITERATIONS):
-        sums, counts = _cluster_means(ends[active], assign[active].gather(1, member[active]), k)
+        at_coords, at_terms, at_present, at_centres, at_assign = moving
+        sums = at_terms.new_zeros(len(active), 3, k).scatter_add_(2, at_assign[:, None].expand(-1, 3, -1), at_terms)
+        counts = sums[:, 2:]
         # A cluster that lost all members keeps its centre (it is re-tried next round).
-        moved_centres = torch.where(counts[..., None] > 0, sums / counts.clamp_min(1)[..., None], centres[active])
-        centres[active] = moved_centres
-        now = _distances(points[active], moved_centres).argmin(dim=-1).masked_fill_(~present[active], 0)
-        changed = (now != assign[active]).any(dim=1)
-        assign[active] = now
-        active = active[changed]
-        if not len(active):
-            break
+        at_centres = torch.where(counts > 0, sums[:, :2] / counts.clamp_min(1), at_centres)
+        now = _nearest_centres(at_coords, at_centres, work).masked_fill_(~at_present, 0)
+        changed = (now != at_assign).any(dim=1)
+        moving = at_coords, at_terms, at_present, at_centres, now
+        if not changed.all():
+            fixed = active[~changed]
+            centres[fixed], assign[fixed] = at_centres[~changed], now[~changed]
+            active = active[changed]
+            moving = tuple(t[changed] for t in moving)
+            if not len(active):
+                break
+    centres[active], assign[active] = moving[3], moving[4]
     return centres, assign
 
 
-def _kmeans(trajectories: torch.Tensor, points: torch.Tensor, present: torch.Tensor, member: torch.Tensor,
-            first: torch.Tensor, k: int) -> torch.Tensor:
+def _kmeans(trajectories: torch.Tensor, points: torch.Tensor, present: torch.Tensor, weight: torch.Tensor | None,
+            member: torch.Tensor, first: torch.Tensor, k: int) -> torch.Tensor:
     """Member-mean trajectories ``(N, k, H, 2)`` of K-means clusters of the draws ``(N, M, H, 2)``, whose
-    endpoints are ``points[member]`` (:func:`_lloyd`), point u first drawn as draw ``first[u]``."""
-    n, m, h, _ = trajectories.shape
-    rows = torch.arange(n)[:, None]
-    centres, assign = _lloyd(points, present, member, k)
-    sums, counts = _cluster_means(trajectories.reshape(n, m, h * 2), assign.gather(1, member), k)
-    means = sums / counts.clamp_min(1)[..., None]
-    # An empty final cluster (duplicate endpoints) takes the first draw of the point nearest its centre.
-    nearest = _distances(centres, points).masked_fill_(~present[:, None, :], math.inf).argmin(dim=-1)
-    fallback = trajectories[rows, first.gather(1, nearest)].reshape(n, k, h * 2)
-    return torch.where(counts[..., None] > 0, means, fallback).reshape(n, k, h, 2)
+    endpoints are ``points[member]`` (:func:`_lloyd`, ``weight`` draws per point), point u first drawn
+    as draw ``first[u]``."""
+    centres, assign = _lloyd(points, present, weight, k)
+    sums, counts = _cluster_means(trajectories, assign.gather(1, member), k)
+    means = sums / counts.clamp_min(1)[..., None, None]
+    # An empty final cluster (duplicate endpoints) takes the first draw of the point nearest its centre;
+    # the distances only in the (few) windows with one.
+    empty = (counts == 0).any(dim=1).nonzero().flatten()
+    if len(empty):
+        squared = _squared_distances(points[empty, :, 0], points[empty, :, 1], centres[empty, 0], centres[empty, 1])
+        nearest = squared.masked_fill_(~present[empty, None, :], math.inf).argmin(dim=-1)
+        fallback = trajectories[empty[:, None], first[empty].gather(1, nearest)]
+        means[empty] = torch.where(counts[empty, :, None, None] > 0, means[empty], fallback)
+    return means
 
 
 def reduce_samples(trajectories: np.ndarray | torch.Tensor, deterministic: np.ndarray, n_samples: int, reduction: str,
@@ -167,7 +241,8 @@ def reduce_samples(trajectories: np.ndarray | torch.Tensor, deterministic: np.nd
     The clusters are those of the trajectories' endpoints in their own frame; the
     representatives are mapped by ``to_frame`` (default: as they are) into the frame of
     ``deterministic``. Discrete draws (a lattice forecaster's) may come with their
-    ``distinct`` endpoints (:func:`distinct_endpoints`): the same clusters, in fewer terms.
+    ``distinct`` endpoints (:func:`distinct_endpoints`), which must be integer cells: the same
+    clusters, in fewer terms.
     """
     trajectories = torch.as_tensor(trajectories, dtype=torch.float64)
     n, m, h, d = trajectories.shape
@@ -184,16 +259,21 @@ def reduce_samples(trajectories: np.ndarray | torch.Tensor, deterministic: np.nd
     if k == 0:
         return deterministic[:, None].copy()
     if distinct is None:
-        present = torch.ones(n, m, dtype=torch.bool)
+        present, weight = torch.ones(n, m, dtype=torch.bool), None
         member = first = torch.arange(m).expand(n, m)
     else:
         if tuple(distinct.member.shape) != (n, m):
             raise ValueError(f"reduce_samples: distinct endpoints of {tuple(distinct.member.shape)} draws "
                              f"for {(n, m)} draws")
-        present, member, first = distinct.counts.cpu() > 0, distinct.member.cpu(), distinct.first.cpu()
+        weight, member, first = distinct.counts.cpu(), distinct.member.cpu(), distinct.first.cpu()
+        present = weight > 0
     points = trajectories[torch.arange(n)[:, None], first.clamp_max(m - 1), -1]  # (N, U, 2) distinct endpoints
+    if distinct is not None and not torch.equal(points, points.round()):
+        raise ValueError("reduce_samples: distinct endpoints must be integer cells (their count-weighted sums "
+                         "are then the sums over the draws exactly)")
     picked = torch.empty(n, k, h, d, dtype=torch.float64)
     for lo in range(0, n, REDUCE_CHUNK):
         c = slice(lo, lo + REDUCE_CHUNK)
-        picked[c] = _kmeans(trajectories[c], points[c], present[c], member[c], first[c], k)
+        picked[c] = _kmeans(trajectories[c], points[c], present[c], None if weight is None else weight[c], member[c],
+                            first[c], k)
     return np.concatenate([deterministic[:, None], to_frame(picked.numpy())], axis=1)
