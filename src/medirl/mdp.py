@@ -68,6 +68,45 @@ def _search_width(n_actions: int) -> int:
     return 1 << (n_actions - 1).bit_length()
 
 
+def _threshold_bits(thresholds: torch.Tensor | None, horizon: int, n_rollouts: int,
+                    generator: torch.Generator | None, log_policy: torch.Tensor) -> torch.Tensor:
+    """The uniforms of :func:`sample_paths` ``(horizon, n_rollouts)``, given (``thresholds``) or drawn
+    from ``generator`` (:func:`rollout_thresholds`) in ``log_policy``'s dtype and device, as the bit
+    patterns of integers of the same width, which :func:`_search_rows` compares with the table's.
+    Given ones are checked: a negative or NaN uniform would move the search out of its row."""
+    if thresholds is None:
+        threshold = rollout_thresholds(horizon, n_rollouts, generator, log_policy.device, log_policy.dtype)
+        return threshold.view(_SAME_WIDTH_INTEGER[threshold.dtype])
+    if tuple(thresholds.shape) != (horizon, n_rollouts):
+        raise ValueError(f"sample_paths: thresholds of shape {tuple(thresholds.shape)}, need {(horizon, n_rollouts)}")
+    threshold = thresholds.to(device=log_policy.device, dtype=log_policy.dtype)
+    threshold_bits = threshold.view(_SAME_WIDTH_INTEGER[threshold.dtype])
+    lowest, highest = threshold_bits.aminmax()
+    infinity_bits = torch.tensor(float("inf"), dtype=threshold.dtype).view(threshold_bits.dtype)
+    if int(lowest) < 0 or int(highest) > int(infinity_bits):
+        raise ValueError("sample_paths: thresholds must be non-negative numbers (uniforms in (0, 1])")
+    return threshold_bits
+
+
+def _search_rows(table_bits: torch.Tensor, threshold_bits: torch.Tensor, width: int,
+                 position: torch.Tensor, probe: torch.Tensor) -> None:
+    """Branch-free binary search of every rollout's row (:func:`sample_paths`): ``position`` holds
+    each rollout's row start in the flat table of rows of ``width`` entries and ends at the start
+    plus the count of the row's entries below the rollout's uniform; ``probe`` is a work buffer.
+
+    With ``h = W/2, .., 1``, ``p += h`` where ``F(p + h - 1) < u``. The comparison runs on the
+    floats' bit patterns, whose order is the floats' for non-negative non-NaN values: the sign of
+    ``F_bits - u_bits``, shifted down to -1 or 0, moves the search without a bool-to-integer
+    conversion."""
+    sign_shift = torch.iinfo(probe.dtype).bits - 1
+    half = width // 2
+    while half:
+        torch.index_select(table_bits[half - 1:], 0, position, out=probe)
+        probe.sub_(threshold_bits).bitwise_right_shift_(sign_shift)  # -1 where F < u, else 0
+        position.sub_(probe, alpha=half)
+        half //= 2
+
+
 _CHUNK_ELEMENTS = 1 << 17
 """Batch rows processed together: work buffers of ~128 K entries (512 KB float32) stay
 in a core's L2 cache across a step's passes; whole-batch buffers (9 MB at S = 1024,
@@ -412,23 +451,8 @@ def sample_paths(
         raise ValueError(f"log_policy must have shape (B, H, S, A), got {tuple(log_policy.shape)}")
     batch, horizon, n_states, n_actions = log_policy.shape
     device = log_policy.device
-    if thresholds is None:
-        threshold = rollout_thresholds(horizon, batch * n_samples, generator, device, log_policy.dtype)
-    elif tuple(thresholds.shape) != (horizon, batch * n_samples):
-        raise ValueError(f"sample_paths: thresholds of shape {tuple(thresholds.shape)}, need {(horizon, batch * n_samples)}")
-    else:
-        threshold = thresholds.to(device=device, dtype=log_policy.dtype)
-    # The comparisons F < u run on the floats' bit patterns (integers of the same width), whose
-    # order is the floats' for non-negative non-NaN values: the sign of F_bits - u_bits is the
-    # comparison, as an integer that moves the search without a bool-to-integer conversion.
-    bits_dtype = _SAME_WIDTH_INTEGER[threshold.dtype]
-    sign_shift = torch.iinfo(bits_dtype).bits - 1
-    threshold_bits = threshold.view(bits_dtype)
-    if thresholds is not None:  # a negative or NaN one would move the search out of its row
-        lowest, highest = threshold_bits.aminmax()
-        infinity_bits = torch.tensor(float("inf"), dtype=threshold.dtype).view(bits_dtype)
-        if int(lowest) < 0 or int(highest) > int(infinity_bits):
-            raise ValueError("sample_paths: thresholds must be non-negative numbers (uniforms in (0, 1])")
+    threshold_bits = _threshold_bits(thresholds, horizon, batch * n_samples, generator, log_policy)
+    bits_dtype = threshold_bits.dtype
     width = _search_width(n_actions)
     n_rows = batch * n_states
     # int32 halves the memory traffic of the per-rollout index arithmetic, the bulk of a step.
@@ -460,12 +484,7 @@ def sample_paths(
         torch.div(cumulative[:, :-1], cumulative[:, -1:], out=table[:n_occupied, :n_actions - 1])
         row_start[occupied] = torch.arange(0, n_occupied * width, width, dtype=index_dtype, device=device)
         torch.index_select(row_start, 0, rows, out=position)
-        half = width // 2
-        while half:
-            torch.index_select(table_bits[half - 1:], 0, position, out=probe)
-            probe.sub_(threshold_bits[t]).bitwise_right_shift_(sign_shift)  # -1 where F < u, else 0
-            position.sub_(probe, alpha=half)
-            half //= 2
+        _search_rows(table_bits, threshold_bits[t], width, position, probe)
         torch.index_select(successor.index_select(0, state).view(-1), 0, position, out=path[t + 1])
     path = path.long()
     return path.t().view(batch, n_samples, horizon + 1)
