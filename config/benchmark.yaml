@@ -18,7 +18,8 @@ subsets:
   benchmark: {train: 4000, val: 500, test: null}
   ablation: {train: 2000, val: 500, test: null}
 subset_variants:
-  benchmark: [original, extended]   # config.yaml's default study runs extended alone there
+  # extended_no_blend: the benchmark table's "MEDIRL alone" row, extended's network without the CV blend
+  benchmark: [original, extended, extended_no_blend]   # config.yaml's default study runs extended alone there
 subset_seeds:
   benchmark: [0, 1, 2]   # config.yaml runs the benchmark on seed 0 only
 report:
