@@ -365,8 +365,12 @@ def test_an_entry_that_extends_another_is_that_entry_with_its_own_keys_on_top():
     assert study.summary_stats.references == study.compared_with and study.summary_stats.n_boot == study.stats.n_boot
     plain = load_config()  # the default study: no entry extends another
     assert Study.from_config(plain).compared_with == (REFERENCE, ANCHOR) and Study.from_config(plain).parents == {}
-    # An extended entry none of whose children runs is not paired with (benchmark_table_only.yaml).
-    table_only = Study.from_config(load_config("config/benchmark.yaml", "config/benchmark_table_only.yaml"))
+    # benchmark_table_only.yaml runs one of extended's children (extended_no_blend on the benchmark
+    # subset), so extended is paired with; an extended entry none of whose children runs is not.
+    table_only_config = load_config("config/benchmark.yaml", "config/benchmark_table_only.yaml")
+    assert Study.from_config(table_only_config).compared_with == (REFERENCE, ANCHOR, "extended")
+    table_only_config["subset_variants"]["benchmark"] = ["original", "extended"]
+    table_only = Study.from_config(table_only_config)
     assert table_only.parents and table_only.compared_with == (REFERENCE, ANCHOR)
 
 
