@@ -150,12 +150,9 @@ def _sam(windows: "Windows", lattice: Lattice, geometry: Geometry, cfg: FeatureC
     vel = rotate(rotation, velocity[:, None], inverse=True)[:, 0]
     size = geometry.cell_size[win]
     cell = lattice.coords.astype(np.float64)
-    times = np.unique(lattice.steps_to_reach)
-    groups = [np.flatnonzero(lattice.steps_to_reach == t) for t in times]  # the states of each SAM time
-    box_low = np.array([cell[states].min(axis=0) for states in groups])  # (times, 2) cells
-    box_high = np.array([cell[states].max(axis=0) for states in groups])
+    times, groups, box_low, box_high = lattice.sam_time_groups  # the states of each SAM time, their boxes
     # Per coordinate, as contiguous (pairs, times) arrays: q_t and its distance outside each group's box.
-    at = [pos[:, d, None] + times.astype(np.float64)[None, :] * vel[:, d, None] for d in range(2)]
+    at = [pos[:, d, None] + times[None, :] * vel[:, d, None] for d in range(2)]
     gap = [np.maximum(0.0, np.maximum(box_low[:, d] * size[:, None] - at[d], at[d] - box_high[:, d] * size[:, None]))
            for d in range(2)]
     # The margin keeps the group test conservative against the rounding of the exact test below.

@@ -34,6 +34,8 @@ it in the world for the features (:mod:`medirl.features`), the expert projection
 
 from __future__ import annotations
 
+import functools
+
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -77,6 +79,17 @@ class Lattice:
     @property
     def n_states(self) -> int:
         return len(self.coords)
+
+    @functools.cached_property
+    def sam_time_groups(self) -> tuple[np.ndarray, list[np.ndarray], np.ndarray, np.ndarray]:
+        """The states grouped by their SAM time (:attr:`steps_to_reach`), once per lattice: the
+        distinct times ``(G,)`` (float64, ascending), each group's state indices, and each group's
+        bounding box in cells, lowest and highest corner ``(G, 2)`` (float64)."""
+        times = np.unique(self.steps_to_reach)
+        groups = [np.flatnonzero(self.steps_to_reach == t) for t in times]
+        cell = self.coords.astype(np.float64)
+        return (times.astype(np.float64), groups, np.array([cell[states].min(axis=0) for states in groups]),
+                np.array([cell[states].max(axis=0) for states in groups]))
 
     @property
     def mirrored_states(self) -> np.ndarray:
