@@ -29,6 +29,7 @@ from medirl.baselines import constant_velocity
 from medirl.blend import GRID
 from medirl.conditions import CHANGE_THRESHOLD, window_conditions
 from medirl.data import SplitData
+from medirl.metrics import ade
 from medirl.predict import forecast
 from medirl.settings import HORIZON
 from medirl.study import Study
@@ -38,10 +39,10 @@ SPLITS = [("eth_ucy", s) for s in ("eth", "hotel", "univ", "zara1", "zara2")] + 
 MIN_BIN = 30
 
 
-def observed(val) -> dict[str, np.ndarray]:
-    """What the window shows: observed speed change, density and speed (the candidates' bin keys)."""
+def observed(val, conditions) -> dict[str, np.ndarray]:
+    """What the window shows (the candidates' bin keys): observed speed change, density (of its
+    :func:`~medirl.conditions.window_conditions` ``conditions``) and speed."""
     speed = np.linalg.norm(np.diff(val.obs[..., :2], axis=1), axis=-1) / val.dt
-    conditions = window_conditions(val)
     return {"speed_change": np.digitize(speed[:, -1] - speed[:, :3].mean(axis=1), [-0.2, 0.2]),
             "density": np.digitize(conditions["density"].to_numpy(), [1, 3]),
             "speed": np.digitize(speed[:, -1], [0.5, 1.0, 1.5])}
@@ -80,10 +81,11 @@ def main() -> None:
         unblended = dataclasses.replace(model.variant, predict=dataclasses.replace(model.variant.predict, cv_blend=0.0))
         policy = forecast(model.net, unblended, model.lattice, val, model.record.run.seed, torch.device("cpu"),
                           scene_maps=load_scene_maps(study.datasets[dataset], args.data_dir)).mean
-        cv, truth = constant_velocity(val.obs, HORIZON), val.fut[..., :2]
-        ades = np.stack([np.linalg.norm((1 - w) * policy + w * cv - truth, axis=-1).mean(axis=1) for w in GRID], axis=1)
-        decel = window_conditions(val)["speed_change"].to_numpy() < -CHANGE_THRESHOLD
-        keys = observed(val)
+        cv = constant_velocity(val.obs, HORIZON)
+        ades = np.stack([ade((1 - w) * policy + w * cv, val.fut) for w in GRID], axis=1)  # (windows, weights)
+        conditions = window_conditions(val)
+        decel = conditions["speed_change"].to_numpy() < -CHANGE_THRESHOLD
+        keys = observed(val, conditions)
         candidates = {"one weight": np.zeros(len(val), dtype=int), **keys,
                       "speed_change x density": keys["speed_change"] * 3 + keys["density"]}
         cells = []
