@@ -177,13 +177,13 @@ def _lloyd(points: torch.Tensor, present: torch.Tensor, weight: torch.Tensor | N
     n, u = present.shape
     rows = torch.arange(n)[:, None]
     coords = points.transpose(1, 2).contiguous()  # (N, 2, U): each coordinate a contiguous row per window
+    # (N, 3, U) the terms of the sums: x, y, draws
     if weight is None:
         mean = points.mean(dim=1)
-        draws = torch.ones(n, 1, u, dtype=points.dtype)
+        terms = torch.cat([coords, torch.ones(n, 1, u, dtype=points.dtype)], dim=1)
     else:
         mean = (weight[..., None] * points).sum(dim=1) / weight.sum(dim=1, keepdim=True)
-        draws = weight[:, None]
-    terms = torch.cat([coords * draws, draws], dim=1)  # (N, 3, U) the terms of the sums: x, y, draws
+        terms = torch.cat([coords * weight[:, None], weight[:, None]], dim=1)
     centres = points[rows, _seed_indices(points, present, mean, k)].transpose(1, 2).contiguous()  # (N, 2, k)
     work = _Workspace.for_shape(n, k, u)
     assign = _nearest_centres(coords, centres, work).masked_fill_(~present, 0)
