@@ -18,17 +18,22 @@ expected state visitation frequencies); Wulfmeier, Ondruska & Posner,
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
 
 from medirl.transitions import Transitions, transitions_for
 
+if TYPE_CHECKING:
+    from medirl.reachable import StartPolicy
+
 __all__ = [
     "soft_value_iteration",
     "state_distribution_per_step",
     "state_visitation",
     "rollout_thresholds",
+    "policy_rows",
     "sample_paths",
 ]
 
@@ -120,6 +125,25 @@ def _row_chunks(n_rows: int, transitions: Transitions) -> tuple[list[slice], int
     return [slice(lo, min(lo + size, n_rows)) for lo in range(0, n_rows, size)], size
 
 
+def _soft_maximum(continuation: torch.Tensor, action_reward: torch.Tensor | None, exponential: torch.Tensor,
+                  row_max: torch.Tensor, log_normaliser: torch.Tensor) -> None:
+    """One step of the soft value recursion on pulled ``(n, A, S)`` successor values, in place:
+    ``c = gamma V_{t+1}(next_state) + r(a)``, ``row_max = max_a c``, ``continuation = c - row_max``
+    and ``log_normaliser = log sum_a exp(c - row_max)`` (``(n, 1, S)`` each); ``exponential`` is a
+    work buffer of ``continuation``'s shape.
+
+    R(s) is common to every action of s, so it cancels in Q_t - V_t: the policy is the softmax
+    of the continuation values alone. Shifting by the row maximum before exponentiating makes
+    the shifted values exact (nearby floats subtract exactly), so the policy stays normalised
+    to float precision even when values are of order 1e4 or more."""
+    if action_reward is not None:  # -inf + r stays -inf where unavailable
+        continuation.add_(action_reward)
+    torch.amax(continuation, dim=-2, keepdim=True, out=row_max)
+    continuation.sub_(row_max)
+    _clamped_exp(continuation, out=exponential)
+    torch.sum(exponential, dim=-2, keepdim=True, out=log_normaliser).log_()
+
+
 class _SoftValueIteration(torch.autograd.Function):
     """Soft value iteration on ``(N, S)`` rewards with a hand-written backward pass.
 
@@ -163,17 +187,7 @@ class _SoftValueIteration(torch.autograd.Function):
                 if gamma != 1.0:
                     value.mul_(gamma)
                 transitions.pull_padded(padded_value, out=continuation)
-                if chunk_action_reward is not None:  # -inf + r stays -inf where unavailable
-                    continuation.add_(chunk_action_reward)
-                # R(s) is common to every action of s, so it cancels in Q_t - V_t: the
-                # policy is the softmax of the continuation values alone. Shifting by
-                # the row maximum before exponentiating makes the shifted values exact
-                # (nearby floats subtract exactly), so the policy stays normalised to
-                # float precision even when values are of order 1e4 or more.
-                torch.amax(continuation, dim=-2, keepdim=True, out=row_max)
-                continuation.sub_(row_max)
-                _clamped_exp(continuation, out=exponential)
-                torch.sum(exponential, dim=-2, keepdim=True, out=log_normaliser).log_()
+                _soft_maximum(continuation, chunk_action_reward, exponential, row_max, log_normaliser)
                 torch.sub(continuation, log_normaliser, out=storage[rows, t])
                 torch.add(chunk_reward, row_max.add_(log_normaliser).squeeze(-2), out=value)  # V_t
         log_policy = storage.transpose(-1, -2)
@@ -284,6 +298,34 @@ class _StateDistributionPerStep(torch.autograd.Function):
         return grad_log_policy, grad_start, None
 
 
+def _value_iteration_inputs(reward: torch.Tensor, next_state: torch.Tensor, horizon: int, gamma: float,
+                            action_reward: torch.Tensor | None
+                            ) -> tuple[Transitions, torch.Size, torch.Tensor, torch.Tensor | None]:
+    """The checked arguments of :func:`soft_value_iteration` (and :func:`medirl.reachable.start_policy`):
+    the transitions, the reward's batch shape, the ``(N, S)`` rewards and the ``(N, A)`` action rewards."""
+    if horizon < 1:
+        raise ValueError(f"horizon must be >= 1, got {horizon}")
+    if not 0.0 < gamma <= 1.0:
+        raise ValueError(f"gamma must lie in (0, 1], got {gamma}")
+    transitions = transitions_for(next_state)
+    if reward.dim() < 1 or reward.shape[-1] != transitions.n_states:
+        raise ValueError(
+            f"reward has {reward.shape[-1] if reward.dim() else 0} states "
+            f"but next_state has {transitions.n_states}"
+        )
+    _check_device(reward, "reward", next_state)
+    batch_shape = reward.shape[:-1]
+    flat = reward.reshape(-1, transitions.n_states)
+    flat_action = None
+    if action_reward is not None:
+        if tuple(action_reward.shape) != (*batch_shape, transitions.n_actions):
+            raise ValueError(f"action_reward must have shape {(*batch_shape, transitions.n_actions)}, "
+                             f"got {tuple(action_reward.shape)}")
+        _check_device(action_reward, "action_reward", next_state)
+        flat_action = action_reward.reshape(-1, transitions.n_actions).to(reward.dtype)
+    return transitions, batch_shape, flat, flat_action
+
+
 def soft_value_iteration(
     reward: torch.Tensor, next_state: torch.Tensor, horizon: int, gamma: float,
     action_reward: torch.Tensor | None = None,
@@ -317,26 +359,8 @@ def soft_value_iteration(
         transposed view of action-major storage (not contiguous: use
         ``reshape``, not ``view``, to flatten its last two axes).
     """
-    if horizon < 1:
-        raise ValueError(f"horizon must be >= 1, got {horizon}")
-    if not 0.0 < gamma <= 1.0:
-        raise ValueError(f"gamma must lie in (0, 1], got {gamma}")
-    transitions = transitions_for(next_state)
-    if reward.dim() < 1 or reward.shape[-1] != transitions.n_states:
-        raise ValueError(
-            f"reward has {reward.shape[-1] if reward.dim() else 0} states "
-            f"but next_state has {transitions.n_states}"
-        )
-    _check_device(reward, "reward", next_state)
-    batch_shape = reward.shape[:-1]
-    flat = reward.reshape(-1, transitions.n_states)
-    flat_action = None
-    if action_reward is not None:
-        if tuple(action_reward.shape) != (*batch_shape, transitions.n_actions):
-            raise ValueError(f"action_reward must have shape {(*batch_shape, transitions.n_actions)}, "
-                             f"got {tuple(action_reward.shape)}")
-        _check_device(action_reward, "action_reward", next_state)
-        flat_action = action_reward.reshape(-1, transitions.n_actions).to(reward.dtype)
+    transitions, batch_shape, flat, flat_action = _value_iteration_inputs(reward, next_state, horizon, gamma,
+                                                                          action_reward)
     log_policy = _SoftValueIteration.apply(flat, flat_action, transitions, int(horizon), float(gamma))
     return log_policy.view(*batch_shape, horizon, transitions.n_states, transitions.n_actions)
 
@@ -409,8 +433,18 @@ def rollout_thresholds(horizon: int, n_rollouts: int, generator: torch.Generator
     return torch.from_numpy(np.subtract(1.0, uniform, out=uniform)).to(device=device, dtype=dtype)
 
 
+def policy_rows(log_policy: "torch.Tensor | StartPolicy", window: torch.Tensor, step: torch.Tensor | int,
+                state: torch.Tensor) -> torch.Tensor:
+    """``log pi_step(. | state)`` of batch row ``window``, ``(..., A)`` over the broadcast shape of the
+    index tensors: ``log_policy[window, step, state]`` of a ``(B, H, S, A)`` table, or the same rows of
+    a :class:`medirl.reachable.StartPolicy`."""
+    if isinstance(log_policy, torch.Tensor):
+        return log_policy[window, step, state]
+    return log_policy.rows(window, step, state)
+
+
 def sample_paths(
-    log_policy: torch.Tensor,
+    log_policy: "torch.Tensor | StartPolicy",
     next_state: torch.Tensor,
     start_state: torch.Tensor,
     n_samples: int,
@@ -436,7 +470,8 @@ def sample_paths(
     out in parts.
 
     Args:
-        log_policy: ``(B, H, S, A)`` log-policy for a flat batch of B windows.
+        log_policy: ``(B, H, S, A)`` log-policy for a flat batch of B windows, or the
+            :class:`medirl.reachable.StartPolicy` of B windows whose rollouts start at its start.
         next_state: ``(S, A)`` transition table.
         start_state: ``(B,)`` long start-state index per window.
         n_samples: rollouts per window.
@@ -447,7 +482,7 @@ def sample_paths(
     Returns:
         ``(B, n_samples, H + 1)`` long state indices.
     """
-    if log_policy.dim() != 4:
+    if isinstance(log_policy, torch.Tensor) and log_policy.dim() != 4:
         raise ValueError(f"log_policy must have shape (B, H, S, A), got {tuple(log_policy.shape)}")
     batch, horizon, n_states, n_actions = log_policy.shape
     device = log_policy.device
@@ -465,7 +500,7 @@ def sample_paths(
     successor[:, :n_actions] = next_state
     # The rows of F_t (A - 1 entries each, the last F_t(A - 1 | s) = 1 left out) padded with +inf,
     # which no uniform passes, so the search never leaves its row.
-    table = log_policy.new_full((n_rows, width), float("inf"))
+    table = torch.full((n_rows, width), float("inf"), dtype=log_policy.dtype, device=device)
     table_bits = table.view(bits_dtype).view(-1)
     row_start = torch.empty(n_rows, dtype=index_dtype, device=device)
     rows = torch.empty(batch * n_samples, dtype=index_dtype, device=device)
@@ -480,7 +515,7 @@ def sample_paths(
         occupied = torch.bincount(rows, minlength=n_rows).nonzero().squeeze(1)  # ascending rows
         n_occupied = len(occupied)
         state = occupied % n_states
-        cumulative = log_policy[occupied // n_states, t, state].exp_().cumsum(dim=-1)  # (rows, A)
+        cumulative = policy_rows(log_policy, occupied // n_states, t, state).exp_().cumsum(dim=-1)  # (rows, A)
         torch.div(cumulative[:, :-1], cumulative[:, -1:], out=table[:n_occupied, :n_actions - 1])
         row_start[occupied] = torch.arange(0, n_occupied * width, width, dtype=index_dtype, device=device)
         torch.index_select(row_start, 0, rows, out=position)

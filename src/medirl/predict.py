@@ -82,7 +82,9 @@ from medirl.footprint import FORECAST_CHUNK, release_freed_memory
 from medirl.forecasts import Forecast
 from medirl.kde import kde_nll_of_counts
 from medirl.lattice import ACTIONS, HORIZON, Lattice, expert_states, window_geometry
-from medirl.mdp import rollout_thresholds, sample_paths, soft_value_iteration, state_distribution_per_step
+from medirl.mdp import (policy_rows, rollout_thresholds, sample_paths, soft_value_iteration,
+                        state_distribution_per_step)
+from medirl.reachable import ReachablePlan, start_policy
 from medirl.model import RewardNet
 from medirl.sampling import distinct_endpoints, reduce_samples
 from medirl.variant import Variant
@@ -216,6 +218,8 @@ def forecast(net: RewardNet, variant: Variant, lattice: Lattice, windows: "Windo
     cfg = variant.predict
     k = cfg.n_samples
     n_draws = max(cfg.draws, cfg.kde_samples)
+    # The median timing reads the policy only where rollouts from the start go (medirl.reachable).
+    plan = ReachablePlan.build(next_state, lattice.start_index, HORIZON) if cfg.timing == "median" else None
     means, samples, raw, nll, accuracy = [], [], [], [], []
     net.eval()
     for _, chunk in windows.chunks(CHUNK):
@@ -229,9 +233,10 @@ def forecast(net: RewardNet, variant: Variant, lattice: Lattice, windows: "Windo
             features, _ = compute_features(part, lattice, geometry, variant.features, scene_maps=scene_maps)
             with torch.no_grad():
                 reward, action_reward = net.rewards(torch.from_numpy(features).to(device))
-                log_policy = soft_value_iteration(reward, next_state, HORIZON, variant.train.gamma, action_reward)
+                policy = (start_policy(reward, plan, variant.train.gamma, action_reward) if plan is not None
+                          else soft_value_iteration(reward, next_state, HORIZON, variant.train.gamma, action_reward))
                 start_state = torch.full((len(part),), lattice.start_index, dtype=torch.long, device=device)
-                paths = sample_paths(log_policy, next_state, start_state, n_draws,
+                paths = sample_paths(policy, next_state, start_state, n_draws,
                                      thresholds=block_thresholds)[:, :, 1:]  # (n, draws, H)
                 drawn = paths[:, :cfg.draws]  # (n, oversample, H) the rollouts that are reduced
                 drawn_counts = state_counts(drawn, lattice.n_states)
@@ -247,12 +252,12 @@ def forecast(net: RewardNet, variant: Variant, lattice: Lattice, windows: "Windo
                 else:
                     # Observed step |p_7 - p_6| in cells (1 / cell_scale unless min_cell_size clamps the cell).
                     step_cells = np.linalg.norm(part.obs[:, -1, :2] - part.obs[:, -2, :2], axis=-1) / geometry.cell_size
-                    distribution = state_distribution_per_step(log_policy, next_state, start)  # (n, H+1, S)
-                    mean_cells = _expected_moves(distribution, log_policy, coords, step_cells)
+                    distribution = state_distribution_per_step(policy, next_state, start)  # (n, H+1, S)
+                    mean_cells = _expected_moves(distribution, policy, coords, step_cells)
                 states, actions = (torch.from_numpy(a).to(device) for a in expert_states(part, lattice, geometry))
                 window = torch.arange(len(part), device=device)[:, None]
                 steps = torch.arange(HORIZON, device=device)[None, :]
-                best_action = log_policy[window, steps, states[:, :HORIZON]].argmax(dim=-1)  # (n, H)
+                best_action = policy_rows(policy, window, steps, states[:, :HORIZON]).argmax(dim=-1)  # (n, H)
                 accuracy.append((best_action == actions).double().mean(dim=1).cpu().numpy())
             mean_world = geometry.to_world(mean_cells)
             if cfg.cv_blend:

@@ -1,0 +1,189 @@
+"""Soft value iteration over only the states that a forecast's rollouts can reach.
+
+A forecast rolls out every window's policy from one start state (the lattice's origin), so
+at step ``t`` it reads the policy only at states within ``t`` moves of it, and value
+iteration's step ``t`` needs ``V_{t+1}`` only at those states' successors, which lie within
+``t + 1`` moves. On the default lattice that is 1, 25, 81, .. of its 495 states at steps
+0, 1, 2, ..: 55 % of the full recursion's ``H x S`` rows. :func:`start_policy` runs the
+recursion of :func:`medirl.mdp.soft_value_iteration` (Ziebart 2008, Alg. 1, backward pass
+in log space) on those states alone, numbered by their distance from the start so that
+each step's states are a prefix.
+
+Each step's work buffers are whole numbers of ``VECTOR_MULTIPLE`` entries, so that every
+``exp`` and ``log`` runs on the vectorised path and gives each entry the same float
+whatever the buffer's size. (On a buffer of another length torch computes the last few
+entries with the scalar function, which can differ in the last bit; that is the only way
+in which this policy can differ from :func:`~medirl.mdp.soft_value_iteration`'s table.)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import torch
+
+from medirl.mdp import _row_chunks, _soft_maximum, _value_iteration_inputs
+from medirl.transitions import Transitions, transitions_for
+
+__all__ = ["VECTOR_MULTIPLE", "ReachablePlan", "StartPolicy", "distance_order", "start_policy"]
+
+VECTOR_MULTIPLE = 32
+"""Entries that each step's state count is padded to a multiple of: the entries one iteration
+of torch's vectorised CPU loops takes (two vectors of 16 float32 lanes with AVX-512; fewer
+with AVX2), so that no buffer leaves a remainder to the scalar function."""
+
+
+def _padded(n: int) -> int:
+    return -(-n // VECTOR_MULTIPLE) * VECTOR_MULTIPLE
+
+
+def distance_order(next_state: torch.Tensor, start_index: int, horizon: int) -> tuple[torch.Tensor, list[int]]:
+    """The states ordered by their least number of moves from ``start_index`` (ties by index), and
+    ``sizes[t]`` ``t = 0 .. horizon``: how many lie within ``t`` moves (a prefix of the order).
+
+    The successors of the states within ``t`` moves lie within ``t + 1``, so each step of the
+    recursion reads only the next step's prefix."""
+    n_states = next_state.shape[0]
+    table = next_state.cpu()
+    distance = torch.full((n_states,), horizon + 1, dtype=torch.long)
+    distance[start_index] = 0
+    frontier = torch.tensor([start_index])
+    for t in range(1, horizon + 1):
+        successors = table[frontier].reshape(-1)
+        successors = successors[successors >= 0].unique()
+        frontier = successors[distance[successors] > t]
+        distance[frontier] = t
+    order = torch.sort(distance, stable=True).indices
+    sizes = [int((distance <= t).sum()) for t in range(horizon + 1)]
+    return order.to(next_state.device), sizes
+
+
+class StartPolicy:
+    """The log-policy of :func:`start_policy`: for each of N reward maps and each step ``t``, the
+    rows ``log pi_t(. | s)`` of the states ``s`` within ``t`` moves of the start, which is every
+    row a rollout from the start can read.
+
+    ``storage`` is ``(N, H, A, P)``, action-major as :func:`~medirl.mdp.soft_value_iteration`'s,
+    over the states in :func:`distance_order` (``position[s]`` is the column of state ``s``);
+    step ``t`` fills its first ``sizes[t]`` columns."""
+
+    def __init__(self, storage: torch.Tensor, position: torch.Tensor, sizes: list[int], n_states: int) -> None:
+        self.storage, self.position, self.sizes = storage, position, sizes
+        self.n_states = n_states
+
+    @property
+    def shape(self) -> torch.Size:
+        """``(N, H, S, A)``: the shape of the whole table this policy is a part of."""
+        n_rows, horizon, n_actions, _ = self.storage.shape
+        return torch.Size((n_rows, horizon, self.n_states, n_actions))
+
+    @property
+    def dtype(self) -> torch.dtype:
+        return self.storage.dtype
+
+    @property
+    def device(self) -> torch.device:
+        return self.storage.device
+
+    def rows(self, window: torch.Tensor, step: torch.Tensor | int, state: torch.Tensor) -> torch.Tensor:
+        """``log pi_step(. | state)`` of reward map ``window``, ``(..., A)`` over the broadcast shape of
+        the long index tensors (``step`` may be an int): the table's ``[window, step, state]``.
+
+        Raises:
+            ValueError: for a state farther than ``step`` moves from the start (not computed).
+        """
+        column = self.position[state]
+        limit = torch.tensor(self.sizes, device=column.device)[step]
+        if bool((column >= limit).any()):
+            raise ValueError("StartPolicy.rows: a state that a rollout from the start cannot reach by that step")
+        return self.storage[window, step, :, column]
+
+
+@dataclass(frozen=True)
+class ReachablePlan:
+    """What :func:`start_policy` needs of a transition table, a start state and a horizon, built once
+    per forecast (:meth:`build`)."""
+
+    next_state: torch.Tensor
+    """``(S, A)`` the transition table (:mod:`medirl.transitions`)."""
+    transitions: Transitions
+    position: torch.Tensor
+    """``(S,)`` the column of each state in :func:`distance_order`."""
+    order: torch.Tensor
+    """``(S,)`` the states by their distance from the start."""
+    sizes: list[int]
+    """``sizes[t]``: the states within ``t`` moves, ``t = 0 .. H``."""
+    widths: list[int]
+    """``sizes[t]`` rounded up to a multiple of :data:`VECTOR_MULTIPLE`."""
+    successors: list[torch.Tensor]
+    """Per step ``t < H``: the flat ``(A * widths[t])`` value-buffer columns the step pulls, action-major
+    over the first ``widths[t]`` states of the order: a successor's column, the ``-inf`` last column
+    for an unavailable move, column 0 for a padding state (finite, discarded)."""
+
+    @property
+    def horizon(self) -> int:
+        return len(self.sizes) - 1
+
+    @classmethod
+    def build(cls, next_state: torch.Tensor, start_index: int, horizon: int) -> "ReachablePlan":
+        transitions = transitions_for(next_state)
+        n_actions, n_states = transitions.n_actions, transitions.n_states
+        order, sizes = distance_order(next_state, start_index, horizon)
+        position = torch.empty_like(order)
+        position[order] = torch.arange(n_states, device=order.device)
+        widths = [_padded(size) for size in sizes]
+        value_width = widths[-1] + 1  # the values over the padded order, then the -inf column
+        action_major = transitions.successor.view(n_actions, n_states)  # index S where unavailable
+        moved = torch.cat([position, position.new_tensor([value_width - 1])])[action_major[:, order]]  # (A, S)
+        successors = []
+        for size, width in zip(sizes[:-1], widths[:-1]):
+            table = moved.new_zeros(n_actions, width)
+            table[:, :size] = moved[:, :size]
+            successors.append(table.reshape(-1))
+        return cls(next_state, transitions, position, order, sizes, widths, successors)
+
+
+def start_policy(reward: torch.Tensor, plan: ReachablePlan, gamma: float,
+                 action_reward: torch.Tensor | None = None) -> StartPolicy:
+    """:func:`medirl.mdp.soft_value_iteration` of ``(N, S)`` rewards at the states a rollout from the
+    plan's start can reach by each step, without gradients. With ``c_t(s, a) = r(a) + gamma *
+    V_{t+1}(next_state[s, a])``: ``V_H = R``, ``log pi_t = (c_t - max_a c_t) - log sum_a exp(c_t -
+    max_a c_t)`` and ``V_t = R + max_a c_t + log sum_a exp(c_t - max_a c_t)``, step ``t`` over the
+    states within ``t`` moves (:func:`distance_order`)."""
+    if reward.dim() != 2:
+        raise ValueError(f"start_policy: reward must have shape (N, S), got {tuple(reward.shape)}")
+    transitions, horizon, widths = plan.transitions, plan.horizon, plan.widths
+    _, _, reward, action_reward = _value_iteration_inputs(reward, plan.next_state, horizon, gamma,
+                                                          action_reward)
+    n_rows, n_states = reward.shape
+    n_actions, step_width = transitions.n_actions, max(widths[:-1])
+    storage = reward.new_empty(n_rows, horizon, n_actions, step_width)
+    ordered_reward = reward.new_zeros(n_rows, widths[-1])
+    ordered_reward[:, :n_states] = reward[:, plan.order]
+    chunks, size = _row_chunks(n_rows, transitions)
+    value_buffer = reward.new_zeros(size, widths[-1] + 1)
+    value_buffer[:, -1] = -math.inf
+    work = reward.new_empty(2, size * n_actions * step_width)
+    row_max_buffer, log_normaliser_buffer = reward.new_empty(2, size * step_width)
+    with torch.no_grad():
+        for rows in chunks:
+            n = rows.stop - rows.start
+            padded_value = value_buffer[:n]
+            chunk_reward = ordered_reward[rows]
+            padded_value[:, :-1] = chunk_reward  # V_H
+            chunk_action_reward = None if action_reward is None else action_reward[rows].unsqueeze(-1)
+            for t in reversed(range(horizon)):
+                width = widths[t]
+                if gamma != 1.0:
+                    padded_value[:, :-1].mul_(gamma)
+                continuation = work[0, :n * n_actions * width].view(n, n_actions, width)
+                exponential = work[1, :n * n_actions * width].view(n, n_actions, width)
+                row_max = row_max_buffer[:n * width].view(n, 1, width)
+                log_normaliser = log_normaliser_buffer[:n * width].view(n, 1, width)
+                torch.index_select(padded_value, -1, plan.successors[t], out=continuation.view(n, -1))
+                _soft_maximum(continuation, chunk_action_reward, exponential, row_max, log_normaliser)
+                torch.sub(continuation, log_normaliser, out=storage[rows, t, :, :width])
+                torch.add(chunk_reward[:, :width], row_max.add_(log_normaliser).squeeze(-2),
+                          out=padded_value[:, :width])  # V_t over the step's states
+    return StartPolicy(storage, plan.position, plan.sizes, n_states)
