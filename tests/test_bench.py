@@ -7,6 +7,7 @@ import math
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 import torch
 
@@ -83,18 +84,21 @@ def test_bench_config_from_dict_names_the_key():
 def test_the_forecast_line_times_a_variant_and_cv_sampled_on_a_window_file(tmp_path, capsys):
     data = SplitData(train=random_walkers(12, seed=1), val=random_walkers(4, seed=2), test=random_walkers(6, seed=3))
     study = Study.from_config(load_config())
-    result = time_forecasts(data, study, "original", n=4)
+    result = time_forecasts(data, study, "original", n=4, rounds=3)
     assert result["forecast_windows"] == 4 and result["forecast_draws"] == study.sampler["draws"]
+    assert result["forecast_rounds"] == 3 and len(result["forecast_speedups"]) == 3
+    assert result["forecast_speedup"] == pytest.approx(float(np.median(result["forecast_speedups"])))
     assert result["forecast_windows_per_s"] > 0 and result["cv_sampled_windows_per_s"] > 0
     # Each beside its plain reference on the same windows.
     for name, reference in (("forecast", "reference"), ("cv_sampled", "cv_sampled_reference")):
-        assert result[f"{reference}_windows_per_s"] > 0
-        assert result[f"{name}_speedup"] == pytest.approx(result[f"{name}_windows_per_s"]
-                                                          / result[f"{reference}_windows_per_s"])
+        assert result[f"{reference}_windows_per_s"] > 0 and result[f"{name}_speedup"] > 0
+    with pytest.raises(ValueError, match="rounds"):
+        time_forecasts(data, study, "original", n=4, rounds=0)
     path = tmp_path / "draw.npz"
     data.save(path)
     config = str(REPO / "config/config.yaml")
-    assert main(["forecast", "--windows", str(path), "--config", config, "--variant", "no_discount", "--n", "2"]) == 0
+    assert main(["forecast", "--windows", str(path), "--config", config, "--variant", "no_discount", "--n", "2",
+                 "--rounds", "1"]) == 0
     out = capsys.readouterr().out
     assert "(f) forecast of 2 test windows" in out and "x its plain reference" in out
     with pytest.raises(SystemExit) as exit_:

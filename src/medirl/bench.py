@@ -38,7 +38,7 @@ machine-readable line with every number.
 reads a finished study's ``benchmarks/`` and ``model.json`` files and reports the
 per-job overhead of its model jobs and the seconds per job type (:mod:`medirl.jobtimes`).
 
-``python -m medirl.bench forecast --windows NPZ [--model PT | --variant extended] [--n 500] [--json]``
+``python -m medirl.bench forecast --windows NPZ [--model PT | --variant extended] [--n 500] [--rounds 3] [--json]``
 times (f), the forecast on real windows: the test windows of a window file (a cell's draw
 ``resources/draws/...``) forecast and scored as a model job does (:func:`medirl.scoring.score_run`:
 the deterministic forecast, the study's sampler of ``oversample`` draws reduced to K, the
@@ -46,7 +46,9 @@ the deterministic forecast, the study's sampler of ``oversample`` draws reduced 
 variant of ``config/config.yaml`` with an untrained network (whose near-uniform policy visits
 more states than a trained one's, so it forecasts slower), and by the ``cv_sampled`` baseline
 fitted on the file's training windows, in windows per second; and each by its plain reference
-(:mod:`medirl.predict_reference`: the forecast draw by draw), with the ratio.
+(:mod:`medirl.predict_reference`: the forecast draw by draw), with the ratio: ``--rounds`` rounds
+of the four, each path's best round, each ratio the median over the rounds of its two runs'
+ratio within a round (run one after the other, so that both see the machine alike).
 """
 
 from __future__ import annotations
@@ -367,13 +369,21 @@ def _read_yaml(path: str) -> dict:
 
 
 def time_forecasts(data: SplitData, study: Study, variant_name: str, n: int,
-                   scene_maps: SceneMaps | None = None, model: TrainedModel | None = None) -> dict[str, float | int | str]:
+                   scene_maps: SceneMaps | None = None, model: TrainedModel | None = None,
+                   rounds: int = 3) -> dict[str, float | int | str]:
     """(f): windows per second of a variant's forecast and of the study's ``cv_sampled`` on the first
     ``n`` test windows of ``data``, each scored as its job scores it, and of their plain references
     (:mod:`medirl.predict_reference`) on the same windows, with the ratios.
 
+    ``rounds`` rounds each time the four forecasts one after the other; a path's windows per
+    second is its best round, and a ratio is the median over the rounds of the ratio within a
+    round, whose two runs follow each other, so that a shared machine whose speed changes from
+    minute to minute moves both of a ratio's terms alike.
+
     ``model``: a kept model (its variant, lattice and weights); None: ``variant_name``'s untrained
     network (seed 0), whose near-uniform policy visits more states than a trained one's."""
+    if rounds < 1:
+        raise ValueError(f"rounds must be >= 1, got {rounds}")
     test = data.test.take(np.arange(min(n, len(data.test))))
     if model is None:
         variant = study.variants[variant_name].for_data(test.has_z)
@@ -391,19 +401,26 @@ def time_forecasts(data: SplitData, study: Study, variant_name: str, n: int,
         "cv_sampled": lambda: baseline_forecast(entry, data.train, test, study.sampler, seed=0)[0],
         "cv_sampled_reference": lambda: reference_baseline_forecast(entry, data.train, test, study.sampler, seed=0),
     }
-    per_s = {}
-    for name, run_forecast in timings.items():
-        started = time.perf_counter()
-        forecast_errors(run_forecast(), test)
-        per_s[name] = len(test) / (time.perf_counter() - started)
+    per_s: dict[str, list[float]] = {name: [] for name in timings}
+    for _ in range(rounds):
+        for name, run_forecast in timings.items():
+            started = time.perf_counter()
+            forecast_errors(run_forecast(), test)
+            per_s[name].append(len(test) / (time.perf_counter() - started))
+
+    def speedup(fast: str, plain: str) -> float:
+        return float(np.median([f / p for f, p in zip(per_s[fast], per_s[plain])]))
+
+    best = {name: max(values) for name, values in per_s.items()}
     return {"forecast_variant": variant_name, "forecast_windows": len(test), "forecast_states": lattice.n_states,
             "forecast_draws": variant.predict.draws, "forecast_kde_samples": variant.predict.kde_samples,
-            "forecast_trained": model is not None,
-            "forecast_windows_per_s": per_s["forecast"], "reference_windows_per_s": per_s["reference"],
-            "forecast_speedup": per_s["forecast"] / per_s["reference"],
-            "cv_sampled_windows_per_s": per_s["cv_sampled"],
-            "cv_sampled_reference_windows_per_s": per_s["cv_sampled_reference"],
-            "cv_sampled_speedup": per_s["cv_sampled"] / per_s["cv_sampled_reference"]}
+            "forecast_trained": model is not None, "forecast_rounds": rounds,
+            "forecast_windows_per_s": best["forecast"], "reference_windows_per_s": best["reference"],
+            "forecast_speedup": speedup("forecast", "reference"),
+            "forecast_speedups": [f / p for f, p in zip(per_s["forecast"], per_s["reference"])],
+            "cv_sampled_windows_per_s": best["cv_sampled"],
+            "cv_sampled_reference_windows_per_s": best["cv_sampled_reference"],
+            "cv_sampled_speedup": speedup("cv_sampled", "cv_sampled_reference")}
 
 
 def forecast_main(argv: list[str]) -> int:
@@ -422,11 +439,15 @@ def forecast_main(argv: list[str]) -> int:
     parser.add_argument("--data-dir", default=None, help="the data folder of the scene maps (default: the config's "
                                                           "data_dir; a data mirror such as ../shared/data works too)")
     parser.add_argument("--n", type=int, default=500, help="test windows timed (default 500)")
+    parser.add_argument("--rounds", type=int, default=3,
+                        help="rounds of the four forecasts (default 3): best windows/s, median ratio within a round")
     parser.add_argument("--threads", type=int, default=None, help="torch CPU threads")
     parser.add_argument("--json", action="store_true", help="append one JSON line with the numbers")
     args = parser.parse_args(argv)
     if args.threads is not None:
         torch.set_num_threads(max(1, args.threads))
+    if args.rounds < 1:
+        parser.exit(2, f"error: --rounds {args.rounds}: need at least 1\n")
     try:
         config = {**_read_yaml(str(Path(args.config).parent / DATASETS_CONFIG)), **_read_yaml(args.config)}
         study = Study.from_config(config)
@@ -444,15 +465,17 @@ def forecast_main(argv: list[str]) -> int:
             scene_maps = load_scene_maps(study.datasets[args.dataset], args.data_dir or config.get("data_dir", "data"))
     except (OSError, ValueError) as exc:
         parser.exit(2, f"error: {exc}\n")
-    result = time_forecasts(data, study, args.variant, args.n, scene_maps, model)
+    result = time_forecasts(data, study, args.variant, args.n, scene_maps, model, rounds=args.rounds)
     print(f"torch {torch.__version__}, {torch.get_num_threads()} CPU thread(s)")
     network = f"the kept model {args.model}" if model is not None else "an untrained network"
     print(f"(f) forecast of {result['forecast_windows']} test windows of {args.windows}: {result['forecast_variant']} "
           f"({network}, {result['forecast_states']} states, {result['forecast_draws']} draws reduced to K, "
           f"{result['forecast_kde_samples']} KDE draws) {result['forecast_windows_per_s']:.1f} windows/s, "
-          f"{result['forecast_speedup']:.2f}x its plain reference ({result['reference_windows_per_s']:.1f}); "
+          f"{result['forecast_speedup']:.2f}x its plain reference ({result['reference_windows_per_s']:.1f}; per round "
+          f"{', '.join(f'{r:.2f}x' for r in result['forecast_speedups'])}); "
           f"{CV_SAMPLED} {result['cv_sampled_windows_per_s']:.1f} windows/s, {result['cv_sampled_speedup']:.2f}x "
-          f"its plain reference ({result['cv_sampled_reference_windows_per_s']:.1f})", flush=True)
+          f"its plain reference ({result['cv_sampled_reference_windows_per_s']:.1f}); best of {result['forecast_rounds']} "
+          f"rounds, ratios the median of each round's", flush=True)
     if args.json:
         print(json.dumps(result, sort_keys=True))
     return 0
