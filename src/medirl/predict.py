@@ -66,7 +66,10 @@ Other outputs
 The rollouts' uniforms are drawn per chunk of ``CHUNK`` windows, and the windows are forecast in
 blocks of ``BLOCK`` (each with its share of the chunk's uniforms, so the draws do not depend on the
 block size): a 24 000-window test set never holds more than one block's ``(windows, H, S, A)``
-policy.
+policy. With the ``median`` timing, which reads the policy only where rollouts from the start go,
+that policy is computed at the states a rollout can reach by each step alone
+(:func:`medirl.reachable.start_policy`, 55 % of the table on the default lattice); the other
+timings need the whole table (:func:`medirl.mdp.soft_value_iteration`).
 """
 
 from __future__ import annotations

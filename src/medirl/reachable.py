@@ -71,6 +71,7 @@ class StartPolicy:
     def __init__(self, storage: torch.Tensor, position: torch.Tensor, sizes: list[int], n_states: int) -> None:
         self.storage, self.position, self.sizes = storage, position, sizes
         self.n_states = n_states
+        self._sizes = torch.tensor(sizes, device=position.device)
 
     @property
     def shape(self) -> torch.Size:
@@ -94,8 +95,7 @@ class StartPolicy:
             ValueError: for a state farther than ``step`` moves from the start (not computed).
         """
         column = self.position[state]
-        limit = torch.tensor(self.sizes, device=column.device)[step]
-        if bool((column >= limit).any()):
+        if bool((column >= self._sizes[step]).any()):
             raise ValueError("StartPolicy.rows: a state that a rollout from the start cannot reach by that step")
         return self.storage[window, step, :, column]
 
