@@ -10,6 +10,13 @@ of the first three, bins at ±0.2 m/s), of the crowd density (neighbours within 
 the observed speed (0.5, 1.0, 1.5 m/s), and of speed change × density; a bin of fewer than 30
 fitting windows takes the half's one weight.
 
+Second round, the same rule, written before its run: a weight per bin of what the model's own
+forecast says, known before the future like the others — its **reach**, the unblended forecast's
+displacement at the last step over constant velocity's (bins at 0.85 and 1.0: the policy slows
+down, keeps to CV's pace within 15 %, goes farther), and its **spread**, the mean distance of the
+first K raw draws' end points from their mean over constant velocity's displacement (tertiles
+of the fitting half); and reach × spread (3 × 3 bins).
+
 Reads a study's kept ``extended`` models of the benchmark subset, seed 0, and their window files
 (the validation windows only); no test window is read. Usage::
 
@@ -48,6 +55,29 @@ def observed(val, conditions) -> dict[str, np.ndarray]:
             "speed": np.digitize(speed[:, -1], [0.5, 1.0, 1.5])}
 
 
+def forecast_says(policy: np.ndarray, raw: np.ndarray, cv: np.ndarray) -> dict[str, np.ndarray]:
+    """What the unblended forecast says (the second round's bin keys, module docstring): its reach
+    against constant velocity's and the spread of its raw draws' end points, both over CV's reach
+    (the windows' own scale)."""
+    origin = cv[:, 0] - (cv[:, 1] - cv[:, 0])  # the last observed point: CV moves one step per sample
+    cv_reach = np.maximum(np.linalg.norm(cv[:, -1] - origin, axis=-1), 1e-6)
+    reach = np.linalg.norm(policy[:, -1] - origin, axis=-1) / cv_reach
+    ends = raw[:, :, -1]
+    spread = np.linalg.norm(ends - ends.mean(axis=1, keepdims=True), axis=-1).mean(axis=1) / cv_reach
+    return {"reach": np.digitize(reach, [0.85, 1.0]), "spread": spread}
+
+
+def tertiles(values: np.ndarray) -> np.ndarray:
+    """Bins 0, 1, 2 of ``values`` at the tertiles of each half's fitting windows, the halves of
+    :func:`cross_fitted` (so that no window's bin is set by its own value's rank among the scored)."""
+    n = len(values)
+    first = np.arange(n) < n // 2
+    bins = np.empty(n, dtype=int)
+    for fit, score in ((first, ~first), (~first, first)):
+        bins[score] = np.digitize(values[score], np.quantile(values[fit], [1 / 3, 2 / 3]))
+    return bins
+
+
 def cross_fitted(ades: np.ndarray, bins: np.ndarray) -> np.ndarray:
     """Per-window ADE of the weight fitted per bin on the other half of the windows."""
     n = len(ades)
@@ -79,15 +109,19 @@ def main() -> None:
         model = load_checkpoint(run / "model.pt", run / "model.json", torch.device("cpu"))
         val = SplitData.load(Path(args.study) / f"resources/draws/{dataset}/{split}/benchmark/seed0.npz").val
         unblended = dataclasses.replace(model.variant, predict=dataclasses.replace(model.variant.predict, cv_blend=0.0))
-        policy = forecast(model.net, unblended, model.lattice, val, model.record.run.seed, torch.device("cpu"),
-                          scene_maps=load_scene_maps(study.datasets[dataset], args.data_dir)).mean
+        unblended_forecast = forecast(model.net, unblended, model.lattice, val, model.record.run.seed,
+                                      torch.device("cpu"), scene_maps=load_scene_maps(study.datasets[dataset], args.data_dir))
+        policy = unblended_forecast.mean
         cv = constant_velocity(val.obs, HORIZON)
         ades = np.stack([ade((1 - w) * policy + w * cv, val.fut) for w in GRID], axis=1)  # (windows, weights)
         conditions = window_conditions(val)
         decel = conditions["speed_change"].to_numpy() < -CHANGE_THRESHOLD
         keys = observed(val, conditions)
+        says = forecast_says(policy, unblended_forecast.raw_samples, cv)
+        spread = tertiles(says["spread"])
         candidates = {"one weight": np.zeros(len(val), dtype=int), **keys,
-                      "speed_change x density": keys["speed_change"] * 3 + keys["density"]}
+                      "speed_change x density": keys["speed_change"] * 3 + keys["density"],
+                      "reach": says["reach"], "spread": spread, "reach x spread": says["reach"] * 3 + spread}
         cells = []
         for name, bins in candidates.items():
             err = cross_fitted(ades, bins)
