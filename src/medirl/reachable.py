@@ -65,19 +65,18 @@ class StartPolicy:
     row a rollout from the start can read.
 
     ``storage`` is ``(N, H, A, P)``, action-major as :func:`~medirl.mdp.soft_value_iteration`'s,
-    over the states in :func:`distance_order` (``position[s]`` is the column of state ``s``);
-    step ``t`` fills its first ``sizes[t]`` columns."""
+    over the states in the ``plan``'s order (:attr:`ReachablePlan.position` is the column of each
+    state); step ``t`` fills its first ``plan.sizes[t]`` columns."""
 
-    def __init__(self, storage: torch.Tensor, position: torch.Tensor, sizes: list[int], n_states: int) -> None:
-        self.storage, self.position, self.sizes = storage, position, sizes
-        self.n_states = n_states
-        self._sizes = torch.tensor(sizes, device=position.device)
+    def __init__(self, storage: torch.Tensor, plan: "ReachablePlan") -> None:
+        self.storage, self.plan = storage, plan
+        self._sizes = torch.tensor(plan.sizes, device=plan.position.device)
 
     @property
     def shape(self) -> torch.Size:
         """``(N, H, S, A)``: the shape of the whole table this policy is a part of."""
         n_rows, horizon, n_actions, _ = self.storage.shape
-        return torch.Size((n_rows, horizon, self.n_states, n_actions))
+        return torch.Size((n_rows, horizon, self.plan.transitions.n_states, n_actions))
 
     @property
     def dtype(self) -> torch.dtype:
@@ -94,7 +93,7 @@ class StartPolicy:
         Raises:
             ValueError: for a state farther than ``step`` moves from the start (not computed).
         """
-        column = self.position[state]
+        column = self.plan.position[state]
         if bool((column >= self._sizes[step]).any()):
             raise ValueError("StartPolicy.rows: a state that a rollout from the start cannot reach by that step")
         return self.storage[window, step, :, column]
@@ -114,8 +113,6 @@ class ReachablePlan:
     """``(S,)`` the states by their distance from the start."""
     sizes: list[int]
     """``sizes[t]``: the states within ``t`` moves, ``t = 0 .. H``."""
-    widths: list[int]
-    """``sizes[t]`` rounded up to a multiple of :data:`VECTOR_MULTIPLE`."""
     successors: list[torch.Tensor]
     """Per step ``t < H``: the flat ``(A * widths[t])`` value-buffer columns the step pulls, action-major
     over the first ``widths[t]`` states of the order: a successor's column, the ``-inf`` last column
@@ -124,6 +121,11 @@ class ReachablePlan:
     @property
     def horizon(self) -> int:
         return len(self.sizes) - 1
+
+    @property
+    def widths(self) -> list[int]:
+        """``sizes[t]`` rounded up to a multiple of :data:`VECTOR_MULTIPLE`."""
+        return [_padded(size) for size in self.sizes]
 
     @classmethod
     def build(cls, next_state: torch.Tensor, start_index: int, horizon: int) -> "ReachablePlan":
@@ -141,7 +143,7 @@ class ReachablePlan:
             table = moved.new_zeros(n_actions, width)
             table[:, :size] = moved[:, :size]
             successors.append(table.reshape(-1))
-        return cls(next_state, transitions, position, order, sizes, widths, successors)
+        return cls(next_state, transitions, position, order, sizes, successors)
 
 
 def start_policy(reward: torch.Tensor, plan: ReachablePlan, gamma: float,
@@ -186,4 +188,4 @@ def start_policy(reward: torch.Tensor, plan: ReachablePlan, gamma: float,
                 torch.sub(continuation, log_normaliser, out=storage[rows, t, :, :width])
                 torch.add(chunk_reward[:, :width], row_max.add_(log_normaliser).squeeze(-2),
                           out=padded_value[:, :width])  # V_t over the step's states
-    return StartPolicy(storage, plan.position, plan.sizes, n_states)
+    return StartPolicy(storage, plan)
