@@ -44,16 +44,10 @@ base:
 ablations:
   no_hidden_layer: {hidden_sizes: [64]}   # the ablation's point at quick width: one layer
   extended: {epochs: 2, cells_forward: 24, cells_side: 6, hidden_sizes: [16]}   # a smaller lattice for seconds-long jobs
-  # The extension's ablation of config/benchmark.yaml, each entry extended with one part removed
-  # (the report's "What the extension's parts do"), at quick sizes: the king-move lattice spans
+  # The extension's ablation (config/config.yaml) at quick sizes: the king-move lattice spans
   # quick's extended lattice (12 x 3 observed steps), the dense net has quick's base width.
-  extended_no_blend: {extends: extended, cv_blend: 0.0, label: "Extended without the CV blend"}
-  extended_no_mirror: {extends: extended, mirror: false, label: "Extended without mirror augmentation"}
-  extended_no_scene: {extends: extended, channels: [coords, sam, motion, history], label: "Extended without the scene channels"}
-  extended_king_moves: {extends: extended, cell_scale: 1.0, forward_moves: 1, side_moves: 1, cells_forward: 12,
-                        cells_side: 3, cells_back: 1, label: "Extended on the paper's king-move lattice"}
-  extended_dense: {extends: extended, architecture: dense, hidden_sizes: [64, 32], label: "Extended with the paper's dense network"}
-  extended_no_clustering: {extends: extended, reduction: none, label: "Extended without K-means of its draws"}
+  extended_king_moves: {cells_forward: 12, cells_side: 3}
+  extended_dense: {hidden_sizes: [64, 32]}
 
 stats:
   n_boot: 200

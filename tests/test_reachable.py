@@ -16,6 +16,9 @@ from test_mdp import lattice_table, random_table
 LATTICE = {"state_dims": ["x", "y"], "cells_forward": 12, "cells_back": 1, "cells_side": 3,
            "forward_moves": 2, "side_moves": 1, "action_reward": True}
 
+#: The paper's king moves on a lattice that reaches farther than 12 steps (15 cells ahead).
+KING_MOVES = {"cell_scale": 1.0, "forward_moves": 1, "side_moves": 1, "cells_forward": 15, "cells_side": 4}
+
 
 def _reachable_by_breadth_first_search(table: np.ndarray, start: int, steps: int) -> set[int]:
     """The states some sequence of at most ``steps`` moves from ``start`` ends in."""
@@ -51,21 +54,26 @@ def _compare_at_reachable_states(policy, table_policy, plan, horizon, n_rows):
         torch.testing.assert_close(got[finite], want[finite], rtol=2e-6, atol=1e-5)
 
 
-@pytest.mark.parametrize(("gamma", "with_action_reward"), [(1.0, True), (0.9, True), (1.0, False)])
-def test_the_start_policy_is_the_table_at_every_state_a_rollout_can_reach(gamma, with_action_reward):
+@pytest.mark.parametrize(("gamma", "with_action_reward", "start", "horizon"),
+                         [(1.0, True, 40, 5), (0.9, True, 40, 5), (1.0, False, 40, 5), (1.0, True, 0, 3)])
+def test_the_start_policy_is_the_table_at_every_state_a_rollout_can_reach(gamma, with_action_reward, start, horizon):
+    """From the centre every state is within the horizon; from a corner most are farther than it."""
     table = lattice_table(9)
     rng = np.random.default_rng(3)
     reward = torch.tensor(rng.normal(size=(7, 81)) * 2, dtype=torch.float32)
     action_reward = torch.tensor(rng.normal(size=(7, 9)), dtype=torch.float32) if with_action_reward else None
-    plan = ReachablePlan.build(table, 40, 5)
+    plan = ReachablePlan.build(table, start, horizon)
     assert all(width % VECTOR_MULTIPLE == 0 for width in plan.widths)
+    assert (plan.sizes[-1] == 81) == (start == 40)
     policy = start_policy(reward, plan, gamma, action_reward)
-    _compare_at_reachable_states(policy, soft_value_iteration(reward, table, 5, gamma, action_reward), plan, 5, 7)
-    assert policy.shape == (7, 5, 81, 9)
+    table_policy = soft_value_iteration(reward, table, horizon, gamma, action_reward)
+    _compare_at_reachable_states(policy, table_policy, plan, horizon, 7)
+    assert policy.shape == (7, horizon, 81, 9)
 
 
-def test_the_start_policy_s_rollouts_are_the_table_s_on_a_forecast_lattice():
-    lattice = build_lattice(resolve_variant(LATTICE, {}, "test").lattice)
+@pytest.mark.parametrize("overrides", [{}, KING_MOVES])
+def test_the_start_policy_s_rollouts_are_the_table_s_on_a_forecast_lattice(overrides):
+    lattice = build_lattice(resolve_variant(LATTICE, overrides, "test").lattice)
     rewards = torch.tensor(np.random.default_rng(0).normal(size=(6, lattice.n_states)) * 3, dtype=torch.float32)
     move_rewards = torch.tensor(np.random.default_rng(1).normal(size=(6, lattice.next_state.shape[1])), dtype=torch.float32)
     plan = ReachablePlan.build(lattice.next_state, lattice.start_index, 12)

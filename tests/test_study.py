@@ -80,7 +80,30 @@ def test_model_jobs_cover_the_model_runs_once():
     assert len(set(jobs)) == len(jobs)
     assert sorted(r for job in jobs for r in study.job_runs(job)) == sorted(study.model_runs())
     kept = {r for job in jobs for r in map(job.run, study.kept_seeds(job))}
-    assert kept == set(study.kept_runs()) and kept
+    assert kept == set(study.checkpoint_runs()) and set(study.kept_runs()) < kept
+
+
+def test_an_entry_that_changes_only_forecast_settings_forecasts_with_its_parents_network():
+    config = copy.deepcopy(load_config("config/quick.yaml"))
+    config["seeds"] = [0, 1]
+    # A chain of forecast-only entries, and a parent that does not run on tiny_all.
+    config["ablations"]["extended_no_blend_no_clustering"] = {"extends": "extended_no_blend", "reduction": "none"}
+    config["subset_variants"]["tiny_all"] = ["original", "extended_no_blend"]
+    study = Study.from_config(config)
+    tiny = ModelJob("eth_ucy", "zara1", "tiny", "extended")
+    for name in ("extended_no_blend", "extended_no_clustering", "extended_no_blend_no_clustering"):
+        assert study.trained_by(ModelJob("eth_ucy", "zara1", "tiny", name)) == tiny
+    # An entry that changes a training setting, the parent itself and a variant without parent train.
+    for name in ("extended_no_mirror", "extended", "original", "no_discount"):
+        assert study.trained_by(ModelJob("eth_ucy", "zara1", "tiny", name)) is None
+    # Where extended does not run, extended_no_blend trains its own network.
+    assert study.trained_by(ModelJob("eth_ucy", "zara1", "tiny_all", "extended_no_blend")) is None
+    # The parent's job keeps every seed's weights for them; the children keep what keep_models says.
+    assert study.serves_others(tiny) and study.kept_seeds(tiny) == [0, 1]
+    assert study.kept_seeds(ModelJob("eth_ucy", "zara1", "tiny", "extended_no_mirror")) == []
+    assert not study.serves_others(ModelJob("eth_ucy", "zara1", "tiny_all", "extended_no_blend"))
+    # No training term in its cost.
+    assert study.job_cost(ModelJob("eth_ucy", "zara1", "tiny", "extended_no_blend")) < study.job_cost(tiny)
 
 
 def test_job_cost_starts_the_benchmark_jobs_before_the_grid():

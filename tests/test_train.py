@@ -13,7 +13,7 @@ from medirl.layout import LOSSES_CSV, MODEL_JSON, MODEL_PT
 from medirl.lattice import HORIZON, build_lattice, expert_states, window_geometry
 from medirl.mdp import soft_value_iteration, state_visitation
 from medirl.record import LOSS_COLUMNS, read_record
-from medirl.train import batch_loss, load_checkpoint, save_run, train_variant
+from medirl.train import batch_loss, load_checkpoint, save_run, train_variant, trained_run
 from medirl.variant import resolve_variant
 
 CPU = torch.device("cpu")
@@ -150,6 +150,31 @@ def test_run_files_round_trip_weights_only(tmp_path, data):
     assert model.net.feature_std.ne(1).any()  # normalisation statistics came back with the weights
     save_run(result, tmp_path / "unkept", keep_weights=False)
     assert sorted(p.name for p in (tmp_path / "unkept").iterdir()) == sorted([LOSSES_CSV, MODEL_JSON])
+
+
+def test_a_forecast_only_entry_runs_with_the_network_its_parent_trained(tmp_path, data, monkeypatch):
+    """trained_run: the parent's kept network, losses and training fields, the child's run and forecast
+    settings; the very result training the child would give (the same weights, the same history)."""
+    monkeypatch.chdir(tmp_path)  # run paths are relative to the study folder
+    parent = resolve_variant(SMALL, {"cv_blend": 0.5}, "test")
+    child = resolve_variant(SMALL, {"cv_blend": 0.0, "reduction": "none"}, "test")
+    source, run = run_key(2), dataclasses.replace(run_key(2), method="child")
+    trained = train_variant(*data, parent, source, device=CPU, progress=quiet)
+    save_run(trained, source.train_dir(), keep_weights=True, n_test=5, forecast_seconds=0.5)
+    result = trained_run(source, child, run, CPU)
+    record = result.model.record
+    assert record.run == run and record.variant == child and record.trained_by == source
+    assert record.train_seconds == 0.0 and record.epoch_seconds == () and record.n_test is None
+    assert record.state_dict_sha256 == trained.model.record.state_dict_sha256
+    assert result.history == trained.history
+    own = train_variant(*data, child, run, device=CPU, progress=quiet)
+    assert own.history == result.history
+    assert all(torch.equal(own.model.state_dict()[k], t) for k, t in result.model.state_dict().items())
+    # Another training setting, or another seed, is refused naming the parent's record.
+    for variant, other in ((resolve_variant(SMALL, {"gamma": 0.5}, "test"), run),
+                           (child, dataclasses.replace(run, seed=3))):
+        with pytest.raises(ValueError, match=f"{source.model_json()}: .*cannot forecast with this network"):
+            trained_run(source, variant, other, CPU)
 
 
 @pytest.mark.parametrize("architecture", ["cellwise", "dense"])

@@ -30,7 +30,7 @@ from snakemake.utils import validate
 from conftest import REPO, SHIPPED_OVERLAYS, copy_workflow, load_config, snakemake
 from medirl.data.windows import SplitData
 from medirl.record import read_record
-from medirl.study import BASELINES, Cell, Study
+from medirl.study import BASELINES, Study
 
 SCHEMA = REPO / "workflow" / "schemas" / "config.schema.yaml"
 METRICS_COLUMNS = ["dataset", "split", "subset", "method", "seed", "scored_on", "n_windows", "ade", "fde", "nl_ade",
@@ -516,23 +516,36 @@ def test_snakemake_report_bundles_the_registered_outputs(quick_study):
 
 
 @pytest.mark.e2e
-def test_only_kept_runs_have_a_checkpoint_and_it_re_forecasts_the_same_errors(quick_study):
+def test_only_kept_and_shared_runs_have_a_checkpoint_and_it_re_forecasts_the_same_errors(quick_study):
     wd = quick_study.workdir
     study = Study.from_config(load_config("config/quick.yaml"))
     kept = study.kept_runs()
-    assert kept and set(kept) < set(study.model_runs())
-    assert sorted(wd.glob("results/train/**/model.pt")) == sorted(wd / r.model_pt() for r in kept)
+    assert kept and set(kept) < set(study.checkpoint_runs()) < set(study.model_runs())
+    assert sorted(wd.glob("results/train/**/model.pt")) == sorted(wd / r.model_pt() for r in study.checkpoint_runs())
     for run in study.model_runs():  # every run keeps what the tables read, and its timings
         record = read_record(wd / run.model_json())
-        assert record.run == run and len(record.epoch_seconds) == record.epochs_run and record.forecast_seconds > 0
+        source = study.trained_by(run.job())
+        assert record.run == run and record.forecast_seconds > 0
         assert record.n_test == len(SplitData.load(wd / run.cell().draw_npz()).test)
-    run = kept[0]
-    out = wd / "reforecast.csv"
-    done = subprocess.run([sys.executable, "-m", "medirl", "forecast", "--model", run.model_pt(),
-                           "--windows", Cell(run.dataset, run.split, run.subset, run.seed).draw_npz(),
-                           "--out", str(out)], cwd=wd, capture_output=True, text=True, timeout=300)
-    assert done.returncode == 0, done.stderr[-3000:]
-    assert out.read_bytes() == (wd / run.eval_csv()).read_bytes()
+        if source is None:
+            assert record.trained_by is None and len(record.epoch_seconds) == record.epochs_run
+            continue
+        # A forecast-only entry: its parent's network and losses, no epoch of its own.
+        assert record.trained_by == source.run(run.seed) and record.epoch_seconds == ()
+        assert (wd / run.losses_csv()).read_bytes() == (wd / source.run(run.seed).losses_csv()).read_bytes()
+        assert record.state_dict_sha256 == read_record(wd / source.run(run.seed).model_json()).state_dict_sha256
+    # A kept model re-forecasts its run's errors; the network extended_no_blend forecasts with gives
+    # its errors when forecast with cv_blend 0.
+    no_blend = next(r for r in study.model_runs() if r.method == "extended_no_blend" and study.trained_by(r.job()))
+    for run, model, assignments in ((kept[0], kept[0], []),
+                                    (no_blend, study.trained_by(no_blend.job()).run(no_blend.seed), ["cv_blend=0.0"])):
+        out = wd / "reforecast.csv"
+        done = subprocess.run([sys.executable, "-m", "medirl", "forecast", "--model", model.model_pt(),
+                               "--windows", run.cell().draw_npz(), "--out", str(out),
+                               *[arg for a in assignments for arg in ("--set", a)]],
+                              cwd=wd, capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0, done.stderr[-3000:]
+        assert out.read_bytes() == (wd / run.eval_csv()).read_bytes(), run
 
 
 @pytest.mark.e2e

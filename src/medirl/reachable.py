@@ -158,11 +158,12 @@ def start_policy(reward: torch.Tensor, plan: ReachablePlan, gamma: float,
     transitions, horizon, widths = plan.transitions, plan.horizon, plan.widths
     _, _, reward, action_reward = _value_iteration_inputs(reward, plan.next_state, horizon, gamma,
                                                           action_reward)
-    n_rows, n_states = reward.shape
+    n_rows = reward.shape[0]
     n_actions, step_width = transitions.n_actions, max(widths[:-1])
     storage = reward.new_empty(n_rows, horizon, n_actions, step_width)
+    # V_H is read only within H moves: the states beyond (a lattice that reaches farther) are left out.
     ordered_reward = reward.new_zeros(n_rows, widths[-1])
-    ordered_reward[:, :n_states] = reward[:, plan.order]
+    ordered_reward[:, :plan.sizes[-1]] = reward[:, plan.order[:plan.sizes[-1]]]
     chunks, size = _row_chunks(n_rows, transitions)
     value_buffer = reward.new_zeros(size, widths[-1] + 1)
     value_buffer[:, -1] = -math.inf

@@ -8,8 +8,9 @@ No torch here: the report and the job-time summary read records without importin
 
 A record is refused, naming its file, when it is not JSON, lacks a field or has one of the
 wrong type: a ``model.json`` written before the record gained its present fields is not read
-as if it were one (rerun the run). The one field with a default, ``cv_blend_fit``, may be absent:
-a record without it is a run that fitted no forecast setting.
+as if it were one (rerun the run). The fields with a default may be absent: a record without
+``cv_blend_fit`` is a run that fitted no forecast setting, one without ``trained_by`` a run that
+trained its own network.
 """
 
 from __future__ import annotations
@@ -79,6 +80,11 @@ class RunRecord:
     """With ``cv_blend: fit``: the weight fitted on the run's validation windows after training, with the
     validation ADE of every weight of the grid (:mod:`medirl.blend`); None for a variant that fits nothing
     (a record without this field is such a run's)."""
+    trained_by: RunKey | None = None
+    """The run whose trained network this run forecasts with (:meth:`medirl.study.Study.trained_by`: an entry
+    that changes only forecast settings), or None for a run that trained its own. Such a run's training fields
+    (epochs, losses, ``state_dict_sha256``) are that run's; its ``train_seconds`` is 0 and ``epoch_seconds`` empty:
+    no epoch ran in its job."""
 
     @property
     def forecast_variant(self) -> Variant:

@@ -347,7 +347,7 @@ class Study:
 
         ``seeds x states x moves x (training windows x epochs + scored windows)``, in units of
         a million: soft value iteration over the lattice dominates both training and
-        forecasting. A count of ``null`` (every window) is unknown before the windows are
+        forecasting (no training term for a job that forecasts with another's networks, :meth:`trained_by`). A count of ``null`` (every window) is unknown before the windows are
         cut and counts as :data:`UNKNOWN_COUNT`. Started last, the one univ job of the
         benchmark subset would run alone at the end of the study.
         """
@@ -360,16 +360,43 @@ class Study:
 
         lattice = variant.lattice
         scored = count(sizes.score_on)
-        per_seed = lattice.n_states * lattice.n_actions * (count("train") * variant.train.epochs + scored)
+        trained = 0 if self.trained_by(job) else count("train") * variant.train.epochs
+        per_seed = lattice.n_states * lattice.n_actions * (trained + scored)
         return len(self.seeds_of(job.subset)) * per_seed / 1e6
 
+    def trained_by(self, job: ModelJob) -> ModelJob | None:
+        """The model job whose trained networks ``job``'s runs forecast with, or None where ``job`` trains its own.
+
+        An entry that ``extends`` another and changes only forecast settings (``cv_blend``,
+        ``reduction``: :meth:`medirl.variant.Variant.same_network`) would train the very network of
+        that entry again, seed for seed. Where that entry runs in the same cell, its job keeps the
+        weights and ``job`` forecasts with them instead (rule ``model``). Along a chain of such entries
+        the one farthest up that runs in the cell trains."""
+        source, name = None, job.variant
+        while (parent := self.parents.get(name)) is not None and self.variants[parent].same_network(self.variants[name]):
+            name = parent
+            if parent in self.subset_variants.get(job.subset, self.variants) and self.applies(job.dataset, parent):
+                source = ModelJob(job.dataset, job.split, job.subset, parent)
+        return source
+
+    def serves_others(self, job: ModelJob) -> bool:
+        """True when another model job forecasts with ``job``'s trained networks (:meth:`trained_by`)."""
+        return any(self.trained_by(other) == job for other in self.model_jobs() if other != job)
+
     def kept_seeds(self, job: ModelJob) -> list[int]:
-        """The seeds of ``job`` whose runs keep their checkpoint (:class:`KeepModels`)."""
-        return [run.seed for run in self.job_runs(job) if self.keep_models.keeps(run)]
+        """The seeds of ``job`` whose runs write their checkpoint: those :class:`KeepModels` keeps, and
+        every seed of a job whose networks another job forecasts with (:meth:`serves_others`)."""
+        serves = self.serves_others(job)
+        return [run.seed for run in self.job_runs(job) if serves or self.keep_models.keeps(run)]
 
     def kept_runs(self) -> list[RunKey]:
-        """The model runs that keep their checkpoint ``model.pt`` (:class:`KeepModels`)."""
+        """The model runs config ``keep_models`` keeps (:class:`KeepModels`)."""
         return [run for run in self.model_runs() if self.keep_models.keeps(run)]
+
+    def checkpoint_runs(self) -> list[RunKey]:
+        """Every model run that writes its checkpoint ``model.pt``: the kept runs (:meth:`kept_runs`) and
+        the runs of the jobs that other jobs forecast with (:meth:`kept_seeds`)."""
+        return [job.run(seed) for job in self.model_jobs() for seed in self.kept_seeds(job)]
 
     def baseline_runs(self) -> list[RunKey]:
         """Every baseline run: each baseline in each cell."""

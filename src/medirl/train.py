@@ -63,7 +63,7 @@ if TYPE_CHECKING:
     from medirl.scene import SceneMaps
     from medirl.data.windows import Windows
 
-__all__ = ["TrainedModel", "TrainResult", "train_variant", "save_run", "load_checkpoint", "prepare_inputs",
+__all__ = ["TrainedModel", "TrainResult", "train_variant", "trained_run", "save_run", "load_checkpoint", "prepare_inputs",
            "batch_loss", "state_dict_digest", "build_model"]
 
 FEATURE_CHUNK = 2048
@@ -282,6 +282,27 @@ def save_run(result: TrainResult, folder: str | os.PathLike, *, keep_weights: bo
     # The record last: a folder with a record has every file the record describes.
     atomic_write(folder / MODEL_JSON, lambda tmp: tmp.write_text(record.to_json()))
     return record
+
+
+def trained_run(source: RunKey, variant: Variant, run: RunKey, device: torch.device) -> TrainResult:
+    """Run ``run`` of ``variant`` with the network run ``source`` trained (:meth:`medirl.study.Study.trained_by`):
+    its checkpoint loaded (:func:`load_checkpoint`, paths relative to the study folder), its losses as the history,
+    its record as ``run``'s with ``variant``'s forecast settings and :attr:`~medirl.record.RunRecord.trained_by`.
+
+    ``variant`` must have been trained as ``source`` was (its :func:`~medirl.record.training_digest`) and ``run``
+    must have ``source``'s seed, else a ValueError naming ``source``'s record: trained with the same seed, the two
+    networks are the same, so this is the result :func:`train_variant` would give, without the epochs."""
+    model = load_checkpoint(source.model_pt(), source.model_json(), device)
+    if training_digest(variant) != model.record.training_sha256 or run.seed != source.seed:
+        raise ValueError(f"{source.model_json()}: {run.path()} cannot forecast with this network: its seed or its "
+                         f"lattice, features, model or train settings are not those this run was trained with")
+    losses = pd.read_csv(source.losses_csv())
+    if tuple(losses.columns) != LOSS_COLUMNS or losses.empty:
+        raise ValueError(f"{source.losses_csv()}: expected columns {','.join(LOSS_COLUMNS)} and at least one row; "
+                         f"{rerun_advice(source.losses_csv())}")
+    record = dataclasses.replace(model.record, run=run, variant=variant, cv_blend_fit=None, trained_by=source,
+                                 train_seconds=0.0, epoch_seconds=(), n_test=None, forecast_seconds=None)
+    return TrainResult(model=dataclasses.replace(model, record=record), history=tuple(losses.to_dict("records")))
 
 
 def state_dict_digest(state_dict: dict[str, torch.Tensor]) -> str:

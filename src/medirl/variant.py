@@ -82,6 +82,12 @@ class Variant:
         state_dims = tuple(d for d in self.features.state_dims if d != "z")
         return dataclasses.replace(self, features=dataclasses.replace(self.features, state_dims=state_dims))
 
+    def same_network(self, other: "Variant") -> bool:
+        """True when ``other`` differs from this variant at most in its forecast settings (``predict``):
+        trained with the same seed on the same windows, the two give the very same network, so one
+        training serves both (:meth:`medirl.study.Study.trained_by`)."""
+        return dataclasses.replace(self, predict=other.predict) == other
+
     def to_dict(self) -> dict[str, dict[str, Any]]:
         """JSON-able nested mapping ``{concept: {field: value}}`` (tuples become lists)."""
 

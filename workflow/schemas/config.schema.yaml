@@ -84,7 +84,8 @@ properties:
       Which model runs keep their checkpoint model.pt (medirl.study.KeepModels): a run
       is kept when its variant, seed and subset are each listed; a list left out
       matches any; null keeps none. Every run keeps its per-window errors, losses.csv
-      and model.json.
+      and model.json. The runs whose network an entry that changes only forecast
+      settings forecasts with keep model.pt too (docs/operations.md).
     type: [object, "null"]
     default: null
     additionalProperties: false

@@ -4,7 +4,8 @@ One job per (dataset, split, subset, variant) (:class:`medirl.study.ModelJob`); 
 seeds run one after the other in this process, so torch starts once per job and each
 trained model (with the lattice it was trained on) goes straight to the forecast without
 a checkpoint on disk. Per seed: :func:`medirl.train.train_variant` on the cell's
-train/val windows, :func:`medirl.scoring.fit_forecast_settings` on its validation windows
+train/val windows (or, for an entry that changes only forecast settings, the network its parent's
+job trained and kept, :func:`medirl.train.trained_run` and :meth:`medirl.study.Study.trained_by`), :func:`medirl.scoring.fit_forecast_settings` on its validation windows
 (``cv_blend: fit``: the blend weight, recorded in the run's ``model.json``), then
 :func:`medirl.scoring.score_run` on its test windows, which are
 the very windows the baselines of the cell are scored on (rule draw), so every
@@ -33,7 +34,7 @@ from medirl.runtime import seed_everything
 from medirl.scene import load_scene_maps
 from medirl.scoring import fit_forecast_settings, score_run
 from medirl.study import ModelJob, Study
-from medirl.train import save_run, train_variant
+from medirl.train import save_run, train_variant, trained_run
 from medirl.variant import resolve_variant
 
 if "snakemake" not in globals():
@@ -42,6 +43,7 @@ if "snakemake" not in globals():
 with job_logging(snakemake):
     job = ModelJob(**{k: snakemake.wildcards[k] for k in ("dataset", "split", "subset", "variant")})
     seeds, keep = list(snakemake.params.seeds), set(snakemake.params.keep)
+    trained_by = dataclasses.replace(job, variant=snakemake.params.trained_by) if snakemake.params.trained_by else None
     device = job_device(snakemake, seed=seeds[0])
     # params.settings is the variant's merged flat settings (base + overrides); the
     # height z is used where the data has it (the 3-D state becomes 2-D without z).
@@ -58,7 +60,11 @@ with job_logging(snakemake):
         data = SplitData.load(draw, identity=file_identity(run.cell()))
         variant = resolved.for_data(data.train.has_z)
         print(f"{run.path()}: {len(data.train)} train, {len(data.val)} val, {len(data.test)} test windows on {device}")
-        result = train_variant(data.train, data.val, variant, run, device, progress=print, scene_maps=scene_maps)
+        if trained_by is None:
+            result = train_variant(data.train, data.val, variant, run, device, progress=print, scene_maps=scene_maps)
+        else:  # an entry that changes only forecast settings: the network its parent's job trained on this cell
+            result = trained_run(trained_by.run(seed), variant, run, device)
+            print(f"{run.path()}: forecasts with the network of {trained_by.run(seed).path()} (trained there)")
         # cv_blend: fit: the weight fitted on this run's validation windows, before any test window.
         result = dataclasses.replace(result, model=fit_forecast_settings(result.model, data.val, device, scene_maps))
         fit = result.model.record.cv_blend_fit
