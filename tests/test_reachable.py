@@ -95,3 +95,51 @@ def test_a_row_the_start_cannot_reach_by_that_step_is_an_error_not_a_number():
         policy_rows(policy, torch.tensor([0]), 1, torch.tensor([0]))  # three cells away from 24
     with pytest.raises(ValueError, match="shape"):
         start_policy(torch.zeros(49), plan, 1.0)
+
+
+def _demonstration_loss(log_policy_rows, weights):
+    """A loss that reads rows a rollout from the start reaches, as the MaxEnt loss does."""
+    return (log_policy_rows * weights).sum()
+
+
+@pytest.mark.parametrize(("table_kind", "gamma", "with_action_reward", "start", "horizon"),
+                         [("lattice", 1.0, True, 40, 5), ("lattice", 0.9, False, 40, 5), ("lattice", 1.0, True, 0, 3),
+                          ("random", 1.0, True, 5, 6), ("random", 0.9, False, 5, 4)])
+def test_the_start_policy_s_gradient_is_the_table_s(table_kind, gamma, with_action_reward, start, horizon):
+    """The backward pass over the reachable states against autograd-free soft_value_iteration's own backward,
+    on a shift table (the push as a gather) and a random table (two predecessors: the scatter-add)."""
+    rng = np.random.default_rng(7)
+    if table_kind == "lattice":
+        table = lattice_table(9)
+    else:
+        table = random_table(rng, 40, 3, p_masked=0.2)
+    n_states, n_actions = table.shape
+    plan = ReachablePlan.build(table, start, horizon)
+    assert (plan.predecessors is None) == (table_kind == "random")
+    reward = torch.tensor(rng.normal(size=(6, n_states)) * 2, dtype=torch.float64, requires_grad=True)
+    action_reward = (torch.tensor(rng.normal(size=(6, n_actions)), dtype=torch.float64, requires_grad=True)
+                     if with_action_reward else None)
+    # Demonstration-like reads: at each step a few reachable states, every available action weighted.
+    states = torch.stack([plan.order[torch.from_numpy(rng.integers(0, plan.sizes[t], size=(6, 3)))]
+                          for t in range(horizon)], dim=1)  # (6, H, 3)
+    window = torch.arange(6)[:, None, None]
+    step = torch.arange(horizon)[None, :, None]
+    weights = torch.tensor(rng.normal(size=(6, horizon, 3, n_actions)))
+    got_rows = start_policy(reward, plan, gamma, action_reward).rows(window, step, states)
+    want_rows = soft_value_iteration(reward, table, horizon, gamma, action_reward)[window, step, states]
+    available = torch.isfinite(want_rows)
+    assert torch.equal(available, torch.isfinite(got_rows))
+    inputs = [reward] + ([action_reward] if with_action_reward else [])
+    got = torch.autograd.grad(_demonstration_loss(got_rows[available], weights[available]), inputs)
+    want = torch.autograd.grad(_demonstration_loss(want_rows[available], weights[available]), inputs)
+    for g, w in zip(got, want):
+        torch.testing.assert_close(g, w, rtol=1e-10, atol=1e-10)
+    beyond = plan.order[plan.sizes[-1]:]
+    assert torch.all(got[0][:, beyond] == 0)  # no row depends on a state farther than H moves
+
+
+def test_the_plan_is_built_once_per_table():
+    table = lattice_table(7)
+    assert ReachablePlan.of(table, 24, 3) is ReachablePlan.of(table, 24, 3)
+    assert ReachablePlan.of(table, 24, 2) is not ReachablePlan.of(table, 24, 3)
+    assert ReachablePlan.of(table, 24, 3).start_index == 24

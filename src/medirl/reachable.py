@@ -1,13 +1,15 @@
-"""Soft value iteration over only the states that a forecast's rollouts can reach.
+"""Soft value iteration over only the states that paths from the start can reach.
 
-A forecast rolls out every window's policy from one start state (the lattice's origin), so
-at step ``t`` it reads the policy only at states within ``t`` moves of it, and value
-iteration's step ``t`` needs ``V_{t+1}`` only at those states' successors, which lie within
-``t + 1`` moves. On the default lattice that is 1, 25, 81, .. of its 495 states at steps
+A forecast rolls out every window's policy from one start state (the lattice's origin), and a
+demonstration, which the MaxEnt loss reads the policy along, starts there too. So at step ``t``
+both read the policy only at states within ``t`` moves of it, and value iteration's step ``t``
+needs ``V_{t+1}`` only at those states' successors, which lie within ``t + 1`` moves. On the default lattice that is 1, 25, 81, .. of its 495 states at steps
 0, 1, 2, ..: 55 % of the full recursion's ``H x S`` rows. :func:`start_policy` runs the
 recursion of :func:`medirl.mdp.soft_value_iteration` (Ziebart 2008, Alg. 1, backward pass
 in log space) on those states alone, numbered by their distance from the start so that
-each step's states are a prefix.
+each step's states are a prefix. It is differentiable (the adjoints of
+:func:`~medirl.mdp.soft_value_iteration`'s backward pass on the same states), so training's MaxEnt
+loss runs on it too (:func:`medirl.train.batch_loss`).
 
 Each step's work buffers are whole numbers of ``VECTOR_MULTIPLE`` entries, so that every
 ``exp`` and ``log`` runs on the vectorised path and gives each entry the same float
@@ -23,7 +25,7 @@ from dataclasses import dataclass
 
 import torch
 
-from medirl.mdp import _row_chunks, _soft_maximum, _value_iteration_inputs
+from medirl.mdp import _clamped_exp, _row_chunks, _soft_maximum, _value_iteration_inputs
 from medirl.transitions import Transitions, transitions_for
 
 __all__ = ["VECTOR_MULTIPLE", "ReachablePlan", "StartPolicy", "distance_order", "start_policy"]
@@ -117,10 +119,21 @@ class ReachablePlan:
     """Per step ``t < H``: the flat ``(A * widths[t])`` value-buffer columns the step pulls, action-major
     over the first ``widths[t]`` states of the order: a successor's column, the ``-inf`` last column
     for an unavailable move, column 0 for a padding state (finite, discarded)."""
+    predecessors: list[torch.Tensor] | None
+    """Per step ``t < H``: for each move ``a`` and each of the first ``widths[t + 1]`` states, the entry
+    ``a * widths[t] + column`` of the step's flat flow whose move ``a`` leads there from a state within
+    ``t`` moves, else ``A * widths[t]`` (a zero entry): the gradient's push as a gather
+    (:class:`medirl.transitions.Transitions`). None where some state has two predecessors under
+    one move; the push is then a scatter-add over :attr:`successors`."""
 
     @property
     def horizon(self) -> int:
         return len(self.sizes) - 1
+
+    @property
+    def start_index(self) -> int:
+        """The start state: the one state within 0 moves."""
+        return int(self.order[0])
 
     @property
     def widths(self) -> list[int]:
@@ -143,21 +156,124 @@ class ReachablePlan:
             table = moved.new_zeros(n_actions, width)
             table[:, :size] = moved[:, :size]
             successors.append(table.reshape(-1))
-        return cls(next_state, transitions, position, order, sizes, successors)
+        predecessors = None
+        if transitions.predecessor is not None:  # each (move, state) has at most one predecessor
+            predecessors = []
+            for t in range(horizon):
+                move = torch.arange(n_actions, device=order.device)[:, None].expand(-1, sizes[t])
+                entry = move * widths[t] + torch.arange(sizes[t], device=order.device)
+                target = moved[:, :sizes[t]]
+                available = target < value_width - 1
+                table = moved.new_full((n_actions, widths[t + 1]), n_actions * widths[t])
+                table[move[available], target[available]] = entry[available]
+                predecessors.append(table.reshape(-1))
+        return cls(next_state, transitions, position, order, sizes, successors, predecessors)
+
+    @classmethod
+    def of(cls, next_state: torch.Tensor, start_index: int, horizon: int) -> "ReachablePlan":
+        """:meth:`build`, once per transition table, start and horizon: kept with the table's cached
+        :class:`~medirl.transitions.Transitions` (training asks for the same plan at every batch)."""
+        plans = transitions_for(next_state).derived
+        key = (cls, start_index, horizon)
+        if key not in plans:
+            plans[key] = cls.build(next_state, start_index, horizon)
+        return plans[key]
 
 
 def start_policy(reward: torch.Tensor, plan: ReachablePlan, gamma: float,
                  action_reward: torch.Tensor | None = None) -> StartPolicy:
     """:func:`medirl.mdp.soft_value_iteration` of ``(N, S)`` rewards at the states a rollout from the
-    plan's start can reach by each step, without gradients. With ``c_t(s, a) = r(a) + gamma *
-    V_{t+1}(next_state[s, a])``: ``V_H = R``, ``log pi_t = (c_t - max_a c_t) - log sum_a exp(c_t -
-    max_a c_t)`` and ``V_t = R + max_a c_t + log sum_a exp(c_t - max_a c_t)``, step ``t`` over the
-    states within ``t`` moves (:func:`distance_order`)."""
+    plan's start can reach by each step. With ``c_t(s, a) = r(a) + gamma * V_{t+1}(next_state[s, a])``:
+    ``V_H = R``, ``log pi_t = (c_t - max_a c_t) - log sum_a exp(c_t - max_a c_t)`` and
+    ``V_t = R + max_a c_t + log sum_a exp(c_t - max_a c_t)``, step ``t`` over the states within ``t``
+    moves (:func:`distance_order`).
+
+    Differentiable with respect to ``reward`` and ``action_reward`` (first order; the backward pass of
+    :func:`~medirl.mdp.soft_value_iteration` on the same states, :class:`_StartValueIteration`): the
+    MaxEnt loss reads the policy only along demonstrations from the start, so training needs no
+    other row. A state farther than ``H`` moves gets no gradient: no row of the policy depends on it."""
     if reward.dim() != 2:
         raise ValueError(f"start_policy: reward must have shape (N, S), got {tuple(reward.shape)}")
-    transitions, horizon, widths = plan.transitions, plan.horizon, plan.widths
-    _, _, reward, action_reward = _value_iteration_inputs(reward, plan.next_state, horizon, gamma,
+    _, _, reward, action_reward = _value_iteration_inputs(reward, plan.next_state, plan.horizon, gamma,
                                                           action_reward)
+    return StartPolicy(_StartValueIteration.apply(reward, action_reward, plan, float(gamma)), plan)
+
+
+class _StartValueIteration(torch.autograd.Function):
+    """:func:`start_policy`'s recursion, ``(N, S)`` rewards to the ``(N, H, A, P)`` storage of a
+    :class:`StartPolicy`, with the adjoints of :class:`medirl.mdp._SoftValueIteration` restricted to the
+    same states: swept from t = 0 (``dL/dV_0 = 0``) to H over the states within ``t`` moves,
+
+        dL/dc_t(s, a)    = G_t(s, a) + pi_t(a | s) * (dL/dV_t(s) - sum_a' G_t(s, a'))
+        dL/dV_{t+1}(s')  = gamma * sum_{s, a : next_state[s, a] = s'} dL/dc_t(s, a)
+        dL/dR(s)         = sum_{t=0..H} dL/dV_t(s)
+
+    The padding columns of a step are states the loss does not read there (G = 0) and that no state of
+    the step before leads to (dL/dV = 0), so their adjoints are exactly 0 and add nothing."""
+
+    @staticmethod
+    def forward(ctx, reward, action_reward, plan, gamma):
+        storage = _start_values(reward, action_reward, plan, gamma)
+        ctx.save_for_backward(storage)
+        ctx.plan, ctx.gamma, ctx.n_states = plan, gamma, reward.shape[1]
+        ctx.has_action_reward = action_reward is not None
+        return storage
+
+    @staticmethod
+    @torch.autograd.function.once_differentiable
+    def backward(ctx, grad_storage):
+        (storage,) = ctx.saved_tensors
+        plan, gamma = ctx.plan, ctx.gamma
+        widths, sizes = plan.widths, plan.sizes
+        n_rows, horizon, n_actions, step_width = storage.shape
+        grad_ordered = storage.new_zeros(n_rows, widths[-1])
+        grad_action = storage.new_zeros(n_rows, n_actions) if ctx.has_action_reward else None
+        chunks, size = _row_chunks(n_rows, plan.transitions)
+        flow_buffer = storage.new_empty(size * (n_actions * step_width + 1))
+        policy_buffer = storage.new_empty(size * n_actions * step_width)
+        gathered_buffer = storage.new_empty(size * n_actions * widths[-1])  # a step's pushed flow, up to step H
+        for rows in chunks:
+            n = rows.stop - rows.start
+            grad_value = storage.new_zeros(n, widths[0])  # dL/dV_0 = 0
+            for t in range(horizon):
+                width, next_width = widths[t], widths[t + 1]
+                grad_ordered[rows, :width] += grad_value
+                flat_flow = flow_buffer[:n * (n_actions * width + 1)].view(n, n_actions * width + 1)
+                flat_flow[:, -1] = 0.0
+                flow = flat_flow[:, :-1].view(n, n_actions, width)
+                flow.copy_(grad_storage[rows, t, :, :width])
+                policy = _clamped_exp(storage[rows, t, :, :width],
+                                      out=policy_buffer[:n * n_actions * width].view(n, n_actions, width))
+                coefficient = flow.sum(dim=-2, keepdim=True).sub_(grad_value.unsqueeze(-2))
+                flow.sub_(policy.mul_(coefficient))
+                if grad_action is not None:  # c_t(s, a) = r(a) + gamma V_{t+1}(s'): dL/dr(a) = sum_{t,s} dL/dc_t
+                    grad_action[rows] += flow.sum(dim=-1)
+                grad_value = _push(flat_flow, plan, t, gathered_buffer[:n * n_actions * next_width])
+                if gamma != 1.0:
+                    grad_value.mul_(gamma)
+            grad_ordered[rows] += grad_value  # V_H = R
+        grad_reward = storage.new_zeros(n_rows, ctx.n_states)
+        grad_reward[:, plan.order[:sizes[-1]]] = grad_ordered[:, :sizes[-1]]
+        return grad_reward, grad_action, None, None
+
+
+def _push(flat_flow: torch.Tensor, plan: ReachablePlan, t: int, gathered: torch.Tensor) -> torch.Tensor:
+    """``(n, A * widths[t] + 1)`` flow of step ``t`` (its last entry 0) summed into the successors:
+    ``(n, widths[t + 1])``, the states of step ``t + 1``; ``gathered`` is a work buffer."""
+    n, next_width = flat_flow.shape[0], plan.widths[t + 1]
+    if plan.predecessors is not None:
+        out = gathered.view(n, -1)
+        torch.index_select(flat_flow, -1, plan.predecessors[t], out=out)
+        return out.view(n, -1, next_width).sum(dim=-2)
+    totals = flat_flow.new_zeros(n, plan.widths[-1] + 1)  # the last column takes unavailable moves
+    totals.index_add_(-1, plan.successors[t], flat_flow[:, :-1])
+    return totals[:, :next_width]
+
+
+def _start_values(reward: torch.Tensor, action_reward: torch.Tensor | None, plan: ReachablePlan,
+                  gamma: float) -> torch.Tensor:
+    """The forward recursion of :func:`start_policy`: the ``(N, H, A, P)`` storage of its :class:`StartPolicy`."""
+    transitions, horizon, widths = plan.transitions, plan.horizon, plan.widths
     n_rows = reward.shape[0]
     n_actions, step_width = transitions.n_actions, max(widths[:-1])
     storage = reward.new_empty(n_rows, horizon, n_actions, step_width)
@@ -169,24 +285,23 @@ def start_policy(reward: torch.Tensor, plan: ReachablePlan, gamma: float,
     value_buffer[:, -1] = -math.inf
     work = reward.new_empty(2, size * n_actions * step_width)
     row_max_buffer, log_normaliser_buffer = reward.new_empty(2, size * step_width)
-    with torch.no_grad():
-        for rows in chunks:
-            n = rows.stop - rows.start
-            padded_value = value_buffer[:n]
-            chunk_reward = ordered_reward[rows]
-            padded_value[:, :-1] = chunk_reward  # V_H
-            chunk_action_reward = None if action_reward is None else action_reward[rows].unsqueeze(-1)
-            for t in reversed(range(horizon)):
-                width = widths[t]
-                if gamma != 1.0:
-                    padded_value[:, :-1].mul_(gamma)
-                continuation = work[0, :n * n_actions * width].view(n, n_actions, width)
-                exponential = work[1, :n * n_actions * width].view(n, n_actions, width)
-                row_max = row_max_buffer[:n * width].view(n, 1, width)
-                log_normaliser = log_normaliser_buffer[:n * width].view(n, 1, width)
-                torch.index_select(padded_value, -1, plan.successors[t], out=continuation.view(n, -1))
-                _soft_maximum(continuation, chunk_action_reward, exponential, row_max, log_normaliser)
-                torch.sub(continuation, log_normaliser, out=storage[rows, t, :, :width])
-                torch.add(chunk_reward[:, :width], row_max.add_(log_normaliser).squeeze(-2),
-                          out=padded_value[:, :width])  # V_t over the step's states
-    return StartPolicy(storage, plan)
+    for rows in chunks:
+        n = rows.stop - rows.start
+        padded_value = value_buffer[:n]
+        chunk_reward = ordered_reward[rows]
+        padded_value[:, :-1] = chunk_reward  # V_H
+        chunk_action_reward = None if action_reward is None else action_reward[rows].unsqueeze(-1)
+        for t in reversed(range(horizon)):
+            width = widths[t]
+            if gamma != 1.0:
+                padded_value[:, :-1].mul_(gamma)
+            continuation = work[0, :n * n_actions * width].view(n, n_actions, width)
+            exponential = work[1, :n * n_actions * width].view(n, n_actions, width)
+            row_max = row_max_buffer[:n * width].view(n, 1, width)
+            log_normaliser = log_normaliser_buffer[:n * width].view(n, 1, width)
+            torch.index_select(padded_value, -1, plan.successors[t], out=continuation.view(n, -1))
+            _soft_maximum(continuation, chunk_action_reward, exponential, row_max, log_normaliser)
+            torch.sub(continuation, log_normaliser, out=storage[rows, t, :, :width])
+            torch.add(chunk_reward[:, :width], row_max.add_(log_normaliser).squeeze(-2),
+                      out=padded_value[:, :width])  # V_t over the step's states
+    return storage

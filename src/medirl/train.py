@@ -1,8 +1,8 @@
 """Training the reward network with the MaxEnt (or mse) objective.
 
-Objectives (``TrainConfig.loss``), per window, with ``log pi_t`` from
-:func:`medirl.mdp.soft_value_iteration` on the network's reward and the
-demonstration projected onto the lattice (:func:`medirl.lattice.expert_states`):
+Objectives (``TrainConfig.loss``), per window, with ``log pi_t`` the soft value
+iteration's policy on the network's reward and the demonstration projected onto the
+lattice (:func:`medirl.lattice.expert_states`):
 
 ``maxent``
     expert-path negative log-likelihood ``L = -sum_{t=0..H-1} log pi_t(a_t | s_t)``,
@@ -11,10 +11,14 @@ demonstration projected onto the lattice (:func:`medirl.lattice.expert_states`):
     (expected minus demonstrated state visitation; Wulfmeier et al. 2015, Eq. 8 with
     the sign of a loss), which autograd back-propagates into the network. At
     ``gamma < 1`` it is the exact likelihood of the demonstrated actions under the
-    discounted soft policy.
+    discounted soft policy. A demonstration starts at the start state, so the loss reads
+    the policy only within ``t`` moves of it at step ``t``: the recursion runs over those
+    states alone (:func:`medirl.reachable.start_policy`, the same rows and gradient as
+    :func:`medirl.mdp.soft_value_iteration`'s table).
 ``mse``
     mean squared error between the expected state visitation ``E[mu]``
-    (:func:`medirl.mdp.state_visitation`, visits summed over t = 0..H) and the
+    (:func:`medirl.mdp.state_visitation` over :func:`~medirl.mdp.soft_value_iteration`'s
+    whole table, visits summed over t = 0..H) and the
     demonstrated visitation ``mu_D`` (visits of the projected path), averaged over
     states and windows — the "visitation" reading of the replication's MSE ablation.
 
@@ -55,6 +59,7 @@ from medirl.layout import LOSSES_CSV, MODEL_JSON, MODEL_PT, RunKey
 from medirl.mdp import soft_value_iteration, state_visitation
 from medirl.model import RewardNet, build_reward_net
 from medirl.optim import FusedAdam
+from medirl.reachable import ReachablePlan, start_policy
 from medirl.record import LOSS_COLUMNS, RunRecord, read_record, rerun_advice, training_digest
 from medirl.settings import FeatureConfig, TrainConfig
 from medirl.variant import Variant
@@ -154,12 +159,16 @@ def batch_loss(net: RewardNet, encoded: torch.Tensor, states: torch.Tensor, acti
                next_state: torch.Tensor, start_index: int, cfg: TrainConfig) -> torch.Tensor:
     """Mean objective over a batch (module docstring); ``states`` (B, H+1), ``actions`` (B, H)."""
     reward = net.reward_from_encoded(encoded)
-    log_policy = soft_value_iteration(reward, next_state, HORIZON, cfg.gamma,
-                                      net.action_reward_from_encoded(encoded))  # (B, H, S, A)
+    action_reward = net.action_reward_from_encoded(encoded)
     batch = torch.arange(len(states), device=states.device)[:, None]
     if cfg.loss == "maxent":
+        # A demonstration starts at the start state: its step-t state is within t moves of it, so the
+        # recursion over those states alone gives every row the loss reads (medirl.reachable).
+        policy = start_policy(reward, ReachablePlan.of(next_state, start_index, HORIZON), cfg.gamma, action_reward)
         steps = torch.arange(HORIZON, device=states.device)[None, :]
-        return -log_policy[batch, steps, states[:, :HORIZON], actions].sum(dim=1).mean()
+        rows = policy.rows(batch, steps, states[:, :HORIZON])  # (B, H, A)
+        return -rows.gather(-1, actions.unsqueeze(-1)).squeeze(-1).sum(dim=1).mean()
+    log_policy = soft_value_iteration(reward, next_state, HORIZON, cfg.gamma, action_reward)  # (B, H, S, A)
     start = torch.zeros(reward.shape[-1], device=reward.device, dtype=reward.dtype)
     start[start_index] = 1.0
     expected = state_visitation(log_policy, next_state, start)

@@ -66,6 +66,9 @@ class Transitions:
         validate_transitions(next_state)
         n_states, n_actions = next_state.shape
         self.n_states, self.n_actions = n_states, n_actions
+        self.derived: dict = {}
+        """Tables other modules derive from this one, by their own keys (:meth:`medirl.reachable.ReachablePlan.of`):
+        cached with it, so they are built once per table."""
         device = next_state.device
         action_major = next_state.t().long()  # (A, S)
         available = action_major >= 0
