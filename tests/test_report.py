@@ -316,6 +316,9 @@ def test_an_old_run_record_is_refused_naming_the_file(tmp_path):
                                                           "method": "original", "seed": 0, "epochs": 1,
                                                           "train_seconds": 2.5}]
     assert runs[fit].isna().all().all()  # a run that fitted no blend weight
+    source = study.RunKey("eth_ucy", "eth", "full", "extended", 0)
+    (run / "model.json").write_text(run_record(train_seconds=0.0, trained_by=source, epoch_seconds=()).to_json())
+    assert np.isnan(report.load_histories([run / "losses.csv"])[1]["train_seconds"].iloc[0])  # it trained nothing
     assert list(hist.columns) == list(report.inputs.HISTORY_COLUMNS)
     misplaced = run.parent / "losses.csv"  # no seed{N} folder: the path does not name a run
     misplaced.write_text("epoch,train_loss,val_loss\n1,1.0,1.0\n")

@@ -53,7 +53,8 @@ def load_histories(loss_files: Iterable[str | os.PathLike]) -> tuple[pd.DataFram
     ``loss_files`` are runs' per-epoch losses (:meth:`medirl.layout.RunKey.losses_csv`, columns
     :data:`medirl.record.LOSS_COLUMNS`) with the run's record beside each
     (:data:`medirl.layout.MODEL_JSON`). Returns (per-epoch long frame, one row per run with
-    ``epochs``, ``train_seconds`` and the fitted blend's :data:`FIT_COLUMNS`).
+    ``epochs``, ``train_seconds`` (NaN for a run that forecasts with another run's network,
+    :attr:`~medirl.record.RunRecord.trained_by`) and the fitted blend's :data:`FIT_COLUMNS`).
     """
     curves, runs = [], []
     for path in map(Path, loss_files):
@@ -63,7 +64,9 @@ def load_histories(loss_files: Iterable[str | os.PathLike]) -> tuple[pd.DataFram
             raise ValueError(f"{path}: expected columns {','.join(LOSS_COLUMNS)} and at least one row")
         record = read_record(path.with_name(MODEL_JSON))
         curves.append(df.assign(**key))
-        runs.append({**key, "epochs": int(df["epoch"].max()), "train_seconds": record.train_seconds,
+        # A forecast-only entry's run trained nothing (its network is record.trained_by's): no training time.
+        train_seconds = math.nan if record.trained_by is not None else record.train_seconds
+        runs.append({**key, "epochs": int(df["epoch"].max()), "train_seconds": train_seconds,
                      **fit_columns(record.cv_blend_fit)})
     hist = pd.concat(curves, ignore_index=True) if curves else pd.DataFrame(columns=list(HISTORY_COLUMNS))
     return hist, pd.DataFrame(runs, columns=list(RUN_COLUMNS))
