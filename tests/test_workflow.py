@@ -196,11 +196,12 @@ def test_snakemake_lint_finds_nothing(workdir):
     assert "your workflow is in a good condition" in out
 
 
-def test_default_study_leaves_out_only_the_void_ablation_on_eth_ucy():
+def test_default_study_leaves_out_only_the_void_ablations():
     jobs = expected_grid(load_config())["model"]
     eth_variants = {v for d, _, _, v in jobs if d == "eth_ucy"}
     thor_variants = {v for d, _, _, v in jobs if d == "thor_magni"}
-    assert thor_variants == set(load_config()["ablations"])
+    # Without scene maps, removing the scene channels removes nothing: not applicable on THOR-MAGNI.
+    assert thor_variants == set(load_config()["ablations"]) - {"extended_no_scene"}
     # Without z, removing z gives the original model itself: not applicable there.
     assert eth_variants == set(load_config()["ablations"]) - {"no_state_dim"}
 
