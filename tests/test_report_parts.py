@@ -65,7 +65,8 @@ def test_the_section_s_numbers_are_the_paired_differences_by_hand(with_parts):
                 half, mde = detectable_effect(row["diff_lo"], row["diff_hi"], kwargs["study"].stats.ci_level)
                 assert row["ci_half_width"] == pytest.approx(half, rel=1e-4)
                 assert row["mde80"] == pytest.approx(mde, rel=1e-4)
-                expected = ("lower" if row["diff_hi"] < 0 else "higher" if row["diff_lo"] > 0 else "inconclusive")
+                expected = ("lower" if row["diff_hi"] < 0 else "higher" if row["diff_lo"] > 0
+                            else "identical" if row["diff_lo"] == row["diff_hi"] == 0 else "inconclusive")
                 assert row["reading"] == expected
     ade = parts[parts["metric"] == "ade"].set_index(["variant", "split"])["reading"]
     assert set(ade["extended_no_mirror"]) == {"higher"}  # 0.25 m above extended everywhere
@@ -145,3 +146,16 @@ def test_markdown_prints_the_parts_and_the_fitted_weights(with_parts, tmp_path, 
                  "--fitted", "none"]) == 0
     assert "extension's parts" not in capsys.readouterr().out
     assert np.isfinite(parts["diff"]).all()
+
+
+def test_an_entry_whose_every_paired_difference_is_zero_reads_identical(with_parts):
+    """A part that does not act on a metric (K-means on the deterministic forecast) is not 'inconclusive'."""
+    from medirl.report.tables import parts_table
+
+    kwargs, _, _ = with_parts
+    summary = pd.read_csv(kwargs["summary_csv"])
+    same = summary["method"] == "extended_no_blend"
+    for column in ("vs_extended_diff", "vs_extended_diff_lo", "vs_extended_diff_hi"):
+        summary.loc[same, column] = 0.0
+    table = parts_table(summary, "full", {"extended_no_blend": "extended"}, {}, ["extended_no_blend"], {}, 0.95)
+    assert set(table["reading"]) == {"identical"}

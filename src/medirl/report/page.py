@@ -302,7 +302,8 @@ def _conditions(table: pd.DataFrame, scope: ReportScope) -> list[dict]:
 
 
 #: What a reading of :func:`medirl.report.tables.parts_table` says, for the page.
-PART_READINGS = {"lower": "lower without it", "higher": "higher without it", "inconclusive": "inconclusive"}
+PART_READINGS = {"lower": "lower without it", "higher": "higher without it", "inconclusive": "inconclusive",
+                 "identical": "the same (the part does not act on it)"}
 
 
 def _parts(parts: pd.DataFrame, scope: ReportScope) -> list[dict]:

@@ -170,7 +170,9 @@ def parts_table(summary: pd.DataFrame, subset: str, parents: Mapping[str, str], 
     reads it, with ``changes`` (variant -> the settings it changes, in words) beside it.
 
     ``reading`` is the CI's: ``lower`` (the variant without the part has the lower error: the part costs
-    accuracy there), ``higher`` (the part helps), ``inconclusive``; or ``not applicable``, ``not run``, and
+    accuracy there), ``higher`` (the part helps), ``inconclusive``, ``identical`` (every paired difference 0:
+    the part does not act on this metric, as K-means does not on the deterministic forecast); or
+    ``not applicable``, ``not run``, and
     ``no reference`` (the parent did not run there, or the statistics did not pair with it).
     """
     sel = summary[summary["subset"] == subset]
@@ -193,6 +195,8 @@ def parts_table(summary: pd.DataFrame, subset: str, parents: Mapping[str, str], 
                     paired = paired_comparison(hit.iloc[0], parent, ci_level)
                     found = paired.pop("direction")
                     reading = found if found in ("lower", "higher", "inconclusive") else "no reference"
+                    if reading == "inconclusive" and paired["diff_lo"] == paired["diff_hi"] == 0.0:
+                        reading = "identical"  # every window's error the same: the part does not act on this metric
                     rows.append({**base, **paired, "reading": reading})
     return pd.DataFrame(rows, columns=list(PART_COLUMNS))
 
