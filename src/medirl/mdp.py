@@ -144,6 +144,17 @@ def _soft_maximum(continuation: torch.Tensor, action_reward: torch.Tensor | None
     torch.sum(exponential, dim=-2, keepdim=True, out=log_normaliser).log_()
 
 
+def _soft_maximum_adjoint(grad_continuation: torch.Tensor, log_policy: torch.Tensor, grad_value: torch.Tensor,
+                          policy: torch.Tensor) -> None:
+    """The adjoint of one :func:`_soft_maximum` step, in place: ``grad_continuation`` ``(n, A, S)`` holds the
+    incoming gradient ``G_t`` of ``log pi_t`` and becomes ``dL/dc_t = G_t + pi_t (dL/dV_t - sum_a G_t)``, with
+    ``log_policy`` the step's ``(n, A, S)`` log-policy, ``grad_value`` ``dL/dV_t`` ``(n, S)`` and ``policy`` a work
+    buffer of ``grad_continuation``'s shape."""
+    _clamped_exp(log_policy, out=policy)
+    coefficient = grad_continuation.sum(dim=-2, keepdim=True).sub_(grad_value.unsqueeze(-2))
+    grad_continuation.sub_(policy.mul_(coefficient))
+
+
 class _SoftValueIteration(torch.autograd.Function):
     """Soft value iteration on ``(N, S)`` rewards with a hand-written backward pass.
 
@@ -218,9 +229,7 @@ class _SoftValueIteration(torch.autograd.Function):
             for t in range(horizon):
                 grad_reward[rows] += grad_value
                 grad_continuation.copy_(grad_log_policy[rows, t])
-                _clamped_exp(log_policy[rows, t], out=policy)
-                coefficient = grad_continuation.sum(dim=-2, keepdim=True).sub_(grad_value.unsqueeze(-2))
-                grad_continuation.sub_(policy.mul_(coefficient))
+                _soft_maximum_adjoint(grad_continuation, log_policy[rows, t], grad_value, policy)
                 if grad_action is not None:  # c_t(s, a) = r(a) + gamma V_{t+1}(s'): dL/dr(a) = sum_{t,s} dL/dc_t
                     grad_action[rows] += grad_continuation.sum(dim=-1)
                 grad_value = transitions.push(buffer, scratch)

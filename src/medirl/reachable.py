@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import torch
 
-from medirl.mdp import _clamped_exp, _row_chunks, _soft_maximum, _value_iteration_inputs
+from medirl.mdp import _row_chunks, _soft_maximum, _soft_maximum_adjoint, _value_iteration_inputs
 from medirl.transitions import Transitions, transitions_for
 
 __all__ = ["VECTOR_MULTIPLE", "ReachablePlan", "StartPolicy", "distance_order", "start_policy"]
@@ -242,10 +242,8 @@ class _StartValueIteration(torch.autograd.Function):
                 flat_flow[:, -1] = 0.0
                 flow = flat_flow[:, :-1].view(n, n_actions, width)
                 flow.copy_(grad_storage[rows, t, :, :width])
-                policy = _clamped_exp(storage[rows, t, :, :width],
-                                      out=policy_buffer[:n * n_actions * width].view(n, n_actions, width))
-                coefficient = flow.sum(dim=-2, keepdim=True).sub_(grad_value.unsqueeze(-2))
-                flow.sub_(policy.mul_(coefficient))
+                _soft_maximum_adjoint(flow, storage[rows, t, :, :width], grad_value,
+                                      policy_buffer[:n * n_actions * width].view(n, n_actions, width))
                 if grad_action is not None:  # c_t(s, a) = r(a) + gamma V_{t+1}(s'): dL/dr(a) = sum_{t,s} dL/dc_t
                     grad_action[rows] += flow.sum(dim=-1)
                 grad_value = _push(flat_flow, plan, t, gathered_buffer[:n * n_actions * next_width])
