@@ -3,7 +3,8 @@
 A forecast rolls out every window's policy from one start state (the lattice's origin), and a
 demonstration, which the MaxEnt loss reads the policy along, starts there too. So at step ``t``
 both read the policy only at states within ``t`` moves of it, and value iteration's step ``t``
-needs ``V_{t+1}`` only at those states' successors, which lie within ``t + 1`` moves. On the default lattice that is 1, 25, 81, .. of its 495 states at steps
+needs ``V_{t+1}`` only at those states' successors, which lie within ``t + 1`` moves. On the
+default lattice that is 1, 25, 81, .. of its 495 states at steps
 0, 1, 2, ..: 55 % of the full recursion's ``H x S`` rows. :func:`start_policy` runs the
 recursion of :func:`medirl.mdp.soft_value_iteration` (Ziebart 2008, Alg. 1, backward pass
 in log space) on those states alone, numbered by their distance from the start so that
