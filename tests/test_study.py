@@ -386,8 +386,10 @@ def test_an_entry_that_extends_another_is_that_entry_with_its_own_keys_on_top():
     # summary.csv pairs every method with the references and with each entry another one extends.
     assert study.compared_with == (REFERENCE, ANCHOR, "extended", "ext_a")
     assert study.summary_stats.references == study.compared_with and study.summary_stats.n_boot == study.stats.n_boot
-    plain = load_config()  # the default study: no entry extends another
+    plain = load_config()  # the default study without the extension's parts: no entry extends another
+    plain["ablations"] = {name: entry for name, entry in plain["ablations"].items() if "extends" not in entry}
     assert Study.from_config(plain).compared_with == (REFERENCE, ANCHOR) and Study.from_config(plain).parents == {}
+    assert Study.from_config(load_config()).compared_with == (REFERENCE, ANCHOR, "extended")  # with them
     # benchmark_table_only.yaml runs one of extended's children (extended_no_blend on the benchmark
     # subset), so extended is paired with; an extended entry none of whose children runs is not.
     table_only_config = load_config("config/benchmark.yaml", "config/benchmark_table_only.yaml")

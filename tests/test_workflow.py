@@ -329,7 +329,11 @@ def test_quick_study_writes_the_html_report(quick_study):
     parts = pd.read_csv(quick_study.workdir / "results/report/parts.csv")
     assert '<h2 id="parts">' in html and set(parts["variant"]) == set(Study.from_config(
         load_config("config/quick.yaml")).parents)
-    assert set(parts[parts["reading"] != "not applicable"]["reading"]) <= {"lower", "higher", "inconclusive"}
+    readings = parts[parts["reading"] != "not applicable"].set_index(["variant", "metric"])["reading"]
+    assert set(readings) <= {"lower", "higher", "inconclusive", "identical"}
+    # K-means of the draws acts on best-of-20 only: the deterministic forecast and the KDE are the same.
+    assert set(readings.loc[("extended_no_clustering", "ade")]) == set(readings.loc[("extended_no_clustering",
+                                                                                       "kde_nll")]) == {"identical"}
     # extended fitted its blend weight on each run's validation windows, and the page shows it.
     fitted = pd.read_csv(quick_study.workdir / "results/report/fitted_blend.csv")
     assert set(fitted[fitted["method"] == "extended"]["split"]) == {"zara1", "scenario5"}
@@ -521,7 +525,10 @@ def test_only_kept_and_shared_runs_have_a_checkpoint_and_it_re_forecasts_the_sam
     wd = quick_study.workdir
     study = Study.from_config(load_config("config/quick.yaml"))
     kept = study.kept_runs()
-    assert kept and set(kept) < set(study.checkpoint_runs()) < set(study.model_runs())
+    sources = {study.trained_by(job).run(seed) for job in study.model_jobs() if study.trained_by(job)
+               for seed in study.seeds_of(job.subset)}
+    assert kept and sources and set(study.checkpoint_runs()) == set(kept) | sources
+    assert set(study.checkpoint_runs()) < set(study.model_runs())
     assert sorted(wd.glob("results/train/**/model.pt")) == sorted(wd / r.model_pt() for r in study.checkpoint_runs())
     for run in study.model_runs():  # every run keeps what the tables read, and its timings
         record = read_record(wd / run.model_json())
