@@ -8,8 +8,8 @@
 #   and every test window (config.yaml's default study runs extended alone there, on 2000
 #   training windows).
 # - subset `ablation`: the paper's ablation study at scale, EVERY ablation entry of
-#   config/config.yaml (the paper's five, original, extended and the extension's ablation) on 2000
-#   training windows. The report judges the replication's hypotheses and what the
+#   config/config.yaml (the paper's five, original, extended and the extension's ablation, with
+#   extended_dense below) on 2000 training windows. The report judges the replication's hypotheses and what the
 #   extension's parts do here (headline subset), where effects can be measured.
 #   Only the benchmark table's part:
 #     snakemake --cores 2 --configfile config/benchmark.yaml config/benchmark_table_only.yaml
@@ -25,3 +25,6 @@ subset_seeds:
 report:
   headline_subset: ablation   # config.yaml's headline is seed_scale, not run here
   benchmark_subset: benchmark
+ablations:
+  # The extension's sixth part (config.yaml has the other five): the paper's dense network.
+  extended_dense: {extends: extended, architecture: dense, hidden_sizes: [4096, 2048], label: "Extended with the paper's dense network"}

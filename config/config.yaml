@@ -116,13 +116,13 @@ ablations:
   # extension's parts do" pairs each with extended on the same windows and seeds). Entries that change
   # only forecast settings (no_blend, no_clustering) forecast with extended's trained networks.
   # extended_no_scene does not run on THOR-MAGNI, which has no scene maps. The king-move lattice
-  # spans extended's: 15 observed steps ahead, 4 to each side, 1 back.
+  # spans extended's: 15 observed steps ahead, 4 to each side, 1 back. The sixth part, the paper's
+  # dense network (extended_dense, 20 M weights), runs in config/benchmark.yaml and config/quick.yaml.
   extended_no_blend: {extends: extended, cv_blend: 0.0, label: "Extended without the CV blend"}
   extended_no_mirror: {extends: extended, mirror: false, label: "Extended without mirror augmentation"}
   extended_no_scene: {extends: extended, channels: [coords, sam, motion, history], label: "Extended without the scene channels"}
   extended_king_moves: {extends: extended, cell_scale: 1.0, forward_moves: 1, side_moves: 1, cells_forward: 15,
                         cells_side: 4, cells_back: 1, label: "Extended on the paper's king-move lattice"}
-  extended_dense: {extends: extended, architecture: dense, hidden_sizes: [4096, 2048], label: "Extended with the paper's dense network"}
   extended_no_clustering: {extends: extended, reduction: none, label: "Extended without K-means of its draws"}
 
 # Baselines: name -> {kind, parameters}, scored in every cell on the models' test windows

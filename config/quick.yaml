@@ -44,10 +44,11 @@ base:
 ablations:
   no_hidden_layer: {hidden_sizes: [64]}   # the ablation's point at quick width: one layer
   extended: {epochs: 2, cells_forward: 24, cells_side: 6, hidden_sizes: [16]}   # a smaller lattice for seconds-long jobs
-  # The extension's ablation (config/config.yaml) at quick sizes: the king-move lattice spans
-  # quick's extended lattice (12 x 3 observed steps), the dense net has quick's base width.
+  # The extension's ablation (config/config.yaml, and extended_dense of config/benchmark.yaml) at
+  # quick sizes: the king-move lattice spans quick's extended lattice (12 x 3 observed steps), the
+  # dense net has quick's base width.
   extended_king_moves: {cells_forward: 12, cells_side: 3}
-  extended_dense: {hidden_sizes: [64, 32]}
+  extended_dense: {extends: extended, architecture: dense, hidden_sizes: [64, 32], label: "Extended with the paper's dense network"}
 
 stats:
   n_boot: 200
