@@ -73,7 +73,6 @@ class StartPolicy:
 
     def __init__(self, storage: torch.Tensor, plan: "ReachablePlan") -> None:
         self.storage, self.plan = storage, plan
-        self._sizes = torch.tensor(plan.sizes, device=plan.position.device)
 
     @property
     def shape(self) -> torch.Size:
@@ -97,7 +96,7 @@ class StartPolicy:
             ValueError: for a state farther than ``step`` moves from the start (not computed).
         """
         column = self.plan.position[state]
-        if bool((column >= self._sizes[step]).any()):
+        if bool((column >= self.plan.size_tensor[step]).any()):
             raise ValueError("StartPolicy.rows: a state that a rollout from the start cannot reach by that step")
         return self.storage[window, step, :, column]
 
@@ -116,6 +115,8 @@ class ReachablePlan:
     """``(S,)`` the states by their distance from the start."""
     sizes: list[int]
     """``sizes[t]``: the states within ``t`` moves, ``t = 0 .. H``."""
+    size_tensor: torch.Tensor
+    """:attr:`sizes` as a tensor on the table's device (:meth:`StartPolicy.rows` checks rows against it)."""
     successors: list[torch.Tensor]
     """Per step ``t < H``: the flat ``(A * widths[t])`` value-buffer columns the step pulls, action-major
     over the first ``widths[t]`` states of the order: a successor's column, the ``-inf`` last column
@@ -168,7 +169,8 @@ class ReachablePlan:
                 table = moved.new_full((n_actions, widths[t + 1]), n_actions * widths[t])
                 table[move[available], target[available]] = entry[available]
                 predecessors.append(table.reshape(-1))
-        return cls(next_state, transitions, position, order, sizes, successors, predecessors)
+        return cls(next_state, transitions, position, order, sizes, torch.tensor(sizes, device=order.device),
+                   successors, predecessors)
 
     @classmethod
     def of(cls, next_state: torch.Tensor, start_index: int, horizon: int) -> "ReachablePlan":
@@ -247,7 +249,7 @@ class _StartValueIteration(torch.autograd.Function):
                                       policy_buffer[:n * n_actions * width].view(n, n_actions, width))
                 if grad_action is not None:  # c_t(s, a) = r(a) + gamma V_{t+1}(s'): dL/dr(a) = sum_{t,s} dL/dc_t
                     grad_action[rows] += flow.sum(dim=-1)
-                grad_value = _push(flat_flow, plan, t, gathered_buffer[:n * n_actions * next_width])
+                grad_value = _push(flat_flow, plan, t, widths, gathered_buffer[:n * n_actions * next_width])
                 if gamma != 1.0:
                     grad_value.mul_(gamma)
             grad_ordered[rows] += grad_value  # V_H = R
@@ -256,15 +258,15 @@ class _StartValueIteration(torch.autograd.Function):
         return grad_reward, grad_action, None, None
 
 
-def _push(flat_flow: torch.Tensor, plan: ReachablePlan, t: int, gathered: torch.Tensor) -> torch.Tensor:
+def _push(flat_flow: torch.Tensor, plan: ReachablePlan, t: int, widths: list[int], gathered: torch.Tensor) -> torch.Tensor:
     """``(n, A * widths[t] + 1)`` flow of step ``t`` (its last entry 0) summed into the successors:
-    ``(n, widths[t + 1])``, the states of step ``t + 1``; ``gathered`` is a work buffer."""
-    n, next_width = flat_flow.shape[0], plan.widths[t + 1]
+    ``(n, widths[t + 1])``, the states of step ``t + 1`` (``widths``: the plan's); ``gathered`` is a work buffer."""
+    n, next_width = flat_flow.shape[0], widths[t + 1]
     if plan.predecessors is not None:
         out = gathered.view(n, -1)
         torch.index_select(flat_flow, -1, plan.predecessors[t], out=out)
         return out.view(n, -1, next_width).sum(dim=-2)
-    totals = flat_flow.new_zeros(n, plan.widths[-1] + 1)  # the last column takes unavailable moves
+    totals = flat_flow.new_zeros(n, widths[-1] + 1)  # the last column takes unavailable moves
     totals.index_add_(-1, plan.successors[t], flat_flow[:, :-1])
     return totals[:, :next_width]
 

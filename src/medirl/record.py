@@ -22,6 +22,8 @@ import os
 from dataclasses import dataclass
 from typing import Literal
 
+import pandas as pd
+
 from medirl.blend import BlendFit
 from medirl.configuration import parse_config
 from medirl.fileio import rebuild_advice
@@ -29,7 +31,7 @@ from medirl.layout import RunKey
 from medirl.settings import FIT
 from medirl.variant import Variant
 
-__all__ = ["LOSS_COLUMNS", "RunRecord", "read_record", "rerun_advice", "training_digest", "FORECAST_ONLY"]
+__all__ = ["LOSS_COLUMNS", "RunRecord", "read_record", "read_losses", "rerun_advice", "training_digest", "FORECAST_ONLY"]
 
 LOSS_COLUMNS = ("epoch", "train_loss", "val_loss")
 """Columns of a run's per-epoch losses (:data:`medirl.layout.LOSSES_CSV`): epoch 1-based, then the two mean losses."""
@@ -117,6 +119,14 @@ class RunRecord:
             return parse_config(cls, d, f"{where}: record")
         except ValueError as exc:  # a field this version reads otherwise, or a setting it no longer has
             raise ValueError(f"{exc}; a record this version cannot read: {rerun_advice(where)}") from None
+
+
+def read_losses(path: str | os.PathLike) -> pd.DataFrame:
+    """A run's per-epoch losses (:data:`medirl.layout.LOSSES_CSV`); other columns or no row is a ValueError naming it."""
+    losses = pd.read_csv(path)
+    if tuple(losses.columns) != LOSS_COLUMNS or losses.empty:
+        raise ValueError(f"{path}: expected columns {','.join(LOSS_COLUMNS)} and at least one row")
+    return losses
 
 
 def rerun_advice(path: str | os.PathLike) -> str:

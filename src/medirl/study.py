@@ -39,6 +39,7 @@ parses them back.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -365,23 +366,32 @@ class Study:
         return len(self.seeds_of(job.subset)) * per_seed / 1e6
 
     def trained_by(self, job: ModelJob) -> ModelJob | None:
-        """The model job whose trained networks ``job``'s runs forecast with, or None where ``job`` trains its own.
+        """The model job whose trained networks ``job``'s runs forecast with, or None where ``job`` trains its own
+        (:attr:`forecast_sources`)."""
+        return self.forecast_sources.get(job)
+
+    @functools.cached_property
+    def forecast_sources(self) -> Mapping[ModelJob, ModelJob]:
+        """Model job -> the job whose trained networks it forecasts with, for every job that trains nothing;
+        worked out once per study (the rule's input and params ask for every job).
 
         An entry that ``extends`` another and changes only forecast settings (``cv_blend``,
         ``reduction``: :meth:`medirl.variant.Variant.same_network`) would train the very network of
         that entry again, seed for seed. Where that entry runs in the same cell, its job keeps the
         weights and ``job`` forecasts with them instead (rule ``model``). Along a chain of such entries
         the one farthest up that runs in the cell trains."""
-        source, name = None, job.variant
-        while (parent := self.parents.get(name)) is not None and self.variants[parent].same_network(self.variants[name]):
-            name = parent
-            if parent in self.subset_variants.get(job.subset, self.variants) and self.applies(job.dataset, parent):
-                source = ModelJob(job.dataset, job.split, job.subset, parent)
-        return source
+        sources = {}
+        for job in self.model_jobs():
+            name = job.variant
+            while (parent := self.parents.get(name)) is not None and self.variants[parent].same_network(self.variants[name]):
+                name = parent
+                if parent in self.subset_variants.get(job.subset, self.variants) and self.applies(job.dataset, parent):
+                    sources[job] = ModelJob(job.dataset, job.split, job.subset, parent)
+        return MappingProxyType(sources)
 
     def serves_others(self, job: ModelJob) -> bool:
         """True when another model job forecasts with ``job``'s trained networks (:meth:`trained_by`)."""
-        return any(self.trained_by(other) == job for other in self.model_jobs() if other != job)
+        return job in set(self.forecast_sources.values())
 
     def kept_seeds(self, job: ModelJob) -> list[int]:
         """The seeds of ``job`` whose runs write their checkpoint: those :class:`KeepModels` keeps, and

@@ -60,7 +60,7 @@ from medirl.mdp import soft_value_iteration, state_visitation
 from medirl.model import RewardNet, build_reward_net
 from medirl.optim import FusedAdam
 from medirl.reachable import ReachablePlan, start_policy
-from medirl.record import LOSS_COLUMNS, RunRecord, read_record, rerun_advice, training_digest
+from medirl.record import LOSS_COLUMNS, RunRecord, read_losses, read_record, rerun_advice, training_digest
 from medirl.settings import FeatureConfig, TrainConfig
 from medirl.variant import Variant
 
@@ -305,10 +305,7 @@ def trained_run(source: RunKey, variant: Variant, run: RunKey, device: torch.dev
     if training_digest(variant) != model.record.training_sha256 or run.seed != source.seed:
         raise ValueError(f"{source.model_json()}: {run.path()} cannot forecast with this network: its seed or its "
                          f"lattice, features, model or train settings are not those this run was trained with")
-    losses = pd.read_csv(source.losses_csv())
-    if tuple(losses.columns) != LOSS_COLUMNS or losses.empty:
-        raise ValueError(f"{source.losses_csv()}: expected columns {','.join(LOSS_COLUMNS)} and at least one row; "
-                         f"{rerun_advice(source.losses_csv())}")
+    losses = read_losses(source.losses_csv())
     record = dataclasses.replace(model.record, run=run, variant=variant, cv_blend_fit=None, trained_by=source,
                                  train_seconds=0.0, epoch_seconds=(), n_test=None, forecast_seconds=None)
     return TrainResult(model=dataclasses.replace(model, record=record), history=tuple(losses.to_dict("records")))

@@ -63,8 +63,9 @@ with job_logging(snakemake):
         if trained_by is None:
             result = train_variant(data.train, data.val, variant, run, device, progress=print, scene_maps=scene_maps)
         else:  # an entry that changes only forecast settings: the network its parent's job trained on this cell
-            result = trained_run(trained_by.run(seed), variant, run, device)
-            print(f"{run.path()}: forecasts with the network of {trained_by.run(seed).path()} (trained there)")
+            source = trained_by.run(seed)
+            result = trained_run(source, variant, run, device)
+            print(f"{run.path()}: forecasts with the network of {source.path()} (trained there)")
         # cv_blend: fit: the weight fitted on this run's validation windows, before any test window.
         result = dataclasses.replace(result, model=fit_forecast_settings(result.model, data.val, device, scene_maps))
         fit = result.model.record.cv_blend_fit

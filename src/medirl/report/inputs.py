@@ -17,7 +17,7 @@ import pandas as pd
 from medirl import aggregate, study
 from medirl.blend import BlendFit
 from medirl.layout import LOSSES_CSV, MODEL_JSON
-from medirl.record import LOSS_COLUMNS, read_record
+from medirl.record import LOSS_COLUMNS, read_losses, read_record
 
 #: A run's fitted blend (``cv_blend: fit``) in the per-run frame: the weight, the validation ADE at it and
 #: at 0 (the policy alone), and the validation windows it was fitted on.
@@ -59,9 +59,7 @@ def load_histories(loss_files: Iterable[str | os.PathLike]) -> tuple[pd.DataFram
     curves, runs = [], []
     for path in map(Path, loss_files):
         key = study.RunKey.from_train_file(path, LOSSES_CSV).as_dict()
-        df = pd.read_csv(path)
-        if tuple(df.columns) != LOSS_COLUMNS or df.empty:
-            raise ValueError(f"{path}: expected columns {','.join(LOSS_COLUMNS)} and at least one row")
+        df = read_losses(path)
         record = read_record(path.with_name(MODEL_JSON))
         curves.append(df.assign(**key))
         # A forecast-only entry's run trained nothing (its network is record.trained_by's): no training time.
