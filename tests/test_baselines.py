@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from factories import make_windows
-from medirl.baselines import BaselineSpec, constant_velocity, cvm_s, fit_cv_noise, linear_fit
+from medirl.baselines import BaselineSpec, constant_velocity, cvm_s, fit_cv_noise, linear_fit, straight_lines
 from medirl.metrics import best_of_k
 from medirl.scoring import baseline_forecast
 from medirl.study import BASELINES
@@ -87,7 +87,9 @@ def test_cvm_s_hand_case():
     fut = obs[:, -1, None, :] + t[None, :, None] * np.array([np.cos(turn), np.sin(turn)])
     windows = make_windows(list(np.concatenate([obs, fut], axis=1)))
     spec = BaselineSpec("cvm_s")
-    draws, _ = cvm_s(windows, windows, 20, 0, spec)
+    steps, _ = cvm_s(windows, windows, 20, 0, spec)
+    assert steps.shape == (1, 20, 2)
+    draws = straight_lines(obs[:, -1], steps)
     assert draws.shape == (1, 20, 12, 2)
     offset = draws - obs[:, -1, None, None, :]
     np.testing.assert_allclose(np.linalg.norm(offset, axis=-1), np.broadcast_to(t, (1, 20, 12)), atol=1e-12)
@@ -96,7 +98,7 @@ def test_cvm_s_hand_case():
     chord = 2 * np.sin(np.abs(theta - turn) / 2)  # distance between unit vectors at angle |theta - turn|
     ade_b, fde_b = best_of_k(draws, windows.fut)
     assert fde_b[0] == pytest.approx(12 * chord.min()) and ade_b[0] == pytest.approx(6.5 * chord.min())
-    wide, _ = cvm_s(windows, windows, 4000, 1, BaselineSpec("cvm_s", heading_sd_deg=10))
+    wide = straight_lines(obs[:, -1], cvm_s(windows, windows, 4000, 1, BaselineSpec("cvm_s", heading_sd_deg=10))[0])
     spread = np.arctan2(wide[0, :, 0, 1] - obs[0, -1, 1], wide[0, :, 0, 0] - obs[0, -1, 0])
     assert np.rad2deg(spread.std()) == pytest.approx(10, rel=0.05)
 

@@ -42,3 +42,40 @@ def test_freed_heap_memory_goes_back_to_the_system():
     assert kept < held / 4  # without the call the freed pages stay resident
     held, released = _released_mb("release")
     assert released > held / 2
+
+
+# In a fresh process: where glibc puts a 64 MB array (mallinfo2: bytes in mapped blocks, in the heap)
+# and whether the heap keeps it once freed, with or without reuse_freed_memory.
+REUSE = """
+import ctypes, sys
+import numpy as np
+from medirl import footprint
+
+class MallInfo2(ctypes.Structure):
+    _fields_ = [(name, ctypes.c_size_t) for name in ("arena", "ordblks", "smblks", "hblks", "hblkhd", "usmblks",
+                                                       "fsmblks", "uordblks", "fordblks", "keepcost")]
+
+libc = ctypes.CDLL("libc.so.6")
+libc.mallinfo2.restype = MallInfo2
+if sys.argv[1] == "reuse":
+    assert footprint.reuse_freed_memory()
+array = np.ones(8_000_000)
+mapped = libc.mallinfo2().hblkhd
+del array
+print(mapped / 2**20, libc.mallinfo2().fordblks / 2**20)
+"""
+
+
+def _placement_mb(call: str) -> tuple[float, float]:
+    out = subprocess.run([sys.executable, "-c", REUSE, call], capture_output=True, text=True, check=True).stdout
+    mapped, free_in_heap = map(float, out.split())
+    return mapped, free_in_heap
+
+
+@pytest.mark.skipif(platform.libc_ver()[0] != "glibc" or tuple(map(int, platform.libc_ver()[1].split("."))) < (2, 33),
+                    reason="mallopt is glibc's (and mallinfo2, which reads the heap, glibc 2.33's)")
+def test_freed_large_arrays_stay_in_the_heap_for_reuse():
+    mapped, free_in_heap = _placement_mb("map")
+    assert mapped >= 61 and free_in_heap < 61  # mapped on its own, unmapped when freed: the next one faults afresh
+    mapped, free_in_heap = _placement_mb("reuse")
+    assert mapped < 1 and free_in_heap >= 61  # from the heap, and kept there for the next array

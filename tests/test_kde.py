@@ -7,7 +7,8 @@ import pytest
 import torch
 from scipy.stats import gaussian_kde, multivariate_normal
 
-from medirl.kde import LOG_DENSITY_FLOOR, MIN_BANDWIDTH, kde_nll, kde_nll_of_counts
+from medirl.baselines import straight_lines
+from medirl.kde import LOG_DENSITY_FLOOR, MIN_BANDWIDTH, kde_nll, kde_nll_of_counts, kde_nll_of_lines
 
 AGREEMENT = 0.005
 """Nats per window within which the KDE-NLL equals scipy's wherever scipy can score."""
@@ -152,3 +153,19 @@ def test_the_kde_of_counted_states_is_the_kde_of_the_draws_they_count():
                                rtol=0, atol=1e-5)
     with pytest.raises(ValueError, match="same number of draws"):
         kde_nll_of_counts(counts[:, :, :29], torch.from_numpy(points[:29]), truth)
+
+
+def test_the_kde_of_straight_line_draws_is_the_kde_of_their_trajectories():
+    # 20 windows (more than one block), far from the origin, one of them standing (every draw at p_0:
+    # the singular kernel) and one whose draws are collinear.
+    rng = np.random.default_rng(5)
+    origin = rng.uniform(-50, 50, (20, 2))
+    steps = rng.normal(0, 0.4, (20, 300, 2))
+    steps[3] = 0.0
+    steps[7] = rng.normal(0, 0.4, (300, 1)) * np.array([0.6, 0.8])
+    truth = origin[:, None] + np.arange(1, 13)[None, :, None] * rng.normal(0, 0.4, (20, 1, 2))
+    np.testing.assert_array_equal(kde_nll_of_lines(origin, steps, truth), kde_nll(straight_lines(origin, steps), truth))
+    with pytest.raises(ValueError, match="need origin"):
+        kde_nll_of_lines(origin[:5], steps, truth)
+    with pytest.raises(ValueError, match="at least 3"):
+        kde_nll_of_lines(origin, steps[:, :2], truth)

@@ -8,7 +8,8 @@ import pytest
 import torch
 
 from medirl.lattice import Geometry
-from medirl.sampling import distinct_endpoints, reduce_samples
+from medirl.baselines import straight_lines
+from medirl.sampling import distinct_endpoints, reduce_samples, reduce_straight_lines
 
 
 def _two_bundles(n_each=30):
@@ -104,3 +105,21 @@ def test_clustering_the_distinct_endpoints_of_lattice_draws_is_clustering_every_
         reduce_samples(torch.from_numpy(cells[:, :399]), deterministic, 20, "kmeans", distinct=distinct)
     with pytest.raises(ValueError, match="integer cells"):
         reduce_samples(torch.from_numpy(cells + 0.5), deterministic, 20, "kmeans", distinct=distinct)
+
+
+@pytest.mark.parametrize("reduction", ["kmeans", "none"])
+def test_straight_line_draws_reduce_to_what_their_trajectories_reduce_to(reduction):
+    # Constant-velocity draws far from the origin, one window standing still: clustering their endpoints
+    # and drawing each cluster's straight line gives the member-mean trajectories of the whole draws.
+    rng = np.random.default_rng(2)
+    origin = rng.uniform(-40, 40, (40, 2))
+    steps = rng.normal(0.5, 0.3, (40, 200, 2))
+    steps[4] = 0.0
+    deterministic = origin[:, None] + np.arange(1, 13)[None, :, None] * steps.mean(axis=1)[:, None]
+    lines = reduce_straight_lines(origin, steps, deterministic, 8, reduction)
+    whole = reduce_samples(straight_lines(origin, steps), deterministic, 8, reduction)
+    assert lines.shape == whole.shape == (40, 8, 12, 2)
+    np.testing.assert_allclose(lines, whole, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(lines[4], np.broadcast_to(origin[4], (8, 12, 2)) if reduction == "none"
+                               else np.concatenate([deterministic[4, None], np.broadcast_to(origin[4], (7, 12, 2))]),
+                               rtol=0, atol=1e-12)

@@ -118,49 +118,54 @@ def fit_cv_noise(train_obs: np.ndarray, train_fut: np.ndarray) -> CVNoise:
     return CVNoise(heading_sd=heading_sd, speed_sd=speed_sd)
 
 
-def cv_sampled_draws(obs: np.ndarray, noise: CVNoise, n_draws: int, seed: int | tuple[int, ...],
-                     horizon: int = 12) -> np.ndarray:
-    """``(N, n_draws, horizon, 2)`` constant-velocity trajectories, each with its own heading offset
-    ``N(0, heading_sd^2)`` and log-normal speed factor ``exp(N(0, speed_sd^2))``, from ``seed``."""
+def cv_sampled_steps(obs: np.ndarray, noise: CVNoise, n_draws: int, seed: int | tuple[int, ...]) -> np.ndarray:
+    """``(N, n_draws, 2)`` per-step displacements of constant-velocity draws: the last observed displacement
+    ``v = p_0 - p_{-1}`` turned by ``N(0, heading_sd^2)`` and scaled by the log-normal ``exp(N(0, speed_sd^2))``,
+    one of each per draw, from ``seed``. Draw i's trajectory is :func:`straight_lines`' ``p_0 + t step_i``."""
     xy = np.asarray(obs, dtype=np.float64)[..., :2]
     v = xy[:, -1] - xy[:, -2]
     rng = np.random.default_rng(seed)
     theta = rng.normal(0.0, noise.heading_sd, (len(xy), n_draws))
     factor = np.exp(rng.normal(0.0, noise.speed_sd, (len(xy), n_draws)))
     cos, sin = np.cos(theta) * factor, np.sin(theta) * factor
-    velocity = cos * v[:, None, 0] - sin * v[:, None, 1], sin * v[:, None, 0] + cos * v[:, None, 1]  # x, y (N, draws)
+    return np.stack([cos * v[:, None, 0] - sin * v[:, None, 1], sin * v[:, None, 0] + cos * v[:, None, 1]], axis=-1)
+
+
+def straight_lines(origin: np.ndarray, steps: np.ndarray, horizon: int = HORIZON) -> np.ndarray:
+    """``(N, M, horizon, 2)`` trajectories ``p_t = origin + t step`` (t = 1..horizon) of ``origin`` ``(N, 2)``
+    and per-step displacements ``steps`` ``(N, M, 2)``: each coordinate ``step t`` then ``+ origin``, the
+    operations :func:`medirl.kde.kde_nll_of_lines` and :func:`medirl.sampling.reduce_straight_lines` repeat."""
     t = np.arange(1, horizon + 1, dtype=np.float64)
-    # In place: one (N, n_draws, H, 2) array instead of two (2000 draws of 512 windows are 196 MB each).
-    # A coordinate at a time: the broadcasts' inner loops then run over the H steps, not over the
-    # two coordinates (0.08 s instead of 0.2 s for 500 windows of 2000 draws); the same product and sum,
-    # so the same numbers.
-    out = np.empty((len(xy), n_draws, horizon, 2))
-    for axis, component in enumerate(velocity):
-        np.multiply(component[..., None], t, out=out[..., axis])
-        out[..., axis] += xy[:, -1, None, None, axis]
+    out = np.empty((*steps.shape[:2], horizon, 2))
+    # A coordinate at a time: the broadcasts' inner loops run over the H steps, not over the two coordinates.
+    for axis in range(2):
+        np.multiply(steps[..., axis, None], t, out=out[..., axis])
+        out[..., axis] += origin[:, None, None, axis]
     return out
 
 
 def cv_sampled(train: "Windows", test: "Windows", n_draws: int, seed: int | tuple[int, ...],
                spec: "BaselineSpec") -> tuple[np.ndarray, CVNoise]:
-    """``n_draws`` trajectories per test window of the stochastic constant-velocity baseline, and its noise.
+    """``n_draws`` draws per test window of the stochastic constant-velocity baseline (their per-step
+    displacements, :func:`cv_sampled_steps`), and its noise.
 
     The noise levels are fitted on ``train`` only (:func:`fit_cv_noise`); the draws go through
     the same reduction as the MEDIRL variants' rollouts (:mod:`medirl.scoring`), so a
     best-of-K comparison compares models, not samplers.
     """
     noise = fit_cv_noise(train.obs, train.fut)
-    return cv_sampled_draws(test.obs, noise, n_draws, seed, test.fut.shape[1]), noise
+    return cv_sampled_steps(test.obs, noise, n_draws, seed), noise
 
 
 def cvm_s(train: "Windows", test: "Windows", n_draws: int, seed: int | tuple[int, ...],
           spec: "BaselineSpec") -> tuple[np.ndarray, CVNoise]:
-    """CVM-S (Schöller, Aravantinos, Lay & Knoll, RA-L 2020): ``n_draws`` trajectories per test window,
+    """CVM-S (Schöller, Aravantinos, Lay & Knoll, RA-L 2020): ``n_draws`` draws per test window,
     each the last observed displacement rotated by one angle ``theta ~ N(0, heading_sd_deg^2)``
-    and kept at that speed for the whole horizon: ``p_t = p_0 + t R(theta) v``. Nothing is fitted
-    (``train`` is unused); the noise is :func:`cv_sampled_draws`' with no speed noise."""
+    and kept at that speed for the whole horizon: ``p_t = p_0 + t R(theta) v`` (their per-step
+    displacements ``R(theta) v``). Nothing is fitted (``train`` is unused); the noise is
+    :func:`cv_sampled_steps`' with no speed noise."""
     noise = CVNoise(heading_sd=math.radians(spec.heading_sd_deg), speed_sd=0.0)
-    return cv_sampled_draws(test.obs, noise, n_draws, seed, test.fut.shape[1]), noise
+    return cv_sampled_steps(test.obs, noise, n_draws, seed), noise
 
 
 @dataclass(frozen=True)
@@ -172,8 +177,9 @@ class BaselineKind:
     label: str
     """Display name in the report."""
     draws: Callable | None = None
-    """``draws(train, test, n_draws, seed, spec) -> (trajectories (N, n_draws, H, 2), fitted)`` for a
-    stochastic kind (fitted on ``train`` only, if at all), None for a deterministic one."""
+    """``draws(train, test, n_draws, seed, spec) -> (steps (N, n_draws, 2), fitted)`` for a stochastic kind
+    (fitted on ``train`` only, if at all), None for a deterministic one: every draw moves by a constant
+    displacement per step from the last observed position (:func:`straight_lines`)."""
     reduction: str | None = None
     """The kind's own reduction of its draws to K (``none``: raw draws, as CVM-S is defined);
     None: the study's shared sampler (``base: reduction``)."""

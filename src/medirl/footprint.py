@@ -29,7 +29,8 @@ import math
 
 from medirl.settings import HORIZON
 
-__all__ = ["FORECAST_CHUNK", "MODEL_JOB_MEM_MB", "model_job_mb", "model_job_parts", "release_freed_memory"]
+__all__ = ["FORECAST_CHUNK", "MODEL_JOB_MEM_MB", "model_job_mb", "model_job_parts", "release_freed_memory",
+           "reuse_freed_memory"]
 
 FORECAST_CHUNK = 512
 """Windows per forecast pass (:mod:`medirl.predict`; a chunk's oversampled rollouts are held at once)."""
@@ -85,12 +86,35 @@ def model_job_mb(variant, test_windows: int | None, train_windows: int | None = 
 
 
 @functools.cache
-def _malloc_trim():
-    """glibc's ``malloc_trim``, or None where the C library has none (macOS, musl)."""
+def _libc_function(name: str):
+    """A function of glibc (``malloc_trim``, ``mallopt``), or None where the C library has none (macOS, musl)."""
     try:
-        return ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6").malloc_trim
+        return getattr(ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6"), name)
     except (OSError, AttributeError):
         return None
+
+
+M_TRIM_THRESHOLD, M_MMAP_MAX = -1, -4
+"""glibc's ``mallopt`` parameters (``malloc.h``)."""
+NEVER_TRIM = 2 ** 31 - 1
+"""Largest ``M_TRIM_THRESHOLD`` (bytes) ``mallopt`` takes: the heap's free top is kept below 2 GB."""
+
+
+def reuse_freed_memory() -> bool:
+    """Serve every C allocation of this process from glibc's heap and keep the heap's freed top, so
+    that an array freed is reused by the next one of its size (``mallopt(M_MMAP_MAX, 0)``,
+    ``mallopt(M_TRIM_THRESHOLD, NEVER_TRIM)``); True where the C library took both, False elsewhere.
+
+    Why: glibc maps every block above its mmap threshold (at most 32 MB) afresh and unmaps it when it
+    is freed, so each training step's gradient of a 42 MB first layer (the paper's network) and each
+    batch's 38 MB log-policy (``extended``) are fresh pages that the kernel faults in and zeroes, step
+    after step: a fifth of a training epoch of ``original`` (docs/performance.md). The forecast's chunks
+    still hand their freed pages back (:func:`release_freed_memory`: ``malloc_trim`` releases the free
+    pages of the heap too), so a job's memory does not grow with its test windows."""
+    mallopt = _libc_function("mallopt")
+    if mallopt is None:
+        return False
+    return bool(mallopt(M_MMAP_MAX, 0)) and bool(mallopt(M_TRIM_THRESHOLD, NEVER_TRIM))
 
 
 def release_freed_memory() -> None:
@@ -100,6 +124,6 @@ def release_freed_memory() -> None:
     threshold then serves them from its heap, whose freed pages it keeps, so that a job's memory
     grew with every chunk: 24 334 univ test windows took a model job to 7.9 GB, against 1.4 GB with
     this call once per chunk (:mod:`medirl.predict`, :mod:`medirl.scoring`)."""
-    trim = _malloc_trim()
+    trim = _libc_function("malloc_trim")
     if trim is not None:
         trim(0)

@@ -61,7 +61,7 @@ import math
 import numpy as np
 import torch
 
-__all__ = ["LOG_DENSITY_FLOOR", "MIN_BANDWIDTH", "SINGULAR_RATIO", "kde_nll", "kde_nll_of_counts"]
+__all__ = ["LOG_DENSITY_FLOOR", "MIN_BANDWIDTH", "SINGULAR_RATIO", "kde_nll", "kde_nll_of_counts", "kde_nll_of_lines"]
 
 LOG_DENSITY_FLOOR = -20.0
 """Lower clip of the per-step log-density (Trajectron++'s ``log_pdf_lower_bound``)."""
@@ -138,6 +138,34 @@ def kde_nll(samples: np.ndarray | torch.Tensor, truth: np.ndarray, scale: np.nda
         dx, dy = y[..., 0] - x[..., 0], y[..., 1] - x[..., 1]  # float64 offsets from the truth (n, M, T)
         out.append(_nll(dx, dy, None, n_draws, unit[lo:lo + KDE_DRAWS_CHUNK, None]))
     return torch.cat(out).cpu().numpy() if out else np.zeros(0)
+
+
+def kde_nll_of_lines(origin: np.ndarray, steps: np.ndarray, truth: np.ndarray) -> np.ndarray:
+    """:func:`kde_nll` of draws on straight lines, ``x_{i,t} = origin + t steps_i`` (t = 1..T, constant-velocity
+    draws: :func:`medirl.baselines.straight_lines`), of ``origin`` ``(N, 2)``, ``steps`` ``(N, M, 2)`` and
+    ``truth`` ``(N, T, 2)`` in metres.
+
+    The same numbers as :func:`kde_nll` of ``straight_lines(origin, steps, T)`` (the positions of each block
+    of windows are computed by the same operations, where the offsets need them), without holding every
+    window's ``(M, T, 2)`` positions (196 MB for 512 windows of 2000 draws)."""
+    steps = torch.as_tensor(np.asarray(steps, dtype=np.float64))
+    origin = torch.as_tensor(np.asarray(origin, dtype=np.float64))
+    truth = torch.as_tensor(np.asarray(truth, dtype=np.float64))
+    n, n_draws = steps.shape[:2]
+    if steps.dim() != 3 or steps.shape[-1] != 2 or tuple(origin.shape) != (n, 2) or truth.dim() != 3 \
+            or tuple(truth.shape[0::2]) != (n, 2):
+        raise ValueError(f"kde_nll_of_lines: need origin (N, 2), steps (N, M, 2) and truth (N, T, 2), got "
+                         f"{tuple(origin.shape)}, {tuple(steps.shape)} and {tuple(truth.shape)}")
+    if n_draws < 3:
+        raise ValueError(f"kde_nll_of_lines: {n_draws} draws per window; a 2-D KDE needs at least 3")
+    t = torch.arange(1, truth.shape[1] + 1, dtype=torch.float64)
+    out = []
+    for lo in range(0, n, KDE_DRAWS_CHUNK):
+        block = slice(lo, lo + KDE_DRAWS_CHUNK)
+        dx, dy = (truth[block, None, :, axis] - (steps[block, :, axis, None] * t).add_(origin[block, None, None, axis])
+                  for axis in range(2))  # offsets from the truth (n, M, T), as kde_nll's
+        out.append(_nll(dx, dy, None, n_draws, torch.ones(len(dx), 1, dtype=torch.float64)))
+    return torch.cat(out).numpy() if out else np.zeros(0)
 
 
 def kde_nll_of_counts(counts: torch.Tensor, points: torch.Tensor, truth: np.ndarray,

@@ -37,7 +37,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import torch
 
-from medirl.baselines import constant_velocity
+from medirl.baselines import constant_velocity, straight_lines
 from medirl.features import compute_features
 from medirl.forecasts import Forecast
 from medirl.kde import kde_nll
@@ -187,7 +187,8 @@ def reference_baseline_forecast(entry: "BaselineSpec", train: "Windows", test: "
     k, draws, n_kde = sampler["n_samples"], sampler["draws"], sampler["kde_samples"]
     samples, raw, nll = [], [], []
     for i, (rows, part) in enumerate(test.chunks(BASELINE_CHUNK)):
-        trajectories, _ = kind.draws(train, part, max(draws, n_kde), (seed, i), entry)
+        steps, _ = kind.draws(train, part, max(draws, n_kde), (seed, i), entry)
+        trajectories = straight_lines(part.obs[:, -1, :2].astype(np.float64), steps, test.fut.shape[1])
         drawn = torch.from_numpy(np.ascontiguousarray(trajectories[:, :draws]))
         if (kind.reduction or sampler["reduction"]) == "none":
             samples.append(trajectories[:, :k].copy())

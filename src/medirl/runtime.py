@@ -31,6 +31,7 @@ import numpy as np
 import torch
 
 from medirl.configuration import check, parse_config
+from medirl.footprint import reuse_freed_memory
 
 #: Accepted device settings: ``auto`` (cuda when available, else cpu), ``cpu``,
 #: ``cuda`` or ``cuda:N`` (N = index among the GPUs the job can see, which on
@@ -147,12 +148,14 @@ class RuntimeConfig:
         return parse_config(cls, d, where)
 
     def setup(self, threads: int, seed: int, where: str = "device") -> torch.device:
-        """Select the device, use ``threads`` threads, seed everything; return the device.
+        """Select the device, keep freed memory for reuse (:func:`medirl.footprint.reuse_freed_memory`),
+        use ``threads`` threads, seed everything; return the device.
 
         The device is resolved first so that a bad or unavailable ``device`` fails
         before this process's torch state is changed.
         """
         device = select_device(self.device, where=where)
+        reuse_freed_memory()  # a training step's large arrays reused, not faulted in afresh (medirl.footprint)
         configure_threads(threads)
         seed_everything(seed, deterministic=self.deterministic)
         return device

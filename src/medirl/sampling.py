@@ -43,9 +43,10 @@ from typing import Callable, NamedTuple
 import numpy as np
 import torch
 
+from medirl.baselines import straight_lines
 from medirl.settings import REDUCTIONS
 
-__all__ = ["DistinctEndpoints", "distinct_endpoints", "reduce_samples"]
+__all__ = ["DistinctEndpoints", "distinct_endpoints", "reduce_samples", "reduce_straight_lines"]
 
 REDUCE_CHUNK = 32
 """Windows reduced together: the two (windows, clusters, points) buffers of their distances (5 MB each at
@@ -87,28 +88,28 @@ def distinct_endpoints(end_labels: torch.Tensor, n_labels: int) -> DistinctEndpo
     return DistinctEndpoints(counts.gather(1, labels), rank.gather(1, end_labels), first.gather(1, labels))
 
 
-def _seed_indices(points: torch.Tensor, present: torch.Tensor, mean: torch.Tensor, k: int) -> torch.Tensor:
-    """Farthest-point seeding ``(N, k)`` of points ``(N, U, 2)``: the first is the one nearest ``mean``
-    ``(N, 2)``; points not ``present`` (padding) are never chosen; ties go to the lowest index.
+def _seed_indices(coords: torch.Tensor, present: torch.Tensor, mean: torch.Tensor, k: int) -> torch.Tensor:
+    """Farthest-point seeding ``(N, k)`` of the points ``coords`` ``(N, 2, U)`` (each coordinate a contiguous
+    row per window): the first is the one nearest ``mean`` ``(N, 2)``; points not ``present`` (padding) are
+    never chosen; ties go to the lowest index.
 
-    The offsets and distances of each step go into the same two buffers (fresh ones would be
-    fresh pages each step, :class:`_Workspace`), the offsets a coordinate at a time (a broadcast over
-    the interleaved pair takes three times as long)."""
-    rows = torch.arange(len(points))
-    offsets, distances = torch.empty_like(points), points.new_empty(points.shape[:2])
+    By squared distances (the same order as the distances': a root orders as its square), each step's into
+    the same buffers (fresh ones would be fresh pages each step, :class:`_Workspace`)."""
+    rows = torch.arange(len(coords))
+    dx, dy = coords.new_empty(coords.shape[0], coords.shape[2]), coords.new_empty(coords.shape[0], coords.shape[2])
 
-    def distances_to(centre: torch.Tensor) -> torch.Tensor:
-        for axis in range(2):
-            torch.sub(points[..., axis], centre[:, axis, None], out=offsets[..., axis])
-        return torch.linalg.vector_norm(offsets, dim=-1, out=distances)
+    def squared_distances_to(centre: torch.Tensor) -> torch.Tensor:
+        torch.sub(coords[:, 0], centre[:, 0, None], out=dx)
+        torch.sub(coords[:, 1], centre[:, 1, None], out=dy)
+        return dx.mul_(dx).addcmul_(dy, dy)
 
-    first = distances_to(mean).masked_fill_(~present, math.inf).argmin(dim=1)
+    first = squared_distances_to(mean).masked_fill_(~present, math.inf).argmin(dim=1)
     chosen = [first]
-    nearest = distances_to(points[rows, first]).masked_fill(~present, -1.0)  # distance to the chosen set
+    nearest = squared_distances_to(coords[rows, :, first]).masked_fill(~present, -1.0)  # to the chosen set
     for _ in range(1, k):
         nxt = nearest.argmax(dim=1)
         chosen.append(nxt)
-        torch.minimum(nearest, distances_to(points[rows, nxt]), out=nearest)
+        torch.minimum(nearest, squared_distances_to(coords[rows, :, nxt]), out=nearest)
     return torch.stack(chosen, dim=1)
 
 
@@ -184,7 +185,7 @@ def _lloyd(points: torch.Tensor, present: torch.Tensor, weight: torch.Tensor | N
     else:
         mean = (weight[..., None] * points).sum(dim=1) / weight.sum(dim=1, keepdim=True)
         terms = torch.cat([coords * weight[:, None], weight[:, None]], dim=1)
-    centres = points[rows, _seed_indices(points, present, mean, k)].transpose(1, 2).contiguous()  # (N, 2, k)
+    centres = points[rows, _seed_indices(coords, present, mean, k)].transpose(1, 2).contiguous()  # (N, 2, k)
     work = _Workspace.for_shape(n, k, u)
     assign = _nearest_centres(coords, centres, work).masked_fill_(~present, 0)
     # The windows whose assignments still change, and their points, terms and state, gathered anew
@@ -277,3 +278,23 @@ def reduce_samples(trajectories: np.ndarray | torch.Tensor, deterministic: np.nd
         picked[c] = _kmeans(trajectories[c], points[c], present[c], None if weight is None else weight[c], member[c],
                             first[c], k)
     return np.concatenate([deterministic[:, None], to_frame(picked.numpy())], axis=1)
+
+
+def reduce_straight_lines(origin: np.ndarray, steps: np.ndarray, deterministic: np.ndarray, n_samples: int,
+                          reduction: str) -> np.ndarray:
+    """:func:`reduce_samples` of draws on straight lines, ``x_{i,t} = origin + t steps_i`` (constant-velocity
+    draws, :func:`medirl.baselines.straight_lines`), of ``origin`` ``(N, 2)`` and ``steps`` ``(N, M, 2)``:
+    ``(N, K, H, 2)``, H from ``deterministic`` ``(N, H, 2)``.
+
+    Only the endpoints are clustered (computed as :func:`~medirl.baselines.straight_lines` computes them, so
+    the clusters are those of the whole trajectories'), and a cluster's member-mean trajectory is the
+    straight line to its mean endpoint, ``origin + (t / H) (mean endpoint - origin)``: the mean of
+    straight lines from one origin is the straight line of their mean step."""
+    horizon = deterministic.shape[1]
+    if reduction == "none":
+        return straight_lines(origin, steps[:, :n_samples], horizon)
+    ends = (steps * float(horizon) + origin[:, None])[:, :, None]  # straight_lines' last step, (N, M, 1, 2)
+    picked = reduce_samples(ends, deterministic[:, -1:], n_samples, reduction)[:, 1:, 0]  # (N, K - 1, 2)
+    fraction = np.arange(1, horizon + 1, dtype=np.float64) / horizon
+    lines = origin[:, None, None] + fraction[None, None, :, None] * (picked - origin[:, None])[:, :, None]
+    return np.concatenate([deterministic[:, None], lines], axis=1)

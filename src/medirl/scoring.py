@@ -13,10 +13,12 @@ A deterministic kind gives its forecast alone. A stochastic kind draws
 ``max(draws, kde_samples)`` trajectories per window once (the study's shared sampler,
 :attr:`medirl.study.Study.sampler`), like :func:`medirl.predict.forecast`: the first
 ``draws`` are reduced to K (the kind's own reduction, e.g. ``none`` for CVM-S, else the
-shared one, :func:`medirl.sampling.reduce_samples`), the first K are also kept as drawn
+shared one, :func:`medirl.sampling.reduce_straight_lines`), the first K are also kept as drawn
 (``raw_samples``), and the first ``kde_samples`` give the KDE-NLL of the truth
-(:func:`medirl.kde.kde_nll`). Windows go in chunks of :data:`CHUNK` (2000 draws of the 24 334
-univ windows would be 9 GB at once), chunk ``i`` drawing from the generator seeded ``(seed, i)``.
+(:func:`medirl.kde.kde_nll_of_lines`). Each draw is a straight line (a constant displacement per
+step, :attr:`medirl.baselines.BaselineKind.draws`), so only the displacements are held, not the
+trajectories. Windows go in chunks of :data:`CHUNK`, chunk ``i`` drawing from the generator seeded
+``(seed, i)``.
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pandas as pd
 
-from medirl.baselines import BaselineSpec
+from medirl.baselines import BaselineSpec, straight_lines
 from medirl.blend import fit_blend
 from medirl.data.windows import Windows
 from medirl.fileio import atomic_write
@@ -122,16 +124,18 @@ def baseline_forecast(entry: BaselineSpec, train: Windows, test: Windows, sample
     if kind.draws is None:
         return Forecast(mean=mean, samples=None, raw_samples=None, kde_nll=nan, move_accuracy=nan), None
     # torch (the KDE, the clustering): imported by a stochastic kind only (module docstring)
-    from medirl.kde import kde_nll
-    from medirl.sampling import reduce_samples
+    from medirl.kde import kde_nll_of_lines
+    from medirl.sampling import reduce_straight_lines
 
     k, draws, n_kde = sampler["n_samples"], sampler["draws"], sampler["kde_samples"]
     samples, raw, nll, fitted = [], [], [], None
     for i, (rows, part) in enumerate(test.chunks(CHUNK)):
         release_freed_memory()  # the previous chunk's draws (medirl.footprint.release_freed_memory)
-        trajectories, fitted = kind.draws(train, part, max(draws, n_kde), (seed, i), entry)
-        samples.append(reduce_samples(trajectories[:, :draws], mean[rows], k, kind.reduction or sampler["reduction"]))
-        raw.append(trajectories[:, :k].copy())  # a view would keep the chunk's every draw alive
-        nll.append(kde_nll(trajectories[:, :n_kde], part.fut[..., :2]))
+        steps, fitted = kind.draws(train, part, max(draws, n_kde), (seed, i), entry)
+        origin = part.obs[:, -1, :2].astype(np.float64)
+        samples.append(reduce_straight_lines(origin, steps[:, :draws], mean[rows], k,
+                                             kind.reduction or sampler["reduction"]))
+        raw.append(straight_lines(origin, steps[:, :k], horizon))
+        nll.append(kde_nll_of_lines(origin, steps[:, :n_kde], part.fut[..., :2]))
     return Forecast(mean=mean, samples=np.concatenate(samples), raw_samples=np.concatenate(raw),
                     kde_nll=np.concatenate(nll), move_accuracy=nan), fitted
