@@ -22,7 +22,8 @@ its window file; a fourth argument names the data folder of the scene maps (defa
 ``../shared/data``). The network is rebuilt from the tree's own ``config/config.yaml`` variant (the
 same settings at both commits) with the kept weights and the run's fitted blend weight, so that a
 tree older than the run record's format still loads it. Prints the best of ``REPEATS`` runs of the
-forecast and its per-window errors of the first 500 test windows, at one thread.
+forecast and its per-window errors of the first 500 test windows, at one thread, with the memory
+allocation the tree's model jobs use (``footprint.reuse_freed_memory`` where the tree has it).
 """
 
 from __future__ import annotations
@@ -57,6 +58,12 @@ def load(tree: str, study_dir: str, data_dir: str):
     """The tree's forecast of the kept model's first 500 univ test windows, as a function that runs it
     once (with its per-window errors) and returns the seconds it took."""
     torch.set_num_threads(1)
+    try:  # the tree's model jobs keep freed memory for reuse (medirl.runtime.RuntimeConfig.setup) where it has this
+        from medirl.footprint import reuse_freed_memory
+    except ImportError:
+        pass
+    else:
+        reuse_freed_memory()
     config_dir = Path(tree) / "config"
     config = {**yaml.safe_load(open(config_dir / "datasets.yaml")), **yaml.safe_load(open(config_dir / "config.yaml"))}
     study = Study.from_config(config)
