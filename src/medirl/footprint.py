@@ -108,7 +108,7 @@ def reuse_freed_memory() -> bool:
     Why: glibc maps every block above its mmap threshold (at most 32 MB) afresh and unmaps it when it
     is freed, so each training step's gradient of a 42 MB first layer (the paper's network) and each
     batch's 38 MB log-policy (``extended``) are fresh pages that the kernel faults in and zeroes, step
-    after step: a fifth of a training epoch of ``original`` (docs/performance.md). The forecast's chunks
+    after step: about a quarter of a training epoch of ``original`` (docs/performance.md). The forecast's chunks
     still hand their freed pages back (:func:`release_freed_memory`: ``malloc_trim`` releases the free
     pages of the heap too), so a job's memory does not grow with its test windows."""
     mallopt = _libc_function("mallopt")

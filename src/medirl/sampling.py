@@ -93,8 +93,8 @@ def _seed_indices(coords: torch.Tensor, present: torch.Tensor, mean: torch.Tenso
     row per window): the first is the one nearest ``mean`` ``(N, 2)``; points not ``present`` (padding) are
     never chosen; ties go to the lowest index.
 
-    By squared distances (the same order as the distances': a root orders as its square), each step's into
-    the same buffers (fresh ones would be fresh pages each step, :class:`_Workspace`)."""
+    By squared distances (a root orders as its square), each step's written into the same two buffers
+    (fresh ones would be fresh pages each step, :class:`_Workspace`)."""
     rows = torch.arange(len(coords))
     dx, dy = coords.new_empty(coords.shape[0], coords.shape[2]), coords.new_empty(coords.shape[0], coords.shape[2])
 
