@@ -676,3 +676,14 @@ def test_a_study_without_the_paper_s_variants_ranks_none_of_them():
     ranking.loc[len(ranking)] = {"dataset": "eth_ucy", "split": "mean", "subset": "benchmark", "kind": "variant",
                                  "rank": 1, "method": "original", "ade": 0.6}
     assert _reproduction(repro, ranking)["our_rank"] == {"eth_ucy": "Original"}
+
+
+def test_figures_drawn_in_two_processes_are_the_same_files(rendered, tmp_path):
+    kwargs, out = rendered
+    again = report.render_report(**{**kwargs, "out_html": tmp_path / "report.html", "assets_dir": tmp_path / "assets",
+                                    "workers": 2})
+    assert set(again.figures) == set(out.figures)
+    for name, path in out.figures.items():
+        assert again.figures[name].read_bytes() == path.read_bytes(), name
+    page = again.html.read_text(encoding="utf-8").replace(str(tmp_path / "assets"), str(kwargs["assets_dir"]))
+    assert page == out.html.read_text(encoding="utf-8")  # the same page but for where its files lie

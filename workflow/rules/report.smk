@@ -139,7 +139,7 @@ rule report:
         "logs/report.log",
     benchmark:
         "benchmarks/report.tsv"
-    threads: 1
+    threads: 2  # its figures drawn in two processes (medirl.report.figures.draw_figures); nothing runs beside it
     resources:
         mem_mb=4000,
         runtime=30,

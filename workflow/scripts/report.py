@@ -37,5 +37,6 @@ with job_logging(snakemake):
         report_cfg=report_cfg,
         scene_figures=snakemake.input.scene,
         draws=dict(zip(study.cells(), snakemake.input.draws, strict=True)),
+        workers=snakemake.threads,  # the figures drawn side by side: the report is the study's last job
     )
     print(f"{artifacts.html}: {len(artifacts.figures)} figures, {len(artifacts.tables)} tables")

@@ -9,8 +9,10 @@ from __future__ import annotations
 import base64
 import io
 import math
+import multiprocessing
 import textwrap
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import matplotlib
@@ -297,28 +299,49 @@ def draw_condition_figure(table: pd.DataFrame, scope: ReportScope, subset: str, 
         return _png(figure, path, dpi)
 
 
+def _marked(methods: Sequence[str], build: Callable[..., plt.Figure], *args) -> plt.Figure:
+    """``build(*args)`` with :func:`_mark_extensions`' footnote for ``methods``."""
+    return _mark_extensions(build(*args), methods)
+
+
+def _draw(task: tuple[Path, int, Callable[..., plt.Figure], tuple]) -> str:
+    """Draw one figure, ``(path, dpi, build, args)``: ``build(*args)`` in the report's look, written to
+    ``path`` by :func:`_png`; returns its data URI."""
+    path, dpi, build, args = task
+    with _look():
+        return _png(build(*args), path, dpi)
+
+
+def _draw_all(tasks: list[tuple[Path, int, Callable[..., plt.Figure], tuple]], workers: int) -> list[str]:
+    """:func:`_draw` of every task, in order; in ``workers`` forked processes when more than one and the
+    platform forks (a forked worker inherits the page's configured labels), else one after the other.
+    matplotlib draws each figure the same way in any process, so the files are the same bytes."""
+    if workers <= 1 or len(tasks) <= 1 or "fork" not in multiprocessing.get_all_start_methods():
+        return [_draw(task) for task in tasks]
+    with ProcessPoolExecutor(max_workers=min(workers, len(tasks)),
+                             mp_context=multiprocessing.get_context("fork")) as pool:
+        return list(pool.map(_draw, tasks))
+
+
 def draw_figures(scope: ReportScope, summary: pd.DataFrame, per_window: pd.DataFrame, hist: pd.DataFrame,
-                 ci_level: float, assets: Path, dpi: int) -> tuple[dict[str, Path], dict[str, str]]:
-    """Every figure of the headline subset: returns (name -> PNG file in ``assets``, name -> data URI).
+                 ci_level: float, assets: Path, dpi: int, workers: int = 1) -> tuple[dict[str, Path], dict[str, str]]:
+    """Every figure of the headline subset: returns (name -> PNG file in ``assets``, name -> data URI),
+    drawn in ``workers`` processes (:func:`_draw_all`).
 
     Per variant ``loss_{v}`` and ``ade_{v}``; ``loss_all``; ``diff_vs_{ref}`` for each
     comparison reference that ran. ``per_window`` and ``hist`` hold the headline subset.
     """
     colours = palette(scope.methods, scope.baselines)
     na, panels = scope.not_applicable, scope.panels
-    figures, uris = {}, {}
-
-    def add(name: str, fig: plt.Figure) -> None:
-        figures[name] = assets / f"{name}.png"
-        uris[name] = _png(fig, figures[name], dpi)
-
-    with _look():
-        for v in scope.variants:
-            add(f"loss_{v}", fig_variant_loss(hist, v, panels, na, colours[v]))
-            add(f"ade_{v}", _mark_extensions(fig_variant_ade(per_window, summary, v, scope.headline, panels, na,
-                                                             colours), [v]))
-        add("loss_all", _mark_extensions(fig_all_losses(hist, scope.variants, panels, colours), scope.variants))
-        for ref in scope.references:
-            add(f"diff_vs_{ref}", _mark_extensions(fig_differences(summary, scope.headline, ref, scope.methods,
-                                                                   panels, colours, ci_level), scope.methods))
-    return figures, uris
+    builds: dict[str, tuple[Callable[..., plt.Figure], tuple]] = {}
+    for v in scope.variants:
+        builds[f"loss_{v}"] = fig_variant_loss, (hist, v, panels, na, colours[v])
+        builds[f"ade_{v}"] = _marked, ([v], fig_variant_ade, per_window, summary, v, scope.headline, panels, na,
+                                       colours)
+    builds["loss_all"] = _marked, (scope.variants, fig_all_losses, hist, scope.variants, panels, colours)
+    for ref in scope.references:
+        builds[f"diff_vs_{ref}"] = _marked, (scope.methods, fig_differences, summary, scope.headline, ref,
+                                             scope.methods, panels, colours, ci_level)
+    figures = {name: assets / f"{name}.png" for name in builds}
+    uris = _draw_all([(figures[name], dpi, build, args) for name, (build, args) in builds.items()], workers)
+    return figures, dict(zip(builds, uris))

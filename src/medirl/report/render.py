@@ -38,6 +38,7 @@ def render_report(
     template: str | os.PathLike | None = None,
     scene_figures: Sequence[str | os.PathLike] = (),
     draws: Mapping[Cell, str | os.PathLike] | None = None,
+    workers: int = 1,
 ) -> ReportArtifacts:
     """Render the report; returns the HTML path and the PNG/CSV files written to ``assets_dir``.
 
@@ -51,6 +52,7 @@ def render_report(
     :data:`~medirl.report.config.SCENE_FIGURES`), embedded as they are. ``draws`` are the window
     files of the benchmark subset's cells (rule draw), whose test windows give each window's
     conditions (:mod:`medirl.conditions`); without them the page says the breakdown did not run.
+    ``workers``: processes that draw the figures (:func:`medirl.report.figures.draw_figures`).
     """
     cfg = report_cfg or ReportConfig()
     out_html, assets = Path(out_html), Path(assets_dir)
@@ -65,7 +67,7 @@ def render_report(
         per_window = aggregate.load_per_window([f for f in eval_files if RunKey.from_eval_csv(f).subset == scope.headline])
         hist, runs = load_histories(loss_files)
         figures, uris = draw_figures(scope, summary, per_window, hist[hist["subset"] == scope.headline],
-                                     study.stats.ci_level, assets, cfg.dpi)
+                                     study.stats.ci_level, assets, cfg.dpi, workers=workers)
         tables = derived_tables(summary, metrics, runs, scope, cfg, study.sampler["draws"], study.stats.ci_level)
         tables["conditions"] = _conditions(eval_files, draws or {}, cfg.benchmark_subset,
                                            study.scored_on.get(cfg.benchmark_subset, "test"))
