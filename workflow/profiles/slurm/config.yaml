@@ -71,7 +71,7 @@ set-threads:
   baseline: 1         # constant velocity / linear fit, milliseconds per window
   model: 1            # MaxEnt training + forecasting of a variant's seeds: the expensive job; raise for `full`, see above
   aggregate: 1        # concatenating per-window CSVs into the tables
-  report: 1           # figures + HTML (runs on the submit host)
+  report: 2           # figures (two processes) + HTML (on the submit host, within local-cores)
 
 # Per-rule memory (MB), wall-clock limit (minutes) and partition. Peak memory
 # measured on the quick study (benchmarks/*/max_rss): 75-620 MB per job.
