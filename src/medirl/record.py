@@ -122,10 +122,11 @@ class RunRecord:
 
 
 def read_losses(path: str | os.PathLike) -> pd.DataFrame:
-    """A run's per-epoch losses (:data:`medirl.layout.LOSSES_CSV`); other columns or no row is a ValueError naming it."""
+    """A run's per-epoch losses (:data:`medirl.layout.LOSSES_CSV`); other columns or no row is a ValueError naming
+    it and how to rerun its job (:func:`rerun_advice`)."""
     losses = pd.read_csv(path)
     if tuple(losses.columns) != LOSS_COLUMNS or losses.empty:
-        raise ValueError(f"{path}: expected columns {','.join(LOSS_COLUMNS)} and at least one row")
+        raise ValueError(f"{path}: expected columns {','.join(LOSS_COLUMNS)} and at least one row; {rerun_advice(path)}")
     return losses
 
 

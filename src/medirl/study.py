@@ -391,7 +391,7 @@ class Study:
 
     def serves_others(self, job: ModelJob) -> bool:
         """True when another model job forecasts with ``job``'s trained networks (:meth:`trained_by`)."""
-        return job in set(self.forecast_sources.values())
+        return job in self.forecast_sources.values()
 
     def kept_seeds(self, job: ModelJob) -> list[int]:
         """The seeds of ``job`` whose runs write their checkpoint: those :class:`KeepModels` keeps, and
