@@ -294,9 +294,8 @@ def _look():
 
 def draw_condition_figure(table: pd.DataFrame, scope: ReportScope, subset: str, path: Path, dpi: int) -> str:
     """:func:`fig_conditions` of ``table`` written to ``path``; returns it as a data URI."""
-    with _look():
-        figure = fig_conditions(table, scope.methods, scope.baselines, subset, palette(scope.methods, scope.baselines))
-        return _png(figure, path, dpi)
+    return _draw((path, dpi, fig_conditions,
+                  (table, scope.methods, scope.baselines, subset, palette(scope.methods, scope.baselines))))
 
 
 def _marked(methods: Sequence[str], build: Callable[..., plt.Figure], *args) -> plt.Figure:
@@ -336,7 +335,9 @@ def draw_figures(scope: ReportScope, summary: pd.DataFrame, per_window: pd.DataF
     builds: dict[str, tuple[Callable[..., plt.Figure], tuple]] = {}
     for v in scope.variants:
         builds[f"loss_{v}"] = fig_variant_loss, (hist, v, panels, na, colours[v])
-        builds[f"ade_{v}"] = _marked, ([v], fig_variant_ade, per_window, summary, v, scope.headline, panels, na,
+        # only the rows the figure reads, so that a worker is not sent every method's windows per variant
+        own_rows = per_window[per_window["method"].isin([v, study.ANCHOR])]
+        builds[f"ade_{v}"] = _marked, ([v], fig_variant_ade, own_rows, summary, v, scope.headline, panels, na,
                                        colours)
     builds["loss_all"] = _marked, (scope.variants, fig_all_losses, hist, scope.variants, panels, colours)
     for ref in scope.references:
