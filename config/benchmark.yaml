@@ -19,7 +19,8 @@ subsets:
   ablation: {train: 2000, val: 500, test: null}
 subset_variants:
   # extended_no_blend: the benchmark table's "MEDIRL alone" row, extended's network without the CV blend
-  benchmark: [original, extended, extended_no_blend]   # config.yaml's default study runs extended alone there
+  # extended_king_moves: the network extended may take its deterministic forecast from (deterministic_from)
+  benchmark: [original, extended, extended_no_blend, extended_king_moves]
 subset_seeds:
   benchmark: [0, 1, 2]   # config.yaml runs the benchmark on seed 0 only
 report:

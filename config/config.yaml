@@ -33,7 +33,7 @@ subsets:
 # included; the default study's benchmark sample runs the extension beside the baselines
 # (config/benchmark.yaml runs original there too).
 subset_variants:
-  benchmark: [extended]
+  benchmark: [extended, extended_king_moves]   # extended_king_moves: a network extended chooses from
 
 # Which model runs keep their checkpoint (model.pt, 46 MB at paper width), as a
 # product of lists: a run is kept when its variant, seed and subset are each
@@ -93,6 +93,9 @@ ablations:
   # fits on its own validation windows after training (cv_blend: fit; forecast only, the
   # samples stay the policy's; the rule: docs/tuning.md, "The fitted blend weight").
   # Training also sees each window's left-right mirror image (mirror: true).
+  # Each run also forecasts its validation windows with the network extended_king_moves trained in the
+  # same cell and seed, and takes that deterministic forecast where it is at least 0.005 m lower in ADE
+  # there (deterministic_from; the samples stay extended's own; medirl.choice).
   # How each setting was chosen, on validation windows only: docs/tuning.md.
   extended:
     cell_scale: 0.5
@@ -112,9 +115,12 @@ ablations:
     epochs: 10
     early_stopping: false  # exactly `epochs` epochs, the last weights kept
     mirror: true           # train on each window and its left-right mirror image
+    deterministic_from: [extended_king_moves]   # the deterministic forecast's network, chosen per run on validation
   # The extension's ablation: each entry is extended with one part removed (the report's "What the
   # extension's parts do" pairs each with extended on the same windows and seeds). Entries that change
-  # only forecast settings (no_blend, no_clustering) forecast with extended's trained networks.
+  # only forecast settings (no_blend, no_clustering, no_choice) forecast with extended's trained networks.
+  # The entries that train another network still choose their deterministic forecast's network between
+  # theirs and extended_king_moves' (which is itself the lattice part, choosing nothing).
   # extended_no_scene does not run on THOR-MAGNI, which has no scene maps. The king-move lattice
   # spans extended's: 15 observed steps ahead, 4 to each side, 1 back. The sixth part, the paper's
   # dense network (extended_dense, 20 M weights), runs in config/benchmark.yaml and config/quick.yaml.
@@ -122,7 +128,9 @@ ablations:
   extended_no_mirror: {extends: extended, mirror: false, label: "Extended without mirror augmentation"}
   extended_no_scene: {extends: extended, channels: [coords, sam, motion, history], label: "Extended without the scene channels"}
   extended_king_moves: {extends: extended, cell_scale: 1.0, forward_moves: 1, side_moves: 1, cells_forward: 15,
-                        cells_side: 4, cells_back: 1, label: "Extended on the paper's king-move lattice"}
+                        cells_side: 4, cells_back: 1, deterministic_from: [],
+                        label: "Extended on the paper's king-move lattice"}
+  extended_no_choice: {extends: extended, deterministic_from: [], label: "Extended with its own network's deterministic forecast"}
   extended_no_clustering: {extends: extended, reduction: none, label: "Extended without K-means of its draws"}
 
 # Baselines: name -> {kind, parameters}, scored in every cell on the models' test windows

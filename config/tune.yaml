@@ -48,6 +48,7 @@ ablations:
   leaky_relu: null
   mse_loss: null
   original: null
+  extended_no_choice: null   # the same as this file's extended, which chooses no other network
   # config/config.yaml's extended, restated so that the round reruns the settings it judged
   # whatever config.yaml's extended becomes later, with a fixed cv_blend: 0.5 in place of
   # `fit` (a weight fitted on the validation windows would be fitted on the windows that score
@@ -66,6 +67,7 @@ ablations:
     gamma: 1.0
     timing: median
     cv_blend: 0.5
+    deterministic_from: []   # config.yaml's choice among networks is made on validation windows too
     learning_rate: 0.001
     epochs: 10
     early_stopping: false

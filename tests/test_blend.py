@@ -140,6 +140,8 @@ def test_fit_on_a_subset_scored_on_its_validation_windows_is_a_startup_error():
     with pytest.raises(ValueError, match=r"ablations\.extended\.cv_blend: 'fit'.*subsets\.tiny_val \(score_on: val\)"):
         Study.from_config(config)
     config["ablations"]["extended"]["cv_blend"] = 0.5
+    config["ablations"]["extended"]["deterministic_from"] = []  # chosen on validation windows too (test_study.py)
+    del config["ablations"]["extended_no_choice"]  # now the same as extended
     Study.from_config(config)
 
 

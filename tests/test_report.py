@@ -20,6 +20,7 @@ from conftest import load_config
 from factories import random_walkers, run_record
 from medirl import aggregate, report, study
 from medirl.blend import GRID, BlendFit
+from medirl.choice import DeterministicChoice
 from medirl.data.windows import SplitData, file_identity
 from medirl.layout import LOSSES_CSV, MODEL_JSON
 from medirl.report import figures
@@ -59,6 +60,11 @@ def study_config(subset_seeds: dict | None = None, scored_on: dict | None = None
                   ablations=ablations, stats={"n_boot": 200, "n_perm": 200},
                   base={**config["base"], "oversample": 200}, report={})
     config.update(changes)
+    # The shipped extended may take its deterministic forecast from extended_king_moves (deterministic_from): not
+    # where the tiny study does not run that entry.
+    config["ablations"] = {name: ({**entry, "deterministic_from": []}
+                                  if set(entry.get("deterministic_from") or ()) - set(config["ablations"]) else entry)
+                           for name, entry in config["ablations"].items()}
     return config
 
 
@@ -141,8 +147,22 @@ def write_training(run_dir: Path, run: study.RunKey, rng: np.random.Generator, v
     pd.DataFrame({"epoch": epochs, "train_loss": loss, "val_loss": loss * 1.1}).to_csv(run_dir / LOSSES_CSV,
                                                                                        index=False)
     fit = fitted(run) if variant is not None and variant.predict.fits_cv_blend else None
-    (run_dir / MODEL_JSON).write_text(run_record(train_seconds=12.5 + run.seed, cv_blend_fit=fit).to_json())
+    choice = chosen(run, variant.predict.deterministic_from) if variant is not None else None
+    (run_dir / MODEL_JSON).write_text(run_record(train_seconds=12.5 + run.seed, cv_blend_fit=fit,
+                                                 deterministic_choice=choice).to_json())
     return run_dir / LOSSES_CSV
+
+
+def chosen(run: study.RunKey, names: tuple[str, ...]) -> DeterministicChoice | None:
+    """The tiny study's choice of a run with ``deterministic_from`` ``names``: the first named entry's network on
+    hotel seed 1, its own elsewhere (None without names)."""
+    if not names:
+        return None
+    other = run.split == "hotel" and run.seed == 1
+    candidates = (run.method, *names)
+    return DeterministicChoice(candidates=candidates, weights=(0.5,) * len(candidates),
+                               val_ade=(0.3,) + (0.2 if other else 0.4,) * len(names), n_val=30,
+                               chosen=names[0] if other else run.method)
 
 
 class _Tags(HTMLParser):
@@ -311,11 +331,11 @@ def test_an_old_run_record_is_refused_naming_the_file(tmp_path):
         report.load_histories([run / "losses.csv"])
     (run / "model.json").write_text(run_record(train_seconds=2.5).to_json())
     hist, runs = report.load_histories([run / "losses.csv"])
-    fit = list(report.inputs.FIT_COLUMNS)
+    fit = list(report.inputs.FIT_COLUMNS) + [report.inputs.CHOICE_COLUMN]
     assert runs.drop(columns=fit).to_dict("records") == [{"dataset": "eth_ucy", "split": "eth", "subset": "full",
                                                           "method": "original", "seed": 0, "epochs": 1,
                                                           "train_seconds": 2.5}]
-    assert runs[fit].isna().all().all()  # a run that fitted no blend weight
+    assert runs[fit].isna().all().all()  # a run that fitted no blend weight and chose among no networks
     source = study.RunKey("eth_ucy", "eth", "full", "extended", 0)
     (run / "model.json").write_text(run_record(train_seconds=0.0, trained_by=source, epoch_seconds=()).to_json())
     assert np.isnan(report.load_histories([run / "losses.csv"])[1]["train_seconds"].iloc[0])  # it trained nothing

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import html as htmllib
+import re
 
 import numpy as np
 import pandas as pd
@@ -108,6 +109,27 @@ def test_each_run_s_fitted_weight_is_shown_beside_its_rows_and_datasets_that_dif
     assert ("Fitted cv_blend, subset full: The fitted weight differs between datasets: eth_ucy 0.4–0.55 (median "
             "0.475); thor_magni 0.2–0.25 (median 0.225).") in page
     assert "cv_blend = fit: of w = 0, 0.05, …, 1, the one with the lowest validation ADE" in page
+
+
+def test_each_run_s_network_of_the_deterministic_forecast_is_shown_beside_its_fitted_weight(tmp_path):
+    # The shipped extended names extended_king_moves (deterministic_from); the tiny study's records
+    # (test_report.chosen) take its network on hotel seed 1 only.
+    ablations = {**{v: load_config()["ablations"][v] for v in VARIANTS},
+                 "extended_king_moves": load_config()["ablations"]["extended_king_moves"]}
+    kwargs = make_study(tmp_path, n_windows=10, ablations=ablations)
+    out = report.render_report(**kwargs)
+    fitted = pd.read_csv(out.tables["fitted_blend"])
+    mine = fitted[fitted["method"] == "extended"]
+    picked = mine[mine["deterministic_network"] == "extended_king_moves"]
+    assert set(zip(picked["split"], picked["seed"])) == {("hotel", 1)}
+    assert set(mine["deterministic_network"]) == {"extended", "extended_king_moves"}
+    assert fitted[fitted["method"] == "extended_king_moves"]["deterministic_network"].isna().all()
+    page = " ".join(htmllib.unescape(out.html.read_text(encoding="utf-8")).split())
+    assert '<td class="l">own (seed 0); extended_king_moves (seed 1)</td></tr>' in page  # hotel's row
+    assert ("The deterministic forecast came from extended_king_moves's network in 1 of 6 runs, chosen on their "
+            "validation windows (eth_ucy/hotel).") in page  # in each subset (full, seed_scale)
+    table = fitted_markdown(fitted)
+    assert re.search(r"\| extended \| full \| eth_ucy/hotel \| 0\.5, 0\.55 \|.*\| own, extended_king_moves \|", table)
 
 
 def test_the_fitted_sentence_says_one_weight_a_spread_or_a_difference_between_datasets():

@@ -88,7 +88,8 @@ def test_an_entry_that_changes_only_forecast_settings_forecasts_with_its_parents
     config["seeds"] = [0, 1]
     # A chain of forecast-only entries, and a parent that does not run on tiny_all.
     config["ablations"]["extended_no_blend_no_clustering"] = {"extends": "extended_no_blend", "reduction": "none"}
-    config["subset_variants"]["tiny_all"] = ["original", "extended_no_blend"]
+    # (extended_king_moves: the network extended_no_blend may take its deterministic forecast from)
+    config["subset_variants"]["tiny_all"] = ["original", "extended_no_blend", "extended_king_moves"]
     study = Study.from_config(config)
     tiny = ModelJob("eth_ucy", "zara1", "tiny", "extended")
     for name in ("extended_no_blend", "extended_no_clustering", "extended_no_blend_no_clustering"):
@@ -104,6 +105,23 @@ def test_an_entry_that_changes_only_forecast_settings_forecasts_with_its_parents
     assert not study.serves_others(ModelJob("eth_ucy", "zara1", "tiny_all", "extended_no_blend"))
     # No training term in its cost.
     assert study.job_cost(ModelJob("eth_ucy", "zara1", "tiny", "extended_no_blend")) < study.job_cost(tiny)
+
+
+def test_an_entry_keeps_the_networks_it_may_take_its_deterministic_forecast_from():
+    config = copy.deepcopy(load_config("config/quick.yaml"))
+    config["seeds"] = [0, 1]
+    study = Study.from_config(config)
+    extended, king = (ModelJob("eth_ucy", "zara1", "tiny", v) for v in ("extended", "extended_king_moves"))
+    assert study.deterministic_sources(extended) == [king]
+    assert study.deterministic_sources(king) == []  # the lattice part chooses nothing
+    assert study.serves_others(king) and study.kept_seeds(king) == [0, 1]
+    # it starts before the job that reads it would
+    assert study.job_priority(king) > study.job_cost(extended) > study.job_cost(king)
+    assert study.job_priority(ModelJob("eth_ucy", "zara1", "tiny", "original")) == study.job_cost(
+        ModelJob("eth_ucy", "zara1", "tiny", "original"))
+    # the forecast-only children choose too (from the same network), and no_choice does not
+    assert study.deterministic_sources(ModelJob("eth_ucy", "zara1", "tiny", "extended_no_blend")) == [king]
+    assert study.deterministic_sources(ModelJob("eth_ucy", "zara1", "tiny", "extended_no_choice")) == []
 
 
 def test_job_cost_starts_the_benchmark_jobs_before_the_grid():
@@ -141,11 +159,11 @@ def test_quick_study_grid():
     keep = config["keep_models"]
     assert study.kept_runs() == [r for r in runs if r.method in keep["variants"] and r.subset in keep["subsets"]
                                  and r.seed in keep.get("seeds", [r.seed])]
-    # Every baseline once in each of the 6 cells, before the 28 model runs.
+    # Every baseline once in each of the 6 cells, before the 30 model runs.
     cells = [(d, s, sub) for d, s in (("thor_magni", "scenario5"), ("eth_ucy", "zara1"))
              for sub in ("tiny", "tiny_all", "tiny_val")]
     assert study.baseline_runs() == [RunKey(*c, b, 0) for c in cells for b in BASELINES]
-    assert len(runs) == 28 and study.runs()[:6 * len(BASELINES)] == study.baseline_runs()
+    assert len(runs) == 30 and study.runs()[:6 * len(BASELINES)] == study.baseline_runs()
     assert study.runs()[6 * len(BASELINES):] == runs
     assert study.run_variants == ["original", "no_hidden_layer", "no_state_dim", "no_discount", "leaky_relu", "mse_loss",
                                   "extended", *(v for v in config["ablations"] if v.startswith("extended_"))]
@@ -232,6 +250,21 @@ def test_variant_order_puts_the_reference_first():
     (lambda c: c["ablations"].update(x={"extends": "extended", "weight_decay": 0.0}),  # base's value: no change
      "ablations.x: extends extended but changes none of its settings"),
     (lambda c: c["base"].update(extends="extended"), "base.extends: belongs to an ablations entry"),
+    # deterministic_from names other entries that train their own network in each of the entry's cells.
+    (lambda c: c["ablations"]["extended"].update(deterministic_from=["nosuch"]),
+     "ablations.extended.deterministic_from: 'nosuch' is not another ablations entry"),
+    (lambda c: c["ablations"]["extended"].update(deterministic_from=["extended"]),
+     "ablations.extended.deterministic_from: 'extended' is not another"),
+    (lambda c: c["ablations"]["extended"].update(deterministic_from=["extended_no_choice"]),
+     "ablations.extended.deterministic_from: extended_no_choice changes only forecast settings of extended"),
+    (lambda c: c["ablations"]["no_discount"].update(deterministic_from=["extended"]),
+     "ablations.no_discount.deterministic_from: extended chooses its own deterministic forecast"),
+    (lambda c: c["subset_variants"].update(tiny_all=["original", "extended"]),
+     "ablations.extended.deterministic_from: extended_king_moves does not run in thor_magni/scenario5, subset tiny_all"),
+    (lambda c: c["ablations"].update(x={"extends": "extended", "cv_blend": 0.5})
+     or c["subset_variants"].update(tiny_val=["original", "x"]),
+     "ablations.x.deterministic_from: chooses the network of the deterministic forecast on the "
+     "run's validation windows, but subsets.tiny_val (score_on: val)"),
 ])
 def test_bad_entries_name_their_config_key(edit, message):
     config = copy.deepcopy(load_config("config/quick.yaml"))
@@ -388,6 +421,8 @@ def test_an_entry_that_extends_another_is_that_entry_with_its_own_keys_on_top():
     assert study.summary_stats.references == study.compared_with and study.summary_stats.n_boot == study.stats.n_boot
     plain = load_config()  # the default study without the extension's parts: no entry extends another
     plain["ablations"] = {name: entry for name, entry in plain["ablations"].items() if "extends" not in entry}
+    plain["ablations"]["extended"]["deterministic_from"] = []  # it names one of the parts
+    plain["subset_variants"]["benchmark"] = ["extended"]
     assert Study.from_config(plain).compared_with == (REFERENCE, ANCHOR) and Study.from_config(plain).parents == {}
     assert Study.from_config(load_config()).compared_with == (REFERENCE, ANCHOR, "extended")  # with them
     # benchmark_table_only.yaml runs one of extended's children (extended_no_blend on the benchmark
@@ -395,6 +430,8 @@ def test_an_entry_that_extends_another_is_that_entry_with_its_own_keys_on_top():
     table_only_config = load_config("config/benchmark.yaml", "config/benchmark_table_only.yaml")
     assert Study.from_config(table_only_config).compared_with == (REFERENCE, ANCHOR, "extended")
     table_only_config["subset_variants"]["benchmark"] = ["original", "extended"]
+    table_only_config["ablations"]["extended"]["deterministic_from"] = []  # so extended_king_moves need not run
+    del table_only_config["ablations"]["extended_no_choice"]  # now the same as extended
     table_only = Study.from_config(table_only_config)
     assert table_only.parents and table_only.compared_with == (REFERENCE, ANCHOR)
 

@@ -54,7 +54,7 @@ def test_forecast_settings_do_not_change_training(data):
     base = {**SMALL, "timing": "median", "oversample": 40, "reduction": "kmeans"}
     v = resolve_variant(base, {}, "test")
     forecast_only = {"timing": "expected_moves", "oversample": 80, "reduction": "none", "cv_blend": 0.5,
-                     "n_samples": 10, "kde_samples": 50}
+                     "n_samples": 10, "kde_samples": 50, "deterministic_from": ["other"]}
     assert set(forecast_only) == {f.name for f in dataclasses.fields(v.predict)}
     w = resolve_variant(base, forecast_only, "test")
     a = train_variant(*data, v, run_key(5), device=CPU, progress=quiet)

@@ -324,7 +324,7 @@ def test_quick_study_writes_the_html_report(quick_study):
     # name in the HTML would prove nothing).
     sections = re.findall(r'id="variant-([A-Za-z0-9_]+)"', html)
     ran = Study.from_config(load_config("config/quick.yaml")).run_variants
-    assert sorted(sections) == sorted(ran) and len(ran) == 13 and sections[0] == "original", sections
+    assert sorted(sections) == sorted(ran) and len(ran) == 14 and sections[0] == "original", sections
     # The extension's ablation ran: its section pairs each entry with extended on every split.
     parts = pd.read_csv(quick_study.workdir / "results/report/parts.csv")
     assert '<h2 id="parts">' in html and set(parts["variant"]) == set(Study.from_config(
@@ -525,7 +525,8 @@ def test_only_kept_and_shared_runs_have_a_checkpoint_and_it_re_forecasts_the_sam
     wd = quick_study.workdir
     study = Study.from_config(load_config("config/quick.yaml"))
     kept = study.kept_runs()
-    sources = {study.trained_by(job).run(seed) for job in study.model_jobs() if study.trained_by(job)
+    sources = {source.run(seed) for job in study.model_jobs()
+               for source in [study.trained_by(job), *study.deterministic_sources(job)] if source
                for seed in study.seeds_of(job.subset)}
     assert kept and sources and set(study.checkpoint_runs()) == set(kept) | sources
     assert set(study.checkpoint_runs()) < set(study.model_runs())

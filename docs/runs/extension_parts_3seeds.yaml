@@ -11,7 +11,7 @@ subsets:
 subset_variants:
   benchmark: null
   ablation: [extended, extended_no_blend, extended_no_mirror, extended_no_scene, extended_king_moves,
-             extended_dense, extended_no_clustering]
+             extended_dense, extended_no_clustering, extended_no_choice]
 subset_seeds:
   benchmark: null
 seeds: [0, 1, 2]

@@ -42,7 +42,10 @@ so a candidate that differs from a kept model only there needs no training of it
 
 A model whose variant has ``cv_blend: fit`` forecasts with the weight its record holds (fitted on
 its run's validation windows, :mod:`medirl.blend`); ``--set cv_blend=0.25`` forecasts with another,
-and the printed ``cv_blend`` is the weight used.
+and the printed ``cv_blend`` is the weight used. A run whose deterministic forecast another entry's
+network gave (``deterministic_from``, :mod:`medirl.choice`) forecasts with that kept network too, found
+beside ``--model`` (``.../<entry>/seed<k>/model.pt``) at the weight its record holds, and prints its
+entry as ``deterministic_from``; ``--set deterministic_from=[]`` forecasts with the run's own network alone.
 
 ``--windows`` is a cell's draw (the run's own test windows: the study's per-window
 errors again) or a split's cache ``resources/windows/{dataset}/{split}.npz``;
@@ -76,7 +79,7 @@ from .scene import load_scene_maps
 from .scoring import baseline_forecast, score_run
 from .settings import BEST_OF_K, PredictConfig
 from .study import ANCHOR, BASELINES
-from .train import TrainedModel, load_checkpoint
+from .train import TrainedModel, chosen_network, load_checkpoint
 from .variant import resolve_variant
 
 DEFAULT_CONFIGS = ("config/config.yaml", "config/datasets.yaml")
@@ -170,12 +173,14 @@ def cmd_forecast(args: argparse.Namespace) -> int:
     device = RuntimeConfig(device=args.device).setup(threads=args.threads, seed=seed, where="--device")
     model = with_forecast_settings(load_checkpoint(args.model, record_path, device), args.set or [])
     scene_maps = _scene_maps(args, model.record.run.dataset) if "scene" in model.variant.features.channels else None
-    score = score_run(model, windows, device, scene_maps=scene_maps, seed=seed)
+    deterministic = chosen_network(model.record, device, beside=args.model)
+    score = score_run(model, windows, device, scene_maps=scene_maps, seed=seed, deterministic=deterministic)
     if args.out:
         score.write_errors(args.out)
     summary = summarise(score.errors)
     print(json.dumps({"model": args.model, "windows": args.windows, "part": args.part, "seed": seed,
                       "set": args.set or [], "cv_blend": model.record.forecast_variant.predict.cv_blend,
+                      "deterministic_from": None if deterministic is None else deterministic.record.run.method,
                       **{k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in summary.items()}}))
     return 0
 
@@ -204,7 +209,14 @@ def with_forecast_settings(model: TrainedModel, assignments: Sequence[str]) -> T
     if changes:
         predict = parse_config(PredictConfig, {**model.variant.to_dict()["predict"], **changes}, "--set")
         variant = dataclasses.replace(model.variant, predict=predict)
-        model = dataclasses.replace(model, record=dataclasses.replace(model.record, variant=variant))
+        record = dataclasses.replace(model.record, variant=variant)
+        if "deterministic_from" in changes:
+            if predict.deterministic_from:
+                raise ValueError("--set deterministic_from: only [] (the run's own network gives the deterministic "
+                                 "forecast); the choice among networks is made on the run's validation windows in "
+                                 "its model job (medirl.choice)")
+            record = dataclasses.replace(record, deterministic_choice=None)
+        model = dataclasses.replace(model, record=record)
     n_samples = model.variant.predict.n_samples
     if n_samples != BEST_OF_K:
         where = "--set n_samples" if "n_samples" in changes else "the record's variant.predict.n_samples"

@@ -10,7 +10,7 @@ A record is refused, naming its file, when it is not JSON, lacks a field or has 
 wrong type: a ``model.json`` written before the record gained its present fields is not read
 as if it were one (rerun the run). The fields with a default may be absent: a record without
 ``cv_blend_fit`` is a run that fitted no forecast setting, one without ``trained_by`` a run that
-trained its own network.
+trained its own network, one without ``deterministic_choice`` a run that chose among no other networks.
 """
 
 from __future__ import annotations
@@ -25,6 +25,7 @@ from typing import Literal
 import pandas as pd
 
 from medirl.blend import BlendFit
+from medirl.choice import DeterministicChoice
 from medirl.configuration import parse_config
 from medirl.fileio import rebuild_advice
 from medirl.layout import RunKey
@@ -87,6 +88,10 @@ class RunRecord:
     that changes only forecast settings), or None for a run that trained its own. Such a run's training fields
     (epochs, losses, ``state_dict_sha256``) are that run's; its ``train_seconds`` is 0 and ``epoch_seconds`` empty:
     no epoch ran in its job."""
+    deterministic_choice: DeterministicChoice | None = None
+    """With ``deterministic_from``: the network chosen on the run's validation windows to give its deterministic
+    forecast, with every candidate's validation ADE (:mod:`medirl.choice`); None for a run whose deterministic
+    forecast is its own network's by its settings (a record without this field is such a run's)."""
 
     @property
     def forecast_variant(self) -> Variant:

@@ -26,20 +26,22 @@ from __future__ import annotations
 import dataclasses
 import os
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
 
-from medirl.baselines import BaselineSpec, straight_lines
-from medirl.blend import fit_blend
+from medirl.baselines import BaselineSpec, constant_velocity, straight_lines
+from medirl.blend import blend_ades, fit_blend
+from medirl.choice import DeterministicChoice, choose
 from medirl.data.windows import Windows
 from medirl.fileio import atomic_write
 from medirl.footprint import release_freed_memory
 from medirl.forecasts import Forecast
 from medirl.metrics import forecast_errors
+from medirl.settings import FIT, HORIZON
 
 if TYPE_CHECKING:  # annotations only: a deterministic baseline's job scores without importing torch
     import torch
@@ -47,7 +49,7 @@ if TYPE_CHECKING:  # annotations only: a deterministic baseline's job scores wit
     from medirl.scene import SceneMaps
     from medirl.train import TrainedModel
 
-__all__ = ["RunScore", "score_run", "fit_forecast_settings", "baseline_forecast"]
+__all__ = ["RunScore", "score_run", "fit_forecast_settings", "choose_deterministic", "baseline_forecast"]
 
 CHUNK = 512
 """Test windows drawn, reduced and scored together."""
@@ -70,18 +72,39 @@ class RunScore:
 
 
 def score_run(model: TrainedModel, windows: Windows, device: "torch.device", scene_maps: "SceneMaps | None" = None,
-              seed: int | None = None) -> RunScore:
+              seed: int | None = None, deterministic: TrainedModel | None = None) -> RunScore:
     """Forecast ``windows`` with ``model`` (on its own lattice) and score every window.
 
     ``seed`` seeds the sampled forecasts' generator; None takes the run's seed, as its model
     job scored it (so a kept model re-scores its own test windows to the same errors).
     ``scene_maps`` (:func:`medirl.scene.load_scene_maps`) feeds the ``scene`` channels.
+    ``deterministic``: the network the record's :attr:`~medirl.record.RunRecord.deterministic_choice` chose,
+    where that is another entry's (:func:`medirl.train.chosen_network`): it gives the deterministic forecast,
+    at the weight the choice recorded, and the deterministic member of a K-means set (:mod:`medirl.choice`);
+    None where the run's own network gives it. A network given where the record chose none, or not the
+    chosen entry's, is a ValueError naming the run.
     """
     from medirl.predict import forecast  # torch: imported by the model's scoring only (module docstring)
 
     started = time.perf_counter()
-    fc = forecast(model.net, model.record.forecast_variant, model.lattice, windows,
-                  model.record.run.seed if seed is None else seed, device, scene_maps=scene_maps)
+    seed = model.record.run.seed if seed is None else seed
+    choice = model.record.deterministic_choice
+    other = choice.chosen if choice is not None and choice.chose_other else None
+    given = None if deterministic is None else deterministic.record.run.method
+    if given != other:
+        raise ValueError(f"{model.record.run.path()}: its record chose {other or 'its own network'} for the "
+                         f"deterministic forecast, but {given or 'its own network'} was given to forecast with")
+    variant = model.record.forecast_variant
+    fc = forecast(model.net, variant, model.lattice, windows, seed, device, scene_maps=scene_maps)
+    if deterministic is not None:
+        chosen = _with_blend(deterministic.variant, choice.weight)
+        mean = forecast(deterministic.net, chosen, deterministic.lattice, windows, seed, device,
+                        scene_maps=scene_maps).mean
+        samples = fc.samples
+        if variant.predict.reduction != "none":  # the K-means set's first member is the deterministic forecast
+            samples = samples.copy()
+            samples[:, 0] = mean
+        fc = dataclasses.replace(fc, mean=mean, samples=samples)
     errors = forecast_errors(fc, windows)
     return RunScore(forecast=fc, errors=errors, seconds=time.perf_counter() - started)
 
@@ -109,6 +132,62 @@ def fit_forecast_settings(model: TrainedModel, windows: Windows, device: "torch.
     fc = forecast(model.net, unblended, model.lattice, windows, model.record.run.seed, device, scene_maps=scene_maps)
     fit = fit_blend(fc.mean, windows.obs, windows.fut, seconds=time.perf_counter() - started)
     return dataclasses.replace(model, record=dataclasses.replace(model.record, cv_blend_fit=fit))
+
+
+def _with_blend(variant, weight: float):
+    """``variant`` forecasting with the constant-velocity weight ``weight``."""
+    return dataclasses.replace(variant, predict=dataclasses.replace(variant.predict, cv_blend=weight))
+
+
+def _validation_ade(model: TrainedModel, windows: Windows, device: "torch.device", scene_maps: "SceneMaps | None",
+                    cv_blend: float | str) -> tuple[float, float]:
+    """(weight, mean ADE) of ``model``'s deterministic forecast of ``windows`` under the blend setting ``cv_blend``:
+    the weight :func:`medirl.blend.fit_blend` fits on them (``fit``), or the fixed weight (:mod:`medirl.choice`)."""
+    from medirl.predict import forecast  # torch: imported by the model's scoring only (module docstring)
+
+    policy = forecast(model.net, _with_blend(model.variant, 0.0), model.lattice, windows, model.record.run.seed,
+                      device, scene_maps=scene_maps).mean
+    if cv_blend == FIT:
+        fit = fit_blend(policy, windows.obs, windows.fut)
+        return fit.weight, min(fit.val_ade)
+    return float(cv_blend), float(blend_ades(policy, constant_velocity(windows.obs, HORIZON), windows.fut,
+                                             grid=(float(cv_blend),))[0])
+
+
+def choose_deterministic(model: TrainedModel, candidates: Sequence[TrainedModel], windows: Windows,
+                         device: "torch.device", scene_maps: "SceneMaps | None" = None) -> TrainedModel:
+    """``model`` with the network that gives its deterministic forecast chosen on ``windows`` (the run's validation
+    windows) and recorded in its record (:attr:`~medirl.record.RunRecord.deterministic_choice`, :mod:`medirl.choice`);
+    a variant without ``deterministic_from`` is returned as it is.
+
+    ``candidates``: the networks of the entries ``deterministic_from`` names, in its order, each trained in
+    ``model``'s cell with its seed (else a ValueError naming the candidate's run). Call after
+    :func:`fit_forecast_settings`: with ``cv_blend: fit`` the run's own validation ADE is the one its fit recorded.
+    No test window is involved; the networks are unchanged.
+    """
+    names = model.variant.predict.deterministic_from
+    if not names:
+        return model
+    run = model.record.run
+    given = tuple(c.record.run.method for c in candidates)
+    if given != names:
+        raise ValueError(f"{run.path()}: deterministic_from is {list(names)}, but the networks of {list(given)} were given")
+    for candidate in candidates:
+        if dataclasses.replace(candidate.record.run, method=run.method) != run:
+            raise ValueError(f"{candidate.record.run.model_json()}: trained in another cell or with another seed "
+                             f"than {run.path()}, so it cannot give that run's deterministic forecast")
+    if len(windows) == 0:
+        raise ValueError(f"{run.path()}: deterministic_from is set but the run has no validation windows to choose on")
+    setting = model.variant.predict.cv_blend
+    own = model.record.cv_blend_fit
+    first = ((own.weight, min(own.val_ade)) if setting == FIT and own is not None
+             else _validation_ade(model, windows, device, scene_maps, setting))
+    scores = [first] + [_validation_ade(c, windows, device, scene_maps, setting) for c in candidates]
+    entries = (run.method,) + names
+    ades = tuple(float(a) for _, a in scores)
+    choice = DeterministicChoice(candidates=entries, weights=tuple(float(w) for w, _ in scores), val_ade=ades,
+                                 n_val=len(windows), chosen=choose(entries, ades))
+    return dataclasses.replace(model, record=dataclasses.replace(model.record, deterministic_choice=choice))
 
 
 def baseline_forecast(entry: BaselineSpec, train: Windows, test: Windows, sampler: Mapping[str, Any],

@@ -238,6 +238,12 @@ class PredictConfig:
     ``fit``: each run fits ``w`` after training on its own validation windows, the weight of
     :data:`medirl.blend.GRID` with the lowest validation ADE (ties: the smaller weight), records it
     in its ``model.json`` (``cv_blend_fit``) and forecasts its test windows with it (:mod:`medirl.blend`)."""
+    deterministic_from: tuple[str, ...] = ()
+    """Other ablations entries whose networks may give this entry's deterministic forecast: each run
+    compares its own deterministic forecast with theirs (same seed, same cell) on its validation
+    windows and forecasts its test windows with the lowest, if that is at least
+    :data:`medirl.choice.MARGIN` below its own (:mod:`medirl.choice`); the sampled forecasts stay its
+    own network's. Empty = its own network's forecast, always."""
 
     def __post_init__(self) -> None:
         _at_least(self, n_samples=1, kde_samples=3)
@@ -247,6 +253,8 @@ class PredictConfig:
         check(self.reduction in REDUCTIONS, "reduction", f"allowed {list(REDUCTIONS)}, got {self.reduction!r}")
         check(self.cv_blend == FIT or 0.0 <= self.cv_blend <= 1.0, "cv_blend",
               f"must be in [0, 1] or {FIT!r}, got {self.cv_blend!r}")
+        check(len(self.deterministic_from) == len(set(self.deterministic_from)), "deterministic_from",
+              f"duplicates in {list(self.deterministic_from)}")
 
     @property
     def fits_cv_blend(self) -> bool:

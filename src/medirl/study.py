@@ -365,6 +365,21 @@ class Study:
         per_seed = lattice.n_states * lattice.n_actions * (trained + scored)
         return len(self.seeds_of(job.subset)) * per_seed / 1e6
 
+    def job_priority(self, job: ModelJob) -> float:
+        """Rule ``model``'s scheduling priority: :meth:`job_cost`, plus the largest cost of the jobs that wait for
+        ``job``'s networks (:meth:`trained_by`, :meth:`deterministic_sources`), so a cheap job that a costly one
+        reads starts before the costly one would have."""
+        return self.job_cost(job) + max((self.job_cost(d) for d in self._waiting_for.get(job, ())), default=0.0)
+
+    @functools.cached_property
+    def _waiting_for(self) -> Mapping[ModelJob, tuple[ModelJob, ...]]:
+        """Model job -> the jobs that read its trained networks, worked out once per study."""
+        waiting: dict[ModelJob, list[ModelJob]] = {}
+        for job in self.model_jobs():
+            for source in filter(None, [self.trained_by(job), *self.deterministic_sources(job)]):
+                waiting.setdefault(source, []).append(job)
+        return MappingProxyType({k: tuple(v) for k, v in waiting.items()})
+
     def trained_by(self, job: ModelJob) -> ModelJob | None:
         """The model job whose trained networks ``job``'s runs forecast with, or None where ``job`` trains its own
         (:attr:`forecast_sources`)."""
@@ -389,13 +404,19 @@ class Study:
                     sources[job] = ModelJob(job.dataset, job.split, job.subset, parent)
         return MappingProxyType(sources)
 
+    def deterministic_sources(self, job: ModelJob) -> list[ModelJob]:
+        """The model jobs whose trained networks may give ``job``'s deterministic forecasts: those of the entries its
+        ``deterministic_from`` names, in the same (dataset, split, subset) (:mod:`medirl.choice`)."""
+        return [dataclasses.replace(job, variant=name) for name in self.variants[job.variant].predict.deterministic_from]
+
     def serves_others(self, job: ModelJob) -> bool:
-        """True when another model job forecasts with ``job``'s trained networks (:meth:`trained_by`)."""
-        return job in self.forecast_sources.values()
+        """True when another model job forecasts with ``job``'s trained networks (:meth:`trained_by`) or may take
+        its deterministic forecast from them (:meth:`deterministic_sources`)."""
+        return job in self._waiting_for
 
     def kept_seeds(self, job: ModelJob) -> list[int]:
         """The seeds of ``job`` whose runs write their checkpoint: those :class:`KeepModels` keeps, and
-        every seed of a job whose networks another job forecasts with (:meth:`serves_others`)."""
+        every seed of a job whose networks another job forecasts with or chooses from (:meth:`serves_others`)."""
         serves = self.serves_others(job)
         return [run.seed for run in self.job_runs(job) if serves or self.keep_models.keeps(run)]
 

@@ -31,7 +31,8 @@ def check_cross_references(config: Mapping[str, Any], study: Study) -> None:
     (config ``report``), ``stats.references``, the training windows each baseline is fitted on, each model
     job's memory estimate
     (:func:`medirl.footprint.model_job_parts`) against the rule's :data:`~medirl.footprint.MODEL_JOB_MEM_MB`,
-    no ``cv_blend: fit`` on a subset scored on validation windows, an entry that ``extends`` another and
+    no ``cv_blend: fit`` or ``deterministic_from`` on a subset scored on validation windows, the entries
+    ``deterministic_from`` names (:mod:`medirl.choice`), an entry that ``extends`` another and
     changes something of it, and ``n_samples`` = :data:`~medirl.settings.BEST_OF_K` (the columns are named for it).
     """
     _check_names(study)
@@ -40,6 +41,7 @@ def check_cross_references(config: Mapping[str, Any], study: Study) -> None:
     _check_memory(study)
     _check_baseline_training(study)
     _check_fitted_settings(study)
+    _check_deterministic_sources(study)
     for name, parent in study.parents.items():
         if study.variants[name] == study.variants[parent]:
             raise ValueError(f"ablations.{name}: extends {parent} but changes none of its settings "
@@ -62,6 +64,32 @@ def _check_fitted_settings(study: Study) -> None:
                 raise ValueError(f"ablations.{name}.cv_blend: 'fit' chooses the weight on the run's validation "
                                  f"windows, but subsets.{subset} (score_on: val) scores {name} on those very windows; "
                                  f"give {name} a number for cv_blend in this study")
+            if study.variants[name].predict.deterministic_from:
+                raise ValueError(f"ablations.{name}.deterministic_from: chooses the network of the deterministic "
+                                 f"forecast on the run's validation windows, but subsets.{subset} (score_on: val) "
+                                 f"scores {name} on those very windows; set deterministic_from: [] in this study")
+
+
+def _check_deterministic_sources(study: Study) -> None:
+    """Every entry ``deterministic_from`` names (:mod:`medirl.choice`) is another entry that trains its own network,
+    chooses none itself, and runs in every cell where the naming entry runs, so its job keeps the network the naming
+    entry's job reads (:meth:`medirl.study.Study.deterministic_sources`)."""
+    jobs = set(study.model_jobs())
+    for job in study.model_jobs():
+        for source in study.deterministic_sources(job):
+            key = f"ablations.{job.variant}.deterministic_from"
+            name = source.variant
+            if name not in study.variants or name == job.variant:
+                raise ValueError(f"{key}: {name!r} is not another ablations entry (have {sorted(study.variants)})")
+            if study.variants[name].predict.deterministic_from:
+                raise ValueError(f"{key}: {name} chooses its own deterministic forecast from "
+                                 f"{list(study.variants[name].predict.deterministic_from)}; name entries that do not")
+            if source not in jobs:
+                raise ValueError(f"{key}: {name} does not run in {job.dataset}/{job.split}, subset {job.subset}, where "
+                                 f"{job.variant} runs; add it to subset_variants.{job.subset}, or leave it out there")
+            if study.trained_by(source) is not None:
+                raise ValueError(f"{key}: {name} changes only forecast settings of {study.trained_by(source).variant} "
+                                 f"and trains no network of its own; name an entry that trains one")
 
 
 def _check_baseline_training(study: Study) -> None:

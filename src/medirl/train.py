@@ -306,9 +306,37 @@ def trained_run(source: RunKey, variant: Variant, run: RunKey, device: torch.dev
         raise ValueError(f"{source.model_json()}: {run.path()} cannot forecast with this network: its seed or its "
                          f"lattice, features, model or train settings are not those this run was trained with")
     losses = read_losses(source.losses_csv())
-    record = dataclasses.replace(model.record, run=run, variant=variant, cv_blend_fit=None, trained_by=source,
+    record = dataclasses.replace(model.record, run=run, variant=variant, cv_blend_fit=None, deterministic_choice=None,
+                                 trained_by=source,
                                  train_seconds=0.0, epoch_seconds=(), n_test=None, forecast_seconds=None)
     return TrainResult(model=dataclasses.replace(model, record=record), history=tuple(losses.to_dict("records")))
+
+
+def candidate_networks(run: RunKey, variant: Variant, device: torch.device) -> list[TrainedModel]:
+    """The kept networks of the entries ``variant``'s ``deterministic_from`` names, trained in ``run``'s cell with
+    its seed (their checkpoints, paths relative to the study folder; :func:`medirl.scoring.choose_deterministic`)."""
+    return [load_checkpoint(source.model_pt(), source.model_json(), device)
+            for source in (dataclasses.replace(run, method=name) for name in variant.predict.deterministic_from)]
+
+
+def chosen_network(record: RunRecord, device: torch.device, beside: str | os.PathLike) -> TrainedModel | None:
+    """The kept network that gives the deterministic forecast of the run of ``record`` where its choice
+    (:attr:`~medirl.record.RunRecord.deterministic_choice`) took another entry's, else None
+    (:func:`medirl.scoring.score_run`'s ``deterministic``): the chosen entry's checkpoint of the same seed
+    beside the run's own, ``beside`` (``.../<entry>/seed<k>/model.pt``)."""
+    choice = record.deterministic_choice
+    if choice is None or not choice.chose_other:
+        return None
+    own = Path(beside).parent
+    folder = own.parent.parent / choice.chosen / own.name
+    pt, meta = folder / MODEL_PT, folder / MODEL_JSON
+    if not pt.is_file() or not meta.is_file():
+        raise ValueError(f"{beside}: its deterministic forecast is {choice.chosen}'s network (deterministic_choice), "
+                         f"whose kept {pt} or {meta} is missing; {rerun_advice(dataclasses.replace(record.run, method=choice.chosen).model_json())}")
+    model = load_checkpoint(pt, meta, device)
+    if dataclasses.replace(model.record.run, method=record.run.method) != record.run:
+        raise ValueError(f"{meta}: not the run {choice.chosen} of {record.run.path()}'s cell and seed")
+    return model
 
 
 def state_dict_digest(state_dict: dict[str, torch.Tensor]) -> str:

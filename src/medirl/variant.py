@@ -5,15 +5,15 @@ mapping of overrides (``docs/DESIGN.md``, "Variant settings"). :func:`resolve_va
 merges them and routes every key to the concept config that owns a field of that
 name:
 
-=====================  ==========================================================================
+=====================  ====================================================================================
 concept config         keys
-=====================  ==========================================================================
+=====================  ====================================================================================
 ``LatticeConfig``      cells_forward, cells_back, cells_side, min_cell_size, cell_scale, forward_moves, side_moves
 ``FeatureConfig``      state_dims, channels, sam_sectors, sam_ring_edges
 ``ModelConfig``        architecture, hidden_sizes, activation, dense_pool, action_reward
 ``TrainConfig``        loss, gamma, learning_rate, weight_decay, batch_size, epochs, patience, early_stopping, mirror
-``PredictConfig``      n_samples, timing, oversample, reduction, kde_samples, cv_blend
-=====================  ==========================================================================
+``PredictConfig``      n_samples, timing, oversample, reduction, kde_samples, cv_blend, deterministic_from
+=====================  ====================================================================================
 
 (the configs, and each key's meaning, are in :mod:`medirl.settings`; the table is
 checked against them by ``tests/test_variant.py``). A key no concept owns is an error

@@ -269,3 +269,7 @@ $defs:
         anyOf:
           - {type: number, minimum: 0, maximum: 1}
           - {const: fit}
+      deterministic_from:
+        description: "Other ablations entries whose networks (trained in the same cell with the same seed) may give the deterministic forecast: each run takes the one of lowest validation ADE if it is at least 0.005 m below its own network's (medirl.choice); the sampled forecasts stay its own. [] = its own network's, always."
+        type: array
+        items: {type: string}

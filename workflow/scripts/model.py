@@ -6,7 +6,9 @@ trained model (with the lattice it was trained on) goes straight to the forecast
 a checkpoint on disk. Per seed: :func:`medirl.train.train_variant` on the cell's
 train/val windows (or, for an entry that changes only forecast settings, the network its parent's
 job trained and kept, :func:`medirl.train.trained_run` and :meth:`medirl.study.Study.trained_by`), :func:`medirl.scoring.fit_forecast_settings` on its validation windows
-(``cv_blend: fit``: the blend weight, recorded in the run's ``model.json``), then
+(``cv_blend: fit``: the blend weight, recorded in the run's ``model.json``) and, with
+``deterministic_from``, :func:`medirl.scoring.choose_deterministic` among the networks those entries' jobs
+kept in the cell (:mod:`medirl.choice`), then
 :func:`medirl.scoring.score_run` on its test windows, which are
 the very windows the baselines of the cell are scored on (rule draw), so every
 comparison is paired. Each
@@ -32,9 +34,9 @@ from _helpers import job_device, job_logging, mock_snakemake
 from medirl.data.windows import SplitData, file_identity
 from medirl.runtime import seed_everything
 from medirl.scene import load_scene_maps
-from medirl.scoring import fit_forecast_settings, score_run
+from medirl.scoring import choose_deterministic, fit_forecast_settings, score_run
 from medirl.study import ModelJob, Study
-from medirl.train import save_run, train_variant, trained_run
+from medirl.train import candidate_networks, save_run, train_variant, trained_run
 from medirl.variant import resolve_variant
 
 if "snakemake" not in globals():
@@ -72,7 +74,19 @@ with job_logging(snakemake):
         if fit is not None:
             print(f"{run.path()}: cv_blend fitted on {fit.n_val} validation windows in {fit.seconds:.1f} s: "
                   f"w = {fit.weight:g} (validation ADE {min(fit.val_ade):.3f} m; at w = 0 {fit.val_ade[0]:.3f} m)")
-        score = score_run(result.model, data.test, device, scene_maps=scene_maps)
+        # deterministic_from: the network of the deterministic forecast chosen on the validation windows too.
+        candidates = candidate_networks(run, variant, device)
+        result = dataclasses.replace(result, model=choose_deterministic(result.model, candidates, data.val, device,
+                                                                        scene_maps))
+        choice = result.model.record.deterministic_choice
+        if choice is not None:
+            ades = ", ".join(f"{name} {ade:.4f} m (w = {w:g})"
+                             for name, ade, w in zip(choice.candidates, choice.val_ade, choice.weights))
+            print(f"{run.path()}: deterministic forecast chosen on {choice.n_val} validation windows: "
+                  f"{choice.chosen} ({ades})")
+        deterministic = next((c for c in candidates if choice is not None and choice.chose_other
+                              and c.record.run.method == choice.chosen), None)
+        score = score_run(result.model, data.test, device, scene_maps=scene_maps, deterministic=deterministic)
         score.write_errors(run.eval_csv())
         save_run(result, run.train_dir(), keep_weights=seed in keep, n_test=len(data.test),
                  forecast_seconds=score.seconds)

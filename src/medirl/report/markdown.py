@@ -116,13 +116,16 @@ def parts_markdown(parts: pd.DataFrame) -> list[tuple[str, str]]:
 def fitted_markdown(fitted: pd.DataFrame) -> str:
     """The report's ``fitted_blend.csv`` (:func:`medirl.report.tables.fitted_blend_table`): a row per (method,
     subset, split), the weights its seeds fitted and the validation ADE at the weight and at 0."""
-    lines = ["| method | subset | split | fitted w (by seed) | validation ADE at w (m) | at w = 0 (m) |",
-             "|---|---|---|---|---|---|"]
+    lines = ["| method | subset | split | fitted w (by seed) | validation ADE at w (m) | at w = 0 (m) | "
+             "deterministic forecast's network (by seed) |",
+             "|---|---|---|---|---|---|---|"]
     for (method, subset, dataset, split), g in fitted.groupby(["method", "subset", "dataset", "split"]):
         g = g.sort_values("seed")
         weights = ", ".join(f"{w:g}" for w in g["cv_blend"])
+        networks = ", ".join("—" if not isinstance(n, str) else "own" if n == method else n
+                             for n in g.get("deterministic_network", [None] * len(g)))
         lines.append(f"| {method} | {subset} | {dataset}/{split} | {weights} | {g['cv_blend_val_ade'].mean():.3f} | "
-                     f"{g['cv_blend_val_ade_policy'].mean():.3f} |")
+                     f"{g['cv_blend_val_ade_policy'].mean():.3f} | {networks} |")
     return "\n".join(lines)
 
 

@@ -164,6 +164,34 @@ def _weights(fitted: pd.DataFrame) -> str:
     return f"{weights} (seed{'s' * (len(fitted) > 1)} {seeds})"
 
 
+def _networks(fitted: pd.DataFrame, variant: str) -> str:
+    """Whose network gave the deterministic forecast of some runs of ``variant``, seed by seed: 'own (seeds 0, 2);
+    extended_king_moves (seed 1)'; '—' where they chose among none (``deterministic_from``, :mod:`medirl.choice`)."""
+    chosen = fitted.dropna(subset=["deterministic_network"]).sort_values("seed")
+    if chosen.empty:
+        return "—"
+    parts = []
+    for name, g in chosen.groupby("deterministic_network", sort=False):
+        seeds = ", ".join(str(int(x)) for x in g["seed"])
+        parts.append(f"{'own' if name == variant else name} (seed{'s' * (len(g) > 1)} {seeds})")
+    return "; ".join(parts)
+
+
+def choice_sentence(fitted: pd.DataFrame, variant: str) -> str:
+    """How often another entry's network gave ``variant``'s deterministic forecast in ``fitted``'s runs, and where;
+    empty where the runs chose among no networks."""
+    chosen = fitted.dropna(subset=["deterministic_network"])
+    if chosen.empty:
+        return ""
+    other = chosen[chosen["deterministic_network"] != variant]
+    if other.empty:
+        return f" Every run's validation windows kept its own network's deterministic forecast ({len(chosen)} runs)."
+    where = ", ".join(f"{d}/{s}" for (d, s), _ in other.groupby(["dataset", "split"], sort=True))
+    names = ", ".join(sorted(set(other["deterministic_network"])))
+    return (f" The deterministic forecast came from {names}'s network in {len(other)} of {len(chosen)} runs, "
+            f"chosen on their validation windows ({where}).")
+
+
 def _spread(weights: pd.Series) -> str:
     """'0.5' for one value, else 'min–max (median m)'."""
     lo, hi = float(weights.min()), float(weights.max())
@@ -195,10 +223,11 @@ def _fitted_blend(fitted: pd.DataFrame, variant: str, scope: ReportScope) -> lis
         for dataset, split in scope.panels:
             g = sel[(sel["dataset"] == dataset) & (sel["split"] == split)]
             if len(g):
-                rows.append({"panel": f"{dataset}/{split}", "weights": _weights(g), "n_val": fmt(int(g["cv_blend_n_val"].max())),
+                rows.append({"panel": f"{dataset}/{split}", "weights": _weights(g), "network": _networks(g, variant),
+                             "n_val": fmt(int(g["cv_blend_n_val"].max())),
                              "val_ade": fmt(float(g["cv_blend_val_ade"].mean())),
                              "val_ade_policy": fmt(float(g["cv_blend_val_ade_policy"].mean()))})
-        out.append({"subset": subset, "rows": rows, "sentence": fitted_sentence(sel)})
+        out.append({"subset": subset, "rows": rows, "sentence": fitted_sentence(sel) + choice_sentence(sel, variant)})
     return out
 
 

@@ -201,15 +201,17 @@ def parts_table(summary: pd.DataFrame, subset: str, parents: Mapping[str, str], 
     return pd.DataFrame(rows, columns=list(PART_COLUMNS))
 
 
-#: Columns of :func:`fitted_blend_table`: a run's key, then :data:`medirl.report.inputs.FIT_COLUMNS`.
+#: Columns of :func:`fitted_blend_table`: a run's key, then :data:`medirl.report.inputs.FIT_COLUMNS` and
+#: :data:`medirl.report.inputs.CHOICE_COLUMN`.
 FITTED_COLUMNS = ("dataset", "split", "subset", "method", "seed", "cv_blend", "cv_blend_val_ade",
-                  "cv_blend_val_ade_policy", "cv_blend_n_val")
+                  "cv_blend_val_ade_policy", "cv_blend_n_val", "deterministic_network")
 
 
 def fitted_blend_table(runs: pd.DataFrame) -> pd.DataFrame:
     """The blend weight each run fitted on its validation windows (``cv_blend: fit``, :mod:`medirl.blend`), with
-    the validation ADE at that weight and at 0 (the policy alone) and the windows it was fitted on; one row per
-    run that fitted one (``runs``: :func:`medirl.report.inputs.load_histories`'s), sorted by run."""
+    the validation ADE at that weight and at 0 (the policy alone), the windows it was fitted on and the entry whose
+    network gave its deterministic forecast (``deterministic_from``, :mod:`medirl.choice`; empty where it chose
+    among none); one row per run that fitted one (``runs``: :func:`medirl.report.inputs.load_histories`'s), sorted by run."""
     if runs.empty or "cv_blend" not in runs:
         return pd.DataFrame(columns=list(FITTED_COLUMNS))
     fitted = runs[runs["cv_blend"].notna()][list(FITTED_COLUMNS)]
