@@ -27,5 +27,5 @@ report:
   headline_subset: ablation   # config.yaml's headline is seed_scale, not run here
   benchmark_subset: benchmark
 ablations:
-  # The extension's sixth part (config.yaml has the other five): the paper's dense network.
+  # One more part of the extension (config.yaml has the others): the paper's dense network.
   extended_dense: {extends: extended, architecture: dense, hidden_sizes: [4096, 2048], label: "Extended with the paper's dense network"}

@@ -122,7 +122,7 @@ ablations:
   # The entries that train another network still choose their deterministic forecast's network between
   # theirs and extended_king_moves' (which is itself the lattice part, choosing nothing).
   # extended_no_scene does not run on THOR-MAGNI, which has no scene maps. The king-move lattice
-  # spans extended's: 15 observed steps ahead, 4 to each side, 1 back. The sixth part, the paper's
+  # spans extended's: 15 observed steps ahead, 4 to each side, 1 back. One more part, the paper's
   # dense network (extended_dense, 20 M weights), runs in config/benchmark.yaml and config/quick.yaml.
   extended_no_blend: {extends: extended, cv_blend: 0.0, label: "Extended without the CV blend"}
   extended_no_mirror: {extends: extended, mirror: false, label: "Extended without mirror augmentation"}
