@@ -19,8 +19,10 @@ subsets:
   ablation: {train: 2000, val: 500, test: null}
 subset_variants:
   # extended_no_blend: the benchmark table's "MEDIRL alone" row, extended's network without the CV blend
-  # extended_king_moves: the network extended may take its deterministic forecast from (deterministic_from)
-  benchmark: [original, extended, extended_no_blend, extended_king_moves]
+  # extended_king_moves: the network extended may take its deterministic forecast from (deterministic_from);
+  # extended_no_choice: extended's own network's deterministic forecast (it and extended_no_blend forecast with
+  # extended's trained networks)
+  benchmark: [original, extended, extended_no_blend, extended_king_moves, extended_no_choice]
 subset_seeds:
   benchmark: [0, 1, 2]   # config.yaml runs the benchmark on seed 0 only
 report:
