@@ -97,7 +97,7 @@ def score_run(model: TrainedModel, windows: Windows, device: "torch.device", sce
     variant = model.record.forecast_variant
     fc = forecast(model.net, variant, model.lattice, windows, seed, device, scene_maps=scene_maps)
     if deterministic is not None:
-        chosen = _with_blend(deterministic.variant, choice.weight)
+        chosen = _deterministic_only(deterministic.variant, choice.weight)
         mean = forecast(deterministic.net, chosen, deterministic.lattice, windows, seed, device,
                         scene_maps=scene_maps).mean
         samples = fc.samples
@@ -115,7 +115,7 @@ def fit_forecast_settings(model: TrainedModel, windows: Windows, device: "torch.
     (the run's validation windows) and recorded in its record; a variant that fits none is returned as it is.
 
     ``cv_blend: fit`` (:mod:`medirl.blend`): one forecast of ``windows`` with the variant's own settings
-    but no blend (``cv_blend = 0``), seeded by the run's seed, and the weight of the grid with the
+    but no blend (``cv_blend = 0``) and no K-means of its draws, seeded by the run's seed, and the weight of the grid with the
     lowest validation ADE, stored as :attr:`medirl.record.RunRecord.cv_blend_fit`, which :func:`score_run`
     then forecasts with. No test window is involved; the network is unchanged.
     """
@@ -127,16 +127,17 @@ def fit_forecast_settings(model: TrainedModel, windows: Windows, device: "torch.
     from medirl.predict import forecast  # torch: imported by the model's scoring only (module docstring)
 
     started = time.perf_counter()
-    variant = model.variant
-    unblended = dataclasses.replace(variant, predict=dataclasses.replace(variant.predict, cv_blend=0.0))
-    fc = forecast(model.net, unblended, model.lattice, windows, model.record.run.seed, device, scene_maps=scene_maps)
+    fc = forecast(model.net, _deterministic_only(model.variant, 0.0), model.lattice, windows, model.record.run.seed,
+                  device, scene_maps=scene_maps)
     fit = fit_blend(fc.mean, windows.obs, windows.fut, seconds=time.perf_counter() - started)
     return dataclasses.replace(model, record=dataclasses.replace(model.record, cv_blend_fit=fit))
 
 
-def _with_blend(variant, weight: float):
-    """``variant`` forecasting with the constant-velocity weight ``weight``."""
-    return dataclasses.replace(variant, predict=dataclasses.replace(variant.predict, cv_blend=weight))
+def _deterministic_only(variant, weight: float):
+    """``variant`` forecasting with the constant-velocity weight ``weight``, for its deterministic forecast alone:
+    without the K-means of its draws (``reduction: none``), which the deterministic forecast does not read
+    (:func:`medirl.predict.forecast` draws the same rollouts and takes the same median either way)."""
+    return dataclasses.replace(variant, predict=dataclasses.replace(variant.predict, cv_blend=weight, reduction="none"))
 
 
 def _validation_ade(model: TrainedModel, windows: Windows, device: "torch.device", scene_maps: "SceneMaps | None",
@@ -145,7 +146,7 @@ def _validation_ade(model: TrainedModel, windows: Windows, device: "torch.device
     the weight :func:`medirl.blend.fit_blend` fits on them (``fit``), or the fixed weight (:mod:`medirl.choice`)."""
     from medirl.predict import forecast  # torch: imported by the model's scoring only (module docstring)
 
-    policy = forecast(model.net, _with_blend(model.variant, 0.0), model.lattice, windows, model.record.run.seed,
+    policy = forecast(model.net, _deterministic_only(model.variant, 0.0), model.lattice, windows, model.record.run.seed,
                       device, scene_maps=scene_maps).mean
     if cv_blend == FIT:
         fit = fit_blend(policy, windows.obs, windows.fut)
