@@ -143,7 +143,14 @@ def _deterministic_only(variant, weight: float):
 def _validation_ade(model: TrainedModel, windows: Windows, device: "torch.device", scene_maps: "SceneMaps | None",
                     cv_blend: float | str) -> tuple[float, float]:
     """(weight, mean ADE) of ``model``'s deterministic forecast of ``windows`` under the blend setting ``cv_blend``:
-    the weight :func:`medirl.blend.fit_blend` fits on them (``fit``), or the fixed weight (:mod:`medirl.choice`)."""
+    the weight :func:`medirl.blend.fit_blend` fits on them (``fit``), or the fixed weight (:mod:`medirl.choice`).
+    Read from the fit its record holds where it has one on these windows (the run's, or the one the candidate's
+    own job fitted on the same cell's validation windows), else forecast."""
+    fit = model.record.cv_blend_fit
+    if fit is not None and fit.n_val == len(windows) and (cv_blend == FIT or float(cv_blend) in fit.grid):
+        if cv_blend == FIT:
+            return fit.weight, min(fit.val_ade)
+        return float(cv_blend), fit.val_ade[fit.grid.index(float(cv_blend))]
     from medirl.predict import forecast  # torch: imported by the model's scoring only (module docstring)
 
     policy = forecast(model.net, _deterministic_only(model.variant, 0.0), model.lattice, windows, model.record.run.seed,
@@ -180,10 +187,7 @@ def choose_deterministic(model: TrainedModel, candidates: Sequence[TrainedModel]
     if len(windows) == 0:
         raise ValueError(f"{run.path()}: deterministic_from is set but the run has no validation windows to choose on")
     setting = model.variant.predict.cv_blend
-    own = model.record.cv_blend_fit
-    first = ((own.weight, min(own.val_ade)) if setting == FIT and own is not None
-             else _validation_ade(model, windows, device, scene_maps, setting))
-    scores = [first] + [_validation_ade(c, windows, device, scene_maps, setting) for c in candidates]
+    scores = [_validation_ade(m, windows, device, scene_maps, setting) for m in (model, *candidates)]
     entries = (run.method,) + names
     ades = tuple(float(a) for _, a in scores)
     choice = DeterministicChoice(candidates=entries, weights=tuple(float(w) for w, _ in scores), val_ade=ades,
