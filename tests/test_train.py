@@ -235,6 +235,34 @@ def test_z_variant_on_data_without_z_is_refused(data):
         train_variant(*data, v, run_key(0), device=CPU, progress=quiet)
 
 
+def test_inputs_and_their_statistics_do_not_depend_on_the_chunks(data, monkeypatch):
+    """The inputs are written chunk by chunk into one tensor (the mirror images after every window), and
+    the channel statistics are accumulated in float64 chunks: the same inputs as one pass over the
+    windows, and the statistics of the whole set (float64 mean and population std) to float32 rounding."""
+    import medirl.train as train
+    from medirl.features import channel_names, compute_features, mirror_features
+    from medirl.model import build_reward_net
+
+    windows, _ = data
+    v = resolve_variant(SMALL, {"architecture": "cellwise"}, "test")
+    lattice = build_lattice(v.lattice)
+    geometry = window_geometry(windows, v.lattice)
+    net = build_reward_net(v.model, len(channel_names(v.features)), lattice.coords)
+    features, _ = compute_features(windows, lattice, geometry, v.features)
+    whole = torch.from_numpy(np.concatenate([features, mirror_features(features, lattice, v.features)]))
+    monkeypatch.setattr(train, "FEATURE_CHUNK", 10)  # 64 windows: 7 chunks, the last a short one
+    monkeypatch.setattr(train, "STATS_CHUNK", 1000)  # rows of (window, state): many chunks
+    inputs = train.prepare_inputs(net, windows, lattice, geometry, v.features, mirror=True)
+    assert torch.equal(inputs, whole)
+    mean, std = train._channel_stats(inputs)
+    flat = whole.reshape(-1, whole.shape[-1]).double()
+    torch.testing.assert_close(mean, flat.mean(dim=0).float(), rtol=1e-6, atol=1e-12)
+    torch.testing.assert_close(std, flat.std(dim=0, correction=0).float(), rtol=1e-6, atol=1e-12)
+    assert std.gt(0).any() and mean.ne(0).any()
+    with pytest.raises(ValueError, match="no windows"):
+        train.prepare_inputs(net, windows.take(np.arange(0)), lattice, geometry.take(slice(0, 0)), v.features)
+
+
 def test_mirror_trains_on_each_window_and_its_mirror_image(data):
     from medirl.features import channel_names
     from medirl.lattice import mirror_path

@@ -132,6 +132,10 @@ class RewardNet(nn.Module):
         """Per-channel standardisation of :meth:`reduce`'s output (last axis = channels)."""
         return (reduced - self.feature_mean) / self.feature_std
 
+    def normalise_(self, reduced: torch.Tensor) -> torch.Tensor:
+        """:meth:`normalise` in place (the same operations, so the same numbers), for inputs the caller owns."""
+        return reduced.sub_(self.feature_mean).div_(self.feature_std)
+
     def reward_from_encoded(self, encoded: torch.Tensor) -> torch.Tensor:
         """``normalise(reduce(features))`` -> reward ``(N, S)``: cellwise the MLP applied to each
         state's input, dense to the flattened whole."""

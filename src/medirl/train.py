@@ -75,6 +75,8 @@ FEATURE_CHUNK = 2048
 """Windows per feature chunk (bounds the (windows × states × channels) temporaries)."""
 EVAL_CHUNK = 1024
 """Windows per forward pass when computing the validation loss."""
+STATS_CHUNK = 2 ** 20
+"""Rows (window × state or block) per float64 chunk of the channel statistics."""
 
 
 @dataclass(frozen=True)
@@ -114,25 +116,39 @@ def prepare_inputs(net: RewardNet, windows: "Windows", lattice: Lattice, geometr
     """Raw (un-normalised) network inputs ``net.reduce(features)`` for all windows, on the CPU.
 
     Features are computed chunk by chunk so the full ``(N, S, C)`` map of a large
-    split never has to be held at once when the dense network pools it. ``mirror``:
-    followed by the inputs of the windows' mirror images (:func:`medirl.features.mirror_features`,
-    flipped before the dense pooling), ``(2 N, ...)``.
+    split never has to be held at once when the dense network pools it, and each chunk's
+    inputs are written into the one output tensor (a list of chunks concatenated at the end
+    would hold every input twice). ``mirror``: followed by the inputs of the windows' mirror
+    images (:func:`medirl.features.mirror_features`, flipped before the dense pooling), ``(2 N, ...)``.
     """
-    parts, mirrored = [], []
+    n = len(windows)
+    inputs = None
     for rows, part in windows.chunks(FEATURE_CHUNK):
         features, _ = compute_features(part, lattice, geometry.take(rows), cfg, scene_maps=scene_maps)
         with torch.no_grad():
-            parts.append(net.reduce(torch.from_numpy(features).to(net.feature_mean.device)).cpu())
+            reduced = net.reduce(torch.from_numpy(features).to(net.feature_mean.device)).cpu()
+            if inputs is None:
+                inputs = torch.empty((2 * n if mirror else n, *reduced.shape[1:]), dtype=reduced.dtype)
+            inputs[rows] = reduced
             if mirror:
                 flipped = np.ascontiguousarray(mirror_features(features, lattice, cfg))
-                mirrored.append(net.reduce(torch.from_numpy(flipped).to(net.feature_mean.device)).cpu())
-    return torch.cat(parts + mirrored)
+                inputs[n + rows.start:n + rows.stop] = net.reduce(torch.from_numpy(flipped).to(net.feature_mean.device))
+    if inputs is None:
+        raise ValueError("prepare_inputs: no windows")
+    return inputs
 
 
 def _channel_stats(reduced: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-    """Per-channel mean and std (float64 accumulation) over every window and state/block."""
-    flat = reduced.reshape(-1, reduced.shape[-1]).double()
-    return flat.mean(dim=0).float(), flat.std(dim=0, correction=0).float()
+    """Per-channel mean and std (float64 accumulation) over every window and state/block.
+
+    Two passes over chunks of :data:`STATS_CHUNK` rows, each converted to float64 on its own:
+    a float64 copy of the whole set would be twice its size again."""
+    flat = reduced.reshape(-1, reduced.shape[-1])
+    chunks = range(0, len(flat), STATS_CHUNK)
+    total = sum(flat[lo:lo + STATS_CHUNK].double().sum(dim=0) for lo in chunks)
+    mean = total / len(flat)
+    squares = sum((flat[lo:lo + STATS_CHUNK].double() - mean).square_().sum(dim=0) for lo in chunks)
+    return mean.float(), (squares / len(flat)).sqrt_().float()
 
 
 def _demonstrations(net: RewardNet, windows: "Windows", lattice: Lattice, variant: Variant, device: torch.device,
@@ -152,7 +168,9 @@ def _demonstrations(net: RewardNet, windows: "Windows", lattice: Lattice, varian
     if mirror:
         flipped = mirror_path(states, actions, lattice)
         states, actions = np.concatenate([states, flipped[0]]), np.concatenate([actions, flipped[1]])
-    return net.normalise(reduced.to(device)), torch.from_numpy(states).to(device), torch.from_numpy(actions).to(device)
+    # In place: the inputs are this function's own, and a normalised copy beside them would double them.
+    encoded = net.normalise_(reduced.to(device))
+    return encoded, torch.from_numpy(states).to(device), torch.from_numpy(actions).to(device)
 
 
 def batch_loss(net: RewardNet, encoded: torch.Tensor, states: torch.Tensor, actions: torch.Tensor,
