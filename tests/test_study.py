@@ -13,6 +13,7 @@ import yaml
 
 from conftest import REPO, load_config
 from medirl.data.subsets import SubsetConfig
+from medirl.channels import channel_names
 from medirl.footprint import model_job_mb, model_job_parts
 from medirl.study import (ANCHOR, BASELINES, NAME_PATTERN, REFERENCE, RUN_FIELDS, Cell, ModelJob, RunKey,
                           StatsConfig, Study, variant_order)
@@ -313,6 +314,25 @@ def test_the_memory_estimate_counts_a_batch_of_at_most_the_training_windows():
     # So a batch larger than every subset's training windows is no reason to refuse the study.
     config["base"]["batch_size"] = 100_000
     Study.from_config(config)
+
+
+def test_the_memory_estimate_counts_the_network_inputs_of_the_training_and_validation_windows():
+    config = copy.deepcopy(load_config("config/quick.yaml"))
+    base = {**config["base"], "architecture": "cellwise", "mirror": False}
+    plain, mirrored = (resolve_variant(base, {"mirror": m}, "t") for m in (False, True))
+    channels = len(channel_names(plain.features))
+    inputs = model_job_parts(plain, 12, train_windows=1000, val_windows=200)["inputs"]
+    assert inputs == pytest.approx(1200 * plain.lattice.n_states * channels * 4 / 2 ** 20)
+    assert model_job_parts(mirrored, 12, 1000, 200)["inputs"] == pytest.approx(
+        2200 * plain.lattice.n_states * channels * 4 / 2 ** 20)
+    assert model_job_parts(plain, 12)["inputs"] == 0 == model_job_parts(plain, 12, 0, 0)["inputs"]
+    dense = resolve_variant({**base, "architecture": "dense"}, {}, "t")  # one input per pooled block
+    assert 0 < model_job_parts(dense, 12, 1000, 200)["inputs"] < inputs
+    # A subset whose inputs alone exceed the rule's memory is refused at startup, naming them.
+    config["base"].update(architecture="cellwise")
+    config["subsets"]["tiny_all"]["train"] = 2_000_000
+    with pytest.raises(ValueError, match=r"ablations\.\w+: a model job \(subset tiny_all\).*network inputs"):
+        Study.from_config(config)
 
 
 def test_the_schema_name_pattern_is_the_study_name_pattern():

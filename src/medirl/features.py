@@ -49,6 +49,7 @@ from typing import TYPE_CHECKING, Mapping
 import numpy as np
 
 from medirl.lattice import HORIZON, STILL_DISPLACEMENT, Geometry, Lattice, rotate
+from medirl.channels import channel_names
 from medirl.scene import SCENE_CHANNELS, scene_channels
 from medirl.settings import FeatureConfig
 
@@ -70,25 +71,6 @@ GAP_CAP = 4.0
 CLOSING_CAP = 3.0
 """m/s to which the closing speed on the neighbour ahead is clipped (two people walking head-on)."""
 
-
-
-def channel_names(cfg: FeatureConfig) -> list[str]:
-    """Names of the channels :func:`compute_features` returns, in order."""
-    names: list[str] = []
-    for group in cfg.channels:
-        if group == "coords":
-            names += [f"coords_{d}" for d in cfg.state_dims]
-        elif group == "sam":
-            names += [f"sam_r{r}_s{s}" for r in range(len(cfg.sam_ring_edges)) for s in range(cfg.sam_sectors)]
-        elif group == "motion":
-            names += ["motion_speed", "motion_speed_change", "motion_turn", "motion_align", "motion_turn_dist"]
-        elif group == "scene":
-            names += list(SCENE_CHANNELS)
-        else:
-            names += [f"history_ratio_{k}" for k in range(1, 7)]
-            names += ["history_min_ratio", "history_max_ratio", "history_stopped", "history_heading_change",
-                      "history_gap_ahead", "history_closing", "history_mean_step_x"]
-    return names
 
 
 def _turn_rate(displacements: np.ndarray) -> np.ndarray:

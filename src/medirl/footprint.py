@@ -17,7 +17,11 @@ bound (:func:`model_job_parts`):
   are reduced, in world metres (float64);
 * ``networks``: every layer of the network, its weights, gradients and two Adam moments
   (float32) -- the ``dense`` network's input counted as one channel per pooled block, the
-  ``cellwise`` one's hidden activations per state of a batch -- and for ``dense`` its ``(blocks, S)`` pooling matrix (built twice: :func:`medirl.model.pooling_matrix`).
+  ``cellwise`` one's hidden activations per state of a batch -- and for ``dense`` its ``(blocks, S)`` pooling matrix (built twice: :func:`medirl.model.pooling_matrix`);
+* ``inputs``: the network inputs of the training windows (twice that many with ``mirror``) and of
+  the validation windows, held through training (:func:`medirl.train.prepare_inputs`): per window
+  one float32 per channel (:func:`medirl.channels.channel_names`) and state, or pooled block for
+  ``dense``; only where the subset names its counts (every window of a split is not known here).
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ import ctypes.util
 import functools
 import math
 
+from medirl.channels import channel_names
 from medirl.settings import HORIZON
 
 __all__ = ["FORECAST_CHUNK", "MODEL_JOB_MEM_MB", "model_job_mb", "model_job_parts", "release_freed_memory",
@@ -44,12 +49,14 @@ _ADAM_COPIES = 4
 _MB = 2 ** 20
 
 
-def model_job_parts(variant, test_windows: int | None, train_windows: int | None = None) -> dict[str, float]:
-    """Lower bounds (MB, 2**20 bytes) on the parts of a model job's memory: ``policy``, ``rollouts``
-    and ``networks`` (module docstring).
+def model_job_parts(variant, test_windows: int | None, train_windows: int | None = None,
+                    val_windows: int | None = None) -> dict[str, float]:
+    """Lower bounds (MB, 2**20 bytes) on the parts of a model job's memory: ``policy``, ``rollouts``,
+    ``networks`` and ``inputs`` (module docstring).
 
-    ``test_windows`` and ``train_windows`` are its subset's counts (None: every window, at
-    least a full chunk and a full batch).
+    ``test_windows``, ``train_windows`` and ``val_windows`` are its subset's counts (None: every
+    window, at least a full chunk and a full batch, and no inputs counted; 0 for a job that trains
+    nothing, a forecast-only entry's).
     """
     states, moves = variant.lattice.n_states, variant.lattice.n_actions
     chunk = FORECAST_CHUNK if test_windows is None else min(FORECAST_CHUNK, max(int(test_windows), 1))
@@ -70,19 +77,24 @@ def model_job_parts(variant, test_windows: int | None, train_windows: int | None
         dims = [blocks, *widths, states]
         pooling = 2 * blocks * states * _FLOAT32  # the (blocks, S) pooling matrix, built twice (medirl.model)
         activations = 0
+        positions = blocks  # an input per pooled block
     else:
         dims = [1, *widths, 1]  # per state; the input channels are not known here (a few dozen weights each)
         pooling = 0
         activations = 2 * batch * states * sum(widths) * _FLOAT32  # each hidden layer's output and its gradient
+        positions = states
     weights = sum(a * b for a, b in zip(dims, dims[1:]))
     networks = _ADAM_COPIES * _FLOAT32 * weights + activations + pooling
-    return {"policy": policy / _MB, "rollouts": rollouts / _MB, "networks": networks / _MB}
+    held = (int(train_windows or 0) * (2 if variant.train.mirror else 1) + int(val_windows or 0))
+    inputs = held * positions * len(channel_names(variant.features)) * _FLOAT32
+    return {"policy": policy / _MB, "rollouts": rollouts / _MB, "networks": networks / _MB, "inputs": inputs / _MB}
 
 
-def model_job_mb(variant, test_windows: int | None, train_windows: int | None = None) -> float:
+def model_job_mb(variant, test_windows: int | None, train_windows: int | None = None,
+                 val_windows: int | None = None) -> float:
     """Lower bound (MB, 2**20 bytes) on the memory of a model job of ``variant``: the sum of
     :func:`model_job_parts`."""
-    return sum(model_job_parts(variant, test_windows, train_windows).values())
+    return sum(model_job_parts(variant, test_windows, train_windows, val_windows).values())
 
 
 @functools.cache

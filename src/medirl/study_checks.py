@@ -161,7 +161,9 @@ def _check_memory(study: Study) -> None:
     the error names the variant and what the estimate is made of."""
     for job in study.model_jobs():
         variant, subset = study.variants[job.variant], study.subset_configs[job.subset]
-        parts = model_job_parts(variant, subset.test, subset.train)
+        # A forecast-only entry's job trains nothing: it holds no training batch and no network inputs.
+        trains = study.trained_by(job) is None
+        parts = model_job_parts(variant, subset.test, subset.train if trains else 0, subset.val if trains else 0)
         need = sum(parts.values())
         if need > MODEL_JOB_MEM_MB:
             lattice, predict, model = variant.lattice, variant.predict, variant.model
@@ -174,4 +176,6 @@ def _check_memory(study: Study) -> None:
                 f"{parts['policy']:,.0f} MB, the rollouts (max(oversample, kde_samples) = "
                 f"{max(predict.draws, predict.kde_samples)} per window) {parts['rollouts']:,.0f} MB, the networks "
                 f"({model.architecture}, hidden_sizes {list(model.hidden_sizes)}) "
-                f"{parts['networks']:,.0f} MB; make the largest of them smaller")
+                f"{parts['networks']:,.0f} MB, the network inputs of the training and validation windows (subset "
+                f"{job.subset}: train {subset.train}, val {subset.val}"
+                f"{', mirrored' if variant.train.mirror else ''}) {parts['inputs']:,.0f} MB; make the largest of them smaller")
