@@ -48,8 +48,8 @@ from typing import TYPE_CHECKING, Mapping
 
 import numpy as np
 
-from medirl.lattice import HORIZON, STILL_DISPLACEMENT, Geometry, Lattice, rotate
 from medirl.channels import channel_names
+from medirl.lattice import HORIZON, STILL_DISPLACEMENT, Geometry, Lattice, rotate
 from medirl.scene import SCENE_CHANNELS, scene_channels
 from medirl.settings import FeatureConfig
 

@@ -85,7 +85,7 @@ def model_job_parts(variant, test_windows: int | None, train_windows: int | None
         positions = states
     weights = sum(a * b for a, b in zip(dims, dims[1:]))
     networks = _ADAM_COPIES * _FLOAT32 * weights + activations + pooling
-    held = (int(train_windows or 0) * (2 if variant.train.mirror else 1) + int(val_windows or 0))
+    held = int(train_windows or 0) * (2 if variant.train.mirror else 1) + int(val_windows or 0)
     inputs = held * positions * len(channel_names(variant.features)) * _FLOAT32
     return {"policy": policy / _MB, "rollouts": rollouts / _MB, "networks": networks / _MB, "inputs": inputs / _MB}
 
