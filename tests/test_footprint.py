@@ -44,8 +44,9 @@ def test_freed_heap_memory_goes_back_to_the_system():
     assert released > held / 2
 
 
-# In a fresh process: where glibc puts a 64 MB array (mallinfo2: bytes in mapped blocks, in the heap)
-# and whether the heap keeps it once freed, with or without reuse_freed_memory.
+# In a fresh process: where glibc puts a 64 MB array (mallinfo2: bytes in mapped blocks, the array's own
+# beyond those the imports mapped; free bytes in the heap) and whether the heap keeps it once freed, with
+# or without reuse_freed_memory.
 REUSE = """
 import ctypes, sys
 import numpy as np
@@ -59,8 +60,9 @@ libc = ctypes.CDLL("libc.so.6")
 libc.mallinfo2.restype = MallInfo2
 if sys.argv[1] == "reuse":
     assert footprint.reuse_freed_memory()
+already = libc.mallinfo2().hblkhd
 array = np.ones(8_000_000)
-mapped = libc.mallinfo2().hblkhd
+mapped = libc.mallinfo2().hblkhd - already
 del array
 print(mapped / 2**20, libc.mallinfo2().fordblks / 2**20)
 """
