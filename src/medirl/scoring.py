@@ -124,12 +124,9 @@ def fit_forecast_settings(model: TrainedModel, windows: Windows, device: "torch.
     if len(windows) == 0:
         raise ValueError(f"{model.record.run.path()}: cv_blend is 'fit' but the run has no validation windows "
                          "to fit it on")
-    from medirl.predict import forecast  # torch: imported by the model's scoring only (module docstring)
-
     started = time.perf_counter()
-    fc = forecast(model.net, _deterministic_only(model.variant, 0.0), model.lattice, windows, model.record.run.seed,
-                  device, scene_maps=scene_maps)
-    fit = fit_blend(fc.mean, windows.obs, windows.fut, seconds=time.perf_counter() - started)
+    policy = _unblended_forecast(model, windows, device, scene_maps)
+    fit = fit_blend(policy, windows.obs, windows.fut, seconds=time.perf_counter() - started)
     return dataclasses.replace(model, record=dataclasses.replace(model.record, cv_blend_fit=fit))
 
 
@@ -138,6 +135,16 @@ def _deterministic_only(variant, weight: float):
     without the K-means of its draws (``reduction: none``), which the deterministic forecast does not read
     (:func:`medirl.predict.forecast` draws the same rollouts and takes the same median either way)."""
     return dataclasses.replace(variant, predict=dataclasses.replace(variant.predict, cv_blend=weight, reduction="none"))
+
+
+def _unblended_forecast(model: TrainedModel, windows: Windows, device: "torch.device",
+                        scene_maps: "SceneMaps | None") -> np.ndarray:
+    """``model``'s deterministic forecast of ``windows`` without the blend (``cv_blend = 0``), seeded by its run's
+    seed: what a blend fit reads (:func:`medirl.blend.fit_blend`, :func:`medirl.blend.blend_ades`)."""
+    from medirl.predict import forecast  # torch: imported by the model's scoring only (module docstring)
+
+    return forecast(model.net, _deterministic_only(model.variant, 0.0), model.lattice, windows, model.record.run.seed,
+                    device, scene_maps=scene_maps).mean
 
 
 def _validation_ade(model: TrainedModel, windows: Windows, device: "torch.device", scene_maps: "SceneMaps | None",
@@ -151,10 +158,7 @@ def _validation_ade(model: TrainedModel, windows: Windows, device: "torch.device
         if cv_blend == FIT:
             return fit.weight, min(fit.val_ade)
         return float(cv_blend), fit.val_ade[fit.grid.index(float(cv_blend))]
-    from medirl.predict import forecast  # torch: imported by the model's scoring only (module docstring)
-
-    policy = forecast(model.net, _deterministic_only(model.variant, 0.0), model.lattice, windows, model.record.run.seed,
-                      device, scene_maps=scene_maps).mean
+    policy = _unblended_forecast(model, windows, device, scene_maps)
     if cv_blend == FIT:
         fit = fit_blend(policy, windows.obs, windows.fut)
         return fit.weight, min(fit.val_ade)

@@ -121,18 +121,18 @@ def prepare_inputs(net: RewardNet, windows: "Windows", lattice: Lattice, geometr
     would hold every input twice). ``mirror``: followed by the inputs of the windows' mirror
     images (:func:`medirl.features.mirror_features`, flipped before the dense pooling), ``(2 N, ...)``.
     """
-    n = len(windows)
+    n, device = len(windows), net.feature_mean.device
     inputs = None
     for rows, part in windows.chunks(FEATURE_CHUNK):
         features, _ = compute_features(part, lattice, geometry.take(rows), cfg, scene_maps=scene_maps)
         with torch.no_grad():
-            reduced = net.reduce(torch.from_numpy(features).to(net.feature_mean.device)).cpu()
+            reduced = net.reduce(torch.from_numpy(features).to(device))
             if inputs is None:
                 inputs = torch.empty((2 * n if mirror else n, *reduced.shape[1:]), dtype=reduced.dtype)
             inputs[rows] = reduced
             if mirror:
                 flipped = np.ascontiguousarray(mirror_features(features, lattice, cfg))
-                inputs[n + rows.start:n + rows.stop] = net.reduce(torch.from_numpy(flipped).to(net.feature_mean.device))
+                inputs[n + rows.start:n + rows.stop] = net.reduce(torch.from_numpy(flipped).to(device))
     if inputs is None:
         raise ValueError("prepare_inputs: no windows")
     return inputs
