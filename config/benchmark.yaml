@@ -30,4 +30,4 @@ report:
   benchmark_subset: benchmark
 ablations:
   # One more part of the extension (config.yaml has the others): the paper's dense network.
-  extended_dense: {extends: extended, architecture: dense, hidden_sizes: [4096, 2048], label: "Extended with the paper's dense network"}
+  extended_dense: {extends: extended_no_choice, architecture: dense, hidden_sizes: [4096, 2048], label: "Extended with the paper's dense network"}

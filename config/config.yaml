@@ -116,22 +116,23 @@ ablations:
     early_stopping: false  # exactly `epochs` epochs, the last weights kept
     mirror: true           # train on each window and its left-right mirror image
     deterministic_from: [extended_king_moves]   # the deterministic forecast's network, chosen per run on validation
-  # The extension's ablation: each entry is extended with one part removed (the report's "What the
-  # extension's parts do" pairs each with extended on the same windows and seeds). Entries that change
-  # only forecast settings (no_blend, no_clustering, no_choice) forecast with extended's trained networks.
-  # The entries that train another network still choose their deterministic forecast's network between
-  # theirs and extended_king_moves' (which is itself the lattice part, choosing nothing).
+  # The extension's ablation: each entry is the entry it extends with one part removed (the report's
+  # "What the extension's parts do" pairs each with that entry on the same windows and seeds).
+  # Entries that change only forecast settings (no_blend, no_clustering, no_choice) extend extended and
+  # forecast with its trained networks. The entries that train another network (no_mirror, no_scene,
+  # king_moves) extend extended_no_choice: their deterministic forecast is their own network's, so the
+  # pair differs in that one part (the choice's other network has every part but the lattice).
   # extended_no_scene does not run on THOR-MAGNI, which has no scene maps. The king-move lattice
   # spans extended's: 15 observed steps ahead, 4 to each side, 1 back. One more part, the paper's
   # dense network (extended_dense, 20 M weights), runs in config/benchmark.yaml and config/quick.yaml.
   extended_no_blend: {extends: extended, cv_blend: 0.0, label: "Extended without the CV blend"}
-  extended_no_mirror: {extends: extended, mirror: false, label: "Extended without mirror augmentation"}
-  extended_no_scene: {extends: extended, channels: [coords, sam, motion, history], label: "Extended without the scene channels"}
-  extended_king_moves: {extends: extended, cell_scale: 1.0, forward_moves: 1, side_moves: 1, cells_forward: 15,
-                        cells_side: 4, cells_back: 1, deterministic_from: [],
-                        label: "Extended on the paper's king-move lattice"}
   extended_no_choice: {extends: extended, deterministic_from: [], label: "Extended with its own network's deterministic forecast"}
   extended_no_clustering: {extends: extended, reduction: none, label: "Extended without K-means of its draws"}
+  extended_no_mirror: {extends: extended_no_choice, mirror: false, label: "Extended without mirror augmentation"}
+  extended_no_scene: {extends: extended_no_choice, channels: [coords, sam, motion, history],
+                      label: "Extended without the scene channels"}
+  extended_king_moves: {extends: extended_no_choice, cell_scale: 1.0, forward_moves: 1, side_moves: 1, cells_forward: 15,
+                        cells_side: 4, cells_back: 1, label: "Extended on the paper's king-move lattice"}
 
 # Baselines: name -> {kind, parameters}, scored in every cell on the models' test windows
 # (medirl.baselines.BASELINE_KINDS).  Adding an entry plans only its jobs (one per cell);

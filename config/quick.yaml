@@ -48,7 +48,7 @@ ablations:
   # quick sizes: the king-move lattice spans quick's extended lattice (12 x 3 observed steps), the
   # dense net has quick's base width.
   extended_king_moves: {cells_forward: 12, cells_side: 3}
-  extended_dense: {extends: extended, architecture: dense, hidden_sizes: [64, 32], label: "Extended with the paper's dense network"}
+  extended_dense: {extends: extended_no_choice, architecture: dense, hidden_sizes: [64, 32], label: "Extended with the paper's dense network"}
 
 stats:
   n_boot: 200

@@ -53,6 +53,19 @@ def load_config(*overlays: str) -> dict:
     return drop_removed_entries(config)
 
 
+def without_the_choice(config: dict) -> dict:
+    """``config`` with ``extended`` choosing no other network (``deterministic_from: []``): its entry
+    ``extended_no_choice``, now the same as ``extended``, removed and the entries extending it extending
+    ``extended``. Changes ``config`` in place and returns it."""
+    ablations = config["ablations"]
+    ablations["extended"]["deterministic_from"] = []
+    del ablations["extended_no_choice"]
+    for entry in ablations.values():
+        if isinstance(entry, dict) and entry.get("extends") == "extended_no_choice":
+            entry["extends"] = "extended"
+    return config
+
+
 def copy_workflow(dest: Path) -> Path:
     """A fresh working copy of the workflow in ``dest`` (outputs then land there)."""
     dest.mkdir(parents=True, exist_ok=True)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import torch
 
-from conftest import load_config
+from conftest import load_config, without_the_choice
 from factories import make_windows, random_walkers, run_key, run_record, walker
 from medirl.baselines import constant_velocity
 from medirl.blend import GRID, BlendFit, blend_ades, choose_weight, fit_blend
@@ -140,9 +140,7 @@ def test_fit_on_a_subset_scored_on_its_validation_windows_is_a_startup_error():
     with pytest.raises(ValueError, match=r"ablations\.extended\.cv_blend: 'fit'.*subsets\.tiny_val \(score_on: val\)"):
         Study.from_config(config)
     config["ablations"]["extended"]["cv_blend"] = 0.5
-    config["ablations"]["extended"]["deterministic_from"] = []  # chosen on validation windows too (test_study.py)
-    del config["ablations"]["extended_no_choice"]  # now the same as extended
-    Study.from_config(config)
+    Study.from_config(without_the_choice(config))  # the choice is made on validation windows too (test_study.py)
 
 
 def test_a_kept_fitted_model_re_forecasts_with_its_recorded_weight_from_the_command_line(trained, tmp_path, capsys):

@@ -113,9 +113,11 @@ def test_each_run_s_fitted_weight_is_shown_beside_its_rows_and_datasets_that_dif
 
 def test_each_run_s_network_of_the_deterministic_forecast_is_shown_beside_its_fitted_weight(tmp_path):
     # The shipped extended names extended_king_moves (deterministic_from); the tiny study's records
-    # (test_report.chosen) take its network on hotel seed 1 only.
-    ablations = {**{v: load_config()["ablations"][v] for v in VARIANTS},
-                 "extended_king_moves": load_config()["ablations"]["extended_king_moves"]}
+    # (test_report.chosen) take its network on hotel seed 1 only. The shipped extended_king_moves extends
+    # extended_no_choice, not run here: here it extends extended, choosing nothing as that entry does.
+    shipped = load_config()["ablations"]
+    king_moves = {**shipped["extended_king_moves"], "extends": "extended", "deterministic_from": []}
+    ablations = {**{v: shipped[v] for v in VARIANTS}, "extended_king_moves": king_moves}
     kwargs = make_study(tmp_path, n_windows=10, ablations=ablations)
     out = report.render_report(**kwargs)
     fitted = pd.read_csv(out.tables["fitted_blend"])

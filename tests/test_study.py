@@ -11,7 +11,7 @@ import pytest
 
 import yaml
 
-from conftest import REPO, load_config
+from conftest import REPO, load_config, without_the_choice
 from medirl.data.subsets import SubsetConfig
 from medirl.channels import channel_names
 from medirl.footprint import model_job_mb, model_job_parts
@@ -169,11 +169,13 @@ def test_quick_study_grid():
     assert study.run_variants == ["original", "no_hidden_layer", "no_state_dim", "no_discount", "leaky_relu", "mse_loss",
                                   "extended", *(v for v in config["ablations"] if v.startswith("extended_"))]
     # A variant's settings: the base with its own override, nothing of another ablation; an entry that
-    # extends extended: extended's, its own change on top.
+    # extends another: that entry's, its own change on top (along the chain: extended_no_mirror extends
+    # extended_no_choice, which extends extended).
     assert study.settings["no_discount"] == {**config["base"], **config["ablations"]["no_discount"]}
-    assert study.settings["extended_no_mirror"] == {**study.settings["extended"], "mirror": False}
+    assert study.settings["extended_no_choice"] == {**study.settings["extended"], "deterministic_from": []}
+    assert study.settings["extended_no_mirror"] == {**study.settings["extended_no_choice"], "mirror": False}
     assert set(study.parents) == {v for v in config["ablations"] if v.startswith("extended_")}
-    assert set(study.parents.values()) == {"extended"}
+    assert set(study.parents.values()) == {"extended", "extended_no_choice"}
     assert study.method_order == variant_order(config["ablations"]) + list(BASELINES)
     assert study.references == [REFERENCE, ANCHOR]  # both run here, so both are compared against
 
@@ -437,22 +439,21 @@ def test_an_entry_that_extends_another_is_that_entry_with_its_own_keys_on_top():
     assert study.own_changes("ext_a") == {"mirror": False} and study.own_changes("ext_b") == {"gamma": 0.9}
     assert study.own_changes("no_discount") == {"gamma": 1.0}
     # summary.csv pairs every method with the references and with each entry another one extends.
-    assert study.compared_with == (REFERENCE, ANCHOR, "extended", "ext_a")
+    assert study.compared_with == (REFERENCE, ANCHOR, "extended", "extended_no_choice", "ext_a")
     assert study.summary_stats.references == study.compared_with and study.summary_stats.n_boot == study.stats.n_boot
     plain = load_config()  # the default study without the extension's parts: no entry extends another
     plain["ablations"] = {name: entry for name, entry in plain["ablations"].items() if "extends" not in entry}
     plain["ablations"]["extended"]["deterministic_from"] = []  # it names one of the parts
     plain["subset_variants"]["benchmark"] = ["extended"]
     assert Study.from_config(plain).compared_with == (REFERENCE, ANCHOR) and Study.from_config(plain).parents == {}
-    assert Study.from_config(load_config()).compared_with == (REFERENCE, ANCHOR, "extended")  # with them
-    # benchmark_table_only.yaml runs one of extended's children (extended_no_blend on the benchmark
-    # subset), so extended is paired with; an extended entry none of whose children runs is not.
+    assert Study.from_config(load_config()).compared_with == (REFERENCE, ANCHOR, "extended", "extended_no_choice")
+    # benchmark_table_only.yaml runs children of extended and of extended_no_choice (extended_no_blend and
+    # extended_king_moves on the benchmark subset), so both are paired with; an extended entry none of whose
+    # children runs is not.
     table_only_config = load_config("config/benchmark.yaml", "config/benchmark_table_only.yaml")
-    assert Study.from_config(table_only_config).compared_with == (REFERENCE, ANCHOR, "extended")
+    assert Study.from_config(table_only_config).compared_with == (REFERENCE, ANCHOR, "extended", "extended_no_choice")
     table_only_config["subset_variants"]["benchmark"] = ["original", "extended"]
-    table_only_config["ablations"]["extended"]["deterministic_from"] = []  # so extended_king_moves need not run
-    del table_only_config["ablations"]["extended_no_choice"]  # now the same as extended
-    table_only = Study.from_config(table_only_config)
+    table_only = Study.from_config(without_the_choice(table_only_config))  # so extended_king_moves need not run
     assert table_only.parents and table_only.compared_with == (REFERENCE, ANCHOR)
 
 
