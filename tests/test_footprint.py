@@ -46,9 +46,9 @@ def test_freed_heap_memory_goes_back_to_the_system():
 
 # In a fresh process: where glibc puts a 64 MB array (mallinfo2: bytes in mapped blocks, the array's own
 # beyond those the imports mapped; free bytes in the heap) and whether the heap keeps it once freed, with
-# or without reuse_freed_memory.
+# or without reuse_freed_memory, or allocated within mapped_allocations after it.
 REUSE = """
-import ctypes, sys
+import contextlib, ctypes, sys
 import numpy as np
 from medirl import footprint
 
@@ -58,13 +58,18 @@ class MallInfo2(ctypes.Structure):
 
 libc = ctypes.CDLL("libc.so.6")
 libc.mallinfo2.restype = MallInfo2
-if sys.argv[1] == "reuse":
+if sys.argv[1] in ("reuse", "reuse_mapped"):
     assert footprint.reuse_freed_memory()
 already = libc.mallinfo2().hblkhd
-array = np.ones(8_000_000)
+with footprint.mapped_allocations() if sys.argv[1] == "reuse_mapped" else contextlib.nullcontext():
+    array = np.ones(8_000_000)
 mapped = libc.mallinfo2().hblkhd - already
 del array
-print(mapped / 2**20, libc.mallinfo2().fordblks / 2**20)
+free_in_heap = libc.mallinfo2().fordblks
+if sys.argv[1] == "reuse_mapped":  # after the block, from the heap again
+    again = np.ones(8_000_000)
+    assert libc.mallinfo2().hblkhd - already < 2**20
+print(mapped / 2**20, free_in_heap / 2**20)
 """
 
 
@@ -81,3 +86,5 @@ def test_freed_large_arrays_stay_in_the_heap_for_reuse():
     assert mapped >= 61 and free_in_heap < 61  # mapped on its own, unmapped when freed: the next one faults afresh
     mapped, free_in_heap = _placement_mb("reuse")
     assert mapped < 1 and free_in_heap >= 61  # from the heap, and kept there for the next array
+    mapped, free_in_heap = _placement_mb("reuse_mapped")
+    assert mapped >= 61 and free_in_heap < 61  # mapped again within the block, and gone with the array

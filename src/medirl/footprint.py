@@ -26,16 +26,18 @@ bound (:func:`model_job_parts`):
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import ctypes.util
 import functools
 import math
+from collections.abc import Iterator
 
 from medirl.channels import channel_names
 from medirl.settings import HORIZON
 
-__all__ = ["FORECAST_CHUNK", "MODEL_JOB_MEM_MB", "model_job_mb", "model_job_parts", "release_freed_memory",
-           "reuse_freed_memory"]
+__all__ = ["FORECAST_CHUNK", "MODEL_JOB_MEM_MB", "mapped_allocations", "model_job_mb", "model_job_parts",
+           "release_freed_memory", "reuse_freed_memory"]
 
 FORECAST_CHUNK = 512
 """Windows per forecast pass (:mod:`medirl.predict`; a chunk's oversampled rollouts are held at once)."""
@@ -108,12 +110,17 @@ def _libc_function(name: str):
 
 M_TRIM_THRESHOLD, M_MMAP_MAX = -1, -4
 """glibc's ``mallopt`` parameters (``malloc.h``)."""
+DEFAULT_MMAP_MAX = 65536
+"""glibc's default ``M_MMAP_MAX``: the most blocks it maps at once."""
 NEVER_TRIM = 2 ** 31 - 1
 """Largest ``M_TRIM_THRESHOLD`` (bytes) ``mallopt`` takes: the heap's free top is kept below 2 GB."""
+_heap_only = False
+"""Whether :func:`reuse_freed_memory` took effect in this process (:func:`mapped_allocations` restores it)."""
 
 
 def reuse_freed_memory() -> bool:
-    """Serve every C allocation of this process from glibc's heap and keep the heap's freed top, so
+    """Serve the C allocations of this process from glibc's heap (but those within
+    :func:`mapped_allocations`) and keep the heap's freed top, so
     that an array freed is reused by the next one of its size (``mallopt(M_MMAP_MAX, 0)``,
     ``mallopt(M_TRIM_THRESHOLD, NEVER_TRIM)``); True where the C library took both, False elsewhere.
 
@@ -123,10 +130,33 @@ def reuse_freed_memory() -> bool:
     after step: about a quarter of a training epoch of ``original`` (docs/performance.md). The forecast's chunks
     still hand their freed pages back (:func:`release_freed_memory`: ``malloc_trim`` releases the free
     pages of the heap too), so a job's memory does not grow with its test windows."""
+    global _heap_only
     mallopt = _libc_function("mallopt")
     if mallopt is None:
         return False
-    return bool(mallopt(M_MMAP_MAX, 0)) and bool(mallopt(M_TRIM_THRESHOLD, NEVER_TRIM))
+    _heap_only = bool(mallopt(M_MMAP_MAX, 0)) and bool(mallopt(M_TRIM_THRESHOLD, NEVER_TRIM))
+    return _heap_only
+
+
+@contextlib.contextmanager
+def mapped_allocations() -> Iterator[None]:
+    """Within the block, glibc maps each allocation above its mmap threshold on its own (its default), also
+    after :func:`reuse_freed_memory`; the arrays allocated there are unmapped when they are freed.
+
+    Why: a run's network inputs (hundreds of MB, :func:`medirl.train.prepare_inputs`) and their
+    temporaries (feature chunks, the statistics' float64 chunks), served from the heap, stay resident there
+    once freed (the heap keeps its freed pages for the training steps): on zara1's benchmark cell the heap
+    held 0.9 to 2.4 GB of freed memory at the first epoch, varying from run to run, and the job's peak grew
+    with each seed. Mapped, they go back to the system when they are freed (docs/performance.md)."""
+    mallopt = _libc_function("mallopt") if _heap_only else None
+    if mallopt is None:
+        yield
+        return
+    mallopt(M_MMAP_MAX, DEFAULT_MMAP_MAX)
+    try:
+        yield
+    finally:
+        mallopt(M_MMAP_MAX, 0)
 
 
 def release_freed_memory() -> None:

@@ -54,6 +54,7 @@ import torch
 
 from medirl.features import channel_names, compute_features, mirror_features
 from medirl.fileio import atomic_write
+from medirl.footprint import mapped_allocations
 from medirl.lattice import HORIZON, Geometry, Lattice, build_lattice, expert_states, mirror_path, window_geometry
 from medirl.layout import LOSSES_CSV, MODEL_JSON, MODEL_PT, RunKey
 from medirl.mdp import soft_value_iteration, state_visitation
@@ -248,9 +249,12 @@ def train_variant(train: "Windows", val: "Windows", variant: Variant, run: RunKe
     lattice = build_lattice(variant.lattice)  # once per run: every window set, the forecast and the figures share it
     names = channel_names(variant.features)
     net = build_model(variant, len(names), lattice, run.seed).to(device)
-    train_data = _demonstrations(net, train, lattice, variant, device, scene_maps, fit_normalisation=True)
     has_val = len(val) > 0
-    val_data = _demonstrations(net, val, lattice, variant, device, scene_maps) if has_val else None
+    # The inputs and their temporaries mapped on their own (medirl.footprint.mapped_allocations): freed, they go
+    # back to the system instead of staying resident in the heap the training steps reuse.
+    with mapped_allocations():
+        train_data = _demonstrations(net, train, lattice, variant, device, scene_maps, fit_normalisation=True)
+        val_data = _demonstrations(net, val, lattice, variant, device, scene_maps) if has_val else None
     next_state = lattice.next_state.to(device)
     # The fused kernel is ~4x faster than the per-tensor loop on a 12 M-parameter net
     # (the paper-width layers) and is elementwise, hence just as deterministic;
