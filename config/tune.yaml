@@ -49,6 +49,9 @@ ablations:
   mse_loss: null
   original: null
   extended_no_choice: null   # the same as this file's extended, which chooses no other network
+  extended_no_mirror: null   # the extension's parts that extend extended_no_choice (a round runs none of them)
+  extended_no_scene: null
+  extended_king_moves: null
   # config/config.yaml's extended, restated so that the round reruns the settings it judged
   # whatever config.yaml's extended becomes later, with a fixed cv_blend: 0.5 in place of
   # `fit` (a weight fitted on the validation windows would be fitted on the windows that score
