@@ -123,6 +123,10 @@ def test_an_entry_keeps_the_networks_it_may_take_its_deterministic_forecast_from
     # the forecast-only children choose too (from the same network), and no_choice does not
     assert study.deterministic_sources(ModelJob("eth_ucy", "zara1", "tiny", "extended_no_blend")) == [king]
     assert study.deterministic_sources(ModelJob("eth_ucy", "zara1", "tiny", "extended_no_choice")) == []
+    # the parts that train a network of their own extend no_choice: their partner and they choose nothing
+    for part in ("extended_no_mirror", "extended_no_scene", "extended_dense"):
+        assert study.parents[part] == "extended_no_choice"
+        assert study.deterministic_sources(ModelJob("eth_ucy", "zara1", "tiny", part)) == []
 
 
 def test_job_cost_starts_the_benchmark_jobs_before_the_grid():
